@@ -1,0 +1,278 @@
+//! Integer-only adaptive binary range coding (the LZMA range coder) and the
+//! binarisations built on it.
+//!
+//! Every model is written once, generically over [`BitCoder`]: the encoder's
+//! range encoder passes the value and writes it, the [`RangeDecoder`] ignores
+//! the value it is given and returns what it decodes. So the encoder and the
+//! decoder cannot disagree on a binarisation or on a context update.
+
+/// Bits of precision of a [`BitModel`] probability.
+pub const PROB_BITS: u32 = 15;
+const PROB_ONE: u32 = 1 << PROB_BITS;
+/// The slowest adaptation rate (shift) a [`BitModel`] reaches.
+pub const MAX_SHIFT: u32 = 6;
+const TOP: u32 = 1 << 24;
+
+/// An adaptive estimate of the probability that a bit is 0.
+///
+/// The adaptation shift starts at 1 and grows to [`MAX_SHIFT`] as
+/// `floor(log2(n + 2))` after `n` coded bits, so that a fresh context learns
+/// quickly and a busy one settles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BitModel {
+    p0: u16,
+    count: u8,
+}
+
+impl Default for BitModel {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl BitModel {
+    /// Probability one half.
+    pub const fn new() -> Self {
+        BitModel { p0: (PROB_ONE / 2) as u16, count: 0 }
+    }
+
+    /// The probability of a 0, in units of 2^-15, in 1..=32767.
+    pub fn p0(&self) -> u32 {
+        u32::from(self.p0)
+    }
+
+    /// Learns from one coded bit.
+    pub fn update(&mut self, bit: u32) {
+        let n = u32::from(self.count);
+        let shift = (31 - (n + 2).leading_zeros()).min(MAX_SHIFT);
+        let p = u32::from(self.p0);
+        let p = if bit == 0 { p + ((PROB_ONE - p) >> shift) } else { p - (p >> shift) };
+        self.p0 = p as u16;
+        if n < 62 {
+            self.count += 1;
+        }
+    }
+}
+
+/// One direction of range coding: the encoder writes the given bit, the
+/// decoder returns the decoded one and ignores the argument.
+pub trait BitCoder {
+    /// Codes one bit with an adaptive model, which is updated.
+    fn bit(&mut self, model: &mut BitModel, bit: u32) -> u32;
+    /// Codes `value` in `0..n` with equal probabilities, `1 <= n <= 65536`.
+    fn uniform16(&mut self, value: u32, n: u32) -> u32;
+    /// Marks the stream as corrupt (a decoded value outside its range).
+    /// The encoder never calls it with valid input.
+    fn corrupt(&mut self);
+}
+
+/// Codes `value` in `0..n` (`n >= 1`) with equal probabilities: exactly
+/// `log2(n)` bits.
+pub fn code_uniform<C: BitCoder>(c: &mut C, value: u32, n: u32) -> u32 {
+    if n <= 1 {
+        return 0;
+    }
+    if n <= 1 << 16 {
+        return c.uniform16(value, n);
+    }
+    // High part first, then the low 16 bits within what is left.
+    let hi_n = ((n - 1) >> 16) + 1;
+    let hi = c.uniform16(value >> 16, hi_n);
+    let lo_n = (n - (hi << 16)).min(1 << 16);
+    let lo = c.uniform16(value & 0xFFFF, lo_n);
+    (hi << 16) | lo
+}
+
+/// Codes `bits <= 32` raw bits.
+pub fn code_raw<C: BitCoder>(c: &mut C, value: u32, bits: u32) -> u32 {
+    if bits == 0 {
+        return 0;
+    }
+    let value = if bits >= 32 { value } else { value & ((1 << bits) - 1) };
+    if bits <= 16 {
+        c.uniform16(value, 1 << bits)
+    } else {
+        let hi = c.uniform16(value >> 16, 1 << (bits - 16));
+        let lo = c.uniform16(value & 0xFFFF, 1 << 16);
+        (hi << 16) | lo
+    }
+}
+
+/// Adaptive Exp-Golomb code for unsigned integers up to `u32::MAX - 1`:
+/// the bit length `L` of `value + 1` in adaptive unary, then the two bits
+/// below its leading one with contexts per `L`, then the rest raw.
+#[derive(Debug, Clone, Copy)]
+pub struct UIntModel {
+    len: [BitModel; 31],
+    mant: [[BitModel; 3]; 32],
+}
+
+impl Default for UIntModel {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl UIntModel {
+    /// A fresh model.
+    pub const fn new() -> Self {
+        UIntModel { len: [BitModel::new(); 31], mant: [[BitModel::new(); 3]; 32] }
+    }
+
+    /// Codes `value` (encoder) or decodes one (decoder).
+    pub fn code<C: BitCoder>(&mut self, c: &mut C, value: u32) -> u32 {
+        let u = value.wrapping_add(1).max(1);
+        let len = 32 - u.leading_zeros(); // 1..=32
+        let mut l = 1u32;
+        while l < 32 {
+            if c.bit(&mut self.len[(l - 1) as usize], (len > l) as u32) == 0 {
+                break;
+            }
+            l += 1;
+        }
+        let ctx = &mut self.mant[(l - 1) as usize];
+        let rest = l - 1; // bits below the leading one
+        let mut out = 1u32;
+        let modelled = rest.min(2);
+        let mut node = 0usize;
+        for i in 0..modelled {
+            let bit = (u >> (rest - 1 - i)) & 1;
+            let b = c.bit(&mut ctx[node], bit);
+            node = 1 + b as usize;
+            out = (out << 1) | b;
+        }
+        let raw = rest - modelled;
+        let low = code_raw(c, u, raw);
+        let out = if raw == 0 { out } else { (out << raw) | low };
+        out - 1
+    }
+}
+
+/// Signed integers: the magnitude with a [`UIntModel`], then a sign bit.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SIntModel {
+    magnitude: UIntModel,
+    sign: BitModel,
+}
+
+impl SIntModel {
+    /// A fresh model.
+    pub const fn new() -> Self {
+        SIntModel { magnitude: UIntModel::new(), sign: BitModel::new() }
+    }
+
+    /// Codes `value` (encoder) or decodes one (decoder).
+    pub fn code<C: BitCoder>(&mut self, c: &mut C, value: i32) -> i32 {
+        let m = self.magnitude.code(c, value.unsigned_abs());
+        if m == 0 {
+            return 0;
+        }
+        if m > 1 << 31 {
+            c.corrupt();
+            return 0;
+        }
+        let negative = c.bit(&mut self.sign, (value < 0) as u32);
+        if negative != 0 {
+            (m as i32).wrapping_neg()
+        } else if m == 1 << 31 {
+            c.corrupt();
+            0
+        } else {
+            m as i32
+        }
+    }
+}
+
+/// The decoding side of the range coder, over one chunk's bytes.
+///
+/// Reading past the end feeds zeros and marks the stream corrupt;
+/// [`RangeDecoder::finish`] reports that, a decoded value out of range, and
+/// bytes left over.
+#[derive(Debug)]
+pub struct RangeDecoder<'a> {
+    data: &'a [u8],
+    pos: usize,
+    range: u32,
+    code: u32,
+    corrupt: bool,
+}
+
+impl<'a> RangeDecoder<'a> {
+    /// Starts decoding `data` (which begins with the encoder's zero byte).
+    pub fn new(data: &'a [u8]) -> Self {
+        let mut d = RangeDecoder { data, pos: 0, range: u32::MAX, code: 0, corrupt: false };
+        if d.next_byte() != 0 {
+            d.corrupt = true;
+        }
+        for _ in 0..4 {
+            d.code = (d.code << 8) | u32::from(d.next_byte());
+        }
+        d
+    }
+
+    fn next_byte(&mut self) -> u8 {
+        match self.data.get(self.pos) {
+            Some(&b) => {
+                self.pos += 1;
+                b
+            }
+            None => {
+                self.corrupt = true;
+                0
+            }
+        }
+    }
+
+    fn normalize(&mut self) {
+        while self.range < TOP {
+            self.range <<= 8;
+            self.code = (self.code << 8) | u32::from(self.next_byte());
+        }
+    }
+
+    /// True once the stream is known to be corrupt or overrun.
+    pub fn is_corrupt(&self) -> bool {
+        self.corrupt
+    }
+
+    /// Ends decoding: the stream must be intact and fully consumed.
+    /// Returns `false` if it is not.
+    pub fn finish(&self) -> bool {
+        !self.corrupt && self.pos == self.data.len()
+    }
+}
+
+impl<'a> BitCoder for RangeDecoder<'a> {
+    fn bit(&mut self, model: &mut BitModel, _bit: u32) -> u32 {
+        let bound = (self.range >> PROB_BITS) * model.p0();
+        let bit = if self.code < bound {
+            self.range = bound;
+            0
+        } else {
+            self.code -= bound;
+            self.range -= bound;
+            1
+        };
+        model.update(bit);
+        self.normalize();
+        bit
+    }
+
+    fn uniform16(&mut self, _value: u32, n: u32) -> u32 {
+        let n = n.clamp(1, 1 << 16);
+        let r = self.range / n;
+        let mut v = self.code / r;
+        if v >= n {
+            self.corrupt = true;
+            v = n - 1;
+        }
+        self.code -= v * r;
+        self.range = r;
+        self.normalize();
+        v
+    }
+
+    fn corrupt(&mut self) {
+        self.corrupt = true;
+    }
+}

@@ -1,0 +1,46 @@
+//! `dymesh-decoder`: the decoder of the dymesh format for compressed dynamic
+//! triangle meshes (animations with constant connectivity).
+//!
+//! `#![no_std]`, no allocation, no `unsafe`, integer arithmetic only: the
+//! decoded triangles and integer grid positions are a pure function of the
+//! file's bytes on every target. The caller reads [`Info`] from the header,
+//! hands [`Decoder::new`] `Info::work_words()` words of memory, and then reads
+//! the triangles and decodes any frame on its own.
+//!
+//! ```
+//! # fn demo(bytes: &[u8]) -> Result<(), dymesh_decoder::Error> {
+//! use dymesh_decoder::{Decoder, Info};
+//! let info = Info::parse(bytes)?;
+//! let mut work = vec![0i32; info.work_words()];
+//! let mut decoder = Decoder::new(bytes, &mut work)?;
+//! let mut triangles = vec![[0u32; 3]; info.triangle_count as usize];
+//! decoder.triangles(&mut triangles)?;
+//! let mut frame = vec![[0f32; 3]; info.vertex_count as usize];
+//! decoder.decode_frame_f32(info.frame_count - 1, &mut frame)?;
+//! # Ok(()) }
+//! ```
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod basis;
+pub mod connectivity;
+pub mod container;
+pub mod crc;
+mod decoder;
+pub mod entropy;
+mod error;
+pub mod geometry;
+pub mod permutation;
+pub mod reader;
+
+// pub use container::Info;
+// pub use decoder::Decoder;
+pub use error::Error;
+
+/// The format version this decoder writes into [`Info`] and accepts (it
+/// accepts every version up to this one).
+pub const FORMAT_VERSION: u8 = 1;

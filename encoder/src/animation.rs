@@ -1,0 +1,29 @@
+//! The in-memory animation every input format is read into.
+
+/// A dynamic triangle mesh: constant triangles, `frame_count` frames of
+/// `vertex_count` positions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Animation {
+    /// Number of vertices per frame.
+    pub vertex_count: usize,
+    /// Number of frames.
+    pub frame_count: usize,
+    /// Positions, frame-major: `positions[(f * vertex_count + v) * 3 + axis]`
+    /// (the PC2 layout).
+    pub positions: Vec<f32>,
+    /// Triangles as vertex indices (0-based), counter-clockwise as read.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl Animation {
+    /// Position of vertex `v` in frame `f`.
+    pub fn position(&self, f: usize, v: usize) -> [f32; 3] {
+        let i = (f * self.vertex_count + v) * 3;
+        [self.positions[i], self.positions[i + 1], self.positions[i + 2]]
+    }
+
+    /// One frame's positions as a flat `[x, y, z, ...]` slice.
+    pub fn frame(&self, f: usize) -> &[f32] {
+        &self.positions[f * self.vertex_count * 3..(f + 1) * self.vertex_count * 3]
+    }
+}

@@ -1,0 +1,200 @@
+//! The encoding side of the decoder's range coder. The models and
+//! binarisations are the decoder's own ([`dymesh_decoder::entropy`]); only
+//! the byte output lives here.
+
+pub use dymesh_decoder::entropy::{code_raw, code_uniform, BitCoder, BitModel, SIntModel, UIntModel};
+use dymesh_decoder::entropy::PROB_BITS;
+
+const TOP: u32 = 1 << 24;
+
+/// LZMA-style range encoder producing one chunk's bytes.
+#[derive(Debug, Clone)]
+pub struct RangeEncoder {
+    low: u64,
+    range: u32,
+    cache: u8,
+    cache_size: u64,
+    out: Vec<u8>,
+}
+
+impl Default for RangeEncoder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl RangeEncoder {
+    /// An empty encoder.
+    pub fn new() -> Self {
+        RangeEncoder { low: 0, range: u32::MAX, cache: 0, cache_size: 1, out: Vec::new() }
+    }
+
+    fn shift_low(&mut self) {
+        if (self.low as u32) < 0xFF00_0000 || (self.low >> 32) != 0 {
+            let carry = (self.low >> 32) as u8;
+            let mut temp = self.cache;
+            loop {
+                self.out.push(temp.wrapping_add(carry));
+                temp = 0xFF;
+                self.cache_size -= 1;
+                if self.cache_size == 0 {
+                    break;
+                }
+            }
+            self.cache = ((self.low >> 24) & 0xFF) as u8;
+        }
+        self.cache_size += 1;
+        self.low = (self.low & 0x00FF_FFFF) << 8;
+    }
+
+    fn normalize(&mut self) {
+        while self.range < TOP {
+            self.range <<= 8;
+            self.shift_low();
+        }
+    }
+
+    /// Flushes and returns the coded bytes.
+    pub fn finish(mut self) -> Vec<u8> {
+        for _ in 0..5 {
+            self.shift_low();
+        }
+        self.out
+    }
+
+    /// Bytes written so far plus the pending ones: the size if finished now,
+    /// within a few bytes.
+    pub fn len_estimate(&self) -> usize {
+        self.out.len() + self.cache_size as usize + 4
+    }
+}
+
+impl BitCoder for RangeEncoder {
+    fn bit(&mut self, model: &mut BitModel, bit: u32) -> u32 {
+        let bound = (self.range >> PROB_BITS) * model.p0();
+        if bit == 0 {
+            self.range = bound;
+        } else {
+            self.low += u64::from(bound);
+            self.range -= bound;
+        }
+        model.update(bit);
+        self.normalize();
+        bit
+    }
+
+    fn uniform16(&mut self, value: u32, n: u32) -> u32 {
+        debug_assert!((1..=1 << 16).contains(&n) && value < n);
+        let r = self.range / n;
+        self.low += u64::from(r) * u64::from(value);
+        self.range = r;
+        self.normalize();
+        value
+    }
+
+    fn corrupt(&mut self) {
+        debug_assert!(false, "encoder asked to code a value outside its range");
+    }
+}
+
+/// Counts the cost in bits of coding with adaptive models, without output:
+/// for choosing between coding options.
+#[derive(Debug, Clone, Default)]
+pub struct CostCounter {
+    /// Accumulated cost in 1/65536 bits.
+    pub cost: u64,
+}
+
+impl CostCounter {
+    /// The accumulated cost in bits.
+    pub fn bits(&self) -> f64 {
+        self.cost as f64 / 65536.0
+    }
+}
+
+impl BitCoder for CostCounter {
+    fn bit(&mut self, model: &mut BitModel, bit: u32) -> u32 {
+        let p0 = model.p0() as f64 / (1u32 << PROB_BITS) as f64;
+        let p = if bit == 0 { p0 } else { 1.0 - p0 };
+        self.cost += (-p.log2() * 65536.0) as u64;
+        model.update(bit);
+        bit
+    }
+
+    fn uniform16(&mut self, value: u32, n: u32) -> u32 {
+        self.cost += ((n as f64).log2() * 65536.0) as u64;
+        value
+    }
+
+    fn corrupt(&mut self) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dymesh_decoder::entropy::RangeDecoder;
+
+    #[test]
+    fn round_trip_mixed_symbols() {
+        let values: Vec<i32> = (0..5000).map(|i| ((i * 7919) % 201) - 100).collect();
+        let big: Vec<u32> = (0..300).map(|i| (i as u32).wrapping_mul(2_654_435_761) >> (i % 32)).collect();
+        let mut enc = RangeEncoder::new();
+        let mut m = SIntModel::new();
+        let mut u = UIntModel::new();
+        for &v in &values {
+            m.code(&mut enc, v);
+        }
+        for &v in &big {
+            u.code(&mut enc, v.min(u32::MAX - 1));
+            code_uniform(&mut enc, v % 100_003, 100_003);
+            code_raw(&mut enc, v, 23);
+        }
+        let bytes = enc.finish();
+        let mut dec = RangeDecoder::new(&bytes);
+        let mut m = SIntModel::new();
+        let mut u = UIntModel::new();
+        for &v in &values {
+            assert_eq!(m.code(&mut dec, 0), v);
+        }
+        for &v in &big {
+            assert_eq!(u.code(&mut dec, 0), v.min(u32::MAX - 1));
+            assert_eq!(code_uniform(&mut dec, 0, 100_003), v % 100_003);
+            assert_eq!(code_raw(&mut dec, 0, 23), v & ((1 << 23) - 1));
+        }
+        assert!(dec.finish());
+    }
+
+    #[test]
+    fn skewed_bits_compress() {
+        let mut enc = RangeEncoder::new();
+        let mut model = BitModel::new();
+        for i in 0..10_000 {
+            enc.bit(&mut model, (i % 50 == 0) as u32);
+        }
+        let bytes = enc.finish();
+        // Entropy of p = 0.02 is 0.14 bits: about 177 bytes.
+        assert!(bytes.len() < 260, "{} bytes", bytes.len());
+        let mut dec = RangeDecoder::new(&bytes);
+        let mut model = BitModel::new();
+        for i in 0..10_000 {
+            assert_eq!(dec.bit(&mut model, 0), (i % 50 == 0) as u32);
+        }
+        assert!(dec.finish());
+    }
+
+    #[test]
+    fn truncated_stream_is_reported() {
+        let mut enc = RangeEncoder::new();
+        let mut m = SIntModel::new();
+        for v in 0..1000 {
+            m.code(&mut enc, v);
+        }
+        let bytes = enc.finish();
+        let mut dec = RangeDecoder::new(&bytes[..bytes.len() / 2]);
+        let mut m = SIntModel::new();
+        for _ in 0..1000 {
+            m.code(&mut dec, 0);
+        }
+        assert!(!dec.finish());
+    }
+}
