@@ -1,1 +1,130 @@
-//! (in progress)
+//! COBRA coding of the PCA bases and of the mean trajectories (thesis
+//! 2.5.6): each basis vector is read as the trajectory of a point (three
+//! time series, one per axis), quantised with its own step, and predicted
+//! along time with one of [`TemporalPredictor`]s.
+
+use crate::entropy::{code_uniform, BitCoder, SIntModel, UIntModel};
+
+/// Basis residual contexts: component index `k` uses `min(k, BASIS_CONTEXTS - 1)`.
+pub const BASIS_CONTEXTS: usize = 16;
+
+/// The time predictors of COBRA, plus "none" and "previous value".
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum TemporalPredictor {
+    /// Predict 0.
+    Zero = 0,
+    /// Predict the previous value.
+    Previous = 1,
+    /// pred1 (eq. 2.45): constant speed, `2 x1 - x2`.
+    Linear = 2,
+    /// pred2 (eq. 2.51): constant acceleration, `3 x1 - 3 x2 + x3`.
+    Quadratic = 3,
+    /// pred3 (eq. 2.52): constant change of acceleration, `4 x1 - 6 x2 + 4 x3 - x4`.
+    Cubic = 4,
+}
+
+/// Number of [`TemporalPredictor`]s.
+pub const PREDICTOR_COUNT: u32 = 5;
+
+impl TemporalPredictor {
+    /// The predictor with the given code, if any.
+    pub fn from_code(code: u32) -> Option<Self> {
+        Some(match code {
+            0 => TemporalPredictor::Zero,
+            1 => TemporalPredictor::Previous,
+            2 => TemporalPredictor::Linear,
+            3 => TemporalPredictor::Quadratic,
+            4 => TemporalPredictor::Cubic,
+            _ => return None,
+        })
+    }
+
+    /// All predictors, by code.
+    pub const ALL: [TemporalPredictor; 5] = [
+        TemporalPredictor::Zero,
+        TemporalPredictor::Previous,
+        TemporalPredictor::Linear,
+        TemporalPredictor::Quadratic,
+        TemporalPredictor::Cubic,
+    ];
+
+    /// Predicts sample `t` of `series` from samples `t-1..t-4`; near the start
+    /// the highest order that has its history is used.
+    pub fn predict(self, series: &[i32], t: usize) -> i64 {
+        let order = (self as usize).min(t);
+        let x = |i: usize| i64::from(series[t - i]);
+        match order {
+            0 => 0,
+            1 => x(1),
+            2 => 2 * x(1) - x(2),
+            3 => 3 * x(1) - 3 * x(2) + x(3),
+            _ => 4 * x(1) - 6 * x(2) + 4 * x(3) - x(4),
+        }
+    }
+}
+
+/// The adaptive models of a basis or mean stream.
+#[derive(Clone)]
+pub struct SeriesModels {
+    /// Quantisation step multipliers (minus one).
+    pub step: UIntModel,
+    /// Residuals, per context.
+    pub residual: [SIntModel; BASIS_CONTEXTS],
+}
+
+impl Default for SeriesModels {
+    fn default() -> Self {
+        SeriesModels {
+            step: UIntModel::new(),
+            residual: [SIntModel::new(); BASIS_CONTEXTS],
+        }
+    }
+}
+
+/// Largest magnitude of a dequantised basis or mean value.
+pub const MAX_VALUE: i64 = 1 << 30;
+
+/// Codes one quantised vector of `3 * frames` values stored at
+/// `values[(3 f + axis) * stride]` (`values` already holds them when
+/// encoding): its step multiplier, its predictor and the residuals of each
+/// axis along time, with residual context `ctx`. `history` is scratch of
+/// `frames` values. When decoding, the values are written multiplied by the
+/// step. Returns `false` on a value out of range.
+pub fn code_series<C: BitCoder>(
+    c: &mut C,
+    models: &mut SeriesModels,
+    ctx: usize,
+    step: u32,
+    predictor: TemporalPredictor,
+    frames: usize,
+    values: &mut [i32],
+    stride: usize,
+    history: &mut [i32],
+) -> bool {
+    let step = i64::from(models.step.code(c, step.wrapping_sub(1))) + 1;
+    let code = code_uniform(c, predictor as u32, PREDICTOR_COUNT);
+    let predictor = match TemporalPredictor::from_code(code) {
+        Some(p) => p,
+        None => return false,
+    };
+    let model = &mut models.residual[ctx.min(BASIS_CONTEXTS - 1)];
+    for axis in 0..3 {
+        for f in 0..frames {
+            let at = (3 * f + axis) * stride;
+            let pred = predictor.predict(history, f);
+            // When encoding, `values` holds value * step; recover the value.
+            let value = i64::from(values[at]) / step;
+            let residual = value - pred;
+            let r = model.code(c, residual.clamp(i32::MIN as i64, i32::MAX as i64) as i32);
+            let value = pred.wrapping_add(i64::from(r));
+            let scaled = value.wrapping_mul(step);
+            if value.abs() > MAX_VALUE || scaled.abs() > MAX_VALUE {
+                return false;
+            }
+            history[f] = value as i32;
+            values[at] = scaled as i32;
+        }
+    }
+    true
+}

@@ -33,7 +33,10 @@ impl Default for BitModel {
 impl BitModel {
     /// Probability one half.
     pub const fn new() -> Self {
-        BitModel { p0: (PROB_ONE / 2) as u16, count: 0 }
+        BitModel {
+            p0: (PROB_ONE / 2) as u16,
+            count: 0,
+        }
     }
 
     /// The probability of a 0, in units of 2^-15, in 1..=32767.
@@ -46,7 +49,11 @@ impl BitModel {
         let n = u32::from(self.count);
         let shift = (31 - (n + 2).leading_zeros()).min(MAX_SHIFT);
         let p = u32::from(self.p0);
-        let p = if bit == 0 { p + ((PROB_ONE - p) >> shift) } else { p - (p >> shift) };
+        let p = if bit == 0 {
+            p + ((PROB_ONE - p) >> shift)
+        } else {
+            p - (p >> shift)
+        };
         self.p0 = p as u16;
         if n < 62 {
             self.count += 1;
@@ -88,7 +95,11 @@ pub fn code_raw<C: BitCoder>(c: &mut C, value: u32, bits: u32) -> u32 {
     if bits == 0 {
         return 0;
     }
-    let value = if bits >= 32 { value } else { value & ((1 << bits) - 1) };
+    let value = if bits >= 32 {
+        value
+    } else {
+        value & ((1 << bits) - 1)
+    };
     if bits <= 16 {
         c.uniform16(value, 1 << bits)
     } else {
@@ -116,7 +127,10 @@ impl Default for UIntModel {
 impl UIntModel {
     /// A fresh model.
     pub const fn new() -> Self {
-        UIntModel { len: [BitModel::new(); 31], mant: [[BitModel::new(); 3]; 32] }
+        UIntModel {
+            len: [BitModel::new(); 31],
+            mant: [[BitModel::new(); 3]; 32],
+        }
     }
 
     /// Codes `value` (encoder) or decodes one (decoder).
@@ -158,7 +172,10 @@ pub struct SIntModel {
 impl SIntModel {
     /// A fresh model.
     pub const fn new() -> Self {
-        SIntModel { magnitude: UIntModel::new(), sign: BitModel::new() }
+        SIntModel {
+            magnitude: UIntModel::new(),
+            sign: BitModel::new(),
+        }
     }
 
     /// Codes `value` (encoder) or decodes one (decoder).
@@ -200,7 +217,13 @@ pub struct RangeDecoder<'a> {
 impl<'a> RangeDecoder<'a> {
     /// Starts decoding `data` (which begins with the encoder's zero byte).
     pub fn new(data: &'a [u8]) -> Self {
-        let mut d = RangeDecoder { data, pos: 0, range: u32::MAX, code: 0, corrupt: false };
+        let mut d = RangeDecoder {
+            data,
+            pos: 0,
+            range: u32::MAX,
+            code: 0,
+            corrupt: false,
+        };
         if d.next_byte() != 0 {
             d.corrupt = true;
         }

@@ -1,1 +1,148 @@
-//! (in progress)
+//! Vertex geometry: the PCA coefficients of each vertex, predicted along the
+//! connectivity traversal (thesis eq. 2.44), and the reconstruction of a
+//! position from a cluster's mean, basis and a vertex's coefficients.
+//!
+//! The encoder calls these same functions: there is one reconstruction.
+
+use crate::connectivity::Prediction;
+use crate::entropy::{BitCoder, BitModel, SIntModel};
+
+/// Coefficient residual contexts: component `k` uses `min(k, COEF_CONTEXTS - 1)`.
+pub const COEF_CONTEXTS: usize = 24;
+
+/// Largest magnitude of a quantised coefficient.
+pub const MAX_COEF: i32 = 1 << 26;
+
+/// The vertices a coefficient vector is predicted from, after keeping only
+/// those in the vertex's own cluster (rows in the coefficient store).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum References {
+    /// Predict zero (the cluster's mean trajectory).
+    Zero,
+    /// Predict the coefficients of one vertex.
+    One(u32),
+    /// Predict the average of two vertices' coefficients (rounded down).
+    Two(u32, u32),
+    /// The parallelogram rule: `left + right - opposite`.
+    Parallelogram(u32, u32, u32),
+}
+
+impl References {
+    /// Keeps the references of `prediction` (traversal ids) that are in
+    /// `cluster`; `label(id)` tells a decoded vertex's cluster. When a
+    /// prediction names only vertices of other clusters, `last_in_cluster`
+    /// (the last decoded vertex of this cluster) stands in for them, like a
+    /// virtual bridge.
+    pub fn resolve(
+        prediction: Prediction,
+        cluster: u32,
+        label: impl Fn(u32) -> u32,
+        last_in_cluster: Option<u32>,
+    ) -> References {
+        let same = |id: u32| label(id) == cluster;
+        let fallback = match last_in_cluster {
+            Some(id) => References::One(id),
+            None => References::Zero,
+        };
+        match prediction {
+            Prediction::None => References::Zero,
+            Prediction::Delta(a) => {
+                if same(a) {
+                    References::One(a)
+                } else {
+                    fallback
+                }
+            }
+            Prediction::Average(a, b) => match (same(a), same(b)) {
+                (true, true) => References::Two(a, b),
+                (true, false) => References::One(a),
+                (false, true) => References::One(b),
+                (false, false) => fallback,
+            },
+            Prediction::Parallelogram {
+                left,
+                right,
+                opposite,
+            } => match (same(left), same(right), same(opposite)) {
+                (true, true, true) => References::Parallelogram(left, right, opposite),
+                (true, true, false) => References::Two(left, right),
+                (true, false, _) => References::One(left),
+                (false, true, _) => References::One(right),
+                (false, false, true) => References::One(opposite),
+                (false, false, false) => fallback,
+            },
+        }
+    }
+
+    /// The predicted value of component `k`, given `coef(id, k)`.
+    pub fn predict(self, k: usize, coef: impl Fn(u32, usize) -> i32) -> i64 {
+        match self {
+            References::Zero => 0,
+            References::One(a) => i64::from(coef(a, k)),
+            References::Two(a, b) => (i64::from(coef(a, k)) + i64::from(coef(b, k))) >> 1,
+            References::Parallelogram(l, r, o) => {
+                i64::from(coef(l, k)) + i64::from(coef(r, k)) - i64::from(coef(o, k))
+            }
+        }
+    }
+}
+
+/// The adaptive models of the coefficient stream.
+#[derive(Clone)]
+pub struct CoefficientModels {
+    /// Per component: whether it is predicted at all.
+    pub predicted: BitModel,
+    /// Residuals per context.
+    pub residual: [SIntModel; COEF_CONTEXTS],
+}
+
+impl Default for CoefficientModels {
+    fn default() -> Self {
+        CoefficientModels {
+            predicted: BitModel::new(),
+            residual: [SIntModel::new(); COEF_CONTEXTS],
+        }
+    }
+}
+
+/// Codes the coefficient vector `out` (holding the values when encoding) of
+/// one vertex: residuals against the prediction from `refs`, for the
+/// components whose bit in `predicted` is set, else against zero.
+/// Returns `false` on a value out of range.
+pub fn code_coefficients<C: BitCoder>(
+    c: &mut C,
+    models: &mut CoefficientModels,
+    refs: References,
+    predicted: impl Fn(usize) -> bool,
+    coef: impl Fn(u32, usize) -> i32,
+    out: &mut [i32],
+) -> bool {
+    for (k, slot) in out.iter_mut().enumerate() {
+        let pred = if predicted(k) {
+            refs.predict(k, &coef)
+        } else {
+            0
+        };
+        let residual = (i64::from(*slot) - pred).clamp(i32::MIN as i64, i32::MAX as i64) as i32;
+        let r = models.residual[k.min(COEF_CONTEXTS - 1)].code(c, residual);
+        let value = pred.wrapping_add(i64::from(r));
+        if value.abs() > i64::from(MAX_COEF) {
+            return false;
+        }
+        *slot = value as i32;
+    }
+    true
+}
+
+/// One coordinate: `mean + round(sum_k coef[k] * basis_row[k] / 2^shift)`,
+/// in wrapping integer arithmetic (identical on every target; a valid file
+/// never wraps).
+#[inline]
+pub fn reconstruct(mean: i32, coef: &[i32], basis_row: &[i32], shift: u32) -> i32 {
+    let mut acc: i64 = 0;
+    for (&c, &b) in coef.iter().zip(basis_row) {
+        acc = acc.wrapping_add(i64::from(c) * i64::from(b));
+    }
+    let rounding = if shift == 0 { 0 } else { 1i64 << (shift - 1) };
+    (i64::from(mean).wrapping_add(acc.wrapping_add(rounding) >> shift)) as i32
+}

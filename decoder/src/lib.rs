@@ -30,15 +30,15 @@ pub mod basis;
 pub mod connectivity;
 pub mod container;
 pub mod crc;
-mod decoder;
+pub mod decoder;
 pub mod entropy;
 mod error;
 pub mod geometry;
 pub mod permutation;
 pub mod reader;
 
-// pub use container::Info;
-// pub use decoder::Decoder;
+pub use container::Info;
+pub use decoder::Decoder;
 pub use error::Error;
 
 /// The format version this decoder writes into [`Info`] and accepts (it

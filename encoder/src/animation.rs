@@ -19,7 +19,11 @@ impl Animation {
     /// Position of vertex `v` in frame `f`.
     pub fn position(&self, f: usize, v: usize) -> [f32; 3] {
         let i = (f * self.vertex_count + v) * 3;
-        [self.positions[i], self.positions[i + 1], self.positions[i + 2]]
+        [
+            self.positions[i],
+            self.positions[i + 1],
+            self.positions[i + 2],
+        ]
     }
 
     /// One frame's positions as a flat `[x, y, z, ...]` slice.

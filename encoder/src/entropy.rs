@@ -2,8 +2,10 @@
 //! binarisations are the decoder's own ([`dymesh_decoder::entropy`]); only
 //! the byte output lives here.
 
-pub use dymesh_decoder::entropy::{code_raw, code_uniform, BitCoder, BitModel, SIntModel, UIntModel};
 use dymesh_decoder::entropy::PROB_BITS;
+pub use dymesh_decoder::entropy::{
+    code_raw, code_uniform, BitCoder, BitModel, SIntModel, UIntModel,
+};
 
 const TOP: u32 = 1 << 24;
 
@@ -26,7 +28,13 @@ impl Default for RangeEncoder {
 impl RangeEncoder {
     /// An empty encoder.
     pub fn new() -> Self {
-        RangeEncoder { low: 0, range: u32::MAX, cache: 0, cache_size: 1, out: Vec::new() }
+        RangeEncoder {
+            low: 0,
+            range: u32::MAX,
+            cache: 0,
+            cache_size: 1,
+            out: Vec::new(),
+        }
     }
 
     fn shift_low(&mut self) {
@@ -137,7 +145,9 @@ mod tests {
     #[test]
     fn round_trip_mixed_symbols() {
         let values: Vec<i32> = (0..5000).map(|i| ((i * 7919) % 201) - 100).collect();
-        let big: Vec<u32> = (0..300).map(|i| (i as u32).wrapping_mul(2_654_435_761) >> (i % 32)).collect();
+        let big: Vec<u32> = (0..300)
+            .map(|i| (i as u32).wrapping_mul(2_654_435_761) >> (i % 32))
+            .collect();
         let mut enc = RangeEncoder::new();
         let mut m = SIntModel::new();
         let mut u = UIntModel::new();

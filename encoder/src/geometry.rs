@@ -1,0 +1,282 @@
+//! Quantisation of a cluster's PCA (basis, mean, coefficients) and the
+//! coding of the CLUS, BASI, MEAN and COEF streams, with the decoder's own
+//! models, predictors and reconstruction.
+
+use crate::entropy::{BitCoder, BitModel, RangeEncoder, UIntModel};
+use crate::pca::Pca;
+use dymesh_decoder::basis::{code_series, SeriesModels, TemporalPredictor, MAX_VALUE};
+use dymesh_decoder::connectivity::Prediction;
+use dymesh_decoder::decoder::{code_label, label_reference, MAX_SHIFT};
+use dymesh_decoder::geometry::{code_coefficients, CoefficientModels, References, MAX_COEF};
+use nalgebra::DMatrix;
+
+/// How one cluster is quantised.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuantParams {
+    /// Basis vectors kept.
+    pub basis_size: usize,
+    /// Coefficient quantisation step, in grid units.
+    pub coef_step: f64,
+    /// Basis step factor: component `k`'s basis step is
+    /// `basis_factor * coef_step / sqrt(eigenvalue_k)` (the rate-distortion
+    /// optimal ratio when both are coded at the same slope).
+    pub basis_factor: f64,
+    /// Mean step factor: the mean step is `mean_factor * coef_step / sqrt(vertices)`.
+    pub mean_factor: f64,
+}
+
+/// A quantised cluster, as the decoder will hold it.
+#[derive(Debug, Clone)]
+pub struct QuantCluster {
+    /// Basis size.
+    pub n: usize,
+    /// Reconstruction shift.
+    pub shift: u32,
+    /// Mean step (grid units).
+    pub mean_step: u32,
+    /// Mean predictor.
+    pub mean_predictor: TemporalPredictor,
+    /// Dequantised mean, `3F` values (grid units).
+    pub mean: Vec<i32>,
+    /// Per component: basis step multiplier.
+    pub basis_steps: Vec<u32>,
+    /// Per component: time predictor.
+    pub basis_predictors: Vec<TemporalPredictor>,
+    /// Dequantised fixed-point basis, `basis[row * n + k]`.
+    pub basis: Vec<i32>,
+    /// Coefficients of the cluster's vertices, `n` each, in the order of the
+    /// `members` given to [`quantize`].
+    pub coefs: Vec<i32>,
+}
+
+/// Quantises the PCA of a cluster whose members' trajectories (grid units,
+/// `3F` each) are `rows`.
+pub fn quantize(pca: &Pca, rows: &[f64], frames: usize, p: &QuantParams) -> QuantCluster {
+    let dim = 3 * frames;
+    let members = rows.len() / dim;
+    let n = p.basis_size.min(pca.basis.len());
+    let sigma = p.coef_step;
+    // Shift: the fixed-point basis sigma * 2^shift * b stays within 2^24.
+    let max_b = pca
+        .basis
+        .iter()
+        .take(n)
+        .flat_map(|b| b.iter())
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(1e-12);
+    let shift = ((1u64 << 24) as f64 / (sigma * max_b))
+        .log2()
+        .floor()
+        .clamp(0.0, MAX_SHIFT as f64) as u32;
+    let scale = sigma * (shift as f64).exp2();
+    let mut basis = vec![0i32; dim * n];
+    let mut basis_steps = Vec::with_capacity(n);
+    let mut basis_predictors = Vec::with_capacity(n);
+    let mut series = vec![0i32; dim];
+    for k in 0..n {
+        let lambda = pca.eigenvalues[k].max(1e-12);
+        let step = (p.basis_factor * sigma * scale / lambda.sqrt())
+            .round()
+            .clamp(1.0, (1u32 << 24) as f64);
+        let m = step as u32;
+        for (j, s) in series.iter_mut().enumerate() {
+            *s = (pca.basis[k][j] * scale / step).round() as i32;
+        }
+        basis_predictors.push(best_predictor(&series, frames));
+        for (j, s) in series.iter().enumerate() {
+            basis[j * n + k] = s * m as i32;
+        }
+        basis_steps.push(m);
+    }
+    let mean_step = (p.mean_factor * sigma / (members.max(1) as f64).sqrt())
+        .round()
+        .clamp(1.0, (1u32 << 20) as f64) as u32;
+    let mean_q: Vec<i32> = pca
+        .mean
+        .iter()
+        .map(|x| (x / mean_step as f64).round() as i32)
+        .collect();
+    let mean_predictor = best_predictor(&mean_q, frames);
+    let mean: Vec<i32> = mean_q.iter().map(|q| q * mean_step as i32).collect();
+
+    // Coefficients: least squares against the dequantised basis.
+    let coefs = if n == 0 {
+        Vec::new()
+    } else {
+        let bt = DMatrix::<f64>::from_fn(dim, n, |j, k| basis[j * n + k] as f64 / scale);
+        let s = DMatrix::<f64>::from_fn(members, dim, |i, j| rows[i * dim + j] - mean[j] as f64);
+        let gram = bt.transpose() * &bt;
+        let proj = &s * &bt; // members x n
+        let c = match gram.cholesky() {
+            Some(ch) => ch.solve(&proj.transpose()).transpose(),
+            None => proj,
+        };
+        let limit = MAX_COEF as f64;
+        let mut out = Vec::with_capacity(members * n);
+        for i in 0..members {
+            for k in 0..n {
+                out.push((c[(i, k)] / sigma).round().clamp(-limit, limit) as i32);
+            }
+        }
+        out
+    };
+    QuantCluster {
+        n,
+        shift,
+        mean_step,
+        mean_predictor,
+        mean,
+        basis_steps,
+        basis_predictors,
+        basis,
+        coefs,
+    }
+}
+
+/// The time predictor with the smallest estimated residual cost.
+fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
+    let mut best = (f64::INFINITY, TemporalPredictor::Zero);
+    let mut hist = vec![0i32; frames];
+    for p in TemporalPredictor::ALL {
+        let mut cost = 0.0;
+        for axis in 0..3 {
+            for f in 0..frames {
+                hist[f] = series[3 * f + axis];
+                let r = (hist[f] as i64 - p.predict(&hist, f)).unsigned_abs() as f64;
+                cost += (1.0 + r).log2();
+            }
+        }
+        if cost < best.0 {
+            best = (cost, p);
+        }
+    }
+    best.1
+}
+
+/// The CLUS stream's cluster records (basis size, shift per cluster); the
+/// labels follow during [`code_vertices`].
+pub fn code_cluster_records(
+    enc: &mut RangeEncoder,
+    clusters: &[QuantCluster],
+) -> (UIntModel, UIntModel) {
+    let mut sizes = UIntModel::new();
+    let mut shifts = UIntModel::new();
+    for c in clusters {
+        sizes.code(enc, c.n as u32);
+        shifts.code(enc, c.shift);
+    }
+    (sizes, shifts)
+}
+
+/// The BASI and MEAN streams.
+pub fn code_bases(clusters: &[QuantCluster], frames: usize) -> (Vec<u8>, Vec<u8>) {
+    let mut basi = RangeEncoder::new();
+    let mut mean = RangeEncoder::new();
+    let mut bmodels = SeriesModels::default();
+    let mut mmodels = SeriesModels::default();
+    let mut history = vec![0i32; frames];
+    for c in clusters {
+        let mut m = c.mean.clone();
+        let ok = code_series(
+            &mut mean,
+            &mut mmodels,
+            0,
+            c.mean_step,
+            c.mean_predictor,
+            frames,
+            &mut m,
+            1,
+            &mut history,
+        );
+        debug_assert!(ok && m == c.mean);
+        let mut b = c.basis.clone();
+        for k in 0..c.n {
+            let ok = code_series(
+                &mut basi,
+                &mut bmodels,
+                k,
+                c.basis_steps[k],
+                c.basis_predictors[k],
+                frames,
+                &mut b[k..],
+                c.n,
+                &mut history,
+            );
+            debug_assert!(ok);
+        }
+        debug_assert!(b == c.basis);
+    }
+    let _ = MAX_VALUE;
+    (basi.finish(), mean.finish())
+}
+
+/// Codes the labels (into the CLUS stream `clus`) and the coefficients (the
+/// returned COEF stream) of every vertex in traversal order, exactly as the
+/// decoder's setup reads them. `order[id]` is the input vertex of traversal
+/// id, `labels[v]` its cluster, `coef_of(v)` its coefficient vector.
+pub fn code_vertices<'a>(
+    clus: &mut RangeEncoder,
+    order: &[u32],
+    predictions: &[Prediction],
+    labels: &[u32],
+    cluster_count: u32,
+    max_basis: usize,
+    predicted: &[bool],
+    coef_of: impl Fn(usize) -> &'a [i32],
+) -> Vec<u8> {
+    let mut coef = RangeEncoder::new();
+    let mut models = CoefficientModels::default();
+    let mut same_label = BitModel::new();
+    for k in 0..max_basis {
+        coef.bit(&mut models.predicted, predicted[k] as u32);
+    }
+    let mut last_in_cluster: Vec<Option<u32>> = vec![None; cluster_count as usize];
+    let label_of = |id: u32| labels[order[id as usize] as usize];
+    for (id, (&row, &prediction)) in order.iter().zip(predictions).enumerate() {
+        let label = labels[row as usize];
+        let reference = label_reference(prediction).map(label_of);
+        code_label(clus, &mut same_label, label, reference, cluster_count);
+        let refs =
+            References::resolve(prediction, label, label_of, last_in_cluster[label as usize]);
+        let mut values = coef_of(row as usize).to_vec();
+        let ok = code_coefficients(
+            &mut coef,
+            &mut models,
+            refs,
+            |k| predicted[k],
+            |x, k| coef_of(order[x as usize] as usize)[k],
+            &mut values,
+        );
+        debug_assert!(ok);
+        last_in_cluster[label as usize] = Some(id as u32);
+    }
+    coef.finish()
+}
+
+/// Chooses, per component index, whether predicting along the traversal
+/// beats coding the coefficient as is (sum of log magnitudes of residuals).
+pub fn choose_predicted<'a>(
+    order: &[u32],
+    predictions: &[Prediction],
+    labels: &[u32],
+    cluster_count: u32,
+    max_basis: usize,
+    coef_of: &dyn Fn(usize) -> &'a [i32],
+) -> Vec<bool> {
+    let mut with = vec![0.0f64; max_basis];
+    let mut without = vec![0.0f64; max_basis];
+    let mut last_in_cluster: Vec<Option<u32>> = vec![None; cluster_count as usize];
+    let label_of = |id: u32| labels[order[id as usize] as usize];
+    for (id, (&row, &prediction)) in order.iter().zip(predictions).enumerate() {
+        let label = labels[row as usize];
+        let refs =
+            References::resolve(prediction, label, label_of, last_in_cluster[label as usize]);
+        for (k, &c) in coef_of(row as usize).iter().enumerate() {
+            let pred = refs.predict(k, |x, k| coef_of(order[x as usize] as usize)[k]);
+            with[k] += (1.0 + (c as i64 - pred).unsigned_abs() as f64).log2();
+            without[k] += (1.0 + f64::from(c.unsigned_abs())).log2();
+        }
+        last_in_cluster[label as usize] = Some(id as u32);
+    }
+    with.iter().zip(&without).map(|(w, wo)| w <= wo).collect()
+}

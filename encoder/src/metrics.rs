@@ -1,0 +1,291 @@
+//! Error measures between an animation and a decoded one (thesis 2.6): KG
+//! error, MSE, maximum error and STED, and bits per frame and vertex.
+
+use crate::animation::Animation;
+use crate::codec::decode_all;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Error figures of one decoded animation against the original.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct ErrorReport {
+    /// KG error in percent (thesis eq. 2.54).
+    pub kg_percent: f64,
+    /// Mean squared error per coordinate.
+    pub mse: f64,
+    /// Largest absolute coordinate error.
+    pub max_abs: f64,
+}
+
+/// Holds what the KG error needs of the original: computed once, used for
+/// every candidate file.
+pub struct ErrorAccumulator<'a> {
+    anim: &'a Animation,
+    denominator: f64,
+}
+
+impl<'a> ErrorAccumulator<'a> {
+    /// Prepares the original.
+    pub fn new(anim: &'a Animation) -> Self {
+        ErrorAccumulator {
+            anim,
+            denominator: kg_denominator(anim),
+        }
+    }
+
+    /// `||B - E(B)||_F`: deviation of the original from its per-frame centroids.
+    pub fn kg_denominator(&self) -> f64 {
+        self.denominator
+    }
+
+    /// Decodes `bytes` and compares. The file must keep the vertex order.
+    pub fn measure(&self, bytes: &[u8]) -> Result<ErrorReport, dymesh_decoder::Error> {
+        let (_, _, decoded) = decode_all(bytes)?;
+        Ok(self.compare(&decoded))
+    }
+
+    /// Compares frame-major decoded positions with the original.
+    pub fn compare(&self, decoded: &[f32]) -> ErrorReport {
+        let (sq, max) = self
+            .anim
+            .positions
+            .par_chunks(4096)
+            .zip(decoded.par_chunks(4096))
+            .map(|(a, b)| {
+                let mut sq = 0.0f64;
+                let mut max = 0.0f64;
+                for (x, y) in a.iter().zip(b) {
+                    let d = (*x as f64 - *y as f64).abs();
+                    sq += d * d;
+                    max = max.max(d);
+                }
+                (sq, max)
+            })
+            .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+        ErrorReport {
+            kg_percent: 100.0 * sq.sqrt() / self.denominator.max(1e-300),
+            mse: sq / self.anim.positions.len().max(1) as f64,
+            max_abs: max,
+        }
+    }
+}
+
+fn kg_denominator(anim: &Animation) -> f64 {
+    let v = anim.vertex_count;
+    (0..anim.frame_count)
+        .into_par_iter()
+        .map(|f| {
+            let frame = anim.frame(f);
+            let mut c = [0.0f64; 3];
+            for p in frame.chunks_exact(3) {
+                for a in 0..3 {
+                    c[a] += p[a] as f64;
+                }
+            }
+            for x in &mut c {
+                *x /= v as f64;
+            }
+            frame
+                .chunks_exact(3)
+                .map(|p| (0..3).map(|a| (p[a] as f64 - c[a]).powi(2)).sum::<f64>())
+                .sum::<f64>()
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// KG error (percent) between two frame-major position arrays of the same animation.
+pub fn kg_error(original: &Animation, decoded: &[f32]) -> f64 {
+    ErrorAccumulator::new(original).compare(decoded).kg_percent
+}
+
+/// Bits per frame and vertex of a file of `bytes` bytes.
+pub fn bpfv(bytes: usize, vertices: usize, frames: usize) -> f64 {
+    8.0 * bytes as f64 / (vertices * frames).max(1) as f64
+}
+
+/// STED parameters (Vasa & Skala 2011; thesis 2.6.3).
+#[derive(Debug, Clone, Copy)]
+pub struct StedParams {
+    /// Topological radius of the spatial neighbourhood.
+    pub d: usize,
+    /// Temporal window half-width (frames).
+    pub w: usize,
+    /// Temporal distance between frames.
+    pub dt: f64,
+    /// Weight of the temporal part.
+    pub c: f64,
+}
+
+impl Default for StedParams {
+    fn default() -> Self {
+        StedParams {
+            d: 1,
+            w: 1,
+            dt: 0.3,
+            c: 0.5,
+        }
+    }
+}
+
+/// STED between the original and a decoded animation (same vertex order).
+/// Edges of zero original length are skipped (relative differences are
+/// undefined there).
+pub fn sted(original: &Animation, decoded: &[f32], p: StedParams) -> f64 {
+    let v = original.vertex_count;
+    let frames = original.frame_count;
+    let mut edges: Vec<(u32, u32)> = original
+        .triangles
+        .iter()
+        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+        .map(|(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    // Edges around each vertex within topological distance d (d = 1: its own edges).
+    let mut incident: Vec<Vec<u32>> = vec![Vec::new(); v];
+    for (i, &(a, b)) in edges.iter().enumerate() {
+        incident[a as usize].push(i as u32);
+        incident[b as usize].push(i as u32);
+    }
+    let neighbourhood: Vec<Vec<u32>> = if p.d <= 1 {
+        incident.clone()
+    } else {
+        (0..v)
+            .map(|s| {
+                let mut seen = vec![s as u32];
+                let mut frontier = vec![s as u32];
+                for _ in 1..p.d {
+                    let mut next = Vec::new();
+                    for &x in &frontier {
+                        for &e in &incident[x as usize] {
+                            let (a, b) = edges[e as usize];
+                            let y = if a == x { b } else { a };
+                            if !seen.contains(&y) {
+                                seen.push(y);
+                                next.push(y);
+                            }
+                        }
+                    }
+                    frontier = next;
+                }
+                let mut es: Vec<u32> = seen
+                    .iter()
+                    .flat_map(|&x| incident[x as usize].iter().copied())
+                    .collect();
+                es.sort_unstable();
+                es.dedup();
+                es
+            })
+            .collect()
+    };
+    let pos = |data: &[f32], f: usize, i: usize| {
+        let o = (f * v + i) * 3;
+        [data[o] as f64, data[o + 1] as f64, data[o + 2] as f64]
+    };
+    let dist = |a: [f64; 3], b: [f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    // Spatial part.
+    let spatial: f64 = (0..frames)
+        .into_par_iter()
+        .map(|f| {
+            let el: Vec<(f64, f64)> = edges
+                .iter()
+                .map(|&(a, b)| {
+                    let o = dist(
+                        pos(&original.positions, f, a as usize),
+                        pos(&original.positions, f, b as usize),
+                    );
+                    let d = dist(pos(decoded, f, a as usize), pos(decoded, f, b as usize));
+                    (o, d)
+                })
+                .collect();
+            let mut sum = 0.0;
+            for nb in &neighbourhood {
+                let (mut wsum, mut esum) = (0.0, 0.0);
+                for &e in nb {
+                    let (o, d) = el[e as usize];
+                    if o > 0.0 {
+                        wsum += o;
+                        esum += (o - d) / o * o;
+                    }
+                }
+                if wsum <= 0.0 {
+                    continue;
+                }
+                let avg = esum / wsum;
+                let mut var = 0.0;
+                for &e in nb {
+                    let (o, d) = el[e as usize];
+                    if o > 0.0 {
+                        var += ((o - d) / o - avg).powi(2) * o;
+                    }
+                }
+                sum += (var / wsum).sqrt();
+            }
+            sum
+        })
+        .sum::<f64>()
+        / (v * frames) as f64;
+    if frames < 2 {
+        return spatial;
+    }
+    // Temporal part; ld from the first frame's diameter.
+    let ld = diameter(&original.positions[..v * 3]).max(1e-300);
+    let tel = |data: &[f32], i: usize, f: usize| {
+        let a = pos(data, f, i);
+        let b = pos(data, f + 1, i);
+        let d = [(b[0] - a[0]) / ld, (b[1] - a[1]) / ld, (b[2] - a[2]) / ld];
+        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + p.dt * p.dt).sqrt()
+    };
+    let temporal: f64 = (0..v)
+        .into_par_iter()
+        .map(|i| {
+            let t_orig: Vec<f64> = (0..frames - 1)
+                .map(|f| tel(&original.positions, i, f))
+                .collect();
+            let mut sum = 0.0;
+            for f in 0..frames - 1 {
+                let lo = f.saturating_sub(p.w);
+                let hi = (f + p.w).min(frames - 2);
+                let s: f64 = t_orig[lo..=hi].iter().sum::<f64>() / (hi - lo + 1) as f64;
+                sum += (t_orig[f] - tel(decoded, i, f)).abs() / s;
+            }
+            sum
+        })
+        .sum::<f64>()
+        / (v * (frames - 1)) as f64;
+    (spatial * spatial + p.c * p.c * temporal * temporal).sqrt()
+}
+
+/// Largest distance between two points of a frame (exact up to 20,000
+/// points; beyond, the bounding-box diagonal, which bounds it from above).
+fn diameter(frame: &[f32]) -> f64 {
+    let pts: Vec<[f64; 3]> = frame
+        .chunks_exact(3)
+        .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+        .collect();
+    if pts.len() > 20_000 {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in &pts {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        return ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2))
+            .sqrt();
+    }
+    pts.par_iter()
+        .enumerate()
+        .map(|(i, a)| {
+            pts[i + 1..]
+                .iter()
+                .map(|b| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2))
+                .fold(0.0f64, f64::max)
+        })
+        .reduce(|| 0.0, f64::max)
+        .sqrt()
+}

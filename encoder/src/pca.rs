@@ -1,0 +1,152 @@
+//! Trajectory PCA (thesis 2.3): each vertex's trajectory is a vector of
+//! `3F` values; the basis is the leading eigenvectors of the sample
+//! autocorrelation, found from the smaller of the `3F x 3F` and `V x V`
+//! Gram matrices.
+
+use nalgebra::{DMatrix, SymmetricEigen};
+
+/// The PCA of a set of trajectories.
+#[derive(Debug, Clone)]
+pub struct Pca {
+    /// The mean trajectory (`3F` values).
+    pub mean: Vec<f64>,
+    /// Basis vectors, `basis[k]` of `3F` values, orthonormal, by decreasing
+    /// eigenvalue.
+    pub basis: Vec<Vec<f64>>,
+    /// `eigenvalues[k]` = sum over the trajectories of their squared
+    /// coefficient on `basis[k]`.
+    pub eigenvalues: Vec<f64>,
+}
+
+impl Pca {
+    /// PCA of `rows` (each a trajectory of `dim` values, given as a flat
+    /// row-major matrix), keeping at most `max_basis` vectors.
+    pub fn fit(rows: &[f64], dim: usize, max_basis: usize) -> Pca {
+        let n = rows.len() / dim;
+        let mut mean = vec![0.0; dim];
+        for r in rows.chunks_exact(dim) {
+            for (m, x) in mean.iter_mut().zip(r) {
+                *m += x;
+            }
+        }
+        for m in &mut mean {
+            *m /= n.max(1) as f64;
+        }
+        let s = DMatrix::<f64>::from_fn(n, dim, |i, j| rows[i * dim + j] - mean[j]);
+        let keep = max_basis.min(dim).min(n);
+        let (basis, eigenvalues) = if dim <= n {
+            let g = s.transpose() * &s;
+            let (vals, vecs) = sorted_eigen(g);
+            let basis: Vec<Vec<f64>> = (0..keep)
+                .map(|k| vecs.column(k).iter().copied().collect())
+                .collect();
+            (basis, vals[..keep].to_vec())
+        } else {
+            let g = &s * s.transpose();
+            let (vals, vecs) = sorted_eigen(g);
+            let mut basis = Vec::with_capacity(keep);
+            let mut kept = Vec::with_capacity(keep);
+            for k in 0..keep {
+                if vals[k] <= 1e-12 * vals[0].max(1e-300) {
+                    break;
+                }
+                let d = s.transpose() * vecs.column(k);
+                let norm = d.norm();
+                basis.push(d.iter().map(|x| x / norm).collect());
+                kept.push(vals[k]);
+            }
+            (basis, kept)
+        };
+        let mut pca = Pca {
+            mean,
+            basis,
+            eigenvalues,
+        };
+        pca.fix_signs();
+        pca
+    }
+
+    /// Makes each basis vector's largest-magnitude entry positive, so that the
+    /// result does not depend on the eigen solver's sign choice.
+    fn fix_signs(&mut self) {
+        for b in &mut self.basis {
+            let (mut best, mut at) = (0.0f64, 0);
+            for (i, x) in b.iter().enumerate() {
+                if x.abs() > best {
+                    best = x.abs();
+                    at = i;
+                }
+            }
+            if b.get(at).is_some_and(|x| *x < 0.0) {
+                for x in b.iter_mut() {
+                    *x = -*x;
+                }
+            }
+        }
+    }
+
+    /// Squared residual norm of the trajectories when the first `n` basis
+    /// vectors are kept: the sum of the other eigenvalues.
+    pub fn residual_energy(&self, n: usize, total_energy: f64) -> f64 {
+        (total_energy - self.eigenvalues.iter().take(n).sum::<f64>()).max(0.0)
+    }
+}
+
+fn sorted_eigen(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
+    let eig = SymmetricEigen::new(g);
+    let mut order: Vec<usize> = (0..eig.eigenvalues.len()).collect();
+    order.sort_by(|&a, &b| {
+        eig.eigenvalues[b]
+            .total_cmp(&eig.eigenvalues[a])
+            .then(a.cmp(&b))
+    });
+    let vals = order.iter().map(|&i| eig.eigenvalues[i].max(0.0)).collect();
+    let vecs = DMatrix::from_fn(eig.eigenvectors.nrows(), order.len(), |r, c| {
+        eig.eigenvectors[(r, order[c])]
+    });
+    (vals, vecs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recovers_a_rank_two_set_both_ways() {
+        // 6 trajectories of dimension 4 (dim <= n) and 3 of dimension 8 (dim > n).
+        for (n, dim) in [(6usize, 4usize), (3, 8)] {
+            let rows: Vec<f64> = (0..n)
+                .flat_map(|i| {
+                    (0..dim).map(move |j| {
+                        1.0 + (i as f64) * (j as f64).sin() + (i * i) as f64 * 0.1 * j as f64
+                    })
+                })
+                .collect();
+            let pca = Pca::fit(&rows, dim, 8);
+            let total: f64 = pca.eigenvalues.iter().sum();
+            assert!(pca.residual_energy(2, total) < 1e-9 * total);
+            for a in &pca.basis {
+                let norm: f64 = a.iter().map(|x| x * x).sum();
+                assert!((norm - 1.0).abs() < 1e-9);
+            }
+            // Reconstruct with two vectors.
+            for r in rows.chunks_exact(dim) {
+                let mut rec = pca.mean.clone();
+                for b in pca.basis.iter().take(2) {
+                    let c: f64 = r
+                        .iter()
+                        .zip(&pca.mean)
+                        .zip(b)
+                        .map(|((x, m), d)| (x - m) * d)
+                        .sum();
+                    for (o, d) in rec.iter_mut().zip(b) {
+                        *o += c * d;
+                    }
+                }
+                for (a, b) in rec.iter().zip(r) {
+                    assert!((a - b).abs() < 1e-6);
+                }
+            }
+        }
+    }
+}
