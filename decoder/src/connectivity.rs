@@ -138,6 +138,8 @@ pub const SYMBOL_S: u32 = 4;
 /// Symbol `M`: the tip is on a loop waiting on the stack (merge, handle).
 pub const SYMBOL_M: u32 = 5;
 const SYMBOLS: usize = 6;
+/// Symbol contexts: the three previous symbols.
+const CONTEXTS: usize = SYMBOLS * SYMBOLS * SYMBOLS;
 
 /// Where the tip of an `S` or `M` triangle lies on a loop: `distance` border
 /// steps from the loop's gate element, forwards (along the border direction)
@@ -154,9 +156,9 @@ pub struct Offset {
 /// the encoder (which passes values) and the decoder (which gets them back).
 #[derive(Debug, Clone)]
 pub struct ConnectivityModels {
-    /// Binarised symbol decisions, by the two previous symbols.
-    decision: [[BitModel; 5]; SYMBOLS * SYMBOLS],
-    history: [u32; 2],
+    /// Binarised symbol decisions, by the three previous symbols.
+    decision: [[BitModel; 5]; CONTEXTS],
+    history: [u32; 3],
     virtual_tip: BitModel,
     split_backward: BitModel,
     split_distance: [UIntModel; 2],
@@ -175,8 +177,8 @@ impl ConnectivityModels {
     /// Fresh models (the state at the start of the chunk).
     pub const fn new() -> Self {
         ConnectivityModels {
-            decision: [[BitModel::new(); 5]; SYMBOLS * SYMBOLS],
-            history: [SYMBOL_C, SYMBOL_C],
+            decision: [[BitModel::new(); 5]; CONTEXTS],
+            history: [SYMBOL_C; 3],
             virtual_tip: BitModel::new(),
             split_backward: BitModel::new(),
             split_distance: [UIntModel::new(), UIntModel::new()],
@@ -186,16 +188,18 @@ impl ConnectivityModels {
         }
     }
 
-    /// Starts a component: the symbol history becomes `C C`.
+    /// Starts a component: the symbol history becomes `C C C`.
     pub fn start_component(&mut self) {
-        self.history = [SYMBOL_C, SYMBOL_C];
+        self.history = [SYMBOL_C; 3];
     }
 
     /// Codes one CLERS(M) symbol: the decisions "C?", "R?", "L?", "E?",
-    /// "M (else S)?" in that order, each with a context per pair of previous
+    /// "M (else S)?" in that order, each with a context per triple of previous
     /// symbols, stopping at the first 1.
     pub fn symbol<C: BitCoder>(&mut self, c: &mut C, symbol: u32) -> u32 {
-        let ctx = &mut self.decision[(self.history[0] * SYMBOLS as u32 + self.history[1]) as usize];
+        let ctx = &mut self.decision[((self.history[0] * SYMBOLS as u32 + self.history[1])
+            * SYMBOLS as u32
+            + self.history[2]) as usize];
         const ORDER: [u32; 4] = [SYMBOL_C, SYMBOL_R, SYMBOL_L, SYMBOL_E];
         let mut out = SYMBOL_S;
         let mut decided = false;
@@ -209,7 +213,7 @@ impl ConnectivityModels {
         if !decided && c.bit(&mut ctx[4], (symbol == SYMBOL_M) as u32) != 0 {
             out = SYMBOL_M;
         }
-        self.history = [self.history[1], out];
+        self.history = [self.history[1], self.history[2], out];
         out
     }
 

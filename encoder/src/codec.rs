@@ -305,9 +305,10 @@ impl<'a> Model<'a> {
     /// Decodes `bytes` with the decoder and measures its KG error (percent)
     /// against the input.
     pub fn measure(&self, bytes: &[u8]) -> Result<f64, EncodeError> {
+        let order = if self.keeps_order { None } else { Some(&self.conn.order[..]) };
         let report = self
             .errors
-            .measure(bytes)
+            .measure(bytes, order)
             .map_err(|e| EncodeError::Internal(format!("decoding own output: {e}")))?;
         Ok(report.kg_percent)
     }

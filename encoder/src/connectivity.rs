@@ -400,8 +400,13 @@ fn encode_with_stats(
         }
         m.start_component();
         tri_done[start] = true;
-        let c0 = 3 * start;
-        let (c1, c2) = (c0 + 1, c0 + 2);
+        // Start on a gate with a real triangle across it, if there is one:
+        // the first tip then gets a parallelogram prediction.
+        let c0 = (0..3)
+            .map(|r| 3 * start + r)
+            .find(|&c| opp[prev(c)] < 3 * t_real)
+            .unwrap_or(3 * start);
+        let (c1, c2) = (next(c0), prev(c0));
         for c in [c0, c1, c2] {
             vertex_done[corners[c] as usize] = true;
             order.push(corners[c]);
@@ -1339,6 +1344,74 @@ mod tests {
         }
     }
 
+    /// A hostile stream that alternates long splits and merges (quadratic
+    /// walking without a bound) is stopped by the walk budget.
+    #[test]
+    fn connectivity_decoder_bounds_hostile_walks() {
+        let n = 30_000u32;
+        let counts = ConnectivityCounts {
+            vertex_count: n,
+            triangle_count: n,
+            virtual_vertex_count: 0,
+            virtual_triangle_count: 0,
+        };
+        let mut enc = RangeEncoder::new();
+        let mut m = ConnectivityModels::new();
+        m.start_component();
+        let mut len = 3u32;
+        for _ in 0..5000 {
+            m.symbol(&mut enc, SYMBOL_C);
+            m.virtual_tip(&mut enc, false);
+            len += 1;
+        }
+        let budget = walk_budget(&counts);
+        let mut walked = 0u64;
+        // Triangles decoded when the budget runs out.
+        let mut stop_at = None;
+        for pair in 0..(n - 5001) / 2 {
+            m.symbol(&mut enc, SYMBOL_S);
+            let k = len / 2;
+            m.split_offset(
+                &mut enc,
+                Offset {
+                    backward: false,
+                    distance: k,
+                },
+            );
+            let l2 = len - k + 1;
+            m.symbol(&mut enc, SYMBOL_M);
+            m.merge(
+                &mut enc,
+                0,
+                Offset {
+                    backward: false,
+                    distance: l2 / 2,
+                },
+            );
+            if stop_at.is_none() && walked + u64::from(k) > budget {
+                stop_at = Some(5001 + 2 * pair);
+            } else if stop_at.is_none() && walked + u64::from(k + l2 / 2) > budget {
+                stop_at = Some(5001 + 2 * pair + 1);
+            }
+            walked += u64::from(k + l2 / 2);
+            len = k + l2 + 1;
+        }
+        assert!(walked > 10 * budget);
+        let bytes = enc.finish();
+        let start = std::time::Instant::now();
+        let mut scratch = vec![0i32; scratch_words(&counts).unwrap()];
+        let mut sink = Collect::default();
+        assert_eq!(
+            decode(&bytes, &counts, &mut scratch, &mut sink),
+            Err(Error::Corrupt {
+                chunk: dymesh_decoder::container::TAG_CONN
+            })
+        );
+        // It is the budget that stopped it.
+        assert_eq!(Some(sink.triangles.len() as u32), stop_at);
+        println!("hostile walks rejected in {:?}", start.elapsed());
+    }
+
     #[test]
     fn connectivity_decoder_checks_scratch_and_counts() {
         let e = encode(torus().0, &torus().1).unwrap();
@@ -1409,6 +1482,58 @@ mod tests {
             virtual_triangle_count: u32::MAX,
         };
         let _ = scratch_words(&huge);
+    }
+
+    /// Reference vectors: the exact CONN bytes of small meshes. A change here
+    /// is a bitstream change (FORMAT.md, format version, conformance vectors).
+    #[test]
+    fn connectivity_reference_vectors() {
+        let (v, f) = tetrahedron();
+        let e = encode(v, &f).unwrap();
+        assert_eq!(e.bytes, [0, 136, 127, 192, 0, 0]);
+        assert_eq!(e.order, [0, 1, 2, 3]);
+        assert_eq!(
+            e.predictions,
+            [
+                Prediction::None,
+                Prediction::Delta(0),
+                Prediction::Average(0, 1),
+                Prediction::Parallelogram {
+                    left: 1,
+                    right: 0,
+                    opposite: 2
+                }
+            ]
+        );
+        // An open fan of four triangles: one hole, the start avoids the hole.
+        let e = encode(5, &[[0, 1, 2], [2, 1, 3], [0, 2, 4], [4, 2, 3]]).unwrap();
+        assert_eq!(e.bytes, [0, 148, 103, 36, 0, 0, 0]);
+        assert_eq!(
+            e.counts,
+            ConnectivityCounts {
+                vertex_count: 5,
+                triangle_count: 4,
+                virtual_vertex_count: 1,
+                virtual_triangle_count: 4
+            }
+        );
+        assert_eq!(e.order, [1, 2, 0, 3, 4]);
+        // A 4 x 3 torus (uniform diagonals): C L E R S and M all occur.
+        let mut f = Vec::new();
+        let id = |i: u32, j: u32| (i % 4) + (j % 3) * 4;
+        for j in 0..3 {
+            for i in 0..4 {
+                f.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                f.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        let (e, s) = encode_with_stats(12, &f).unwrap();
+        assert_eq!(s.symbols, [9, 1, 3, 6, 3, 1]);
+        assert_eq!(
+            e.bytes,
+            [0, 152, 73, 21, 222, 189, 102, 80, 171, 252, 250, 64, 0, 0]
+        );
+        assert_eq!(e.order, [0, 1, 5, 8, 9, 2, 6, 10, 4, 3, 11, 7]);
     }
 
     /// The decoder's connectivity coding builds with Debian's rustc 1.63 (the
