@@ -12,9 +12,15 @@ pub fn corpus_dir() -> Option<PathBuf> {
         return Some(dir);
     }
     if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("CI=true but the corpus is missing: expected {}", dir.display());
+        panic!(
+            "CI=true but the corpus is missing: expected {}",
+            dir.display()
+        );
     }
-    eprintln!("skipped: corpus not found at {} (tests needing chicken/horse-gallop do not run)", dir.display());
+    eprintln!(
+        "skipped: corpus not found at {} (tests needing chicken/horse-gallop do not run)",
+        dir.display()
+    );
     None
 }
 

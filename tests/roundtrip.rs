@@ -9,7 +9,11 @@ use dymesh_encoder::{io, Animation};
 
 fn check_round_trip(anim: &Animation, opts: &Options) -> Vec<u8> {
     let encoded = codec::encode(anim, opts).expect("encode");
-    let (info, tris, positions) = decode_all(&encoded.bytes).expect("decode");
+    let codec::Decoded {
+        info,
+        triangles: tris,
+        positions,
+    } = decode_all(&encoded.bytes).expect("decode");
     assert_eq!(info.vertex_count as usize, anim.vertex_count);
     assert_eq!(info.frame_count as usize, anim.frame_count);
     assert_eq!(info.triangle_count as usize, anim.triangles.len());
@@ -25,9 +29,17 @@ fn check_round_trip(anim: &Animation, opts: &Options) -> Vec<u8> {
         }
         assert_eq!(used.iter().filter(|&&u| u).count(), anim.vertex_count);
     } else {
-        assert_eq!(canonical_triangles(&tris), canonical_triangles(&anim.triangles));
+        assert_eq!(
+            canonical_triangles(&tris),
+            canonical_triangles(&anim.triangles)
+        );
         let kg = kg_error(anim, &positions);
-        assert!((kg - encoded.kg).abs() < 1e-9, "reported KG {} vs measured {}", encoded.kg, kg);
+        assert!(
+            (kg - encoded.kg).abs() < 1e-9,
+            "reported KG {} vs measured {}",
+            encoded.kg,
+            kg
+        );
         if let Target::Kg(target) = opts.target {
             assert!(kg <= target, "KG {kg} above target {target}");
         }
@@ -37,20 +49,49 @@ fn check_round_trip(anim: &Animation, opts: &Options) -> Vec<u8> {
 
 #[test]
 fn procedural_round_trip_meets_kg_targets() {
-    let anim = generate(&SynthParams { around: 16, along: 24, frames: 40 });
+    let anim = generate(&SynthParams {
+        around: 16,
+        along: 24,
+        frames: 40,
+    });
     let mut last = usize::MAX;
     for kg in [0.05, 0.2, 1.0] {
-        let bytes = check_round_trip(&anim, &Options { target: Target::Kg(kg), ..Options::default() });
-        assert!(bytes.len() < last, "a looser target should give a smaller file");
+        let bytes = check_round_trip(
+            &anim,
+            &Options {
+                target: Target::Kg(kg),
+                ..Options::default()
+            },
+        );
+        assert!(
+            bytes.len() < last,
+            "a looser target should give a smaller file"
+        );
         last = bytes.len();
     }
 }
 
 #[test]
 fn procedural_error_bound_and_fixed_basis() {
-    let anim = generate(&SynthParams { around: 12, along: 16, frames: 30 });
-    check_round_trip(&anim, &Options { target: Target::ErrorBound(0.01), ..Options::default() });
-    let enc = codec::encode(&anim, &Options { basis_size: Some(5), ..Options::default() });
+    let anim = generate(&SynthParams {
+        around: 12,
+        along: 16,
+        frames: 30,
+    });
+    check_round_trip(
+        &anim,
+        &Options {
+            target: Target::ErrorBound(0.01),
+            ..Options::default()
+        },
+    );
+    let enc = codec::encode(
+        &anim,
+        &Options {
+            basis_size: Some(5),
+            ..Options::default()
+        },
+    );
     // Five vectors may not reach KG 0.1 %; then the error says so.
     match enc {
         Ok(e) => assert_eq!(e.basis_sizes, vec![5]),
@@ -60,9 +101,19 @@ fn procedural_error_bound_and_fixed_basis() {
 
 #[test]
 fn reordered_files_are_smaller_and_decode() {
-    let anim = generate(&SynthParams { around: 16, along: 24, frames: 20 });
+    let anim = generate(&SynthParams {
+        around: 16,
+        along: 24,
+        frames: 20,
+    });
     let kept = check_round_trip(&anim, &Options::default());
-    let reordered = check_round_trip(&anim, &Options { reorder: true, ..Options::default() });
+    let reordered = check_round_trip(
+        &anim,
+        &Options {
+            reorder: true,
+            ..Options::default()
+        },
+    );
     let info_kept = Info::parse(&kept).unwrap();
     let info_re = Info::parse(&reordered).unwrap();
     assert!(info_kept.chunks[1].length > 0);
@@ -71,7 +122,11 @@ fn reordered_files_are_smaller_and_decode() {
 
 #[test]
 fn frames_decode_independently_and_repeatably() {
-    let anim = generate(&SynthParams { around: 10, along: 12, frames: 25 });
+    let anim = generate(&SynthParams {
+        around: 10,
+        along: 12,
+        frames: 25,
+    });
     let bytes = codec::encode(&anim, &Options::default()).unwrap().bytes;
     let info = Info::parse(&bytes).unwrap();
     let mut work = vec![0i32; info.work_words()];
@@ -100,7 +155,11 @@ fn decodes_with_a_fixed_static_buffer() {
     use std::sync::Mutex;
     const WORDS: usize = 1 << 17;
     static WORK: Mutex<[i32; WORDS]> = Mutex::new([0; WORDS]);
-    let anim = generate(&SynthParams { around: 8, along: 10, frames: 12 });
+    let anim = generate(&SynthParams {
+        around: 8,
+        along: 10,
+        frames: 12,
+    });
     let bytes = codec::encode(&anim, &Options::default()).unwrap().bytes;
     let info = Info::parse(&bytes).unwrap();
     assert!(info.work_words() <= WORDS, "{} words", info.work_words());
@@ -111,7 +170,12 @@ fn decodes_with_a_fixed_static_buffer() {
     let mut frame = [[0f32; 3]; 128];
     dec.decode_frame_f32(5, &mut frame).unwrap();
     let expect = &anim.positions[5 * anim.vertex_count * 3..6 * anim.vertex_count * 3];
-    let err = frame[..anim.vertex_count].iter().flatten().zip(expect).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+    let err = frame[..anim.vertex_count]
+        .iter()
+        .flatten()
+        .zip(expect)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f32::max);
     assert!(err < 0.05, "max error {err}");
     // Too little memory is refused, not a panic.
     let short = info.work_words() - 1;
@@ -123,8 +187,18 @@ fn decodes_with_a_fixed_static_buffer() {
 
 fn corpus_case(name: &str, kg: f64) {
     let Some(dir) = corpus_dir() else { return };
-    let anim = io::load_animation(&[dir.join(format!("{name}.obj")), dir.join(format!("{name}.pc2"))]).unwrap();
-    let bytes = check_round_trip(&anim, &Options { target: Target::Kg(kg), ..Options::default() });
+    let anim = io::load_animation(&[
+        dir.join(format!("{name}.obj")),
+        dir.join(format!("{name}.pc2")),
+    ])
+    .unwrap();
+    let bytes = check_round_trip(
+        &anim,
+        &Options {
+            target: Target::Kg(kg),
+            ..Options::default()
+        },
+    );
     eprintln!("{name} at KG {kg}: {} bytes", bytes.len());
 }
 
@@ -142,16 +216,35 @@ fn horse_gallop_round_trip() {
 fn chicken_meets_the_thesis_size_at_kg_0_1() {
     let Some(dir) = corpus_dir() else { return };
     let anim = io::load_animation(&[dir.join("chicken.obj"), dir.join("chicken.pc2")]).unwrap();
-    let e = codec::encode(&anim, &Options { target: Target::Kg(0.1), clusters: 1, ..Options::default() }).unwrap();
+    let e = codec::encode(
+        &anim,
+        &Options {
+            target: Target::Kg(0.1),
+            clusters: 1,
+            ..Options::default()
+        },
+    )
+    .unwrap();
     assert!(e.kg <= 0.1);
-    assert!(e.bytes.len() <= 192_600, "{} bytes (thesis: 192.6 kB unclustered)", e.bytes.len());
+    assert!(
+        e.bytes.len() <= 192_600,
+        "{} bytes (thesis: 192.6 kB unclustered)",
+        e.bytes.len()
+    );
 }
 
 #[test]
 fn encoding_is_deterministic_across_thread_counts() {
-    let anim = generate(&SynthParams { around: 16, along: 20, frames: 30 });
+    let anim = generate(&SynthParams {
+        around: 16,
+        along: 20,
+        frames: 30,
+    });
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| codec::encode(&anim, &Options::default()).unwrap().bytes)
     };
     assert_eq!(run(1), run(2));

@@ -85,23 +85,34 @@ impl Default for SeriesModels {
 /// Largest magnitude of a dequantised basis or mean value.
 pub const MAX_VALUE: i64 = 1 << 30;
 
-/// Codes one quantised vector of `3 * frames` values stored at
-/// `values[(3 f + axis) * stride]` (`values` already holds them when
-/// encoding): its step multiplier, its predictor and the residuals of each
-/// axis along time, with residual context `ctx`. `history` is scratch of
-/// `frames` values. When decoding, the values are written multiplied by the
-/// step. Returns `false` on a value out of range.
+/// Where a series lives: value `(f, axis)` at `values[(3 f + axis) * stride]`.
+pub struct Series<'a> {
+    /// The storage (holding `value * step` when encoding).
+    pub values: &'a mut [i32],
+    /// Distance between consecutive rows.
+    pub stride: usize,
+    /// Number of frames.
+    pub frames: usize,
+}
+
+/// Codes one quantised vector of `3 * frames` values: its step multiplier,
+/// its predictor and the residuals of each axis along time, with residual
+/// context `ctx`. `history` is scratch of `frames` values. When decoding,
+/// the values are written multiplied by the step. Returns `false` on a value
+/// out of range.
 pub fn code_series<C: BitCoder>(
     c: &mut C,
     models: &mut SeriesModels,
     ctx: usize,
-    step: u32,
-    predictor: TemporalPredictor,
-    frames: usize,
-    values: &mut [i32],
-    stride: usize,
+    (step, predictor): (u32, TemporalPredictor),
+    series: Series<'_>,
     history: &mut [i32],
 ) -> bool {
+    let Series {
+        values,
+        stride,
+        frames,
+    } = series;
     let step = i64::from(models.step.code(c, step.wrapping_sub(1))) + 1;
     let code = code_uniform(c, predictor as u32, PREDICTOR_COUNT);
     let predictor = match TemporalPredictor::from_code(code) {

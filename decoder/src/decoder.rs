@@ -1,7 +1,7 @@
 //! Setup (one pass over every chunk into the caller's working memory) and
 //! per-frame decoding.
 
-use crate::basis::{code_series, SeriesModels, TemporalPredictor};
+use crate::basis::{code_series, Series, SeriesModels, TemporalPredictor};
 use crate::connectivity::{self, ConnectivitySink, Prediction};
 use crate::container::{
     Info, Layout, CLUSTER_WORDS, TAG_BASI, TAG_CLUS, TAG_COEF, TAG_MEAN, TAG_PERM,
@@ -139,15 +139,17 @@ impl<'a> Decoder<'a> {
                 let rec = &head[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
                 let (n, mean_at, basis_at) = (rec[0] as usize, rec[2] as usize, rec[3] as usize);
                 let means = &mut head[l.means.start + mean_at..][..rows];
+                let series = Series {
+                    values: means,
+                    stride: 1,
+                    frames,
+                };
                 if !code_series(
                     &mut mean,
                     &mut mmodels,
                     0,
-                    0,
-                    TemporalPredictor::Zero,
-                    frames,
-                    means,
-                    1,
+                    (0, TemporalPredictor::Zero),
+                    series,
                     history,
                 ) {
                     return Err(Error::Corrupt { chunk: TAG_MEAN });
@@ -155,15 +157,17 @@ impl<'a> Decoder<'a> {
                 let basis = &mut head[l.basis.start + basis_at..][..rows * n];
                 for comp in 0..n {
                     let column = &mut basis[comp..];
+                    let series = Series {
+                        values: column,
+                        stride: n,
+                        frames,
+                    };
                     if !code_series(
                         &mut basi,
                         &mut bmodels,
                         comp,
-                        0,
-                        TemporalPredictor::Zero,
-                        frames,
-                        column,
-                        n,
+                        (0, TemporalPredictor::Zero),
+                        series,
                         history,
                     ) {
                         return Err(Error::Corrupt { chunk: TAG_BASI });
@@ -283,9 +287,9 @@ impl<'a> Decoder<'a> {
             let means = &w[l.means.start + rec[2] as usize..][..rows];
             let basis = &w[l.basis.start + rec[3] as usize..][..rows * n];
             let cv = &coefs[offsets[i] as usize..][..used];
-            for axis in 0..3 {
+            for (axis, out) in p.iter_mut().enumerate() {
                 let row = 3 * f + axis;
-                p[axis] = reconstruct(means[row], cv, &basis[row * n..row * n + used], shift);
+                *out = reconstruct(means[row], cv, &basis[row * n..row * n + used], shift);
             }
         }
         Ok(())
@@ -342,9 +346,9 @@ impl<'a> Decoder<'a> {
                 let means = &w[l.means.start + rec[2] as usize..][..rows];
                 let basis = &w[l.basis.start + rec[3] as usize..][..rows * n];
                 let cv = &w[l.coef.start + w[l.offset.start + i] as usize..][..used];
-                for axis in 0..3 {
+                for (axis, out) in p.iter_mut().enumerate() {
                     let row = 3 * f + axis;
-                    p[axis] = reconstruct(
+                    *out = reconstruct(
                         means[row],
                         cv,
                         &basis[row * n..row * n + used],

@@ -23,8 +23,8 @@ impl<'a> Fenwick<'a> {
     pub fn new_full(tree: &'a mut [i32], n: usize) -> Option<Self> {
         let tree = tree.get_mut(..n + 1)?;
         tree[0] = 0;
-        for i in 1..=n {
-            tree[i] = (i & i.wrapping_neg()) as i32;
+        for (i, t) in tree.iter_mut().enumerate().skip(1) {
+            *t = (i & i.wrapping_neg()) as i32;
         }
         Some(Fenwick { tree, n })
     }

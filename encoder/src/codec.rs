@@ -257,26 +257,16 @@ impl<'a> Model<'a> {
         };
         let max_basis = clusters.iter().map(|c| c.n).max().unwrap_or(0);
         let k = clusters.len() as u32;
-        let predicted = geometry::choose_predicted(
-            &self.conn.order,
-            &self.conn.predictions,
-            &self.labels,
-            k,
-            max_basis,
-            &coef_of,
-        );
+        let traversal = geometry::Traversal {
+            order: &self.conn.order,
+            predictions: &self.conn.predictions,
+            labels: &self.labels,
+            cluster_count: k,
+        };
+        let predicted = geometry::choose_predicted(traversal, max_basis, &coef_of);
         let mut clus = RangeEncoder::new();
         geometry::code_cluster_records(&mut clus, &clusters);
-        let coef_chunk = geometry::code_vertices(
-            &mut clus,
-            &self.conn.order,
-            &self.conn.predictions,
-            &self.labels,
-            k,
-            max_basis,
-            &predicted,
-            coef_of,
-        );
+        let coef_chunk = geometry::code_vertices(&mut clus, traversal, &predicted, coef_of);
         let (basi, mean) = geometry::code_bases(&clusters, frames);
         let header = Header {
             vertex_count: v as u32,
@@ -305,7 +295,11 @@ impl<'a> Model<'a> {
     /// Decodes `bytes` with the decoder and measures its KG error (percent)
     /// against the input.
     pub fn measure(&self, bytes: &[u8]) -> Result<f64, EncodeError> {
-        let order = if self.keeps_order { None } else { Some(&self.conn.order[..]) };
+        let order = if self.keeps_order {
+            None
+        } else {
+            Some(&self.conn.order[..])
+        };
         let report = self
             .errors
             .measure(bytes, order)
@@ -500,9 +494,19 @@ pub fn average_edge_length(anim: &Animation) -> f64 {
     total / (edges.len() * anim.frame_count).max(1) as f64
 }
 
-/// Decodes a whole file into frame-major `f32` positions (input vertex order
-/// when the file keeps it) and its triangles.
-pub fn decode_all(bytes: &[u8]) -> Result<(Info, Vec<[u32; 3]>, Vec<f32>), dymesh_decoder::Error> {
+/// A whole decoded file.
+#[derive(Debug, Clone)]
+pub struct Decoded {
+    /// Its header.
+    pub info: Info,
+    /// Triangles (input vertex indices when the file keeps the order).
+    pub triangles: Vec<[u32; 3]>,
+    /// Frame-major `f32` positions.
+    pub positions: Vec<f32>,
+}
+
+/// Decodes a whole file with the decoder crate.
+pub fn decode_all(bytes: &[u8]) -> Result<Decoded, dymesh_decoder::Error> {
     let info = Info::parse(bytes)?;
     let mut work = vec![0i32; info.work_words()];
     let mut dec = Decoder::new(bytes, &mut work)?;
@@ -522,5 +526,9 @@ pub fn decode_all(bytes: &[u8]) -> Result<(Info, Vec<[u32; 3]>, Vec<f32>), dymes
             }
             Ok::<(), dymesh_decoder::Error>(())
         })?;
-    Ok((info, tris, positions))
+    Ok(Decoded {
+        info,
+        triangles: tris,
+        positions,
+    })
 }

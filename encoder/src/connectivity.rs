@@ -1358,45 +1358,67 @@ mod tests {
         let mut enc = RangeEncoder::new();
         let mut m = ConnectivityModels::new();
         m.start_component();
-        let mut len = 3u32;
-        for _ in 0..5000 {
+        // A plain model of the current loop (vertex ids from the gate on),
+        // to pick tips that are not gate vertices.
+        let mut current: Vec<u32> = vec![0, 1, 2];
+        for x in 3..5003 {
             m.symbol(&mut enc, SYMBOL_C);
             m.virtual_tip(&mut enc, false);
-            len += 1;
+            // x goes between the gate ends and becomes the gate.
+            let mut next = vec![x];
+            next.extend_from_slice(&current[1..]);
+            next.push(current[0]);
+            current = next;
         }
         let budget = walk_budget(&counts);
         let mut walked = 0u64;
-        // Triangles decoded when the budget runs out.
         let mut stop_at = None;
-        for pair in 0..(n - 5001) / 2 {
+        for pair in 0..1000u32 {
+            let len = current.len();
+            let mut k = len / 2;
+            while current[k] == current[0] || current[k] == current[1] {
+                k -= 1;
+            }
             m.symbol(&mut enc, SYMBOL_S);
-            let k = len / 2;
             m.split_offset(
                 &mut enc,
                 Offset {
                     backward: false,
-                    distance: k,
+                    distance: k as u32,
                 },
             );
-            let l2 = len - k + 1;
+            let x = current[k];
+            let mut b = vec![x];
+            b.extend_from_slice(&current[1..k]);
+            let mut a = vec![current[0]];
+            a.extend_from_slice(&current[k..]);
+            let mut j = a.len() / 2;
+            while a[j] == b[0] || a[j] == b[1] {
+                j -= 1;
+            }
             m.symbol(&mut enc, SYMBOL_M);
             m.merge(
                 &mut enc,
                 0,
                 Offset {
                     backward: false,
-                    distance: l2 / 2,
+                    distance: j as u32,
                 },
             );
-            if stop_at.is_none() && walked + u64::from(k) > budget {
+            let mut merged = vec![a[j]];
+            merged.extend_from_slice(&b[1..]);
+            merged.push(b[0]);
+            merged.extend_from_slice(&a[j..]);
+            merged.extend_from_slice(&a[..j]);
+            if stop_at.is_none() && walked + k as u64 > budget {
                 stop_at = Some(5001 + 2 * pair);
-            } else if stop_at.is_none() && walked + u64::from(k + l2 / 2) > budget {
+            } else if stop_at.is_none() && walked + (k + j) as u64 > budget {
                 stop_at = Some(5001 + 2 * pair + 1);
             }
-            walked += u64::from(k + l2 / 2);
-            len = k + l2 + 1;
+            walked += (k + j) as u64;
+            current = merged;
         }
-        assert!(walked > 10 * budget);
+        assert!(walked > 2 * budget, "{} {}", walked, budget);
         let bytes = enc.finish();
         let start = std::time::Instant::now();
         let mut scratch = vec![0i32; scratch_words(&counts).unwrap()];

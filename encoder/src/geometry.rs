@@ -4,7 +4,7 @@
 
 use crate::entropy::{BitCoder, BitModel, RangeEncoder, UIntModel};
 use crate::pca::Pca;
-use dymesh_decoder::basis::{code_series, SeriesModels, TemporalPredictor, MAX_VALUE};
+use dymesh_decoder::basis::{code_series, Series, SeriesModels, TemporalPredictor};
 use dymesh_decoder::connectivity::Prediction;
 use dymesh_decoder::decoder::{code_label, label_reference, MAX_SHIFT};
 use dymesh_decoder::geometry::{code_coefficients, CoefficientModels, References, MAX_COEF};
@@ -177,58 +177,77 @@ pub fn code_bases(clusters: &[QuantCluster], frames: usize) -> (Vec<u8>, Vec<u8>
     let mut history = vec![0i32; frames];
     for c in clusters {
         let mut m = c.mean.clone();
+        let series = Series {
+            values: &mut m,
+            stride: 1,
+            frames,
+        };
         let ok = code_series(
             &mut mean,
             &mut mmodels,
             0,
-            c.mean_step,
-            c.mean_predictor,
-            frames,
-            &mut m,
-            1,
+            (c.mean_step, c.mean_predictor),
+            series,
             &mut history,
         );
         debug_assert!(ok && m == c.mean);
         let mut b = c.basis.clone();
         for k in 0..c.n {
+            let series = Series {
+                values: &mut b[k..],
+                stride: c.n,
+                frames,
+            };
             let ok = code_series(
                 &mut basi,
                 &mut bmodels,
                 k,
-                c.basis_steps[k],
-                c.basis_predictors[k],
-                frames,
-                &mut b[k..],
-                c.n,
+                (c.basis_steps[k], c.basis_predictors[k]),
+                series,
                 &mut history,
             );
             debug_assert!(ok);
         }
         debug_assert!(b == c.basis);
     }
-    let _ = MAX_VALUE;
     (basi.finish(), mean.finish())
+}
+
+/// The connectivity traversal with the clustering: what the coefficient
+/// stream is laid along.
+#[derive(Clone, Copy)]
+pub struct Traversal<'a> {
+    /// `order[id]`: input vertex of traversal id.
+    pub order: &'a [u32],
+    /// The connectivity's prediction of each traversal id.
+    pub predictions: &'a [Prediction],
+    /// `labels[v]`: cluster of input vertex `v`.
+    pub labels: &'a [u32],
+    /// Number of clusters.
+    pub cluster_count: u32,
 }
 
 /// Codes the labels (into the CLUS stream `clus`) and the coefficients (the
 /// returned COEF stream) of every vertex in traversal order, exactly as the
-/// decoder's setup reads them. `order[id]` is the input vertex of traversal
-/// id, `labels[v]` its cluster, `coef_of(v)` its coefficient vector.
+/// decoder's setup reads them; `coef_of(v)` is input vertex `v`'s
+/// coefficient vector, `predicted[k]` whether component `k` is predicted.
 pub fn code_vertices<'a>(
     clus: &mut RangeEncoder,
-    order: &[u32],
-    predictions: &[Prediction],
-    labels: &[u32],
-    cluster_count: u32,
-    max_basis: usize,
+    t: Traversal<'_>,
     predicted: &[bool],
     coef_of: impl Fn(usize) -> &'a [i32],
 ) -> Vec<u8> {
+    let Traversal {
+        order,
+        predictions,
+        labels,
+        cluster_count,
+    } = t;
     let mut coef = RangeEncoder::new();
     let mut models = CoefficientModels::default();
     let mut same_label = BitModel::new();
-    for k in 0..max_basis {
-        coef.bit(&mut models.predicted, predicted[k] as u32);
+    for &p in predicted {
+        coef.bit(&mut models.predicted, p as u32);
     }
     let mut last_in_cluster: Vec<Option<u32>> = vec![None; cluster_count as usize];
     let label_of = |id: u32| labels[order[id as usize] as usize];
@@ -256,13 +275,16 @@ pub fn code_vertices<'a>(
 /// Chooses, per component index, whether predicting along the traversal
 /// beats coding the coefficient as is (sum of log magnitudes of residuals).
 pub fn choose_predicted<'a>(
-    order: &[u32],
-    predictions: &[Prediction],
-    labels: &[u32],
-    cluster_count: u32,
+    t: Traversal<'_>,
     max_basis: usize,
     coef_of: &dyn Fn(usize) -> &'a [i32],
 ) -> Vec<bool> {
+    let Traversal {
+        order,
+        predictions,
+        labels,
+        cluster_count,
+    } = t;
     let mut with = vec![0.0f64; max_basis];
     let mut without = vec![0.0f64; max_basis];
     let mut last_in_cluster: Vec<Option<u32>> = vec![None; cluster_count as usize];

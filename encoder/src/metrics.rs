@@ -40,16 +40,24 @@ impl<'a> ErrorAccumulator<'a> {
 
     /// Decodes `bytes` and compares. For a file without the permutation
     /// (`--reorder`), `order[id]` names the input vertex of decoded vertex `id`.
-    pub fn measure(&self, bytes: &[u8], order: Option<&[u32]>) -> Result<ErrorReport, dymesh_decoder::Error> {
-        let (_, _, decoded) = decode_all(bytes)?;
+    pub fn measure(
+        &self,
+        bytes: &[u8],
+        order: Option<&[u32]>,
+    ) -> Result<ErrorReport, dymesh_decoder::Error> {
+        let decoded = decode_all(bytes)?.positions;
         Ok(match order {
             None => self.compare(&decoded),
             Some(order) => {
                 let v = self.anim.vertex_count;
                 let mut back = vec![0f32; decoded.len()];
-                for (out, frame) in back.chunks_exact_mut(v * 3).zip(decoded.chunks_exact(v * 3)) {
+                for (out, frame) in back
+                    .chunks_exact_mut(v * 3)
+                    .zip(decoded.chunks_exact(v * 3))
+                {
                     for (id, &input) in order.iter().enumerate() {
-                        out[input as usize * 3..input as usize * 3 + 3].copy_from_slice(&frame[id * 3..id * 3 + 3]);
+                        out[input as usize * 3..input as usize * 3 + 3]
+                            .copy_from_slice(&frame[id * 3..id * 3 + 3]);
                     }
                 }
                 self.compare(&back)

@@ -118,8 +118,8 @@ pub fn search_kg(
         }
     }
     let best = evaluated
-        .into_iter()
-        .filter_map(|(_, c)| c)
+        .into_values()
+        .flatten()
         .min_by_key(|c| (c.bytes.len(), c.n))
         .ok_or_else(|| {
             EncodeError::InvalidOption(format!(

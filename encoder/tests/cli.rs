@@ -5,12 +5,19 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn dymesh(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dymesh")).args(args).output().expect("run dymesh")
+    Command::new(env!("CARGO_BIN_EXE_dymesh"))
+        .args(args)
+        .output()
+        .expect("run dymesh")
 }
 
 fn ok(args: &[&str]) -> String {
     let out = dymesh(args);
-    assert!(out.status.success(), "dymesh {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "dymesh {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout).unwrap()
 }
 
@@ -32,10 +39,27 @@ impl Fixture {
     fn new() -> Fixture {
         let dir = tempfile::tempdir().unwrap();
         let root = dir.path().to_path_buf();
-        let anim = dymesh_encoder::synth::generate(&dymesh_encoder::synth::SynthParams { around: 8, along: 8, frames: 10 });
-        dymesh_encoder::io::obj::write(&root.join("mesh.obj"), anim.frame(0), &anim.triangles).unwrap();
-        dymesh_encoder::io::pc2::write(&root.join("anim.pc2"), anim.vertex_count, anim.frame_count, &anim.positions).unwrap();
-        dymesh_encoder::io::mdd::write(&root.join("anim.mdd"), anim.vertex_count, anim.frame_count, &anim.positions).unwrap();
+        let anim = dymesh_encoder::synth::generate(&dymesh_encoder::synth::SynthParams {
+            around: 8,
+            along: 8,
+            frames: 10,
+        });
+        dymesh_encoder::io::obj::write(&root.join("mesh.obj"), anim.frame(0), &anim.triangles)
+            .unwrap();
+        dymesh_encoder::io::pc2::write(
+            &root.join("anim.pc2"),
+            anim.vertex_count,
+            anim.frame_count,
+            &anim.positions,
+        )
+        .unwrap();
+        dymesh_encoder::io::mdd::write(
+            &root.join("anim.mdd"),
+            anim.vertex_count,
+            anim.frame_count,
+            &anim.positions,
+        )
+        .unwrap();
         dymesh_encoder::io::sequence::write(
             &root.join("frames"),
             anim.vertex_count,
@@ -68,15 +92,34 @@ fn canon(t: &[[u32; 3]]) -> Vec<[u32; 3]> {
 fn encode_decode_info_eval_with_json() {
     let fx = Fixture::new();
     let (mesh, pc2, dym) = (fx.p("mesh.obj"), fx.p("anim.pc2"), fx.p("a.dym"));
-    let e = json(&["encode", s(&mesh), s(&pc2), "-o", s(&dym), "--kg", "0.5", "--json"]);
-    assert_eq!(e["bytes"].as_u64().unwrap(), std::fs::metadata(&dym).unwrap().len());
+    let e = json(&[
+        "encode",
+        s(&mesh),
+        s(&pc2),
+        "-o",
+        s(&dym),
+        "--kg",
+        "0.5",
+        "--json",
+    ]);
+    assert_eq!(
+        e["bytes"].as_u64().unwrap(),
+        std::fs::metadata(&dym).unwrap().len()
+    );
     assert!(e["kg_percent"].as_f64().unwrap() <= 0.5);
 
     let i = json(&["info", s(&dym), "--json"]);
     assert_eq!(i["vertices"], e["vertices"]);
     assert_eq!(i["keeps_order"], true);
     let chunks = i["chunk_bytes"].as_object().unwrap();
-    for name in ["connectivity", "permutation", "cluster_table", "basis", "means", "coefficients"] {
+    for name in [
+        "connectivity",
+        "permutation",
+        "cluster_table",
+        "basis",
+        "means",
+        "coefficients",
+    ] {
         assert!(chunks.contains_key(name), "{name}");
     }
     assert!(i["decoder_memory_bytes"].as_u64().unwrap() > 0);
@@ -84,7 +127,15 @@ fn encode_decode_info_eval_with_json() {
 
     // Decode to PC2 and to OBJ frames, and the mesh.
     let (out_pc2, out_obj, out_dir) = (fx.p("out.pc2"), fx.p("out.obj"), fx.p("outframes/"));
-    let d = json(&["decode", s(&dym), "-o", s(&out_pc2), "--mesh", s(&out_obj), "--json"]);
+    let d = json(&[
+        "decode",
+        s(&dym),
+        "-o",
+        s(&out_pc2),
+        "--mesh",
+        s(&out_obj),
+        "--json",
+    ]);
     assert_eq!(d["frames"].as_u64(), Some(10));
     ok(&["decode", s(&dym), "-o", s(&out_dir)]);
     assert_eq!(std::fs::read_dir(&out_dir).unwrap().count(), 10);
@@ -93,7 +144,12 @@ fn encode_decode_info_eval_with_json() {
     let orig = dymesh_encoder::io::obj::read(&mesh).unwrap();
     let back = dymesh_encoder::io::obj::read(&out_obj).unwrap();
     assert_eq!(canon(&orig.triangles), canon(&back.triangles));
-    let worst = orig.positions.iter().zip(&back.positions).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    let worst = orig
+        .positions
+        .iter()
+        .zip(&back.positions)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
     assert!(worst < 0.05, "vertex order or positions differ: {worst}");
 
     // Eval agrees with encode's own measurement.
@@ -106,22 +162,71 @@ fn encode_decode_info_eval_with_json() {
 #[test]
 fn encodes_mdd_and_obj_frames_alike() {
     let fx = Fixture::new();
-    let a = json(&["encode", s(&fx.p("mesh.obj")), s(&fx.p("anim.mdd")), "-o", s(&fx.p("m.dym")), "--json"]);
-    let b = json(&["encode", s(&fx.p("frames")), "-o", s(&fx.p("f.dym")), "--json"]);
-    let c = json(&["encode", s(&fx.p("mesh.obj")), s(&fx.p("anim.pc2")), "-o", s(&fx.p("p.dym")), "--json"]);
+    let a = json(&[
+        "encode",
+        s(&fx.p("mesh.obj")),
+        s(&fx.p("anim.mdd")),
+        "-o",
+        s(&fx.p("m.dym")),
+        "--json",
+    ]);
+    let b = json(&[
+        "encode",
+        s(&fx.p("frames")),
+        "-o",
+        s(&fx.p("f.dym")),
+        "--json",
+    ]);
+    let c = json(&[
+        "encode",
+        s(&fx.p("mesh.obj")),
+        s(&fx.p("anim.pc2")),
+        "-o",
+        s(&fx.p("p.dym")),
+        "--json",
+    ]);
     assert_eq!(a["bytes"], c["bytes"]);
     assert_eq!(b["bytes"], c["bytes"]);
-    assert_eq!(std::fs::read(fx.p("m.dym")).unwrap(), std::fs::read(fx.p("p.dym")).unwrap());
+    assert_eq!(
+        std::fs::read(fx.p("m.dym")).unwrap(),
+        std::fs::read(fx.p("p.dym")).unwrap()
+    );
 }
 
 #[test]
 fn reorder_and_error_bound_options() {
     let fx = Fixture::new();
     let (mesh, pc2) = (fx.p("mesh.obj"), fx.p("anim.pc2"));
-    let kept = json(&["encode", s(&mesh), s(&pc2), "-o", s(&fx.p("k.dym")), "--json"]);
-    let re = json(&["encode", s(&mesh), s(&pc2), "-o", s(&fx.p("r.dym")), "--reorder", "--json"]);
+    let kept = json(&[
+        "encode",
+        s(&mesh),
+        s(&pc2),
+        "-o",
+        s(&fx.p("k.dym")),
+        "--json",
+    ]);
+    let re = json(&[
+        "encode",
+        s(&mesh),
+        s(&pc2),
+        "-o",
+        s(&fx.p("r.dym")),
+        "--reorder",
+        "--json",
+    ]);
     assert!(re["bytes"].as_u64() < kept["bytes"].as_u64());
-    let e = json(&["encode", s(&mesh), s(&pc2), "-o", s(&fx.p("e.dym")), "--error", "0.02", "--clusters", "1", "--json"]);
+    let e = json(&[
+        "encode",
+        s(&mesh),
+        s(&pc2),
+        "-o",
+        s(&fx.p("e.dym")),
+        "--error",
+        "0.02",
+        "--clusters",
+        "1",
+        "--json",
+    ]);
     assert!(e["bytes"].as_u64().unwrap() > 0);
 }
 
@@ -139,7 +244,10 @@ fn refuses(args: &[&str], needle: &str, output: &Path) {
     let out = dymesh(args);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "dymesh {args:?}: {err}");
-    assert!(err.contains(needle), "stderr of {args:?} lacks {needle:?}: {err}");
+    assert!(
+        err.contains(needle),
+        "stderr of {args:?} lacks {needle:?}: {err}"
+    );
     assert!(!output.exists(), "{} was left behind", output.display());
     let leftovers: Vec<_> = std::fs::read_dir(output.parent().unwrap())
         .unwrap()
@@ -156,41 +264,97 @@ fn bad_inputs_are_refused_cleanly() {
     let o = s(&out);
     let (mesh, pc2) = (fx.p("mesh.obj"), fx.p("anim.pc2"));
     // Missing file.
-    refuses(&["encode", s(&fx.p("nope.obj")), s(&pc2), "-o", o], "nope.obj", &out);
+    refuses(
+        &["encode", s(&fx.p("nope.obj")), s(&pc2), "-o", o],
+        "nope.obj",
+        &out,
+    );
     // Unparsable OBJ number.
     std::fs::write(fx.p("bad.obj"), "v 0 0 0\nv 1 0 0\nv 0 x 0\nf 1 2 3\n").unwrap();
-    refuses(&["encode", s(&fx.p("bad.obj")), s(&pc2), "-o", o], "bad.obj:3", &out);
+    refuses(
+        &["encode", s(&fx.p("bad.obj")), s(&pc2), "-o", o],
+        "bad.obj:3",
+        &out,
+    );
     // Face index out of range.
     std::fs::write(fx.p("range.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").unwrap();
-    refuses(&["encode", s(&fx.p("range.obj")), s(&pc2), "-o", o], "range.obj:4", &out);
+    refuses(
+        &["encode", s(&fx.p("range.obj")), s(&pc2), "-o", o],
+        "range.obj:4",
+        &out,
+    );
     // PC2 whose header disagrees with its length.
     let mut bytes = std::fs::read(&pc2).unwrap();
     bytes.truncate(bytes.len() - 5);
     std::fs::write(fx.p("short.pc2"), &bytes).unwrap();
-    refuses(&["encode", s(&mesh), s(&fx.p("short.pc2")), "-o", o], "short.pc2", &out);
+    refuses(
+        &["encode", s(&mesh), s(&fx.p("short.pc2")), "-o", o],
+        "short.pc2",
+        &out,
+    );
     // Cache vertex count differs from the mesh.
     std::fs::write(fx.p("small.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-    refuses(&["encode", s(&fx.p("small.obj")), s(&pc2), "-o", o], "small.obj", &out);
+    refuses(
+        &["encode", s(&fx.p("small.obj")), s(&pc2), "-o", o],
+        "small.obj",
+        &out,
+    );
     // Not a PC2.
-    std::fs::write(fx.p("junk.pc2"), b"hello world, this is not a point cache at all").unwrap();
-    refuses(&["encode", s(&mesh), s(&fx.p("junk.pc2")), "-o", o], "junk.pc2", &out);
+    std::fs::write(
+        fx.p("junk.pc2"),
+        b"hello world, this is not a point cache at all",
+    )
+    .unwrap();
+    refuses(
+        &["encode", s(&mesh), s(&fx.p("junk.pc2")), "-o", o],
+        "junk.pc2",
+        &out,
+    );
     // Non-manifold mesh (an edge in three triangles).
-    std::fs::write(fx.p("fin.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n").unwrap();
-    let cache =
-        dymesh_encoder::io::pc2::to_bytes(5, 1, &[0., 0., 0., 1., 0., 0., 0., 1., 0., 0., -1., 0., 0., 0., 1.]).unwrap();
+    std::fs::write(
+        fx.p("fin.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n",
+    )
+    .unwrap();
+    let cache = dymesh_encoder::io::pc2::to_bytes(
+        5,
+        1,
+        &[0., 0., 0., 1., 0., 0., 0., 1., 0., 0., -1., 0., 0., 0., 1.],
+    )
+    .unwrap();
     std::fs::write(fx.p("fin.pc2"), cache).unwrap();
-    refuses(&["encode", s(&fx.p("fin.obj")), s(&fx.p("fin.pc2")), "-o", o], "manifold", &out);
+    refuses(
+        &["encode", s(&fx.p("fin.obj")), s(&fx.p("fin.pc2")), "-o", o],
+        "manifold",
+        &out,
+    );
     // Decoding a file that is not a .dym, and a corrupted one.
     let pc2_out = fx.p("x.pc2");
-    refuses(&["decode", s(&mesh), "-o", s(&pc2_out)], "not a dymesh file", &pc2_out);
+    refuses(
+        &["decode", s(&mesh), "-o", s(&pc2_out)],
+        "not a dymesh file",
+        &pc2_out,
+    );
     ok(&["encode", s(&mesh), s(&pc2), "-o", s(&fx.p("good.dym"))]);
     let mut dym = std::fs::read(fx.p("good.dym")).unwrap();
     let at = dym.len() - 3;
     dym[at] ^= 0x10;
     std::fs::write(fx.p("flipped.dym"), &dym).unwrap();
-    refuses(&["decode", s(&fx.p("flipped.dym")), "-o", s(&pc2_out)], "checksum", &pc2_out);
+    refuses(
+        &["decode", s(&fx.p("flipped.dym")), "-o", s(&pc2_out)],
+        "checksum",
+        &pc2_out,
+    );
     refuses(&["info", s(&fx.p("flipped.dym"))], "checksum", &pc2_out);
     // Bad option values.
-    refuses(&["encode", s(&mesh), s(&pc2), "-o", o, "--kg=0"], "--kg", &out);
-    refuses(&["encode", s(&mesh), s(&pc2), "-o", o, "--clusters", "3"], "clusters", &out);
+    refuses(
+        &["encode", s(&mesh), s(&pc2), "-o", o, "--kg=0"],
+        "--kg",
+        &out,
+    );
+    refuses(
+        &["encode", s(&mesh), s(&pc2), "-o", o, "--clusters", "3"],
+        "clusters",
+        &out,
+    );
 }

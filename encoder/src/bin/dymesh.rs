@@ -259,8 +259,11 @@ fn decode(a: DecodeArgs) -> Result<(), Failure> {
         ));
     }
     let bytes = read_dym(&a.input)?;
-    let (info, triangles, positions) =
-        codec::decode_all(&bytes).map_err(|e| bad_file(&a.input, e))?;
+    let codec::Decoded {
+        info,
+        triangles,
+        positions,
+    } = codec::decode_all(&bytes).map_err(|e| bad_file(&a.input, e))?;
     let v = info.vertex_count as usize;
     let frames = info.frame_count as usize;
     let mut written = Vec::new();
@@ -389,7 +392,11 @@ fn eval(a: EvalArgs) -> Result<(), Failure> {
     let (dym, originals) = a.files.split_last().expect("clap requires two files");
     let anim = io::load_animation(originals)?;
     let bytes = read_dym(dym)?;
-    let (info, _, decoded) = codec::decode_all(&bytes).map_err(|e| bad_file(dym, e))?;
+    let codec::Decoded {
+        info,
+        positions: decoded,
+        ..
+    } = codec::decode_all(&bytes).map_err(|e| bad_file(dym, e))?;
     if info.vertex_count as usize != anim.vertex_count
         || info.frame_count as usize != anim.frame_count
     {
@@ -438,8 +445,9 @@ fn demo(a: DemoArgs) -> Result<(), Failure> {
     let encoded = codec::encode(&anim, &a.rate.options())?;
     let encode_s = start.elapsed().as_secs_f64();
     let start = Instant::now();
-    let (_, _, decoded) = codec::decode_all(&encoded.bytes)
-        .map_err(|e| Failure::Other(format!("decoding the demo: {e}")))?;
+    let decoded = codec::decode_all(&encoded.bytes)
+        .map_err(|e| Failure::Other(format!("decoding the demo: {e}")))?
+        .positions;
     let decode_s = start.elapsed().as_secs_f64();
     let report = ErrorAccumulator::new(&anim).compare(&decoded);
     let raw = anim.positions.len() * 4;
