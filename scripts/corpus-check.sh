@@ -2,7 +2,8 @@
 # Issue 2's acceptance check, measured independently of dymesh's own code:
 # chicken at --kg 0.1 with one cluster must decode to KG <= 0.1 % according
 # to ../shared/tools/kg.py (numpy) and be at most 192.6 kB (the thesis'
-# unclustered Coddyac result).
+# unclustered Coddyac result), the decoded triangles must be the input's in
+# the input's vertex order, and the bytes must not depend on the thread count.
 #   scripts/corpus-check.sh [path/to/dymesh]
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -15,7 +16,9 @@ if [ ! -f "$data/chicken.pc2" ]; then
 fi
 python3 -c 'import numpy' 2>/dev/null || python3 -m pip install --quiet numpy
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-"$bin" encode "$data/chicken.obj" "$data/chicken.pc2" -o "$tmp/c.dym" --kg 0.1 --clusters 1
+RAYON_NUM_THREADS=2 "$bin" encode "$data/chicken.obj" "$data/chicken.pc2" -o "$tmp/c.dym" --kg 0.1 --clusters 1
+RAYON_NUM_THREADS=1 "$bin" encode "$data/chicken.obj" "$data/chicken.pc2" -o "$tmp/c1.dym" --kg 0.1 --clusters 1
+cmp "$tmp/c.dym" "$tmp/c1.dym" && echo "corpus-check: identical bytes with RAYON_NUM_THREADS=1 and 2"
 "$bin" decode "$tmp/c.dym" -o "$tmp/c.pc2" --mesh "$tmp/c.obj"
 python3 "$tools/kg.py" "$data/chicken.pc2" "$tmp/c.pc2" --compressed "$tmp/c.dym" | tee "$tmp/kg.json"
 python3 - "$tmp/kg.json" "$data/chicken.obj" "$tmp/c.obj" <<'PY'

@@ -293,7 +293,9 @@ impl Info {
         let means = take(rows.checked_mul(k)?)?;
         let basis = take(rows.checked_mul(self.basis_total as usize)?)?;
         let conn = crate::connectivity::scratch_words(&self.connectivity)?;
-        let scratch = take(conn.max(v.checked_add(1)?))?;
+        // Scratch: the connectivity decoder, the permutation's Fenwick tree
+        // (V + 1) or one series' history (F), whichever is largest.
+        let scratch = take(conn.max(v.checked_add(1)?).max(self.frame_count as usize))?;
         Some(Layout {
             perm,
             label,
