@@ -1,5 +1,5 @@
 //! EdgeBreaker connectivity decoding: the CONN chunk (see
-//! `docs/format-connectivity.md` for the normative description).
+//! FORMAT.md section 9 for the normative description).
 //!
 //! The decoder is a *cut-border machine* in the style of Rossignac's original
 //! EdgeBreaker (1999): it keeps the border between decoded and undecoded
