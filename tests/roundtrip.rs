@@ -2,7 +2,7 @@
 
 use dymesh::{canonical_triangles, corpus_dir};
 use dymesh_decoder::{Decoder, Info};
-use dymesh_encoder::codec::{self, decode_all, Options, Target};
+use dymesh_encoder::codec::{self, decode_all, ClusterCount, Options, Target};
 use dymesh_encoder::metrics::kg_error;
 use dymesh_encoder::synth::{generate, SynthParams};
 use dymesh_encoder::{io, Animation};
@@ -220,7 +220,7 @@ fn chicken_meets_the_thesis_size_at_kg_0_1() {
         &anim,
         &Options {
             target: Target::Kg(0.1),
-            clusters: 1,
+            clusters: ClusterCount::Fixed(1),
             ..Options::default()
         },
     )

@@ -66,6 +66,14 @@ impl<'a> Decoder<'a> {
         &self.info
     }
 
+    /// The cluster of vertex `vertex` (in output order; 0 if out of range).
+    pub fn vertex_cluster(&self, vertex: u32) -> u32 {
+        if vertex >= self.info.vertex_count {
+            return 0;
+        }
+        self.work[self.layout.label.start + vertex as usize] as u32
+    }
+
     /// Number of basis vectors of cluster `cluster` (0 if out of range).
     pub fn cluster_basis_size(&self, cluster: u32) -> u32 {
         if cluster >= self.info.cluster_count {

@@ -2,6 +2,7 @@
 //! coding, and the rate control that picks the parameters.
 
 use crate::animation::Animation;
+use crate::cluster;
 use crate::connectivity::{self, ConnectivityError, EncodedConnectivity};
 use crate::container::{self, Header};
 use crate::entropy::RangeEncoder;
@@ -9,7 +10,13 @@ use crate::geometry::{self, QuantCluster, QuantParams};
 use crate::metrics::ErrorAccumulator;
 use crate::pca::Pca;
 use crate::permutation;
+use dymesh_decoder::container::limits::{
+    MAX_BASIS as MAX_BASIS_U32, MAX_CLUSTERS as MAX_CLUSTERS_U32,
+};
 use dymesh_decoder::container::CHUNK_COUNT;
+
+const MAX_BASIS: usize = MAX_BASIS_U32 as usize;
+const MAX_CLUSTERS: usize = MAX_CLUSTERS_U32 as usize;
 use dymesh_decoder::{Decoder, Info};
 use rayon::prelude::*;
 use std::fmt;
@@ -24,13 +31,31 @@ pub enum Target {
     ErrorBound(f64),
 }
 
+/// How many clusters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ClusterCount {
+    /// Find the count that gives the smallest file (a descent over the count).
+    Auto,
+    /// Exactly this many before repair (repair may leave fewer).
+    Fixed(usize),
+}
+
 /// Encoder options.
 #[derive(Debug, Clone)]
 pub struct Options {
     /// Rate target.
     pub target: Target,
-    /// Number of clusters (1 until clustering lands).
-    pub clusters: usize,
+    /// Number of clusters.
+    pub clusters: ClusterCount,
+    /// Clustering method.
+    pub method: cluster::Method,
+    /// L_p norm of the trajectory distance (eq. 3.1); `None`: the method's own.
+    pub distance_norm: Option<f64>,
+    /// Connected parts of a cluster with at most this many vertices are
+    /// drowned into the surrounding cluster.
+    pub small_part: usize,
+    /// Seed of the random clustering.
+    pub seed: u64,
     /// Fixed basis size instead of the one the target implies.
     pub basis_size: Option<usize>,
     /// Drop the permutation back to the input order.
@@ -43,7 +68,11 @@ impl Default for Options {
     fn default() -> Self {
         Options {
             target: Target::Kg(0.1),
-            clusters: 1,
+            clusters: ClusterCount::Auto,
+            method: cluster::Method::KMeansL1,
+            distance_norm: None,
+            small_part: 10,
+            seed: 1,
             basis_size: None,
             reorder: false,
             grid_bits: 20,
@@ -120,43 +149,36 @@ pub struct Encoded {
     pub bytes: Vec<u8>,
     /// Basis size per cluster.
     pub basis_sizes: Vec<usize>,
+    /// Vertices per cluster.
+    pub cluster_sizes: Vec<usize>,
     /// Coefficient step (grid units) used.
     pub coef_step: f64,
     /// KG error (percent) of the decoded file, measured by decoding it.
     pub kg: f64,
 }
 
-/// Everything about an animation that does not depend on the rate
-/// parameters: computed once, then built into files many times.
-pub struct Model<'a> {
+/// Everything about an animation that depends neither on the clustering
+/// nor on the rate parameters: computed once.
+pub struct Prepared<'a> {
     anim: &'a Animation,
     conn: EncodedConnectivity,
     grid: Grid,
     perm_chunk: Vec<u8>,
-    /// Cluster of each input vertex.
-    labels: Vec<u32>,
-    /// Input vertices of each cluster.
-    members: Vec<Vec<u32>>,
-    /// Trajectories (grid units) of each cluster's members, row-major.
-    rows: Vec<Vec<f64>>,
-    pcas: Vec<Pca>,
-    /// Total squared deviation of each cluster's trajectories from its mean.
-    energies: Vec<f64>,
     errors: ErrorAccumulator<'a>,
     keeps_order: bool,
+    /// Trajectories of all vertices in grid units, row-major V x 3F.
+    trajectories: Vec<f64>,
+    /// PCA of all trajectories (the one-cluster model and the clustering features).
+    global: Pca,
     /// Average edge length (world units), for eq. 3.6.
     pub average_edge: f64,
 }
 
-impl<'a> Model<'a> {
-    /// Codes the connectivity and computes each cluster's PCA.
-    pub fn new(anim: &'a Animation, opts: &Options) -> Result<Model<'a>, EncodeError> {
+impl<'a> Prepared<'a> {
+    /// Validates the animation, codes the connectivity and computes the
+    /// global PCA.
+    pub fn new(anim: &'a Animation, opts: &Options) -> Result<Prepared<'a>, EncodeError> {
         validate(anim)?;
-        if opts.clusters != 1 {
-            return Err(EncodeError::InvalidOption(
-                "only --clusters 1 is supported by this version".to_string(),
-            ));
-        }
         if !(8..=24).contains(&opts.grid_bits) {
             return Err(EncodeError::InvalidOption(
                 "--grid-bits must be between 8 and 24".to_string(),
@@ -167,32 +189,119 @@ impl<'a> Model<'a> {
         let v = anim.vertex_count;
         let frames = anim.frame_count;
         let dim = 3 * frames;
-        let labels = vec![0u32; v];
-        let members: Vec<Vec<u32>> = vec![(0..v as u32).collect()];
-        let to_grid = |f: usize, vert: usize, a: usize| {
-            (anim.positions[(f * v + vert) * 3 + a] as f64 - grid.origin[a] as f64)
-                / grid.step as f64
+        let mut trajectories = vec![0.0; v * dim];
+        let (origin, step) = (grid.origin.map(f64::from), grid.step as f64);
+        trajectories
+            .par_chunks_mut(dim)
+            .enumerate()
+            .for_each(|(vert, row)| {
+                for f in 0..frames {
+                    for a in 0..3 {
+                        row[3 * f + a] =
+                            (anim.positions[(f * v + vert) * 3 + a] as f64 - origin[a]) / step;
+                    }
+                }
+            });
+        let global = Pca::fit(&trajectories, dim, MAX_BASIS);
+        let keeps_order = !opts.reorder;
+        let perm_chunk = if keeps_order {
+            permutation::encode(&conn.order)
+        } else {
+            Vec::new()
         };
-        let rows: Vec<Vec<f64>> = members
-            .iter()
-            .map(|m| {
-                let mut r = vec![0.0; m.len() * dim];
-                r.par_chunks_mut(dim)
-                    .zip(m.par_iter())
-                    .for_each(|(row, &vert)| {
-                        for f in 0..frames {
-                            for a in 0..3 {
-                                row[3 * f + a] = to_grid(f, vert as usize, a);
-                            }
-                        }
-                    });
-                r
-            })
-            .collect();
-        let max_basis = dymesh_decoder::container::limits::MAX_BASIS as usize;
-        let pcas: Vec<Pca> = rows.iter().map(|r| Pca::fit(r, dim, max_basis)).collect();
+        Ok(Prepared {
+            anim,
+            errors: ErrorAccumulator::new(anim),
+            conn,
+            grid,
+            perm_chunk,
+            keeps_order,
+            trajectories,
+            global,
+            average_edge: average_edge_length(anim),
+        })
+    }
+
+    /// What the clustering methods see: trajectories and their coordinates
+    /// on the leading `dim` global principal components.
+    pub fn cluster_features(&self, dim: usize) -> Vec<f64> {
+        let d = dim.min(self.global.basis.len());
+        let width = 3 * self.anim.frame_count;
+        let mut out = vec![0.0; self.anim.vertex_count * d];
+        out.par_chunks_mut(d.max(1))
+            .zip(self.trajectories.par_chunks(width))
+            .for_each(|(o, t)| {
+                for (k, slot) in o.iter_mut().enumerate().take(d) {
+                    *slot = t
+                        .iter()
+                        .zip(&self.global.mean)
+                        .zip(&self.global.basis[k])
+                        .map(|((x, m), b)| (x - m) * b)
+                        .sum();
+                }
+            });
+        out
+    }
+
+    /// Clusters the vertices as `opts` asks (`clusters` of them, before repair).
+    pub fn cluster(&self, opts: &Options, clusters: usize) -> Vec<u32> {
+        if clusters <= 1 {
+            return vec![0; self.anim.vertex_count];
+        }
+        let dim = (2 * clusters).clamp(16, 64);
+        let features = self.cluster_features(dim);
+        let feature_dim = dim.min(self.global.basis.len());
+        let input = cluster::ClusterInput {
+            vertex_count: self.anim.vertex_count,
+            frames: self.anim.frame_count,
+            trajectories: &self.trajectories,
+            features: &features,
+            feature_dim,
+            triangles: &self.anim.triangles,
+        };
+        let mut copts = cluster::ClusterOptions {
+            method: opts.method,
+            clusters,
+            small_part: opts.small_part,
+            seed: opts.seed,
+            ..Default::default()
+        };
+        if let Some(p) = opts.distance_norm {
+            copts.distance_norm = p;
+        } else if opts.method == cluster::Method::KMeansL2 {
+            copts.distance_norm = 2.0;
+        }
+        cluster::cluster(&input, &copts)
+    }
+
+    /// The model for a clustering (`labels[v]` in `0..K`, contiguous).
+    pub fn model(&self, labels: Vec<u32>) -> Model<'_> {
+        let k = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(1);
+        let dim = 3 * self.anim.frame_count;
+        let mut members: Vec<Vec<u32>> = vec![Vec::new(); k];
+        for (v, &l) in labels.iter().enumerate() {
+            members[l as usize].push(v as u32);
+        }
+        let fitted: Vec<(Vec<f64>, Pca)> = if k == 1 {
+            vec![(self.trajectories.clone(), self.global.clone())]
+        } else {
+            members
+                .par_iter()
+                .map(|m| {
+                    let mut rows = Vec::with_capacity(m.len() * dim);
+                    for &v in m {
+                        rows.extend_from_slice(
+                            &self.trajectories[v as usize * dim..(v as usize + 1) * dim],
+                        );
+                    }
+                    let pca = Pca::fit(&rows, dim, MAX_BASIS);
+                    (rows, pca)
+                })
+                .collect()
+        };
+        let (rows, pcas): (Vec<Vec<f64>>, Vec<Pca>) = fitted.into_iter().unzip();
         let energies = rows
-            .iter()
+            .par_iter()
             .zip(&pcas)
             .map(|(r, p)| {
                 r.chunks_exact(dim)
@@ -205,36 +314,55 @@ impl<'a> Model<'a> {
                     .sum()
             })
             .collect();
-        let keeps_order = !opts.reorder;
-        let perm_chunk = if keeps_order {
-            permutation::encode(&conn.order)
-        } else {
-            Vec::new()
-        };
-        let average_edge = average_edge_length(anim);
-        Ok(Model {
-            anim,
-            errors: ErrorAccumulator::new(anim),
-            conn,
-            grid,
-            perm_chunk,
+        Model {
+            prep: self,
             labels,
             members,
             rows,
             pcas,
             energies,
-            keeps_order,
-            average_edge,
-        })
+        }
+    }
+}
+
+/// A clustering with each cluster's PCA: built into files many times by the
+/// rate control.
+pub struct Model<'p> {
+    prep: &'p Prepared<'p>,
+    /// Cluster of each input vertex.
+    labels: Vec<u32>,
+    /// Input vertices of each cluster.
+    members: Vec<Vec<u32>>,
+    /// Trajectories (grid units) of each cluster's members, row-major.
+    rows: Vec<Vec<f64>>,
+    pcas: Vec<Pca>,
+    /// Total squared deviation of each cluster's trajectories from its mean.
+    energies: Vec<f64>,
+}
+
+impl<'p> Model<'p> {
+    fn frames(&self) -> usize {
+        self.prep.anim.frame_count
     }
 
-    /// Number of frames.
-    fn frames(&self) -> usize {
-        self.anim.frame_count
+    /// Number of clusters.
+    pub fn cluster_count(&self) -> usize {
+        self.members.len()
+    }
+
+    /// Largest basis size each cluster has.
+    pub fn max_sizes(&self) -> Vec<usize> {
+        self.pcas.iter().map(|p| p.basis.len()).collect()
+    }
+
+    /// Vertices per cluster.
+    pub fn cluster_sizes(&self) -> Vec<usize> {
+        self.members.iter().map(Vec::len).collect()
     }
 
     /// Quantises every cluster with `params[c]` and writes the file.
     pub fn build(&self, params: &[QuantParams]) -> Vec<u8> {
+        let prep = self.prep;
         let frames = self.frames();
         let clusters: Vec<QuantCluster> = self
             .pcas
@@ -243,7 +371,7 @@ impl<'a> Model<'a> {
             .zip(params)
             .map(|((pca, rows), p)| geometry::quantize(pca, rows, frames, p))
             .collect();
-        let v = self.anim.vertex_count;
+        let v = prep.anim.vertex_count;
         // Coefficients per input vertex.
         let mut local = vec![0usize; v];
         for m in &self.members {
@@ -258,8 +386,8 @@ impl<'a> Model<'a> {
         let max_basis = clusters.iter().map(|c| c.n).max().unwrap_or(0);
         let k = clusters.len() as u32;
         let traversal = geometry::Traversal {
-            order: &self.conn.order,
-            predictions: &self.conn.predictions,
+            order: &prep.conn.order,
+            predictions: &prep.conn.predictions,
             labels: &self.labels,
             cluster_count: k,
         };
@@ -270,20 +398,20 @@ impl<'a> Model<'a> {
         let (basi, mean) = geometry::code_bases(&clusters, frames);
         let header = Header {
             vertex_count: v as u32,
-            triangle_count: self.anim.triangles.len() as u32,
+            triangle_count: prep.anim.triangles.len() as u32,
             frame_count: frames as u32,
             cluster_count: k,
             basis_total: clusters.iter().map(|c| c.n as u32).sum(),
             coefficient_count: clusters.iter().map(|c| c.coefs.len() as u32).sum(),
             max_basis: max_basis as u32,
-            connectivity: self.conn.counts,
-            grid_origin: self.grid.origin,
-            grid_step: self.grid.step,
-            keeps_order: self.keeps_order,
+            connectivity: prep.conn.counts,
+            grid_origin: prep.grid.origin,
+            grid_step: prep.grid.step,
+            keeps_order: prep.keeps_order,
         };
         let chunks: [Vec<u8>; CHUNK_COUNT] = [
-            self.conn.bytes.clone(),
-            self.perm_chunk.clone(),
+            prep.conn.bytes.clone(),
+            prep.perm_chunk.clone(),
             clus.finish(),
             basi,
             mean,
@@ -295,146 +423,216 @@ impl<'a> Model<'a> {
     /// Decodes `bytes` with the decoder and measures its KG error (percent)
     /// against the input.
     pub fn measure(&self, bytes: &[u8]) -> Result<f64, EncodeError> {
-        let order = if self.keeps_order {
+        let prep = self.prep;
+        let order = if prep.keeps_order {
             None
         } else {
-            Some(&self.conn.order[..])
+            Some(&prep.conn.order[..])
         };
-        let report = self
+        let report = prep
             .errors
             .measure(bytes, order)
             .map_err(|e| EncodeError::Internal(format!("decoding own output: {e}")))?;
         Ok(report.kg_percent)
     }
 
-    /// The KG error (percent) that PCA truncation alone causes with `n`
-    /// basis vectors in every cluster (before quantisation).
-    pub fn truncation_kg(&self, n: usize) -> f64 {
+    /// The KG error (percent) that PCA truncation alone causes with
+    /// `sizes[c]` basis vectors in cluster `c` (before quantisation).
+    pub fn truncation_kg(&self, sizes: &[usize]) -> f64 {
         let residual: f64 = self
             .pcas
             .iter()
             .zip(&self.energies)
-            .map(|(p, &e)| p.residual_energy(n, e))
+            .zip(sizes)
+            .map(|((p, &e), &n)| p.residual_energy(n, e))
             .sum();
-        let step = self.grid.step as f64;
-        100.0 * (residual * step * step).sqrt() / self.errors.kg_denominator()
+        let step = self.prep.grid.step as f64;
+        100.0 * (residual * step * step).sqrt() / self.prep.errors.kg_denominator()
     }
 
-    /// Smallest basis size whose PCA error (thesis eq. 3.6: mean absolute
-    /// trajectory error over the average edge length) is at most `bound`.
-    pub fn basis_size_for_bound(&self, bound: f64) -> usize {
-        let pca = &self.pcas[0];
-        let rows = &self.rows[0];
-        let dim = 3 * self.frames();
-        let members = rows.len() / dim;
-        let scale = self.grid.step as f64 / self.average_edge.max(1e-30);
-        let mut residual: Vec<f64> = rows
-            .chunks_exact(dim)
-            .flat_map(|t| {
-                t.iter()
-                    .zip(&pca.mean)
-                    .map(|(x, m)| x - m)
-                    .collect::<Vec<_>>()
+    /// Truncation levels, from coarse to fine: level `i` keeps, in every
+    /// cluster, the components whose eigenvalue per coded value (the
+    /// component's energy over the `V_c + 3F` values it costs) is at least
+    /// the `i`-th largest such value. With one cluster, level `i` is basis
+    /// size `i + 1`. The same threshold in every cluster spends the error
+    /// where it buys the most.
+    pub fn levels(&self) -> Vec<f64> {
+        let dim = 3.0 * self.frames() as f64;
+        let mut all: Vec<f64> = self
+            .pcas
+            .iter()
+            .zip(&self.members)
+            .flat_map(|(p, m)| {
+                let cost = m.len() as f64 + dim;
+                p.eigenvalues.iter().map(move |l| l / cost)
             })
             .collect();
-        let mean_abs =
-            |r: &[f64]| r.iter().map(|x| x.abs()).sum::<f64>() / r.len().max(1) as f64 * scale;
-        if mean_abs(&residual) <= bound {
-            return 0;
-        }
-        for (n, b) in pca.basis.iter().enumerate() {
-            residual.par_chunks_mut(dim).for_each(|r| {
-                let c: f64 = r.iter().zip(b).map(|(x, d)| x * d).sum();
-                for (x, d) in r.iter_mut().zip(b) {
-                    *x -= c * d;
-                }
-            });
-            if mean_abs(&residual) <= bound {
-                return n + 1;
-            }
-        }
-        let _ = members;
-        pca.basis.len()
+        all.sort_by(|a, b| b.total_cmp(a));
+        all
     }
 
-    /// Largest basis size available.
-    pub fn max_basis(&self) -> usize {
-        self.pcas.iter().map(|p| p.basis.len()).max().unwrap_or(0)
-    }
-
-    /// Number of vertices.
-    pub fn vertex_count(&self) -> usize {
-        self.anim.vertex_count
-    }
-
-    /// The KG denominator in grid units squared is not needed outside; the
-    /// coefficient step that gives a quantisation KG error of about `kg`
-    /// percent with basis size `n` (uniform quantisation noise model).
-    pub fn step_for_quantization_kg(&self, n: usize, kg: f64) -> f64 {
-        let v = self.anim.vertex_count as f64;
+    /// Basis size per cluster at truncation threshold `threshold` (see
+    /// [`Model::levels`]).
+    pub fn sizes_at(&self, threshold: f64) -> Vec<usize> {
         let dim = 3.0 * self.frames() as f64;
-        let step = self.grid.step as f64;
-        let allowed = kg / 100.0 * self.errors.kg_denominator() / step; // grid units
-        let terms = v * n as f64 + dim * n as f64 + dim;
+        self.pcas
+            .iter()
+            .zip(&self.members)
+            .map(|(p, m)| {
+                let cost = m.len() as f64 + dim;
+                p.eigenvalues
+                    .iter()
+                    .take_while(|&&l| l / cost >= threshold)
+                    .count()
+            })
+            .collect()
+    }
+
+    /// Per cluster, the smallest basis size whose PCA error (thesis eq. 3.6:
+    /// mean absolute trajectory error over the average edge length) is at
+    /// most `bound`.
+    pub fn sizes_for_bound(&self, bound: f64) -> Vec<usize> {
+        let dim = 3 * self.frames();
+        let scale = self.prep.grid.step as f64 / self.prep.average_edge.max(1e-30);
+        self.pcas
+            .iter()
+            .zip(&self.rows)
+            .map(|(pca, rows)| {
+                let mut residual: Vec<f64> = rows
+                    .chunks_exact(dim)
+                    .flat_map(|t| t.iter().zip(&pca.mean).map(|(x, m)| x - m))
+                    .collect();
+                let mean_abs = |r: &[f64]| {
+                    r.iter().map(|x| x.abs()).sum::<f64>() / r.len().max(1) as f64 * scale
+                };
+                if mean_abs(&residual) <= bound {
+                    return 0;
+                }
+                for (n, b) in pca.basis.iter().enumerate() {
+                    residual.par_chunks_mut(dim).for_each(|r| {
+                        let c: f64 = r.iter().zip(b).map(|(x, d)| x * d).sum();
+                        for (x, d) in r.iter_mut().zip(b) {
+                            *x -= c * d;
+                        }
+                    });
+                    if mean_abs(&residual) <= bound {
+                        return n + 1;
+                    }
+                }
+                pca.basis.len()
+            })
+            .collect()
+    }
+
+    /// The coefficient step that gives a quantisation KG error of about `kg`
+    /// percent with basis sizes `sizes` (uniform quantisation noise model).
+    pub fn step_for_quantization_kg(&self, sizes: &[usize], kg: f64) -> f64 {
+        let dim = 3.0 * self.frames() as f64;
+        let v = self.prep.anim.vertex_count as f64;
+        let step = self.prep.grid.step as f64;
+        let allowed = kg / 100.0 * self.prep.errors.kg_denominator() / step; // grid units
+        let terms: f64 = self
+            .members
+            .iter()
+            .zip(sizes)
+            .map(|(m, &n)| m.len() as f64 * n as f64 + dim * n as f64 + dim)
+            .sum();
         let grid_noise = v * dim / 12.0;
         ((allowed * allowed - grid_noise).max(allowed * allowed * 0.05) * 12.0 / terms.max(1.0))
             .sqrt()
     }
-}
 
-/// Parameters for one basis size and coefficient step, in every cluster.
-pub fn uniform_params(clusters: usize, n: usize, step: f64) -> Vec<QuantParams> {
-    vec![
-        QuantParams {
-            basis_size: n,
-            coef_step: step,
-            basis_factor: 1.0,
-            mean_factor: 1.0
-        };
-        clusters
-    ]
+    /// Parameters for the given basis sizes and one coefficient step.
+    pub fn params(&self, sizes: &[usize], step: f64) -> Vec<QuantParams> {
+        sizes
+            .iter()
+            .map(|&n| QuantParams {
+                basis_size: n,
+                coef_step: step,
+                basis_factor: 1.0,
+                mean_factor: 1.0,
+            })
+            .collect()
+    }
+
+    /// Encodes at `target` with this clustering.
+    pub fn encode(
+        &self,
+        target: Target,
+        basis_size: Option<usize>,
+    ) -> Result<Encoded, EncodeError> {
+        match target {
+            Target::ErrorBound(bound) => {
+                let sizes = match basis_size {
+                    Some(n) => vec![n; self.cluster_count()],
+                    None => self.sizes_for_bound(bound),
+                };
+                let sizes: Vec<usize> = sizes
+                    .iter()
+                    .zip(&self.pcas)
+                    .map(|(&n, p)| n.min(p.basis.len()))
+                    .collect();
+                // Quantisation noise matched to the PCA error.
+                let kg_pca = self.truncation_kg(&sizes).max(1e-4);
+                let step = self.step_for_quantization_kg(&sizes, kg_pca);
+                let bytes = self.build(&self.params(&sizes, step));
+                let kg = self.measure(&bytes)?;
+                Ok(Encoded {
+                    bytes,
+                    basis_sizes: sizes,
+                    cluster_sizes: self.cluster_sizes(),
+                    coef_step: step,
+                    kg,
+                })
+            }
+            Target::Kg(target) => crate::ratecontrol::search_kg(self, target, basis_size),
+        }
+    }
 }
 
 /// Encodes `anim` as `opts` asks.
 pub fn encode(anim: &Animation, opts: &Options) -> Result<Encoded, EncodeError> {
-    let model = Model::new(anim, opts)?;
-    encode_model(&model, opts)
+    check_options(opts)?;
+    let prep = Prepared::new(anim, opts)?;
+    encode_prepared(&prep, opts)
 }
 
-/// Encodes with a prepared [`Model`].
-pub fn encode_model(model: &Model, opts: &Options) -> Result<Encoded, EncodeError> {
-    let clusters = 1;
-    let max_n = model.max_basis();
+fn check_options(opts: &Options) -> Result<(), EncodeError> {
     match opts.target {
-        Target::ErrorBound(bound) => {
-            if !(bound > 0.0 && bound.is_finite()) {
-                return Err(EncodeError::InvalidOption(
-                    "--error must be a positive number".to_string(),
-                ));
-            }
-            let n = opts
-                .basis_size
-                .unwrap_or_else(|| model.basis_size_for_bound(bound))
-                .min(max_n);
-            // Quantisation noise matched to the PCA error.
-            let kg_pca = model.truncation_kg(n).max(1e-4);
-            let step = model.step_for_quantization_kg(n, kg_pca);
-            let bytes = model.build(&uniform_params(clusters, n, step));
-            let kg = model.measure(&bytes)?;
-            Ok(Encoded {
-                bytes,
-                basis_sizes: vec![n],
-                coef_step: step,
-                kg,
-            })
-        }
-        Target::Kg(target) => {
-            if !(target > 0.0 && target.is_finite()) {
-                return Err(EncodeError::InvalidOption(
-                    "--kg must be a positive number".to_string(),
-                ));
-            }
-            crate::ratecontrol::search_kg(model, target, opts.basis_size, clusters)
+        Target::Kg(p) if !(p > 0.0 && p.is_finite()) => Err(EncodeError::InvalidOption(
+            "--kg must be a positive number".to_string(),
+        )),
+        Target::ErrorBound(d) if !(d > 0.0 && d.is_finite()) => Err(EncodeError::InvalidOption(
+            "--error must be a positive number".to_string(),
+        )),
+        _ => match opts.clusters {
+            ClusterCount::Fixed(0) => Err(EncodeError::InvalidOption(
+                "--clusters must be at least 1".to_string(),
+            )),
+            ClusterCount::Fixed(n) if n > MAX_CLUSTERS => Err(EncodeError::InvalidOption(format!(
+                "--clusters must be at most {MAX_CLUSTERS}"
+            ))),
+            _ => match opts.distance_norm {
+                Some(p) if !(p >= 1.0 && p.is_finite()) => Err(EncodeError::InvalidOption(
+                    "--distance-norm must be a number >= 1".to_string(),
+                )),
+                _ => Ok(()),
+            },
+        },
+    }
+}
+
+/// Encodes with a prepared animation: a fixed cluster count, or the descent
+/// over the count that `--clusters auto` asks for.
+pub fn encode_prepared(prep: &Prepared, opts: &Options) -> Result<Encoded, EncodeError> {
+    let at = |k: usize| -> Result<Encoded, EncodeError> {
+        let labels = prep.cluster(opts, k);
+        prep.model(labels).encode(opts.target, opts.basis_size)
+    };
+    match opts.clusters {
+        ClusterCount::Fixed(k) => at(k.min(prep.anim.vertex_count)),
+        ClusterCount::Auto => {
+            crate::ratecontrol::descend_cluster_count(prep.anim.vertex_count, at).map(|(e, _)| e)
         }
     }
 }

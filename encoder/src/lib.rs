@@ -9,6 +9,7 @@
 //! ```
 
 pub mod animation;
+pub mod cluster;
 pub mod codec;
 pub mod connectivity;
 pub mod container;

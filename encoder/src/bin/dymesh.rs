@@ -4,7 +4,8 @@
 use clap::{Args, Parser, Subcommand};
 use dymesh_decoder::container::CHUNK_TAGS;
 use dymesh_decoder::{Decoder, Info};
-use dymesh_encoder::codec::{self, EncodeError, Options, Target};
+use dymesh_encoder::cluster::Method;
+use dymesh_encoder::codec::{self, ClusterCount, EncodeError, Options, Target};
 use dymesh_encoder::io::{self, InputError};
 use dymesh_encoder::metrics::{bpfv, sted, ErrorAccumulator, StedParams};
 use dymesh_encoder::synth;
@@ -47,9 +48,21 @@ struct RateArgs {
     /// PCA error bound (thesis eq. 3.6, in average edge lengths) instead of a KG target.
     #[arg(long)]
     error: Option<f64>,
-    /// Number of clusters (only 1 in this version).
+    /// Number of clusters, or `auto` for the count that gives the smallest file.
+    #[arg(long, default_value = "auto", value_parser = parse_clusters)]
+    clusters: ClusterCount,
+    /// Clustering method: kmeans-l1, kmeans-l2, facility, edge-collapse, edge-collapse-zero, random.
+    #[arg(long, default_value = "kmeans-l1", value_parser = parse_method)]
+    clustering: Method,
+    /// L_p norm of the trajectory distance (thesis eq. 3.1) for k-means and facility location.
+    #[arg(long)]
+    distance_norm: Option<f64>,
+    /// Connected parts of a cluster with at most this many vertices are drowned into the surrounding cluster.
+    #[arg(long, default_value = "10")]
+    small_part: usize,
+    /// Seed of the random clustering.
     #[arg(long, default_value = "1")]
-    clusters: usize,
+    seed: u64,
     /// Fix the number of basis vectors instead of choosing it.
     #[arg(long)]
     basis: Option<usize>,
@@ -71,11 +84,34 @@ impl RateArgs {
         Options {
             target,
             clusters: self.clusters,
+            method: self.clustering,
+            distance_norm: self.distance_norm,
+            small_part: self.small_part,
+            seed: self.seed,
             basis_size: self.basis,
             reorder: self.reorder,
             grid_bits: self.grid_bits,
         }
     }
+}
+
+fn parse_clusters(s: &str) -> Result<ClusterCount, String> {
+    if s == "auto" {
+        return Ok(ClusterCount::Auto);
+    }
+    match s.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(ClusterCount::Fixed(n)),
+        _ => Err(format!(
+            "expected `auto` or a count of at least 1, got `{s}`"
+        )),
+    }
+}
+
+fn parse_method(s: &str) -> Result<Method, String> {
+    Method::parse(s).ok_or_else(|| {
+        let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+        format!("unknown clustering `{s}` (one of: {})", names.join(", "))
+    })
 }
 
 #[derive(Args)]
@@ -215,6 +251,14 @@ fn encode(a: EncodeArgs) -> Result<(), Failure> {
     let encoded = codec::encode(&anim, &a.rate.options())?;
     io::write_atomic(&a.output, &encoded.bytes).map_err(|e| write_failed(&a.output, e))?;
     let seconds = start.elapsed().as_secs_f64();
+    // STED of the result (thesis 2.6.3): it sees cracks at cluster borders that KG misses.
+    let sted_value = if a.rate.reorder {
+        None
+    } else {
+        let decoded = codec::decode_all(&encoded.bytes)
+            .map_err(|e| Failure::Other(format!("decoding own output: {e}")))?;
+        Some(sted(&anim, &decoded.positions, StedParams::default()))
+    };
     let rate = bpfv(encoded.bytes.len(), anim.vertex_count, anim.frame_count);
     if a.json {
         println!(
@@ -228,7 +272,10 @@ fn encode(a: EncodeArgs) -> Result<(), Failure> {
                 "bytes": encoded.bytes.len(),
                 "bpfv": rate,
                 "kg_percent": encoded.kg,
+                "sted": sted_value,
+                "clusters": encoded.basis_sizes.len(),
                 "basis_sizes": encoded.basis_sizes,
+                "cluster_sizes": encoded.cluster_sizes,
                 "coef_step_grid": encoded.coef_step,
                 "read_seconds": loaded,
                 "seconds": seconds,
@@ -236,7 +283,7 @@ fn encode(a: EncodeArgs) -> Result<(), Failure> {
         );
     } else {
         println!(
-            "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, basis {:?}, {:.2} s",
+            "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, STED {}, {} cluster(s), basis {:?}, {:.2} s",
             a.output.display(),
             anim.vertex_count,
             anim.triangles.len(),
@@ -244,6 +291,8 @@ fn encode(a: EncodeArgs) -> Result<(), Failure> {
             encoded.bytes.len(),
             rate,
             encoded.kg,
+            sted_value.map_or("-".to_string(), |s| format!("{s:.5}")),
+            encoded.basis_sizes.len(),
             encoded.basis_sizes,
             seconds
         );
@@ -311,6 +360,10 @@ fn info(a: InfoArgs) -> Result<(), Failure> {
     let basis: Vec<u32> = (0..info.cluster_count)
         .map(|c| dec.cluster_basis_size(c))
         .collect();
+    let mut cluster_sizes = vec![0u32; info.cluster_count as usize];
+    for v in 0..info.vertex_count {
+        cluster_sizes[dec.vertex_cluster(v) as usize] += 1;
+    }
     let chunks: Vec<(String, u32)> = info
         .chunks
         .iter()
@@ -344,6 +397,7 @@ fn info(a: InfoArgs) -> Result<(), Failure> {
                 "clusters": info.cluster_count,
                 "keeps_order": info.keeps_order(),
                 "basis_sizes": basis,
+                "cluster_sizes": cluster_sizes,
                 "coefficients": info.coefficient_count,
                 "grid_origin": info.grid_origin,
                 "grid_step": info.grid_step,
@@ -365,8 +419,8 @@ fn info(a: InfoArgs) -> Result<(), Failure> {
             )
         );
         println!(
-            "  {} vertices, {} triangles, {} frames, {} cluster(s), basis sizes {:?}",
-            info.vertex_count, info.triangle_count, info.frame_count, info.cluster_count, basis
+            "  {} vertices, {} triangles, {} frames, {} cluster(s), basis sizes {:?}, vertices per cluster {:?}",
+            info.vertex_count, info.triangle_count, info.frame_count, info.cluster_count, basis, cluster_sizes
         );
         println!(
             "  vertex order: {}",

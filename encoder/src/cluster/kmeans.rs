@@ -1,0 +1,212 @@
+//! k-means on the PCA features (thesis 3.1.1, 3.1.2), with any L_p distance.
+//!
+//! - Dimensions: the first `min(D, max(3K, 24))` feature columns (the PCA
+//!   coefficients are ordered by importance, so the trailing ones carry little
+//!   of the distances and cost time).
+//! - Initial centres (3.1.2): for each of the first `K` principal components
+//!   (feature columns), the vertex with the largest `|coefficient|` in that
+//!   column (ties: smallest index), skipping vertices already picked; when
+//!   `K` exceeds the number of columns, the remaining centres are chosen by
+//!   farthest-point selection (the vertex whose L_p distance to its nearest
+//!   centre is largest, ties: smallest index).
+//! - Assignment: nearest centre by L_p distance (ties: smallest cluster),
+//!   computed in parallel, one vertex per item.
+//! - Update: the centre minimising the sum of L_p distances^p, which is
+//!   separable by dimension: per-dimension median for `p <= 1` (the L1
+//!   optimum; for `p < 1` an approximation), mean for `p = 2`, otherwise the
+//!   1-D minimiser of `sum |x - c|^p` by golden-section search (convex for
+//!   `p > 1`). Each centre is computed sequentially over its members in
+//!   vertex order, centres in parallel. An empty cluster keeps its centre.
+//! - Stop when no label changes, or after [`MAX_ITERATIONS`].
+
+use rayon::prelude::*;
+
+use super::{lp_pow, Points};
+
+/// Iteration cap.
+pub const MAX_ITERATIONS: usize = 50;
+
+/// The number of feature columns the distance-based methods use for `k`
+/// clusters.
+pub fn used_dims(dim: usize, k: usize) -> usize {
+    dim.min((3 * k).max(24))
+}
+
+/// k-means labels (`0..k`, possibly with empty clusters) of the points.
+pub fn kmeans(points: &Points, k: usize, p: f64) -> Vec<u32> {
+    let n = points.n;
+    if n == 0 {
+        return Vec::new();
+    }
+    let k = k.clamp(1, n);
+    let pts = points.truncated(used_dims(points.dim, k));
+    let dim = pts.dim;
+    let init = initial_centres(&pts, k, p);
+    let mut centres: Vec<f64> = init.iter().flat_map(|&v| pts.row(v).to_vec()).collect();
+    let mut labels = vec![u32::MAX; n];
+    for _ in 0..MAX_ITERATIONS {
+        let changed = assign(&pts, &centres, k, p, &mut labels);
+        if changed == 0 {
+            break;
+        }
+        let members = members_of(&labels, k);
+        let new: Vec<Option<Vec<f64>>> = (0..k)
+            .into_par_iter()
+            .map(|c| {
+                let m = &members[c];
+                if m.is_empty() {
+                    return None;
+                }
+                let mut vals = Vec::with_capacity(m.len());
+                let centre = (0..dim)
+                    .map(|j| {
+                        vals.clear();
+                        vals.extend(m.iter().map(|&v| pts.row(v as usize)[j]));
+                        centre_1d(&mut vals, p)
+                    })
+                    .collect();
+                Some(centre)
+            })
+            .collect();
+        for (c, nc) in new.into_iter().enumerate() {
+            if let Some(nc) = nc {
+                centres[c * dim..(c + 1) * dim].copy_from_slice(&nc);
+            }
+        }
+    }
+    labels
+}
+
+/// The initial centres (vertex indices, distinct when the points allow).
+pub fn initial_centres(pts: &Points, k: usize, p: f64) -> Vec<usize> {
+    let n = pts.n;
+    let k = k.min(n);
+    let mut chosen: Vec<usize> = Vec::with_capacity(k);
+    let mut taken = vec![false; n];
+    for col in 0..k.min(pts.dim) {
+        let mut best: Option<(f64, usize)> = None;
+        for (v, _) in taken.iter().enumerate().filter(|(_, t)| !**t) {
+            let a = pts.row(v)[col].abs();
+            if best.is_none_or(|(b, _)| a > b) {
+                best = Some((a, v));
+            }
+        }
+        if let Some((_, v)) = best {
+            taken[v] = true;
+            chosen.push(v);
+        }
+    }
+    if chosen.len() < k {
+        // Farthest-point selection for the rest.
+        let mut nearest: Vec<f64> = (0..n)
+            .into_par_iter()
+            .map(|v| {
+                chosen
+                    .iter()
+                    .map(|&c| lp_pow(pts.row(v), pts.row(c), p))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        while chosen.len() < k {
+            let mut best: Option<(f64, usize)> = None;
+            for v in 0..n {
+                if !taken[v] && best.is_none_or(|(b, _)| nearest[v] > b) {
+                    best = Some((nearest[v], v));
+                }
+            }
+            let Some((_, c)) = best else { break };
+            taken[c] = true;
+            chosen.push(c);
+            nearest.par_iter_mut().enumerate().for_each(|(v, d)| {
+                *d = d.min(lp_pow(pts.row(v), pts.row(c), p));
+            });
+        }
+    }
+    chosen
+}
+
+/// Nearest-centre assignment; returns the number of labels changed.
+fn assign(pts: &Points, centres: &[f64], k: usize, p: f64, labels: &mut [u32]) -> usize {
+    let dim = pts.dim;
+    labels
+        .par_iter_mut()
+        .enumerate()
+        .map(|(v, l)| {
+            let x = pts.row(v);
+            let mut best = (f64::INFINITY, 0u32);
+            for c in 0..k {
+                let d = lp_pow(x, &centres[c * dim..(c + 1) * dim], p);
+                if d < best.0 {
+                    best = (d, c as u32);
+                }
+            }
+            let changed = *l != best.1;
+            *l = best.1;
+            changed as usize
+        })
+        .sum()
+}
+
+/// The members of each cluster, in vertex order.
+pub(crate) fn members_of(labels: &[u32], k: usize) -> Vec<Vec<u32>> {
+    let mut m = vec![Vec::new(); k];
+    for (v, &l) in labels.iter().enumerate() {
+        if let Some(list) = m.get_mut(l as usize) {
+            list.push(v as u32);
+        }
+    }
+    m
+}
+
+/// The 1-D minimiser of `sum |x - c|^p` over `vals` (non-empty; reordered).
+fn centre_1d(vals: &mut [f64], p: f64) -> f64 {
+    if p <= 1.0 {
+        return median(vals);
+    }
+    let n = vals.len() as f64;
+    if p == 2.0 {
+        return vals.iter().sum::<f64>() / n;
+    }
+    let (mut lo, mut hi) = vals
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let f = |c: f64| vals.iter().map(|x| (x - c).abs().powf(p)).sum::<f64>();
+    let g = 0.618_033_988_749_894_9;
+    let mut a = hi - g * (hi - lo);
+    let mut b = lo + g * (hi - lo);
+    let (mut fa, mut fb) = (f(a), f(b));
+    for _ in 0..60 {
+        if hi - lo <= 1e-12 * (hi.abs() + lo.abs()).max(1e-300) {
+            break;
+        }
+        if fa <= fb {
+            hi = b;
+            b = a;
+            fb = fa;
+            a = hi - g * (hi - lo);
+            fa = f(a);
+        } else {
+            lo = a;
+            a = b;
+            fa = fb;
+            b = lo + g * (hi - lo);
+            fb = f(b);
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The median (mean of the two middle values for an even count).
+fn median(vals: &mut [f64]) -> f64 {
+    let n = vals.len();
+    let mid = n / 2;
+    let (lower, m, _) = vals.select_nth_unstable_by(mid, f64::total_cmp);
+    let m = *m;
+    if n % 2 == 1 {
+        return m;
+    }
+    let below = lower.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    0.5 * (below + m)
+}

@@ -1,0 +1,162 @@
+//! Cross-target conformance harness: decodes every vector in the directory
+//! given on the command line with the Rust decoder and compares the SHA-256
+//! of the file, its triangles and every frame with `manifest.txt`.
+//!
+//! Built by tests/cross/run.sh with plain `rustc` (no cargo, no crates):
+//! natively for x86_64, and with Debian's rustc 1.63 for
+//! armv7-unknown-linux-gnueabihf (run under qemu-arm). Keep it 1.63-clean.
+//!
+//! Usage: harness TARGET_NAME VECTOR_DIR. Prints `TARGET: N vectors
+//! bit-exact`, or the first difference and exits 1.
+
+mod sha256;
+
+use dymesh_decoder::{Decoder, Info};
+use sha256::{hex, Sha256};
+use std::process::exit;
+
+fn fail(target: &str, what: String) -> ! {
+    eprintln!("{}: MISMATCH {}", target, what);
+    exit(1)
+}
+
+fn hash_i32(v: &[[i32; 3]]) -> String {
+    let mut h = Sha256::new();
+    for p in v {
+        for x in p {
+            h.update(&x.to_le_bytes());
+        }
+    }
+    hex(&h.finish())
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() != 3 {
+        eprintln!("usage: harness TARGET_NAME VECTOR_DIR");
+        exit(2);
+    }
+    let (target, dir) = (args[1].as_str(), args[2].as_str());
+    let manifest = std::fs::read_to_string(format!("{}/manifest.txt", dir))
+        .unwrap_or_else(|e| fail(target, format!("cannot read {}/manifest.txt: {}", dir, e)));
+    let mut count = 0u32;
+    let mut name = String::new();
+    let mut bytes: Vec<u8> = Vec::new();
+    let mut work: Vec<i32> = Vec::new();
+    let mut info: Option<Info> = None;
+    for line in manifest.lines() {
+        let f: Vec<&str> = line.split(' ').collect();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        match f[0] {
+            "format" => {
+                if f[1] != dymesh_decoder::FORMAT_VERSION.to_string() {
+                    fail(target, format!("manifest is for format {}", f[1]));
+                }
+            }
+            "vector" if f.len() == 8 => {
+                name = f[1].to_string();
+                bytes = std::fs::read(format!("{}/{}", dir, name))
+                    .unwrap_or_else(|e| fail(target, format!("{}: cannot read: {}", name, e)));
+                let mut h = Sha256::new();
+                h.update(&bytes);
+                if hex(&h.finish()) != f[2] {
+                    fail(target, format!("{}: the file's bytes differ from the manifest", name));
+                }
+                let i = Info::parse(&bytes)
+                    .unwrap_or_else(|e| fail(target, format!("{}: {}", name, e)));
+                let counts = format!(
+                    "{} {} {} {} {}",
+                    i.vertex_count,
+                    i.triangle_count,
+                    i.frame_count,
+                    i.cluster_count,
+                    u8::from(i.keeps_order())
+                );
+                if counts != f[3..].join(" ") {
+                    fail(target, format!("{}: counts {} != {}", name, counts, f[3..].join(" ")));
+                }
+                work = vec![0; i.work_words()];
+                info = Some(i);
+                count += 1;
+            }
+            kind => {
+                let i = info.unwrap_or_else(|| fail(target, format!("bad line {}", line)));
+                let d = Decoder::new(&bytes, &mut work)
+                    .unwrap_or_else(|e| fail(target, format!("{}: {}", name, e)));
+                let (what, got, expected) = decode(kind, &f, d, &i)
+                    .unwrap_or_else(|| fail(target, format!("{}: bad line {}", name, line)));
+                if got != expected {
+                    fail(
+                        target,
+                        format!("{} {}: expected {}, decoded {}", name, what, expected, got),
+                    );
+                }
+            }
+        }
+    }
+    if count == 0 {
+        fail(target, "no vectors in the manifest".to_string());
+    }
+    println!("{}: {} vectors bit-exact", target, count);
+}
+
+/// Decodes what a manifest line names: (description, decoded hash, expected).
+fn decode(
+    kind: &str,
+    f: &[&str],
+    mut d: Decoder,
+    info: &Info,
+) -> Option<(String, String, String)> {
+    let v = info.vertex_count as usize;
+    let num = |k: usize| f.get(k).and_then(|s| s.parse::<u32>().ok());
+    let result = match (kind, f.len()) {
+        ("triangles", 2) => {
+            let mut t = vec![[0u32; 3]; info.triangle_count as usize];
+            let got = match d.triangles(&mut t) {
+                Ok(()) => {
+                    let mut h = Sha256::new();
+                    for x in t.iter().flatten() {
+                        h.update(&x.to_le_bytes());
+                    }
+                    hex(&h.finish())
+                }
+                Err(e) => format!("error {}", e),
+            };
+            ("triangles".to_string(), got, f[1])
+        }
+        ("frame", 3) => {
+            let mut g = vec![[0i32; 3]; v];
+            let got = match d.decode_frame(num(1)?, &mut g) {
+                Ok(()) => hash_i32(&g),
+                Err(e) => format!("error {}", e),
+            };
+            (format!("frame {}", f[1]), got, f[2])
+        }
+        ("lod", 4) => {
+            let mut g = vec![[0i32; 3]; v];
+            let got = match d.decode_frame_lod(num(2)?, num(1)?, &mut g) {
+                Ok(()) => hash_i32(&g),
+                Err(e) => format!("error {}", e),
+            };
+            (format!("frame {} at {} components", f[2], f[1]), got, f[3])
+        }
+        ("f32", 3) => {
+            let mut p = vec![[0f32; 3]; v];
+            let got = match d.decode_frame_f32(num(1)?, &mut p) {
+                Ok(()) => {
+                    let mut h = Sha256::new();
+                    for x in p.iter().flatten() {
+                        h.update(&x.to_bits().to_le_bytes());
+                    }
+                    hex(&h.finish())
+                }
+                Err(e) => format!("error {}", e),
+            };
+            (format!("frame {} as float", f[1]), got, f[2])
+        }
+        _ => return None,
+    };
+    Some((result.0, result.1, result.2.to_string()))
+}
