@@ -14,70 +14,116 @@
 #include <stddef.h>
 #include <stdint.h>
 
-// Number of chunks in a format-1 file (the length of `dymesh_info::chunk_tags`
-// and `dymesh_info::chunk_sizes`).
+/**
+ * Number of chunks in a format-1 file (the length of `dymesh_info::chunk_tags`
+ * and `dymesh_info::chunk_sizes`).
+ */
 #define DYMESH_CHUNK_COUNT 6
 
-// Largest value `dymesh_decoder_size()` returns on any target: a buffer of
-// this many bytes always holds a decoder handle.
+/**
+ * Largest value `dymesh_decoder_size()` returns on any target: a buffer of
+ * this many bytes always holds a decoder handle.
+ */
 #define DYMESH_DECODER_MAX_SIZE 1024
 
-// Largest value `dymesh_decoder_align()` returns on any target.
+/**
+ * Largest value `dymesh_decoder_align()` returns on any target.
+ */
 #define DYMESH_DECODER_MAX_ALIGN 8
 
-// The result of every fallible function: `DYMESH_OK` (0) or why it failed.
-//
-// Codes 1 to 11 are the decoder's errors (bad data), one per variant of the
-// Rust decoder's `Error`; codes from 100 are the caller's mistakes.
+/**
+ * The result of every fallible function: `DYMESH_OK` (0) or why it failed.
+ *
+ * Codes 1 to 11 are the decoder's errors (bad data), one per variant of the
+ * Rust decoder's `Error`; codes from 100 are the caller's mistakes.
+ */
 enum dymesh_result
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-  // Success.
+  /**
+   * Success.
+   */
   DYMESH_OK = 0,
-  // The first bytes are not the dymesh magic ("DYMS").
+  /**
+   * The first bytes are not the dymesh magic ("DYMS").
+   */
   DYMESH_BAD_MAGIC = 1,
-  // The file is of a newer format version than this library decodes.
+  /**
+   * The file is of a newer format version than this library decodes.
+   */
   DYMESH_UNSUPPORTED_VERSION = 2,
-  // The data ends before a structure it declares.
+  /**
+   * The data ends before a structure it declares.
+   */
   DYMESH_TRUNCATED = 3,
-  // Bytes remain after the last chunk or after a chunk's coded stream.
+  /**
+   * Bytes remain after the last chunk or after a chunk's coded stream.
+   */
   DYMESH_TRAILING_BYTES = 4,
-  // A chunk's CRC-32 (or the header's) does not match its bytes.
+  /**
+   * A chunk's CRC-32 (or the header's) does not match its bytes.
+   */
   DYMESH_CHECKSUM_MISMATCH = 5,
-  // A header field or declared count is outside the documented limits or
-  // inconsistent with another.
+  /**
+   * A header field or declared count is outside the documented limits or
+   * inconsistent with another.
+   */
   DYMESH_INVALID_HEADER = 6,
-  // A required chunk is missing or a chunk appears twice.
+  /**
+   * A required chunk is missing or a chunk appears twice.
+   */
   DYMESH_MISSING_CHUNK = 7,
-  // The coded data inside a chunk is inconsistent.
+  /**
+   * The coded data inside a chunk is inconsistent.
+   */
   DYMESH_CORRUPT = 8,
-  // The working memory is smaller than `dymesh_info::work_words` words.
+  /**
+   * The working memory is smaller than `dymesh_info::work_words` words.
+   */
   DYMESH_WORK_TOO_SMALL = 9,
-  // An output array is smaller than needed (3 values per triangle or per
-  // vertex).
+  /**
+   * An output array is smaller than needed (3 values per triangle or per
+   * vertex).
+   */
   DYMESH_OUTPUT_TOO_SMALL = 10,
-  // The frame index is not below the frame count.
+  /**
+   * The frame index is not below the frame count.
+   */
   DYMESH_FRAME_OUT_OF_RANGE = 11,
-  // A required pointer argument is NULL.
+  /**
+   * A required pointer argument is NULL.
+   */
   DYMESH_NULL_POINTER = 100,
-  // A caller buffer other than an output array is too small: the decoder
-  // handle's storage (`dymesh_decoder_size()` bytes needed).
+  /**
+   * A caller buffer other than an output array is too small: the decoder
+   * handle's storage (`dymesh_decoder_size()` bytes needed).
+   */
   DYMESH_BUFFER_TOO_SMALL = 101,
-  // The decoder handle was not initialised by `dymesh_decoder_init` (or
-  // was released by `dymesh_decoder_deinit`, or its init failed).
+  /**
+   * The decoder handle was not initialised by `dymesh_decoder_init` (or
+   * was released by `dymesh_decoder_deinit`, or its init failed).
+   */
   DYMESH_NOT_INITIALISED = 102,
-  // A pointer is not aligned for its type (handle storage to
-  // `dymesh_decoder_align()`, `int32_t`/`uint32_t`/`float` arrays to 4).
+  /**
+   * A pointer is not aligned for its type (handle storage to
+   * `dymesh_decoder_align()`, `int32_t`/`uint32_t`/`float` arrays to 4).
+   */
   DYMESH_MISALIGNED = 103,
-  // An index argument other than a frame (a cluster) is out of range.
+  /**
+   * An index argument other than a frame (a cluster) is out of range.
+   */
   DYMESH_OUT_OF_RANGE = 104,
-  // The decoder reported an error this version of the C ABI does not
-  // know (a newer decoder crate); never returned by a consistent build.
+  /**
+   * The decoder reported an error this version of the C ABI does not
+   * know (a newer decoder crate); never returned by a consistent build.
+   */
   DYMESH_UNKNOWN_ERROR = 198,
-  // Internal error: a panic was caught at the boundary (a bug: please
-  // report it with the file).
+  /**
+   * Internal error: a panic was caught at the boundary (a bug: please
+   * report it with the file).
+   */
   DYMESH_PANIC = 199,
 };
 #ifndef __cplusplus
@@ -88,54 +134,96 @@ typedef uint32_t dymesh_result;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-// A decoder set up over a file and working memory, living in caller
-// storage. Opaque: made by `dymesh_decoder_init`, used through a pointer.
+/**
+ * A decoder set up over a file and working memory, living in caller
+ * storage. Opaque: made by `dymesh_decoder_init`, used through a pointer.
+ */
 typedef struct dymesh_decoder dymesh_decoder;
 
-// What a file's header tells, read without decoding anything
-// (`dymesh_info_read`, `dymesh_decoder_info`).
+/**
+ * What a file's header tells, read without decoding anything
+ * (`dymesh_info_read`, `dymesh_decoder_info`).
+ */
 typedef struct dymesh_info {
-  // Format version of the file.
+  /**
+   * Format version of the file.
+   */
   uint32_t version;
-  // Header flags (bit 0: keeps the input's vertex order).
+  /**
+   * Header flags (bit 0: keeps the input's vertex order).
+   */
   uint32_t flags;
-  // Vertices per frame.
+  /**
+   * Vertices per frame.
+   */
   uint32_t vertex_count;
-  // Triangles.
+  /**
+   * Triangles.
+   */
   uint32_t triangle_count;
-  // Frames.
+  /**
+   * Frames.
+   */
   uint32_t frame_count;
-  // Clusters (each with its own PCA basis).
+  /**
+   * Clusters (each with its own PCA basis).
+   */
   uint32_t cluster_count;
-  // Sum of the clusters' basis sizes.
+  /**
+   * Sum of the clusters' basis sizes.
+   */
   uint32_t basis_total;
-  // Sum over vertices of their cluster's basis size.
+  /**
+   * Sum over vertices of their cluster's basis size.
+   */
   uint32_t coefficient_count;
-  // Largest basis size of a cluster: the most components a level of
-  // detail can use.
+  /**
+   * Largest basis size of a cluster: the most components a level of
+   * detail can use.
+   */
   uint32_t max_basis;
-  // 1 if decoded vertices come back in the input's order, 0 if the file
-  // was reordered (vertices in traversal order).
+  /**
+   * 1 if decoded vertices come back in the input's order, 0 if the file
+   * was reordered (vertices in traversal order).
+   */
   uint32_t keeps_order;
-  // Virtual vertices of the connectivity (one per boundary loop).
+  /**
+   * Virtual vertices of the connectivity (one per boundary loop).
+   */
   uint32_t virtual_vertex_count;
-  // Virtual triangles of the connectivity (one per boundary edge).
+  /**
+   * Virtual triangles of the connectivity (one per boundary edge).
+   */
   uint32_t virtual_triangle_count;
-  // Quantisation grid origin: position = grid_origin + grid_step * grid
-  // value, per axis.
+  /**
+   * Quantisation grid origin: position = grid_origin + grid_step * grid
+   * value, per axis.
+   */
   float grid_origin[3];
-  // Quantisation grid step.
+  /**
+   * Quantisation grid step.
+   */
   float grid_step;
-  // `int32_t` words of working memory `dymesh_decoder_init` needs.
+  /**
+   * `int32_t` words of working memory `dymesh_decoder_init` needs.
+   */
   uint64_t work_words;
-  // The same in bytes (`4 * work_words`).
+  /**
+   * The same in bytes (`4 * work_words`).
+   */
   uint64_t work_bytes;
-  // Size of the whole file in bytes.
+  /**
+   * Size of the whole file in bytes.
+   */
   uint64_t file_size;
-  // Each chunk's four-character tag as a little-endian `uint32_t`, in
-  // file order ("CONN", "PERM", "CLUS", "BASI", "MEAN", "COEF").
+  /**
+   * Each chunk's four-character tag as a little-endian `uint32_t`, in
+   * file order ("CONN", "PERM", "CLUS", "BASI", "MEAN", "COEF").
+   */
   uint32_t chunk_tags[DYMESH_CHUNK_COUNT];
-  // Each chunk's length in bytes, in the same order.
+  /**
+   * Each chunk's length in bytes, in the same order.
+   */
   uint32_t chunk_sizes[DYMESH_CHUNK_COUNT];
 } dymesh_info;
 
@@ -143,81 +231,99 @@ typedef struct dymesh_info {
 extern "C" {
 #endif // __cplusplus
 
-// The library's version as `major << 16 | minor << 8 | patch`.
+/**
+ * The library's version as `major << 16 | minor << 8 | patch`.
+ */
 uint32_t dymesh_version(void);
 
-// The library's version as a static NUL-terminated string ("0.1.0").
+/**
+ * The library's version as a static NUL-terminated string ("0.1.0").
+ */
 const char *dymesh_version_string(void);
 
-// The newest .dym format version this library decodes (it decodes every
-// version from 1 up to it).
+/**
+ * The newest .dym format version this library decodes (it decodes every
+ * version from 1 up to it).
+ */
 uint32_t dymesh_format_version(void);
 
-// Copies the message of result code `code` into `buf` as a NUL-terminated
-// string and returns the buffer size the whole message needs, NUL included.
-//
-// If `buf` is NULL or `buf_len` is smaller than the returned value, the
-// message is cut to fit (still NUL-terminated when `buf_len` > 0): a return
-// value greater than `buf_len` means the buffer was too short. An unknown
-// code gives "unknown dymesh result code". Never fails.
-//
-// # Safety
-// `buf` must be NULL or point to `buf_len` writable bytes.
+/**
+ * Copies the message of result code `code` into `buf` as a NUL-terminated
+ * string and returns the buffer size the whole message needs, NUL included.
+ *
+ * If `buf` is NULL or `buf_len` is smaller than the returned value, the
+ * message is cut to fit (still NUL-terminated when `buf_len` > 0): a return
+ * value greater than `buf_len` means the buffer was too short. An unknown
+ * code gives "unknown dymesh result code". Never fails.
+ *
+ * # Safety
+ * `buf` must be NULL or point to `buf_len` writable bytes.
+ */
 size_t dymesh_error_message(uint32_t code, char *buf, size_t buf_len);
 
-// Reads and validates the header of a .dym file (`file`, `file_len` bytes)
-// into `*out_info`. Chunk checksums are checked later, by
-// `dymesh_decoder_init`.
-//
-// Errors: `DYMESH_NULL_POINTER` if `file` or `out_info` is NULL, `DYMESH_MISALIGNED` if
-// `out_info` is misaligned, or the decoder's error for bad data.
-//
-// # Safety
-// `file` must point to `file_len` readable bytes and `out_info` to a
-// writable `dymesh_info`.
+/**
+ * Reads and validates the header of a .dym file (`file`, `file_len` bytes)
+ * into `*out_info`. Chunk checksums are checked later, by
+ * `dymesh_decoder_init`.
+ *
+ * Errors: `DYMESH_NULL_POINTER` if `file` or `out_info` is NULL, `DYMESH_MISALIGNED` if
+ * `out_info` is misaligned, or the decoder's error for bad data.
+ *
+ * # Safety
+ * `file` must point to `file_len` readable bytes and `out_info` to a
+ * writable `dymesh_info`.
+ */
 dymesh_result dymesh_info_read(const uint8_t *file, size_t file_len, struct dymesh_info *out_info);
 
-// Writes into `*out_words` the number of `int32_t` words of working memory
-// `dymesh_decoder_init` needs for the file (`dymesh_info::work_words`).
-//
-// Errors: as `dymesh_info_read`.
-//
-// # Safety
-// `file` must point to `file_len` readable bytes and `out_words` to a
-// writable `size_t`.
+/**
+ * Writes into `*out_words` the number of `int32_t` words of working memory
+ * `dymesh_decoder_init` needs for the file (`dymesh_info::work_words`).
+ *
+ * Errors: as `dymesh_info_read`.
+ *
+ * # Safety
+ * `file` must point to `file_len` readable bytes and `out_words` to a
+ * writable `size_t`.
+ */
 dymesh_result dymesh_work_words(const uint8_t *file, size_t file_len, size_t *out_words);
 
-// Bytes of storage a decoder handle needs on this target (at most
-// `DYMESH_DECODER_MAX_SIZE`).
+/**
+ * Bytes of storage a decoder handle needs on this target (at most
+ * `DYMESH_DECODER_MAX_SIZE`).
+ */
 size_t dymesh_decoder_size(void);
 
-// Alignment in bytes the decoder handle's storage needs on this target (at
-// most `DYMESH_DECODER_MAX_ALIGN`; `malloc` memory always has it).
+/**
+ * Alignment in bytes the decoder handle's storage needs on this target (at
+ * most `DYMESH_DECODER_MAX_ALIGN`; `malloc` memory always has it).
+ */
 size_t dymesh_decoder_align(void);
 
-// Starts a decoder: checks the header and every chunk's CRC, decodes the
-// permutation, cluster table, bases, means and coefficients into `work`,
-// and builds the handle in `mem`. On success `*out_decoder` is `mem` as a
-// handle; on failure it is NULL and `mem` is marked uninitialised.
-//
-// - `mem`, `mem_size`: storage for the handle, at least
-//   `dymesh_decoder_size()` bytes aligned to `dymesh_decoder_align()`
-//   (`DYMESH_BUFFER_TOO_SMALL`, `DYMESH_MISALIGNED` otherwise).
-// - `file`, `file_len`: the whole .dym file.
-// - `work`, `work_words`: working memory of at least
-//   `dymesh_info::work_words` words (`DYMESH_WORK_TOO_SMALL` otherwise).
-//
-// The file, the working memory and `mem` must stay valid and unchanged
-// until the handle is no longer used; nothing needs freeing (call
-// `dymesh_decoder_deinit` to make later use of `mem` an error).
-//
-// Errors: `DYMESH_NULL_POINTER` for any NULL pointer, the above, or the decoder's
-// error for bad data.
-//
-// # Safety
-// Each pointer must be NULL or point to the number of bytes or words given
-// with it, `mem` and `work` writable; `out_decoder` must be NULL or point
-// to a writable pointer.
+/**
+ * Starts a decoder: checks the header and every chunk's CRC, decodes the
+ * permutation, cluster table, bases, means and coefficients into `work`,
+ * and builds the handle in `mem`. On success `*out_decoder` is `mem` as a
+ * handle; on failure it is NULL and `mem` is marked uninitialised.
+ *
+ * - `mem`, `mem_size`: storage for the handle, at least
+ *   `dymesh_decoder_size()` bytes aligned to `dymesh_decoder_align()`
+ *   (`DYMESH_BUFFER_TOO_SMALL`, `DYMESH_MISALIGNED` otherwise).
+ * - `file`, `file_len`: the whole .dym file.
+ * - `work`, `work_words`: working memory of at least
+ *   `dymesh_info::work_words` words (`DYMESH_WORK_TOO_SMALL` otherwise).
+ *
+ * The file, the working memory and `mem` must stay valid and unchanged
+ * until the handle is no longer used; nothing needs freeing (call
+ * `dymesh_decoder_deinit` to make later use of `mem` an error).
+ *
+ * Errors: `DYMESH_NULL_POINTER` for any NULL pointer, the above, or the decoder's
+ * error for bad data.
+ *
+ * # Safety
+ * Each pointer must be NULL or point to the number of bytes or words given
+ * with it, `mem` and `work` writable; `out_decoder` must be NULL or point
+ * to a writable pointer.
+ */
 dymesh_result dymesh_decoder_init(void *mem,
                                   size_t mem_size,
                                   const uint8_t *file,
@@ -226,112 +332,128 @@ dymesh_result dymesh_decoder_init(void *mem,
                                   size_t work_words,
                                   struct dymesh_decoder **out_decoder);
 
-// Marks a handle uninitialised: later calls with it return
-// `DYMESH_NOT_INITIALISED`. Its memory, the file and the working memory may then
-// be reused. Nothing is freed.
-//
-// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`.
-//
-// # Safety
-// `decoder` must be NULL or point to handle storage.
+/**
+ * Marks a handle uninitialised: later calls with it return
+ * `DYMESH_NOT_INITIALISED`. Its memory, the file and the working memory may then
+ * be reused. Nothing is freed.
+ *
+ * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`.
+ *
+ * # Safety
+ * `decoder` must be NULL or point to handle storage.
+ */
 dymesh_result dymesh_decoder_deinit(struct dymesh_decoder *decoder);
 
-// Writes the header information of the decoder's file into `*out_info`.
-//
-// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`.
-//
-// # Safety
-// `decoder` must be NULL or a handle from `dymesh_decoder_init`;
-// `out_info` must be NULL or point to a writable `dymesh_info`.
+/**
+ * Writes the header information of the decoder's file into `*out_info`.
+ *
+ * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`.
+ *
+ * # Safety
+ * `decoder` must be NULL or a handle from `dymesh_decoder_init`;
+ * `out_info` must be NULL or point to a writable `dymesh_info`.
+ */
 dymesh_result dymesh_decoder_info(const struct dymesh_decoder *decoder,
                                   struct dymesh_info *out_info);
 
-// Writes the number of basis vectors (PCA components) of cluster `cluster`
-// into `*out_size`.
-//
-// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`, `DYMESH_OUT_OF_RANGE`
-// if `cluster` is not below `dymesh_info::cluster_count`.
-//
-// # Safety
-// `decoder` must be NULL or a handle from `dymesh_decoder_init`;
-// `out_size` must be NULL or point to a writable `uint32_t`.
+/**
+ * Writes the number of basis vectors (PCA components) of cluster `cluster`
+ * into `*out_size`.
+ *
+ * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`, `DYMESH_OUT_OF_RANGE`
+ * if `cluster` is not below `dymesh_info::cluster_count`.
+ *
+ * # Safety
+ * `decoder` must be NULL or a handle from `dymesh_decoder_init`;
+ * `out_size` must be NULL or point to a writable `uint32_t`.
+ */
 dymesh_result dymesh_decoder_cluster_basis_size(const struct dymesh_decoder *decoder,
                                                 uint32_t cluster,
                                                 uint32_t *out_size);
 
-// Writes the triangles into `out` as `3 * triangle_count` vertex indices
-// (three per triangle, counter-clockwise): indices into the input's vertex
-// order, or into the traversal order if the file was reordered.
-// `out_len` is the number of `uint32_t` values `out` holds.
-//
-// Needs exclusive use of the handle (it uses the working memory's
-// scratch); frames may be decoded before and after.
-//
-// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
-// `DYMESH_OUTPUT_TOO_SMALL`, or the decoder's error for bad data.
-//
-// # Safety
-// `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
-// must be NULL or point to `out_len` writable `uint32_t`.
+/**
+ * Writes the triangles into `out` as `3 * triangle_count` vertex indices
+ * (three per triangle, counter-clockwise): indices into the input's vertex
+ * order, or into the traversal order if the file was reordered.
+ * `out_len` is the number of `uint32_t` values `out` holds.
+ *
+ * Needs exclusive use of the handle (it uses the working memory's
+ * scratch); frames may be decoded before and after.
+ *
+ * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
+ * `DYMESH_OUTPUT_TOO_SMALL`, or the decoder's error for bad data.
+ *
+ * # Safety
+ * `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
+ * must be NULL or point to `out_len` writable `uint32_t`.
+ */
 dymesh_result dymesh_decoder_triangles(struct dymesh_decoder *decoder,
                                        uint32_t *out,
                                        size_t out_len);
 
-// Decodes frame `frame` as integer grid positions into `out`:
-// `3 * vertex_count` values (x, y, z per vertex). These integers are
-// bit-exact on every target. `out_len` is the number of `int32_t` values
-// `out` holds.
-//
-// Reads the handle only: several threads may decode frames of one handle
-// at once (but not while `dymesh_decoder_triangles` runs).
-//
-// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
-// `DYMESH_FRAME_OUT_OF_RANGE`, `DYMESH_OUTPUT_TOO_SMALL`.
-//
-// # Safety
-// `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
-// must be NULL or point to `out_len` writable `int32_t`.
+/**
+ * Decodes frame `frame` as integer grid positions into `out`:
+ * `3 * vertex_count` values (x, y, z per vertex). These integers are
+ * bit-exact on every target. `out_len` is the number of `int32_t` values
+ * `out` holds.
+ *
+ * Reads the handle only: several threads may decode frames of one handle
+ * at once (but not while `dymesh_decoder_triangles` runs).
+ *
+ * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
+ * `DYMESH_FRAME_OUT_OF_RANGE`, `DYMESH_OUTPUT_TOO_SMALL`.
+ *
+ * # Safety
+ * `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
+ * must be NULL or point to `out_len` writable `int32_t`.
+ */
 dymesh_result dymesh_decoder_frame(const struct dymesh_decoder *decoder,
                                    uint32_t frame,
                                    int32_t *out,
                                    size_t out_len);
 
-// `dymesh_decoder_frame` at a coarser level of detail: each cluster uses
-// only its first `components` basis vectors (all of them if it has fewer;
-// `UINT32_MAX` or `dymesh_info::max_basis` gives the full quality, 0 the
-// mean trajectory).
-//
-// Errors: as `dymesh_decoder_frame`.
-//
-// # Safety
-// As `dymesh_decoder_frame`.
+/**
+ * `dymesh_decoder_frame` at a coarser level of detail: each cluster uses
+ * only its first `components` basis vectors (all of them if it has fewer;
+ * `UINT32_MAX` or `dymesh_info::max_basis` gives the full quality, 0 the
+ * mean trajectory).
+ *
+ * Errors: as `dymesh_decoder_frame`.
+ *
+ * # Safety
+ * As `dymesh_decoder_frame`.
+ */
 dymesh_result dymesh_decoder_frame_lod(const struct dymesh_decoder *decoder,
                                        uint32_t frame,
                                        uint32_t components,
                                        int32_t *out,
                                        size_t out_len);
 
-// Decodes frame `frame` as positions `grid_origin + grid_step * grid`, in
-// `float`: `3 * vertex_count` values. `out_len` is the number of `float`
-// values `out` holds.
-//
-// Errors: as `dymesh_decoder_frame`.
-//
-// # Safety
-// `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
-// must be NULL or point to `out_len` writable `float`.
+/**
+ * Decodes frame `frame` as positions `grid_origin + grid_step * grid`, in
+ * `float`: `3 * vertex_count` values. `out_len` is the number of `float`
+ * values `out` holds.
+ *
+ * Errors: as `dymesh_decoder_frame`.
+ *
+ * # Safety
+ * `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
+ * must be NULL or point to `out_len` writable `float`.
+ */
 dymesh_result dymesh_decoder_frame_f32(const struct dymesh_decoder *decoder,
                                        uint32_t frame,
                                        float *out,
                                        size_t out_len);
 
-// `dymesh_decoder_frame_f32` at a coarser level of detail, as in
-// `dymesh_decoder_frame_lod`.
-//
-// Errors: as `dymesh_decoder_frame`.
-//
-// # Safety
-// As `dymesh_decoder_frame_f32`.
+/**
+ * `dymesh_decoder_frame_f32` at a coarser level of detail, as in
+ * `dymesh_decoder_frame_lod`.
+ *
+ * Errors: as `dymesh_decoder_frame`.
+ *
+ * # Safety
+ * As `dymesh_decoder_frame_f32`.
+ */
 dymesh_result dymesh_decoder_frame_f32_lod(const struct dymesh_decoder *decoder,
                                            uint32_t frame,
                                            uint32_t components,

@@ -56,6 +56,8 @@ pub struct Options {
     pub small_part: usize,
     /// Seed of the random clustering.
     pub seed: u64,
+    /// Rounds of k-subspace refinement after clustering (0: none).
+    pub refine_rounds: usize,
     /// Fixed basis size instead of the one the target implies.
     pub basis_size: Option<usize>,
     /// Drop the permutation back to the input order.
@@ -73,6 +75,7 @@ impl Default for Options {
             distance_norm: None,
             small_part: 10,
             seed: 1,
+            refine_rounds: 4,
             basis_size: None,
             reorder: false,
             grid_bits: 20,
@@ -151,6 +154,8 @@ pub struct Encoded {
     pub basis_sizes: Vec<usize>,
     /// Vertices per cluster.
     pub cluster_sizes: Vec<usize>,
+    /// Cluster of each input vertex.
+    pub labels: Vec<u32>,
     /// Coefficient step (grid units) used.
     pub coef_step: f64,
     /// KG error (percent) of the decoded file, measured by decoding it.
@@ -274,6 +279,58 @@ impl<'a> Prepared<'a> {
         cluster::cluster(&input, &copts)
     }
 
+    /// k-subspace refinement (beyond the thesis): moves each vertex to the
+    /// cluster whose PCA subspace, with the basis sizes `sizes` of an
+    /// encoding at coefficient step `step`, reconstructs its trajectory with
+    /// the smallest residual energy plus the price of its coefficients
+    /// (`REFINE_PRICE * N_c * step^2`, the distortion-equivalent of coding
+    /// `N_c` coefficients). A vertex stays unless the move gains 10%; the
+    /// result is repaired like any clustering.
+    pub fn refine(
+        &self,
+        labels: &[u32],
+        sizes: &[usize],
+        step: f64,
+        small_part: usize,
+    ) -> Vec<u32> {
+        const REFINE_PRICE: f64 = 2.0;
+        let model = self.model(labels.to_vec());
+        let dim = 3 * self.anim.frame_count;
+        let mut out: Vec<u32> = (0..self.anim.vertex_count)
+            .into_par_iter()
+            .map(|v| {
+                let t = &self.trajectories[v * dim..(v + 1) * dim];
+                let mut best = (f64::INFINITY, labels[v]);
+                let mut d = vec![0.0; dim];
+                for (c, (p, &n)) in model.pcas.iter().zip(sizes).enumerate() {
+                    for ((o, x), m) in d.iter_mut().zip(t).zip(&p.mean) {
+                        *o = x - m;
+                    }
+                    let mut e: f64 = d.iter().map(|x| x * x).sum();
+                    for b in p.basis.iter().take(n) {
+                        let cf: f64 = d.iter().zip(b).map(|(x, y)| x * y).sum();
+                        e -= cf * cf;
+                    }
+                    let mut cost = e.max(0.0) + REFINE_PRICE * n as f64 * step * step;
+                    if c as u32 == labels[v] {
+                        cost *= 0.9;
+                    }
+                    if cost < best.0 {
+                        best = (cost, c as u32);
+                    }
+                }
+                best.1
+            })
+            .collect();
+        cluster::repair(
+            &mut out,
+            self.anim.vertex_count,
+            &self.anim.triangles,
+            small_part,
+        );
+        out
+    }
+
     /// The model for a clustering (`labels[v]` in `0..K`, contiguous).
     pub fn model(&self, labels: Vec<u32>) -> Model<'_> {
         let k = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(1);
@@ -348,6 +405,11 @@ impl<'p> Model<'p> {
     /// Number of clusters.
     pub fn cluster_count(&self) -> usize {
         self.members.len()
+    }
+
+    /// Cluster of each input vertex.
+    pub fn labels(&self) -> &[u32] {
+        &self.labels
     }
 
     /// Largest basis size each cluster has.
@@ -581,6 +643,7 @@ impl<'p> Model<'p> {
                     bytes,
                     basis_sizes: sizes,
                     cluster_sizes: self.cluster_sizes(),
+                    labels: self.labels.clone(),
                     coef_step: step,
                     kg,
                 })
@@ -629,12 +692,33 @@ pub fn encode_prepared(prep: &Prepared, opts: &Options) -> Result<Encoded, Encod
         let labels = prep.cluster(opts, k);
         prep.model(labels).encode(opts.target, opts.basis_size)
     };
-    match opts.clusters {
-        ClusterCount::Fixed(k) => at(k.min(prep.anim.vertex_count)),
+    let mut best = match opts.clusters {
+        ClusterCount::Fixed(k) => at(k.min(prep.anim.vertex_count))?,
         ClusterCount::Auto => {
-            crate::ratecontrol::descend_cluster_count(prep.anim.vertex_count, at).map(|(e, _)| e)
+            crate::ratecontrol::descend_cluster_count(prep.anim.vertex_count, at)?.0
         }
+    };
+    // k-subspace refinement of the chosen clustering, while it pays.
+    for _ in 0..opts.refine_rounds {
+        if best.basis_sizes.len() < 2 {
+            break;
+        }
+        let labels = prep.refine(
+            &best.labels,
+            &best.basis_sizes,
+            best.coef_step,
+            opts.small_part,
+        );
+        if labels == best.labels {
+            break;
+        }
+        let next = prep.model(labels).encode(opts.target, opts.basis_size)?;
+        if next.bytes.len() >= best.bytes.len() {
+            break;
+        }
+        best = next;
     }
+    Ok(best)
 }
 
 fn validate(anim: &Animation) -> Result<(), EncodeError> {

@@ -152,6 +152,7 @@ pub fn search_kg(
         bytes: best.bytes,
         basis_sizes: best.sizes,
         cluster_sizes: model.cluster_sizes(),
+        labels: model.labels().to_vec(),
         coef_step: best.step,
         kg: best.kg,
     })

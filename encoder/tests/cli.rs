@@ -352,7 +352,35 @@ fn bad_inputs_are_refused_cleanly() {
         "--kg",
         &out,
     );
-    refuses(&["encode", s(&mesh), s(&pc2), "-o", o, "--clusters", "0"], "clusters", &out);
-    refuses(&["encode", s(&mesh), s(&pc2), "-o", o, "--clustering", "spectral"], "kmeans-l1", &out);
-    refuses(&["encode", s(&mesh), s(&pc2), "-o", o, "--distance-norm", "0.5"], "distance-norm", &out);
+    refuses(
+        &["encode", s(&mesh), s(&pc2), "-o", o, "--clusters", "0"],
+        "clusters",
+        &out,
+    );
+    refuses(
+        &[
+            "encode",
+            s(&mesh),
+            s(&pc2),
+            "-o",
+            o,
+            "--clustering",
+            "spectral",
+        ],
+        "kmeans-l1",
+        &out,
+    );
+    refuses(
+        &[
+            "encode",
+            s(&mesh),
+            s(&pc2),
+            "-o",
+            o,
+            "--distance-norm",
+            "0.5",
+        ],
+        "distance-norm",
+        &out,
+    );
 }

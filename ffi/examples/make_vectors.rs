@@ -56,7 +56,7 @@ const CASES: &[Case] = &[
             along: 8,
         },
         frames: 16,
-        args: &[],
+        args: &["--clusters", "1"],
         skip: None,
     },
     Case {
@@ -66,7 +66,7 @@ const CASES: &[Case] = &[
             along: 8,
         },
         frames: 16,
-        args: &["--reorder"],
+        args: &["--clusters", "1", "--reorder"],
         skip: None,
     },
     Case {
@@ -76,14 +76,14 @@ const CASES: &[Case] = &[
             minor: 8,
         },
         frames: 12,
-        args: &["--basis", "3", "--error", "1"],
+        args: &["--clusters", "1", "--basis", "3", "--error", "1"],
         skip: None,
     },
     Case {
         name: "parts-coarse.dym",
         shape: Shape::Parts { cubes: 4, sheet: 6 },
         frames: 10,
-        args: &["--grid-bits", "8", "--kg", "5"],
+        args: &["--clusters", "1", "--grid-bits", "8", "--kg", "5"],
         skip: None,
     },
     Case {
@@ -93,14 +93,22 @@ const CASES: &[Case] = &[
             minor: 6,
         },
         frames: 8,
-        args: &["--grid-bits", "24", "--reorder", "--kg", "0.02"],
+        args: &[
+            "--clusters",
+            "1",
+            "--grid-bits",
+            "24",
+            "--reorder",
+            "--kg",
+            "0.02",
+        ],
         skip: None,
     },
     Case {
         name: "parts-one-frame.dym",
         shape: Shape::Parts { cubes: 2, sheet: 4 },
         frames: 1,
-        args: &[],
+        args: &["--clusters", "1"],
         skip: None,
     },
     Case {
@@ -110,11 +118,26 @@ const CASES: &[Case] = &[
             along: 10,
         },
         frames: 16,
+        // Four requested; cluster repair joins one into its neighbours.
         args: &["--clusters", "4"],
-        // Clustering is being added to the encoder; until `--clusters 4` is
-        // accepted this vector cannot be made. Set `skip: None` once it is,
-        // then rerun `bash tests/vectors/make-vectors.sh`.
-        skip: Some("the encoder refuses --clusters > 1 (clustering not landed yet)"),
+        skip: None,
+    },
+    Case {
+        name: "torus-clusters6-reorder.dym",
+        shape: Shape::Torus {
+            major: 16,
+            minor: 8,
+        },
+        frames: 12,
+        args: &["--clusters", "6", "--reorder", "--kg", "0.5"],
+        skip: None,
+    },
+    Case {
+        name: "parts-clusters5.dym",
+        shape: Shape::Parts { cubes: 4, sheet: 8 },
+        frames: 12,
+        args: &["--clusters", "5", "--reorder"],
+        skip: None,
     },
 ];
 

@@ -280,7 +280,7 @@ fn guard(f: impl FnOnce() -> Result<(), DymeshResult>) -> DymeshResult {
 fn check_ptr<T>(p: *const T) -> Result<(), DymeshResult> {
     if p.is_null() {
         Err(DymeshResult::DymeshNullPointer)
-    } else if p as usize % align_of::<T>() != 0 {
+    } else if (p as usize) & (align_of::<T>() - 1) != 0 {
         Err(DymeshResult::DymeshMisaligned)
     } else {
         Ok(())

@@ -19,14 +19,19 @@
 # packages it needs when they are missing (root, apt). The Debian-rustc builds
 # call /usr/bin/rustc directly (no cargo, no crates: the decoder has no
 # dependencies), which also checks the decoder's declared rust-version.
+# Should the decoder gain a dependency (heapless, libm), build it the same way
+# (one more rustc --crate-type rlib + --extern) or switch these steps to
+# Debian's cargo over `cargo vendor` sources (ARCHITECTURE.md).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
-VECTORS=tests/vectors
+# DYMESH_VECTORS may name another directory with a manifest.txt (to test the test).
+VECTORS=${DYMESH_VECTORS:-tests/vectors}
 N=$(grep -c '^vector ' "$VECTORS/manifest.txt")
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 START=$(date +%s)
+echo "== cross-target conformance: $N vectors on x86_64, c, cpp, armv7, wasm32"
 LAST=$START
 
 lap() { # lap WHAT: prints the seconds since the previous lap
@@ -105,9 +110,14 @@ NATIVE_LIBS=(-lgcc_s -lutil -lrt -lpthread -lm -ldl -lc)
 WARN=(-Wall -Wextra -Wpedantic -Werror -fsanitize=address,undefined -fno-sanitize-recover=all -g -O1)
 gcc -std=c11 "${WARN[@]}" -Iinclude tests/cross/c/check.c "$LIB" "${NATIVE_LIBS[@]}" -o "$OUT/check_c"
 expect c "$OUT/check_c" c "$VECTORS"
+# The examples must keep building and running too.
+gcc -std=c11 "${WARN[@]}" -Iinclude examples/c/decode.c "$LIB" "${NATIVE_LIBS[@]}" -o "$OUT/example_c"
+"$OUT/example_c" tests/vectors/tube-cube-clusters4.dym 3 >/dev/null
 lap "c"
 g++ -std=c++17 "${WARN[@]}" -Iinclude tests/cross/cpp/check.cpp "$LIB" "${NATIVE_LIBS[@]}" -o "$OUT/check_cpp"
 expect cpp "$OUT/check_cpp" cpp "$VECTORS"
+g++ -std=c++17 "${WARN[@]}" -Iinclude examples/cpp/decode.cpp "$LIB" "${NATIVE_LIBS[@]}" -o "$OUT/example_cpp"
+"$OUT/example_cpp" tests/vectors/tube-cube-clusters4.dym 3 >/dev/null
 lap "cpp"
 
 # ---- armv7: Debian's rustc 1.63, under qemu-arm ------------------------------

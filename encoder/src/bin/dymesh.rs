@@ -63,6 +63,9 @@ struct RateArgs {
     /// Seed of the random clustering.
     #[arg(long, default_value = "1")]
     seed: u64,
+    /// Rounds of k-subspace refinement of the clustering (0 keeps the method's clusters as they are).
+    #[arg(long, default_value = "4")]
+    refine: usize,
     /// Fix the number of basis vectors instead of choosing it.
     #[arg(long)]
     basis: Option<usize>,
@@ -88,6 +91,7 @@ impl RateArgs {
             distance_norm: self.distance_norm,
             small_part: self.small_part,
             seed: self.seed,
+            refine_rounds: self.refine,
             basis_size: self.basis,
             reorder: self.reorder,
             grid_bits: self.grid_bits,

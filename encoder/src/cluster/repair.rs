@@ -61,7 +61,9 @@ pub(crate) fn repair_with(labels: &mut [u32], adj: &Adjacency, small_part: usize
     let mut part = vec![u32::MAX; n];
     let mut stack: Vec<u32> = Vec::new();
     let mut seen_mark = vec![u32::MAX; n];
-    loop {
+    // Every round that changes something removes at least one part, so `n`
+    // rounds always suffice; the bound only makes that explicit.
+    for _round in 0..=n {
         // Connected parts: members listed contiguously, part by part.
         part.iter_mut().for_each(|p| *p = u32::MAX);
         let mut members: Vec<u32> = Vec::with_capacity(n);

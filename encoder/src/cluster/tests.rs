@@ -603,26 +603,3 @@ fn large_mesh_all_methods() {
         println!("V={v} {:>18}: {:.3?} K'={k}", m.name(), t.elapsed());
     }
 }
-
-#[test]
-#[ignore]
-fn tmp_repair_stress() {
-    let (nx, ny) = (316usize, 316usize);
-    let v = nx * ny;
-    let tris = grid_triangles(nx, ny, 0);
-    let adj = Adjacency::new(v, &tris);
-    for k in [v, v / 4, v / 30] {
-        let t = std::time::Instant::now();
-        let mut l = random::random(&adj, k, 3);
-        let t1 = t.elapsed();
-        repair(&mut l, v, &tris, 10);
-        let kk = check_valid(&l, v, k);
-        println!("random k={k}: grow {t1:.3?} total {:.3?} K'={kk}", t.elapsed());
-    }
-    // Salt-and-pepper labels.
-    let mut rng = SplitMix64::new(5);
-    let mut l: Vec<u32> = (0..v).map(|_| rng.below(8) as u32).collect();
-    let t = std::time::Instant::now();
-    repair(&mut l, v, &tris, 10);
-    println!("noise: {:.3?} K'={}", t.elapsed(), check_valid(&l, v, 8));
-}

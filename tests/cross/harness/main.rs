@@ -62,7 +62,10 @@ fn main() {
                 let mut h = Sha256::new();
                 h.update(&bytes);
                 if hex(&h.finish()) != f[2] {
-                    fail(target, format!("{}: the file's bytes differ from the manifest", name));
+                    fail(
+                        target,
+                        format!("{}: the file's bytes differ from the manifest", name),
+                    );
                 }
                 let i = Info::parse(&bytes)
                     .unwrap_or_else(|e| fail(target, format!("{}: {}", name, e)));
@@ -75,7 +78,10 @@ fn main() {
                     u8::from(i.keeps_order())
                 );
                 if counts != f[3..].join(" ") {
-                    fail(target, format!("{}: counts {} != {}", name, counts, f[3..].join(" ")));
+                    fail(
+                        target,
+                        format!("{}: counts {} != {}", name, counts, f[3..].join(" ")),
+                    );
                 }
                 work = vec![0; i.work_words()];
                 info = Some(i);
@@ -103,12 +109,7 @@ fn main() {
 }
 
 /// Decodes what a manifest line names: (description, decoded hash, expected).
-fn decode(
-    kind: &str,
-    f: &[&str],
-    mut d: Decoder,
-    info: &Info,
-) -> Option<(String, String, String)> {
+fn decode(kind: &str, f: &[&str], mut d: Decoder, info: &Info) -> Option<(String, String, String)> {
     let v = info.vertex_count as usize;
     let num = |k: usize| f.get(k).and_then(|s| s.parse::<u32>().ok());
     let result = match (kind, f.len()) {
