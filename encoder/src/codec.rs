@@ -17,7 +17,14 @@ use dymesh_decoder::container::CHUNK_COUNT;
 
 const MAX_BASIS: usize = MAX_BASIS_U32 as usize;
 const MAX_CLUSTERS: usize = MAX_CLUSTERS_U32 as usize;
+/// Most basis vectors a cluster's PCA keeps (far beyond what any useful
+/// KG target needs: one cluster of chicken needs 76 at KG 0.1 %).
+const CLUSTER_MAX_BASIS: usize = 256;
+/// Clusters' PCAs are solved in the subspace of the global components that
+/// leaves a truncation KG error (percent) of at most this.
+const SUBSPACE_KG: f64 = 0.002;
 use dymesh_decoder::{Decoder, Info};
+use nalgebra::DMatrix;
 use rayon::prelude::*;
 use std::fmt;
 
@@ -175,6 +182,12 @@ pub struct Prepared<'a> {
     trajectories: Vec<f64>,
     /// PCA of all trajectories (the one-cluster model and the clustering features).
     global: Pca,
+    /// Coordinates of every trajectory on the leading `rank` global
+    /// components, row-major V x rank: the clustering features, and the
+    /// subspace in which each cluster's PCA is solved.
+    coords: Vec<f64>,
+    /// Those components as the columns of a `3F x rank` matrix.
+    frame: DMatrix<f64>,
     /// Average edge length (world units), for eq. 3.6.
     pub average_edge: f64,
 }
@@ -208,6 +221,41 @@ impl<'a> Prepared<'a> {
                 }
             });
         let global = Pca::fit(&trajectories, dim, MAX_BASIS);
+        let errors = ErrorAccumulator::new(anim);
+        // The subspace that keeps all but a negligible part of the motion
+        // (truncation KG error below SUBSPACE_KG).
+        let total: f64 = trajectories
+            .chunks_exact(dim)
+            .map(|t| {
+                t.iter()
+                    .zip(&global.mean)
+                    .map(|(x, m)| (x - m) * (x - m))
+                    .sum::<f64>()
+            })
+            .sum();
+        let kg_of = |residual: f64| {
+            100.0 * (residual.max(0.0) * step * step).sqrt() / errors.kg_denominator()
+        };
+        let mut rank = global.basis.len();
+        let mut kept = 0.0;
+        for (k, l) in global.eigenvalues.iter().enumerate() {
+            kept += l;
+            if kg_of(total - kept) <= SUBSPACE_KG {
+                rank = k + 1;
+                break;
+            }
+        }
+        let frame = DMatrix::from_fn(dim, rank, |j, k| global.basis[k][j]);
+        let mut coords = vec![0.0; v * rank];
+        coords
+            .par_chunks_mut(rank.max(1))
+            .zip(trajectories.par_chunks(dim))
+            .for_each(|(o, t)| {
+                let centred: Vec<f64> = t.iter().zip(&global.mean).map(|(x, m)| x - m).collect();
+                for (slot, b) in o.iter_mut().zip(&global.basis) {
+                    *slot = centred.iter().zip(b).map(|(x, y)| x * y).sum();
+                }
+            });
         let keeps_order = !opts.reorder;
         let perm_chunk = if keeps_order {
             permutation::encode(&conn.order)
@@ -216,7 +264,9 @@ impl<'a> Prepared<'a> {
         };
         Ok(Prepared {
             anim,
-            errors: ErrorAccumulator::new(anim),
+            errors,
+            coords,
+            frame,
             conn,
             grid,
             perm_chunk,
@@ -230,22 +280,12 @@ impl<'a> Prepared<'a> {
     /// What the clustering methods see: trajectories and their coordinates
     /// on the leading `dim` global principal components.
     pub fn cluster_features(&self, dim: usize) -> Vec<f64> {
-        let d = dim.min(self.global.basis.len());
-        let width = 3 * self.anim.frame_count;
-        let mut out = vec![0.0; self.anim.vertex_count * d];
-        out.par_chunks_mut(d.max(1))
-            .zip(self.trajectories.par_chunks(width))
-            .for_each(|(o, t)| {
-                for (k, slot) in o.iter_mut().enumerate().take(d) {
-                    *slot = t
-                        .iter()
-                        .zip(&self.global.mean)
-                        .zip(&self.global.basis[k])
-                        .map(|((x, m), b)| (x - m) * b)
-                        .sum();
-                }
-            });
-        out
+        let r = self.frame.ncols();
+        let d = dim.min(r);
+        self.coords
+            .chunks_exact(r.max(1))
+            .flat_map(|row| row[..d].iter().copied())
+            .collect()
     }
 
     /// Clusters the vertices as `opts` asks (`clusters` of them, before repair).
@@ -255,7 +295,7 @@ impl<'a> Prepared<'a> {
         }
         let dim = (2 * clusters).clamp(16, 64);
         let features = self.cluster_features(dim);
-        let feature_dim = dim.min(self.global.basis.len());
+        let feature_dim = dim.min(self.frame.ncols());
         let input = cluster::ClusterInput {
             vertex_count: self.anim.vertex_count,
             frames: self.anim.frame_count,
@@ -345,13 +385,16 @@ impl<'a> Prepared<'a> {
             members
                 .par_iter()
                 .map(|m| {
+                    let r = self.frame.ncols();
                     let mut rows = Vec::with_capacity(m.len() * dim);
+                    let mut coords = Vec::with_capacity(m.len() * r);
                     for &v in m {
-                        rows.extend_from_slice(
-                            &self.trajectories[v as usize * dim..(v as usize + 1) * dim],
-                        );
+                        let v = v as usize;
+                        rows.extend_from_slice(&self.trajectories[v * dim..(v + 1) * dim]);
+                        coords.extend_from_slice(&self.coords[v * r..(v + 1) * r]);
                     }
-                    let pca = Pca::fit(&rows, dim, MAX_BASIS);
+                    let pca =
+                        Pca::fit_in_subspace(&rows, dim, &coords, &self.frame, CLUSTER_MAX_BASIS);
                     (rows, pca)
                 })
                 .collect()
@@ -688,18 +731,32 @@ fn check_options(opts: &Options) -> Result<(), EncodeError> {
 /// Encodes with a prepared animation: a fixed cluster count, or the descent
 /// over the count that `--clusters auto` asks for.
 pub fn encode_prepared(prep: &Prepared, opts: &Options) -> Result<Encoded, EncodeError> {
+    // Each count is judged after one refinement round (refined clusterings
+    // favour other counts than raw ones); the winner gets the remaining rounds.
+    let during_descent = opts.refine_rounds.min(1);
     let at = |k: usize| -> Result<Encoded, EncodeError> {
-        let labels = prep.cluster(opts, k);
-        prep.model(labels).encode(opts.target, opts.basis_size)
+        let first = prep
+            .model(prep.cluster(opts, k))
+            .encode(opts.target, opts.basis_size)?;
+        refine_while_smaller(prep, opts, first, during_descent)
     };
-    let mut best = match opts.clusters {
+    let best = match opts.clusters {
         ClusterCount::Fixed(k) => at(k.min(prep.anim.vertex_count))?,
         ClusterCount::Auto => {
             crate::ratecontrol::descend_cluster_count(prep.anim.vertex_count, at)?.0
         }
     };
-    // k-subspace refinement of the chosen clustering, while it pays.
-    for _ in 0..opts.refine_rounds {
+    refine_while_smaller(prep, opts, best, opts.refine_rounds - during_descent)
+}
+
+/// Up to `rounds` rounds of k-subspace refinement, kept while the file shrinks.
+fn refine_while_smaller(
+    prep: &Prepared,
+    opts: &Options,
+    mut best: Encoded,
+    rounds: usize,
+) -> Result<Encoded, EncodeError> {
+    for _ in 0..rounds {
         if best.basis_sizes.len() < 2 {
             break;
         }

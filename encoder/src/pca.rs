@@ -66,6 +66,80 @@ impl Pca {
         pca
     }
 
+    /// PCA of a subset of trajectories (`rows`, `dim` values each) whose
+    /// coordinates on the orthonormal columns of `frame` (`dim x r`) are
+    /// `coords` (row-major, `r` each): the eigen problem is solved in that
+    /// `r`-dimensional subspace (or on the rows' own Gram matrix when there
+    /// are fewer rows than `r`), so a cluster's PCA costs `O(r^3)` instead of
+    /// `O(dim^3)`. The mean is the rows' exact mean; the basis is exact
+    /// within the subspace.
+    pub fn fit_in_subspace(
+        rows: &[f64],
+        dim: usize,
+        coords: &[f64],
+        frame: &DMatrix<f64>,
+        max_basis: usize,
+    ) -> Pca {
+        let r = frame.ncols();
+        let n = rows.len() / dim;
+        let mut mean = vec![0.0; dim];
+        for row in rows.chunks_exact(dim) {
+            for (m, x) in mean.iter_mut().zip(row) {
+                *m += x;
+            }
+        }
+        for m in &mut mean {
+            *m /= n.max(1) as f64;
+        }
+        let mut ybar = vec![0.0; r];
+        for row in coords.chunks_exact(r.max(1)) {
+            for (m, x) in ybar.iter_mut().zip(row) {
+                *m += x;
+            }
+        }
+        for m in &mut ybar {
+            *m /= n.max(1) as f64;
+        }
+        let y = DMatrix::<f64>::from_fn(n, r, |i, j| coords[i * r + j] - ybar[j]);
+        let keep = max_basis.min(r).min(n);
+        let mut weights: Vec<nalgebra::DVector<f64>> = Vec::with_capacity(keep);
+        let mut eigenvalues = Vec::with_capacity(keep);
+        if r <= n {
+            let (vals, vecs) = sorted_eigen(y.transpose() * &y);
+            for (k, &val) in vals.iter().enumerate().take(keep) {
+                weights.push(vecs.column(k).into_owned());
+                eigenvalues.push(val);
+            }
+        } else {
+            let (vals, vecs) = sorted_eigen(&y * y.transpose());
+            for k in 0..keep {
+                if vals[k] <= 1e-12 * vals[0].max(1e-300) {
+                    break;
+                }
+                let w = y.transpose() * vecs.column(k);
+                let norm = w.norm();
+                weights.push(w / norm);
+                eigenvalues.push(vals[k]);
+            }
+        }
+        let basis = if weights.is_empty() {
+            Vec::new()
+        } else {
+            let w = DMatrix::from_columns(&weights);
+            let b = frame * w;
+            (0..b.ncols())
+                .map(|k| b.column(k).iter().copied().collect())
+                .collect()
+        };
+        let mut pca = Pca {
+            mean,
+            basis,
+            eigenvalues,
+        };
+        pca.fix_signs();
+        pca
+    }
+
     /// Makes each basis vector's largest-magnitude entry positive, so that the
     /// result does not depend on the eigen solver's sign choice.
     fn fix_signs(&mut self) {
@@ -110,6 +184,45 @@ fn sorted_eigen(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn subspace_fit_matches_the_full_fit() {
+        let (n, dim) = (40usize, 12usize);
+        let rows: Vec<f64> = (0..n)
+            .flat_map(|i| {
+                (0..dim)
+                    .map(move |j| ((i * 7 + j * 3) % 11) as f64 + (i as f64 * 0.3 + j as f64).sin())
+            })
+            .collect();
+        let full = Pca::fit(&rows, dim, dim);
+        let frame = DMatrix::from_fn(dim, dim, |j, k| full.basis[k][j]);
+        for subset in [0..n, 0..5, 10..30] {
+            let sub: Vec<f64> = rows[subset.start * dim..subset.end * dim].to_vec();
+            let coords: Vec<f64> = sub
+                .chunks_exact(dim)
+                .flat_map(|t| {
+                    full.basis
+                        .iter()
+                        .map(|b| {
+                            t.iter()
+                                .zip(&full.mean)
+                                .zip(b)
+                                .map(|((x, m), d)| (x - m) * d)
+                                .sum::<f64>()
+                        })
+                        .collect::<Vec<_>>()
+                })
+                .collect();
+            let a = Pca::fit(&sub, dim, dim);
+            let b = Pca::fit_in_subspace(&sub, dim, &coords, &frame, dim);
+            for (x, y) in a.eigenvalues.iter().zip(&b.eigenvalues).take(3) {
+                assert!((x - y).abs() <= 1e-6 * a.eigenvalues[0], "{x} vs {y}");
+            }
+            for (x, y) in a.mean.iter().zip(&b.mean) {
+                assert!((x - y).abs() < 1e-9);
+            }
+        }
+    }
 
     #[test]
     fn recovers_a_rank_two_set_both_ways() {
