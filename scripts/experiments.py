@@ -106,19 +106,22 @@ def main():
 
     # Figs. 22-23 and 26-27: size vs cluster count, per method.
     md += ["## Size vs cluster count (thesis figs. 22-23, 26, 27)", "",
-           "At `--kg 0.1`, for k-means with L1 (the default), with L2, and random clustering:", ""]
+           "At `--kg 0.1`, for k-means with L1 (the default method), with L2 and random clustering, each as the "
+           "method leaves it (`--refine 0`), and k-means L1 followed by dymesh's k-subspace refinement (the default, "
+           "`--refine 4`). K on the x axis is the count after repair.", ""]
     for seq in SEQS:
         table = ["| method | " + " | ".join(f"K={k}" for k in ks) + " |", "|---|" + "---:|" * len(ks)]
         series_total, series_pca = [], []
-        for m in ["kmeans-l1", "kmeans-l2", "random"]:
-            rs = [run.encode(seq, ["--kg", "0.1", "--clusters", str(k), "--clustering", m]) for k in ks]
+        for m in ["kmeans-l1", "kmeans-l2", "random", "kmeans-l1+refine"]:
+            method, refine = (m, "0") if "+" not in m else (m.split("+")[0], "4")
+            rs = [run.encode(seq, ["--kg", "0.1", "--clusters", str(k), "--clustering", method, "--refine", refine]) for k in ks]
             table.append(f"| {m} bytes (PCA stream) | " + " | ".join(f"{r['bytes']} ({r['pca']})" for r in rs) + " |")
             series_total.append((m, [(r["clusters"], r["bytes"] / 1000) for r in rs]))
             series_pca.append((m + " PCA", [(r["clusters"], r["pca"] / 1000) for r in rs]))
         svg_plot(os.path.join(IMG, f"{seq}-size-vs-clusters.svg"), f"{seq}: size vs clusters (KG 0.1 %)",
                  "clusters (after repair)", "kB", series_total + series_pca)
         md += [f"### {seq}", "", f"![size vs clusters](img/{seq}-size-vs-clusters.svg)", "",
-               f"Command: `dymesh encode {seq}.obj {seq}.pc2 -o out.dym --kg 0.1 --clusters K --clustering METHOD`", ""]
+               f"Command: `dymesh encode {seq}.obj {seq}.pc2 -o out.dym --kg 0.1 --clusters K --clustering METHOD --refine R`", ""]
         md += table + [""]
         auto = run.encode(seq, ["--kg", "0.1"])
         md += [f"`--clusters auto` (default) chooses K = {auto['clusters']}: {auto['bytes']} bytes, "
@@ -126,11 +129,12 @@ def main():
 
     # Fig. 25: basis vectors per cluster at KG 0.8 / 0.4 / 0.1.
     md += ["## Basis vectors per cluster (thesis fig. 25)", "",
+           "`--clusters 1` against `--clusters 8 --refine 0` (k-means L1):", "",
            "| sequence | KG target | K=1 basis | K=8 basis per cluster | K=8 mean |", "|---|---:|---:|---|---:|"]
     for seq in SEQS:
         for kg in ["0.8", "0.4", "0.1"]:
             one = run.encode(seq, ["--kg", kg, "--clusters", "1"])
-            eight = run.encode(seq, ["--kg", kg, "--clusters", "8"])
+            eight = run.encode(seq, ["--kg", kg, "--clusters", "8", "--refine", "0"])
             mean = sum(eight["basis"]) / len(eight["basis"])
             md.append(f"| {seq} | {kg} | {one['basis'][0]} | {', '.join(map(str, eight['basis']))} | {mean:.1f} |")
     md += [""]
@@ -138,13 +142,14 @@ def main():
     # Figs. 28-32: every method on RD curves.
     kgs = ["0.05", "0.1", "0.2", "0.4", "0.8"] if not a.quick else ["0.1", "0.4"]
     md += ["## Every method on rate-distortion curves (thesis figs. 28-32)", "",
-           "Each method at K = 8 (before repair), `--kg` targets " + ", ".join(kgs) + "; one cluster for reference.", ""]
+           "Each method at K = 8 (before repair) as the method leaves it (`--refine 0`), `--kg` targets "
+           + ", ".join(kgs) + "; one cluster for reference. Encode time is the whole `dymesh encode` run.", ""]
     for seq in SEQS:
         rows, kg_series, sted_series = [], [], []
         for m in ["single"] + METHODS:
             pts = []
             for kg in kgs:
-                args = ["--kg", kg, "--clusters", "1"] if m == "single" else ["--kg", kg, "--clusters", "8", "--clustering", m]
+                args = ["--kg", kg, "--clusters", "1"] if m == "single" else ["--kg", kg, "--clusters", "8", "--clustering", m, "--refine", "0"]
                 r = run.encode(seq, args)
                 pts.append(r)
                 rows.append(f"| {m} | {kg} | {r['bytes']} | {r['bpfv']:.4f} | {r['kg']:.4f} | {r['sted']:.5f} | {r['clusters']} | {r['seconds']:.1f} |")
@@ -155,6 +160,28 @@ def main():
         md += [f"### {seq}", "", f"![RD KG](img/{seq}-rd-kg.svg) ![RD STED](img/{seq}-rd-sted.svg)", "",
                "| method | --kg | bytes | bpfv | KG % | STED | K | encode s |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
         md += rows + [""]
+    # Borders: STED of the default clustered result against one cluster at the same bytes.
+    md += ["## Cluster borders: STED at equal size", "",
+           "Clustering can open cracks along cluster borders that KG hardly sees (thesis 4.2). For each "
+           "sequence, the default encoding at `--kg 0.1` is compared with a single-cluster encoding whose "
+           "`--kg` target was searched (bisection) to give the same size or smaller:", "",
+           "| sequence | clustered bytes | KG % | STED | one cluster: --kg | bytes | KG % | STED |",
+           "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for seq in SEQS:
+        c = run.encode(seq, ["--kg", "0.1"])
+        lo, hi, single = 0.1, 5.0, None
+        for _ in range(8):
+            mid = (lo * hi) ** 0.5
+            r = run.encode(seq, ["--kg", f"{mid:.5f}", "--clusters", "1"])
+            if r["bytes"] <= c["bytes"]:
+                single, hi = (mid, r), mid
+            else:
+                lo = mid
+        if single:
+            kg, r = single
+            md.append(f"| {seq} | {c['bytes']} | {c['kg']:.4f} | {c['sted']:.5f} | {kg:.4f} | {r['bytes']} | "
+                      f"{r['kg']:.4f} | {r['sted']:.5f} |")
+    md += [""]
     open(os.path.join(DOCS, "experiments.md"), "w").write("\n".join(md) + "\n")
     print(f"wrote docs/experiments.md ({run.count} encodes)", file=sys.stderr)
 
