@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
-# Issue 2's acceptance check, measured independently of dymesh's own code:
-# chicken at --kg 0.1 with one cluster must decode to KG <= 0.1 % according
-# to ../shared/tools/kg.py (numpy) and be at most 192.6 kB (the thesis'
-# unclustered Coddyac result), the decoded triangles must be the input's in
-# the input's vertex order, and the bytes must not depend on the thread count.
+# The corpus acceptance checks, measured independently of dymesh's own code
+# by ../shared/tools/kg.py (numpy):
+# - chicken at --kg 0.1 with one cluster decodes to KG <= 0.1 % and is at most
+#   192.6 kB (the thesis' unclustered Coddyac result); the decoded triangles
+#   are the input's in the input's vertex order; the bytes do not depend on
+#   the thread count;
+# - chicken at --kg 0.1 with the default --clusters auto decodes to KG <= 0.1 %,
+#   is at most 121.5 kB (the thesis' clustered result) and at least 33 %
+#   smaller than the one-cluster file.
 #   scripts/corpus-check.sh [path/to/dymesh]
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -36,4 +40,17 @@ def faces(path):
 assert faces(sys.argv[2]) == faces(sys.argv[3]), "decoded triangles differ from the input's"
 print(f"corpus-check: chicken --kg 0.1 --clusters 1: {r['bytes']} bytes, {r['bpfv']:.4f} bpfv, "
       f"KG {r['kg_percent']:.4f} % (independent), triangles identical in input vertex order")
+PY
+"$bin" encode "$data/chicken.obj" "$data/chicken.pc2" -o "$tmp/a.dym" --kg 0.1
+"$bin" decode "$tmp/a.dym" -o "$tmp/a.pc2"
+python3 "$tools/kg.py" "$data/chicken.pc2" "$tmp/a.pc2" --compressed "$tmp/a.dym" | tee "$tmp/kga.json"
+python3 - "$tmp/kg.json" "$tmp/kga.json" <<'PY'
+import json, sys
+one, auto = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert auto["kg_percent"] <= 0.1, f"clustered KG {auto['kg_percent']} % > 0.1 %"
+assert auto["bytes"] <= 121500, f"clustered {auto['bytes']} bytes > 121.5 kB"
+gain = 1 - auto["bytes"] / one["bytes"]
+assert gain >= 0.33, f"clustered file only {100 * gain:.1f} % smaller than one cluster"
+print(f"corpus-check: chicken --kg 0.1 --clusters auto: {auto['bytes']} bytes, {auto['bpfv']:.4f} bpfv, "
+      f"KG {auto['kg_percent']:.4f} % (independent), {100 * gain:.1f} % smaller than one cluster")
 PY

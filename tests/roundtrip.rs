@@ -250,3 +250,43 @@ fn encoding_is_deterministic_across_thread_counts() {
     assert_eq!(run(1), run(2));
     assert_eq!(run(1), run(3));
 }
+
+#[test]
+fn accessors_reconstruct_what_decode_frame_gives() {
+    let anim = generate(&SynthParams {
+        around: 10,
+        along: 12,
+        frames: 15,
+    });
+    let opts = Options {
+        clusters: ClusterCount::Fixed(3),
+        ..Options::default()
+    };
+    let bytes = codec::encode(&anim, &opts).unwrap().bytes;
+    let info = Info::parse(&bytes).unwrap();
+    let mut work = vec![0i32; info.work_words()];
+    let dec = Decoder::new(&bytes, &mut work).unwrap();
+    let mut frame = vec![[0i32; 3]; info.vertex_count as usize];
+    for f in [0u32, 7, 14] {
+        dec.decode_frame(f, &mut frame).unwrap();
+        for (v, p) in frame.iter().enumerate() {
+            let c = dec.vertex_cluster(v as u32);
+            let n = dec.cluster_basis_size(c) as usize;
+            let coef = dec.vertex_coefficients(v as u32);
+            assert_eq!(coef.len(), n);
+            for (axis, &g) in p.iter().enumerate() {
+                let row = 3 * f as usize + axis;
+                let basis = &dec.cluster_basis(c)[row * n..(row + 1) * n];
+                let expect = dymesh_decoder::geometry::reconstruct(
+                    dec.cluster_mean(c)[row],
+                    coef,
+                    basis,
+                    dec.cluster_shift(c),
+                );
+                assert_eq!(g, expect);
+            }
+        }
+    }
+    assert!(dec.cluster_mean(info.cluster_count).is_empty());
+    assert!(dec.vertex_coefficients(info.vertex_count).is_empty());
+}

@@ -66,6 +66,55 @@ impl<'a> Decoder<'a> {
         &self.info
     }
 
+    /// The reconstruction shift `S_c` of cluster `cluster` (0 if out of range).
+    pub fn cluster_shift(&self, cluster: u32) -> u32 {
+        self.cluster_record(cluster).map_or(0, |r| r[1] as u32)
+    }
+
+    /// The mean trajectory of cluster `cluster` in grid units: `3F` values,
+    /// row `3 f + axis` (empty if out of range).
+    pub fn cluster_mean(&self, cluster: u32) -> &[i32] {
+        let rows = 3 * self.info.frame_count as usize;
+        match self.cluster_record(cluster) {
+            Some(r) => &self.work[self.layout.means.start + r[2] as usize..][..rows],
+            None => &[],
+        }
+    }
+
+    /// The fixed-point basis of cluster `cluster`: `3F` rows of `N_c` values,
+    /// row-major (`basis[(3 f + axis) * N_c + k]`; empty if out of range).
+    /// Position = mean + (sum_k coef[k] * basis[row][k] + 2^(S-1)) >> S.
+    pub fn cluster_basis(&self, cluster: u32) -> &[i32] {
+        let rows = 3 * self.info.frame_count as usize;
+        match self.cluster_record(cluster) {
+            Some(r) => {
+                &self.work[self.layout.basis.start + r[3] as usize..][..rows * r[0] as usize]
+            }
+            None => &[],
+        }
+    }
+
+    /// The coefficients of vertex `vertex` (output order): its cluster's
+    /// basis size of them (empty if out of range).
+    pub fn vertex_coefficients(&self, vertex: u32) -> &[i32] {
+        if vertex >= self.info.vertex_count {
+            return &[];
+        }
+        let n = self.cluster_basis_size(self.vertex_cluster(vertex)) as usize;
+        let at = self.work[self.layout.offset.start + vertex as usize] as usize;
+        &self.work[self.layout.coef.start + at..][..n]
+    }
+
+    fn cluster_record(&self, cluster: u32) -> Option<&[i32]> {
+        if cluster >= self.info.cluster_count {
+            return None;
+        }
+        Some(
+            &self.work[self.layout.clusters.start + cluster as usize * CLUSTER_WORDS..]
+                [..CLUSTER_WORDS],
+        )
+    }
+
     /// The cluster of vertex `vertex` (in output order; 0 if out of range).
     pub fn vertex_cluster(&self, vertex: u32) -> u32 {
         if vertex >= self.info.vertex_count {
