@@ -314,41 +314,8 @@ impl<'a> Decoder<'a> {
         components: u32,
         out: &mut [[i32; 3]],
     ) -> Result<(), Error> {
-        let info = &self.info;
-        if frame >= info.frame_count {
-            return Err(Error::FrameOutOfRange {
-                frame,
-                frame_count: info.frame_count,
-            });
-        }
-        let v = info.vertex_count as usize;
-        if out.len() < v {
-            return Err(Error::OutputTooSmall {
-                needed: v,
-                given: out.len(),
-            });
-        }
-        let l = &self.layout;
-        let w = &*self.work;
-        let rows = 3 * info.frame_count as usize;
-        let labels = &w[l.label.clone()];
-        let offsets = &w[l.offset.clone()];
-        let coefs = &w[l.coef.clone()];
-        let f = frame as usize;
-        for (i, p) in out[..v].iter_mut().enumerate() {
-            let c = labels[i] as usize;
-            let rec = &w[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
-            let n = rec[0] as usize;
-            let used = n.min(components as usize);
-            let shift = rec[1] as u32;
-            let means = &w[l.means.start + rec[2] as usize..][..rows];
-            let basis = &w[l.basis.start + rec[3] as usize..][..rows * n];
-            let cv = &coefs[offsets[i] as usize..][..used];
-            for (axis, out) in p.iter_mut().enumerate() {
-                let row = 3 * f + axis;
-                *out = reconstruct(means[row], cv, &basis[row * n..row * n + used], shift);
-            }
-        }
+        let v = self.check_frame(frame, out.len())?;
+        self.reconstruct_range(frame as usize, components as usize, 0, &mut out[..v]);
         Ok(())
     }
 
@@ -370,6 +337,25 @@ impl<'a> Decoder<'a> {
         components: u32,
         out: &mut [[f32; 3]],
     ) -> Result<(), Error> {
+        let v = self.check_frame(frame, out.len())?;
+        // Through a small stack buffer of grid positions, block by block.
+        const BLOCK: usize = 256;
+        let mut grid = [[0i32; 3]; BLOCK];
+        let mut start = 0;
+        while start < v {
+            let end = (start + BLOCK).min(v);
+            let block = &mut grid[..end - start];
+            self.reconstruct_range(frame as usize, components as usize, start, block);
+            for (o, g) in out[start..end].iter_mut().zip(block.iter()) {
+                *o = grid_to_f32(&self.info, *g);
+            }
+            start = end;
+        }
+        Ok(())
+    }
+
+    /// Checks a frame request; returns the vertex count.
+    fn check_frame(&self, frame: u32, out_len: usize) -> Result<usize, Error> {
         let info = &self.info;
         if frame >= info.frame_count {
             return Err(Error::FrameOutOfRange {
@@ -378,47 +364,40 @@ impl<'a> Decoder<'a> {
             });
         }
         let v = info.vertex_count as usize;
-        if out.len() < v {
+        if out_len < v {
             return Err(Error::OutputTooSmall {
                 needed: v,
-                given: out.len(),
+                given: out_len,
             });
         }
-        // Decode in blocks through a small stack buffer.
-        const BLOCK: usize = 256;
-        let mut grid = [[0i32; 3]; BLOCK];
+        Ok(v)
+    }
+
+    /// Grid positions of vertices `first..first + out.len()` in frame `f`
+    /// with at most `components` basis vectors per cluster.
+    fn reconstruct_range(&self, f: usize, components: usize, first: usize, out: &mut [[i32; 3]]) {
         let l = &self.layout;
         let w = &*self.work;
-        let rows = 3 * info.frame_count as usize;
-        let f = frame as usize;
-        let mut start = 0;
-        while start < v {
-            let end = (start + BLOCK).min(v);
-            for (j, p) in grid[..end - start].iter_mut().enumerate() {
-                let i = start + j;
-                let c = w[l.label.start + i] as usize;
-                let rec = &w[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
-                let n = rec[0] as usize;
-                let used = n.min(components as usize);
-                let means = &w[l.means.start + rec[2] as usize..][..rows];
-                let basis = &w[l.basis.start + rec[3] as usize..][..rows * n];
-                let cv = &w[l.coef.start + w[l.offset.start + i] as usize..][..used];
-                for (axis, out) in p.iter_mut().enumerate() {
-                    let row = 3 * f + axis;
-                    *out = reconstruct(
-                        means[row],
-                        cv,
-                        &basis[row * n..row * n + used],
-                        rec[1] as u32,
-                    );
-                }
+        let rows = 3 * self.info.frame_count as usize;
+        for (j, p) in out.iter_mut().enumerate() {
+            let i = first + j;
+            let c = w[l.label.start + i] as usize;
+            let rec = &w[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
+            let n = rec[0] as usize;
+            let used = n.min(components);
+            let means = &w[l.means.start + rec[2] as usize..][..rows];
+            let basis = &w[l.basis.start + rec[3] as usize..][..rows * n];
+            let cv = &w[l.coef.start + w[l.offset.start + i] as usize..][..used];
+            for (axis, out) in p.iter_mut().enumerate() {
+                let row = 3 * f + axis;
+                *out = reconstruct(
+                    means[row],
+                    cv,
+                    &basis[row * n..row * n + used],
+                    rec[1] as u32,
+                );
             }
-            for (o, g) in out[start..end].iter_mut().zip(&grid) {
-                *o = grid_to_f32(info, *g);
-            }
-            start = end;
         }
-        Ok(())
     }
 }
 

@@ -26,6 +26,19 @@ impl Animation {
         ]
     }
 
+    /// The undirected edges of the triangles, each once, sorted.
+    pub fn edges(&self) -> Vec<(u32, u32)> {
+        let mut edges: Vec<(u32, u32)> = self
+            .triangles
+            .iter()
+            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+            .map(|(a, b)| (a.min(b), a.max(b)))
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        edges
+    }
+
     /// One frame's positions as a flat `[x, y, z, ...]` slice.
     pub fn frame(&self, f: usize) -> &[f32] {
         &self.positions[f * self.vertex_count * 3..(f + 1) * self.vertex_count * 3]

@@ -806,14 +806,7 @@ fn validate(anim: &Animation) -> Result<(), EncodeError> {
 
 /// Average edge length over all frames (world units).
 pub fn average_edge_length(anim: &Animation) -> f64 {
-    let mut edges: Vec<(u32, u32)> = anim
-        .triangles
-        .iter()
-        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
-        .map(|(a, b)| (a.min(b), a.max(b)))
-        .collect();
-    edges.sort_unstable();
-    edges.dedup();
+    let edges = anim.edges();
     let total: f64 = (0..anim.frame_count)
         .into_par_iter()
         .map(|f| {

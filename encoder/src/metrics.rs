@@ -155,14 +155,7 @@ impl Default for StedParams {
 pub fn sted(original: &Animation, decoded: &[f32], p: StedParams) -> f64 {
     let v = original.vertex_count;
     let frames = original.frame_count;
-    let mut edges: Vec<(u32, u32)> = original
-        .triangles
-        .iter()
-        .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
-        .map(|(a, b)| (a.min(b), a.max(b)))
-        .collect();
-    edges.sort_unstable();
-    edges.dedup();
+    let edges = original.edges();
     // Edges around each vertex within topological distance d (d = 1: its own edges).
     let mut incident: Vec<Vec<u32>> = vec![Vec::new(); v];
     for (i, &(a, b)) in edges.iter().enumerate() {

@@ -23,15 +23,7 @@ impl Pca {
     /// row-major matrix), keeping at most `max_basis` vectors.
     pub fn fit(rows: &[f64], dim: usize, max_basis: usize) -> Pca {
         let n = rows.len() / dim;
-        let mut mean = vec![0.0; dim];
-        for r in rows.chunks_exact(dim) {
-            for (m, x) in mean.iter_mut().zip(r) {
-                *m += x;
-            }
-        }
-        for m in &mut mean {
-            *m /= n.max(1) as f64;
-        }
+        let mean = column_mean(rows, dim);
         let s = DMatrix::<f64>::from_fn(n, dim, |i, j| rows[i * dim + j] - mean[j]);
         let keep = max_basis.min(dim).min(n);
         let (basis, eigenvalues) = if dim <= n {
@@ -82,24 +74,8 @@ impl Pca {
     ) -> Pca {
         let r = frame.ncols();
         let n = rows.len() / dim;
-        let mut mean = vec![0.0; dim];
-        for row in rows.chunks_exact(dim) {
-            for (m, x) in mean.iter_mut().zip(row) {
-                *m += x;
-            }
-        }
-        for m in &mut mean {
-            *m /= n.max(1) as f64;
-        }
-        let mut ybar = vec![0.0; r];
-        for row in coords.chunks_exact(r.max(1)) {
-            for (m, x) in ybar.iter_mut().zip(row) {
-                *m += x;
-            }
-        }
-        for m in &mut ybar {
-            *m /= n.max(1) as f64;
-        }
+        let mean = column_mean(rows, dim);
+        let ybar = column_mean(coords, r);
         let y = DMatrix::<f64>::from_fn(n, r, |i, j| coords[i * r + j] - ybar[j]);
         let keep = max_basis.min(r).min(n);
         let mut weights: Vec<nalgebra::DVector<f64>> = Vec::with_capacity(keep);
@@ -164,6 +140,22 @@ impl Pca {
     pub fn residual_energy(&self, n: usize, total_energy: f64) -> f64 {
         (total_energy - self.eigenvalues.iter().take(n).sum::<f64>()).max(0.0)
     }
+}
+
+/// Mean of the rows of a row-major matrix with `dim` columns.
+fn column_mean(rows: &[f64], dim: usize) -> Vec<f64> {
+    let mut mean = vec![0.0; dim];
+    let mut n = 0usize;
+    for r in rows.chunks_exact(dim.max(1)) {
+        for (m, x) in mean.iter_mut().zip(r) {
+            *m += x;
+        }
+        n += 1;
+    }
+    for m in &mut mean {
+        *m /= n.max(1) as f64;
+    }
+    mean
 }
 
 fn sorted_eigen(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
