@@ -178,7 +178,12 @@ impl<'a> Decoder<'a> {
             rec[2] = (c * rows) as i32;
             rec[3] = basis_at as i32;
             rec[4] = 0;
+            // Checked at every cluster: the sum may not overflow (32-bit
+            // targets) nor pass the header's basis_total.
             basis_at += rows * n as usize;
+            if basis_at > l.basis.len() {
+                return Err(Error::Corrupt { chunk: TAG_CLUS });
+            }
         }
         if basis_at != l.basis.len() || max_basis != info.max_basis {
             return Err(Error::Corrupt { chunk: TAG_CLUS });

@@ -204,6 +204,15 @@ impl<'a> Prepared<'a> {
         }
         let conn = connectivity::encode(anim.vertex_count, &anim.triangles)?;
         let grid = Grid::fit(anim, opts.grid_bits);
+        // Finite coordinates can still span more than f32 holds (-3e38 to
+        // 3e38: an infinite step) or so little that the step underflows.
+        if !grid.step.is_normal() {
+            return Err(EncodeError::InvalidAnimation(format!(
+                "the coordinates span too large or too small a range for a \
+                 {}-bit grid in f32 (grid step {})",
+                opts.grid_bits, grid.step
+            )));
+        }
         let v = anim.vertex_count;
         let frames = anim.frame_count;
         let dim = 3 * frames;

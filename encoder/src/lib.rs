@@ -14,11 +14,14 @@ pub mod codec;
 pub mod connectivity;
 pub mod container;
 pub mod entropy;
+pub mod export;
 pub mod geometry;
+pub mod import_gltf;
 pub mod io;
 pub mod metrics;
 pub mod pca;
 pub mod permutation;
+pub mod plot;
 pub mod ratecontrol;
 pub mod synth;
 

@@ -80,7 +80,10 @@ impl Pca {
         let keep = max_basis.min(r).min(n);
         let mut weights: Vec<nalgebra::DVector<f64>> = Vec::with_capacity(keep);
         let mut eigenvalues = Vec::with_capacity(keep);
-        if r <= n {
+        if keep == 0 {
+            // An empty subspace (nothing moves): no basis, and no eigen
+            // problem (nalgebra refuses empty matrices).
+        } else if r <= n {
             let (vals, vecs) = sorted_eigen(y.transpose() * &y);
             for (k, &val) in vals.iter().enumerate().take(keep) {
                 weights.push(vecs.column(k).into_owned());
@@ -176,6 +179,33 @@ fn sorted_eigen(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Finding of the `roundtrip` fuzz target: an animation in which every
+    /// vertex has the same trajectory (here: all at one point, which f32
+    /// rounding also produces from a tiny mesh far from the origin) has an
+    /// empty global subspace; with two clusters (one per component) their
+    /// PCAs were solved on a 0 x 0 matrix, and nalgebra panicked.
+    #[test]
+    fn still_animation_with_two_clusters_encodes() {
+        use crate::codec::{encode, ClusterCount, Options};
+        let anim = crate::Animation {
+            vertex_count: 6,
+            frame_count: 5,
+            positions: vec![1.0; 6 * 5 * 3],
+            triangles: vec![[0, 1, 2], [3, 4, 5]],
+        };
+        let opts = Options {
+            clusters: ClusterCount::Fixed(2),
+            method: crate::cluster::Method::EdgeCollapse,
+            refine_rounds: 0,
+            ..Options::default()
+        };
+        let e = encode(&anim, &opts).expect("encodes");
+        assert_eq!(e.basis_sizes.len(), 2);
+        let empty = DMatrix::<f64>::zeros(15, 0);
+        let p = Pca::fit_in_subspace(&[0.0; 30], 15, &[], &empty, 8);
+        assert!(p.basis.is_empty() && p.eigenvalues.is_empty());
+    }
 
     #[test]
     fn subspace_fit_matches_the_full_fit() {

@@ -8,11 +8,15 @@ use dymesh_encoder::cluster::Method;
 use dymesh_encoder::codec::{self, ClusterCount, EncodeError, Options, Target};
 use dymesh_encoder::io::{self, InputError};
 use dymesh_encoder::metrics::{bpfv, sted, ErrorAccumulator, StedParams};
-use dymesh_encoder::synth;
+use dymesh_encoder::{import_gltf, plot, synth};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
 use serde_json::json;
 use std::fmt;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 #[derive(Parser)]
@@ -24,6 +28,79 @@ use std::time::Instant;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// No progress bars and no text report (errors, and JSON with --json, are still printed).
+    #[arg(short, long, global = true)]
+    quiet: bool,
+}
+
+/// `--quiet`, set once in `main`.
+static QUIET: AtomicBool = AtomicBool::new(false);
+
+fn quiet() -> bool {
+    QUIET.load(Ordering::Relaxed)
+}
+
+/// Prints a text report line unless `--quiet`.
+macro_rules! report {
+    ($($t:tt)*) => {
+        if !quiet() {
+            println!($($t)*);
+        }
+    };
+}
+
+/// A progress spinner on stderr for one stage: shown only when stderr is a
+/// terminal, without `--quiet`, and once the stage has lasted a second.
+struct Stage {
+    bar: Option<ProgressBar>,
+}
+
+impl Stage {
+    fn new(message: &str) -> Stage {
+        Stage::on(None, message)
+    }
+
+    fn on(multi: Option<&MultiProgress>, message: &str) -> Stage {
+        if quiet() || !std::io::stderr().is_terminal() {
+            return Stage { bar: None };
+        }
+        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
+        bar.set_style(
+            ProgressStyle::with_template("{spinner} {elapsed:>4} {msg}").expect("valid template"),
+        );
+        bar.set_message(message.to_string());
+        let bar = match multi {
+            Some(m) => m.add(bar),
+            None => {
+                let b = bar.clone();
+                // Show it only after a second.
+                std::thread::spawn(move || {
+                    std::thread::sleep(std::time::Duration::from_secs(1));
+                    if !b.is_finished() {
+                        b.set_draw_target(ProgressDrawTarget::stderr());
+                    }
+                });
+                bar
+            }
+        };
+        bar.enable_steady_tick(std::time::Duration::from_millis(120));
+        Stage { bar: Some(bar) }
+    }
+
+    fn set(&self, message: &str) {
+        if let Some(b) = &self.bar {
+            b.set_message(message.to_string());
+        }
+    }
+
+    fn done(self, message: Option<String>) {
+        if let Some(b) = self.bar {
+            match message {
+                Some(m) => b.finish_with_message(m),
+                None => b.finish_and_clear(),
+            }
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -38,6 +115,8 @@ enum Command {
     Eval(EvalArgs),
     /// Generate a procedural animation, encode, decode and report (no files needed).
     Demo(DemoArgs),
+    /// Write a glTF 2.0 file (.glb or .gltf) that plays the animation with morph targets.
+    Export(ExportArgs),
 }
 
 #[derive(Args, Clone)]
@@ -120,12 +199,22 @@ fn parse_method(s: &str) -> Result<Method, String> {
 
 #[derive(Args)]
 struct EncodeArgs {
-    /// Input files: MESH.obj with ANIM.pc2 or ANIM.mdd, or one directory of OBJ frames.
+    /// Input files: MESH.obj with ANIM.pc2 or ANIM.mdd, one directory of OBJ frames, or an animated .gltf/.glb.
+    /// With --batch: several animations, each an .obj followed by its .pc2/.mdd, a directory, a .gltf/.glb or a lone .obj.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
-    /// Output .dym file.
+    /// Output .dym file (with --batch: a directory, one NAME.dym per animation).
     #[arg(short, long)]
     output: PathBuf,
+    /// Encode several animations in parallel (see INPUTS), one progress line each.
+    #[arg(long)]
+    batch: bool,
+    /// Sampling rate of a glTF input (default: the file's own keyframe rate).
+    #[arg(long)]
+    fps: Option<f64>,
+    /// Which animation of a glTF input to sample (default 0).
+    #[arg(long)]
+    animation: Option<usize>,
     #[command(flatten)]
     rate: RateArgs,
     /// Print a JSON object instead of text.
@@ -162,6 +251,18 @@ struct EvalArgs {
     /// The original animation's inputs (as for `encode`) followed by the .dym file.
     #[arg(required = true, num_args = 2..)]
     files: Vec<PathBuf>,
+    /// Draw the rate-distortion curve (bpfv vs KG error and vs STED) of a sweep of --sweep-kg targets into this SVG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// KG targets (percent) of the --plot sweep, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "0.02,0.05,0.1,0.2,0.5")]
+    sweep_kg: Vec<f64>,
+    /// Cluster count of the --plot sweep (`auto` searches the best count for every point: slower).
+    #[arg(long, default_value = "auto", value_parser = parse_clusters)]
+    sweep_clusters: ClusterCount,
+    /// Draw the file's error per frame (RMS and max distance, % of the bounding-box diagonal) into this SVG.
+    #[arg(long)]
+    plot_frames: Option<PathBuf>,
     /// Print a JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -180,6 +281,27 @@ struct DemoArgs {
     /// Also write the compressed demo here.
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Print a JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct ExportArgs {
+    /// The .dym file.
+    input: PathBuf,
+    /// Output: .glb (binary) or .gltf (JSON with the buffer embedded).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// One morph target per frame instead of the PCA form (3 (N_c + 1) sparse targets per cluster).
+    #[arg(long)]
+    frames: bool,
+    /// Frames per second of the animation.
+    #[arg(long, default_value = "30")]
+    fps: f32,
+    /// Hold each frame (STEP) instead of blending linearly between frames.
+    #[arg(long)]
+    step: bool,
     /// Print a JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -214,6 +336,18 @@ impl From<EncodeError> for Failure {
     }
 }
 
+/// An encoder error about the animation (its mesh or its coordinates),
+/// naming the input files it came from.
+fn about_inputs(inputs: &[PathBuf], e: EncodeError) -> Failure {
+    match e {
+        EncodeError::Connectivity(_) | EncodeError::InvalidAnimation(_) => {
+            let names: Vec<String> = inputs.iter().map(|p| p.display().to_string()).collect();
+            Failure::BadInput(format!("{}: {e}", names.join(" + ")))
+        }
+        _ => Failure::from(e),
+    }
+}
+
 fn bad_file(path: &Path, e: dymesh_decoder::Error) -> Failure {
     Failure::BadInput(format!("{}: {e}", path.display()))
 }
@@ -229,12 +363,14 @@ fn read_dym(path: &Path) -> Result<Vec<u8>, Failure> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    QUIET.store(cli.quiet, Ordering::Relaxed);
     let result = match cli.command {
         Command::Encode(a) => encode(a),
         Command::Decode(a) => decode(a),
         Command::Info(a) => info(a),
         Command::Eval(a) => eval(a),
         Command::Demo(a) => demo(a),
+        Command::Export(a) => export(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -248,14 +384,82 @@ fn main() -> ExitCode {
     }
 }
 
-fn encode(a: EncodeArgs) -> Result<(), Failure> {
+/// Reads an animation; glTF inputs honour `--fps` and `--animation`.
+fn load(
+    inputs: &[PathBuf],
+    fps: Option<f64>,
+    animation: Option<usize>,
+) -> Result<dymesh_encoder::Animation, Failure> {
+    if let [single] = inputs {
+        let ext = single
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase());
+        if matches!(ext.as_deref(), Some("gltf" | "glb")) {
+            let opts = import_gltf::ImportOptions { fps, animation };
+            return Ok(import_gltf::read(single, &opts)?);
+        }
+    }
+    Ok(io::load_animation(inputs)?)
+}
+
+/// Splits `--batch` inputs into animations: an .obj followed by a .pc2 or
+/// .mdd is one; a directory, a .gltf/.glb or a lone .obj is one.
+fn batch_groups(inputs: &[PathBuf]) -> Vec<Vec<PathBuf>> {
+    let ext = |p: &Path| {
+        p.extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .unwrap_or_default()
+    };
+    let mut groups = vec![];
+    let mut i = 0;
+    while i < inputs.len() {
+        let here = &inputs[i];
+        let next = inputs.get(i + 1);
+        if ext(here) == "obj" && next.is_some_and(|n| matches!(ext(n).as_str(), "pc2" | "mdd")) {
+            groups.push(vec![here.clone(), next.unwrap().clone()]);
+            i += 2;
+        } else {
+            groups.push(vec![here.clone()]);
+            i += 1;
+        }
+    }
+    groups
+}
+
+/// The output name of a batch animation: its first input's stem.
+fn batch_name(group: &[PathBuf]) -> String {
+    let p = &group[0];
+    let stem = if p.is_dir() {
+        p.file_name()
+    } else {
+        p.file_stem()
+    };
+    stem.map_or("animation".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// One encode: read, encode, write, measure. Returns the JSON report and the text line.
+fn encode_one(
+    inputs: &[PathBuf],
+    output: &Path,
+    a: &EncodeArgs,
+    multi: Option<&MultiProgress>,
+) -> Result<(serde_json::Value, String), Failure> {
     let start = Instant::now();
-    let anim = io::load_animation(&a.inputs)?;
+    let name = output.display().to_string();
+    let stage = Stage::on(multi, &format!("{name}: reading"));
+    let anim = load(inputs, a.fps, a.animation)?;
     let loaded = start.elapsed().as_secs_f64();
-    let encoded = codec::encode(&anim, &a.rate.options())?;
-    io::write_atomic(&a.output, &encoded.bytes).map_err(|e| write_failed(&a.output, e))?;
+    stage.set(&format!(
+        "{name}: encoding {} vertices x {} frames",
+        anim.vertex_count, anim.frame_count
+    ));
+    let encoded = codec::encode(&anim, &a.rate.options()).map_err(|e| about_inputs(inputs, e))?;
+    io::write_atomic(output, &encoded.bytes).map_err(|e| write_failed(output, e))?;
     let seconds = start.elapsed().as_secs_f64();
     // STED of the result (thesis 2.6.3): it sees cracks at cluster borders that KG misses.
+    stage.set(&format!("{name}: measuring STED"));
     let sted_value = if a.rate.reorder {
         None
     } else {
@@ -264,31 +468,26 @@ fn encode(a: EncodeArgs) -> Result<(), Failure> {
         Some(sted(&anim, &decoded.positions, StedParams::default()))
     };
     let rate = bpfv(encoded.bytes.len(), anim.vertex_count, anim.frame_count);
-    if a.json {
-        println!(
-            "{}",
-            json!({
-                "command": "encode",
-                "output": a.output,
-                "vertices": anim.vertex_count,
-                "triangles": anim.triangles.len(),
-                "frames": anim.frame_count,
-                "bytes": encoded.bytes.len(),
-                "bpfv": rate,
-                "kg_percent": encoded.kg,
-                "sted": sted_value,
-                "clusters": encoded.basis_sizes.len(),
-                "basis_sizes": encoded.basis_sizes,
-                "cluster_sizes": encoded.cluster_sizes,
-                "coef_step_grid": encoded.coef_step,
-                "read_seconds": loaded,
-                "seconds": seconds,
-            })
-        );
-    } else {
-        println!(
+    let value = json!({
+        "command": "encode",
+        "output": output,
+        "vertices": anim.vertex_count,
+        "triangles": anim.triangles.len(),
+        "frames": anim.frame_count,
+        "bytes": encoded.bytes.len(),
+        "bpfv": rate,
+        "kg_percent": encoded.kg,
+        "sted": sted_value,
+        "clusters": encoded.basis_sizes.len(),
+        "basis_sizes": encoded.basis_sizes,
+        "cluster_sizes": encoded.cluster_sizes,
+        "coef_step_grid": encoded.coef_step,
+        "read_seconds": loaded,
+        "seconds": seconds,
+    });
+    let text = format!(
             "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, STED {}, {} cluster(s), basis {:?}, {:.2} s",
-            a.output.display(),
+            output.display(),
             anim.vertex_count,
             anim.triangles.len(),
             anim.frame_count,
@@ -300,8 +499,81 @@ fn encode(a: EncodeArgs) -> Result<(), Failure> {
             encoded.basis_sizes,
             seconds
         );
+    stage.done(multi.map(|_| {
+        format!(
+            "{name}: {} bytes, {:.4} bpfv, {seconds:.1} s",
+            encoded.bytes.len(),
+            rate
+        )
+    }));
+    Ok((value, text))
+}
+
+fn encode(a: EncodeArgs) -> Result<(), Failure> {
+    if !a.batch {
+        let (value, text) = encode_one(&a.inputs, &a.output, &a, None)?;
+        if a.json {
+            println!("{value}");
+        } else {
+            report!("{text}");
+        }
+        return Ok(());
     }
-    Ok(())
+    let groups = batch_groups(&a.inputs);
+    let mut names: Vec<String> = groups.iter().map(|g| batch_name(g)).collect();
+    // Same names (a/walk.obj, b/walk.obj): numbered.
+    let original = names.clone();
+    for (i, n) in names.iter_mut().enumerate() {
+        if original.iter().filter(|&o| o == n).count() > 1 {
+            *n = format!("{n}-{}", i + 1);
+        }
+    }
+    std::fs::create_dir_all(&a.output).map_err(|e| write_failed(&a.output, e))?;
+    let multi = MultiProgress::new();
+    let multi_ref = if quiet() || !std::io::stderr().is_terminal() {
+        None
+    } else {
+        Some(&multi)
+    };
+    let start = Instant::now();
+    let results: Vec<Result<(serde_json::Value, String), Failure>> = groups
+        .par_iter()
+        .zip(&names)
+        .map(|(g, n)| encode_one(g, &a.output.join(format!("{n}.dym")), &a, multi_ref))
+        .collect();
+    let mut values = vec![];
+    let mut failures = vec![];
+    for (r, g) in results.into_iter().zip(&groups) {
+        match r {
+            Ok((v, text)) => {
+                if !a.json {
+                    report!("{text}");
+                }
+                values.push(v);
+            }
+            Err(f) => {
+                let inputs: Vec<String> = g.iter().map(|p| p.display().to_string()).collect();
+                eprintln!("dymesh: error: {}: {f}", inputs.join(" "));
+                failures.push(json!({"inputs": g, "error": f.to_string()}));
+            }
+        }
+    }
+    if a.json {
+        println!(
+            "{}",
+            json!({"command": "encode_batch", "output": a.output, "results": values,
+                   "failures": failures, "seconds": start.elapsed().as_secs_f64()})
+        );
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::BadInput(format!(
+            "{} of {} animations failed",
+            failures.len(),
+            groups.len()
+        )))
+    }
 }
 
 fn decode(a: DecodeArgs) -> Result<(), Failure> {
@@ -312,11 +584,13 @@ fn decode(a: DecodeArgs) -> Result<(), Failure> {
         ));
     }
     let bytes = read_dym(&a.input)?;
+    let stage = Stage::new(&format!("{}: decoding", a.input.display()));
     let codec::Decoded {
         info,
         triangles,
         positions,
     } = codec::decode_all(&bytes).map_err(|e| bad_file(&a.input, e))?;
+    stage.set("writing");
     let v = info.vertex_count as usize;
     let frames = info.frame_count as usize;
     let mut written = Vec::new();
@@ -334,6 +608,7 @@ fn decode(a: DecodeArgs) -> Result<(), Failure> {
         io::obj::write(mesh, &positions[..v * 3], &triangles).map_err(|e| write_failed(mesh, e))?;
         written.push(mesh.clone());
     }
+    stage.done(None);
     let seconds = start.elapsed().as_secs_f64();
     if a.json {
         println!(
@@ -343,7 +618,7 @@ fn decode(a: DecodeArgs) -> Result<(), Failure> {
         );
     } else {
         let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
-        println!(
+        report!(
             "{}: {v} vertices, {frames} frames -> {} ({seconds:.2} s)",
             a.input.display(),
             names.join(", ")
@@ -411,7 +686,7 @@ fn info(a: InfoArgs) -> Result<(), Failure> {
             })
         );
     } else {
-        println!(
+        report!(
             "{}: dymesh format {}, {} bytes ({:.4} bpfv)",
             a.input.display(),
             info.version,
@@ -422,11 +697,11 @@ fn info(a: InfoArgs) -> Result<(), Failure> {
                 info.frame_count as usize
             )
         );
-        println!(
+        report!(
             "  {} vertices, {} triangles, {} frames, {} cluster(s), basis sizes {:?}, vertices per cluster {:?}",
             info.vertex_count, info.triangle_count, info.frame_count, info.cluster_count, basis, cluster_sizes
         );
-        println!(
+        report!(
             "  vertex order: {}",
             if info.keeps_order() {
                 "input order (permutation stored)"
@@ -434,21 +709,24 @@ fn info(a: InfoArgs) -> Result<(), Failure> {
                 "traversal order (--reorder)"
             }
         );
-        println!(
+        report!(
             "  grid: origin {:?}, step {:e}",
-            info.grid_origin, info.grid_step
+            info.grid_origin,
+            info.grid_step
         );
         for ((n, (t, l)), _) in names.iter().zip(&chunks).zip(CHUNK_TAGS) {
-            println!("  {t} {n:<13} {l:>10} bytes");
+            report!("  {t} {n:<13} {l:>10} bytes");
         }
-        println!("  decoder memory: {memory} bytes");
+        report!("  decoder memory: {memory} bytes");
     }
     Ok(())
 }
 
 fn eval(a: EvalArgs) -> Result<(), Failure> {
     let (dym, originals) = a.files.split_last().expect("clap requires two files");
+    let stage = Stage::new("reading the original");
     let anim = io::load_animation(originals)?;
+    stage.set(&format!("decoding {}", dym.display()));
     let bytes = read_dym(dym)?;
     let codec::Decoded {
         info,
@@ -473,17 +751,78 @@ fn eval(a: EvalArgs) -> Result<(), Failure> {
             dym.display()
         )));
     }
+    stage.set("measuring");
     let report = ErrorAccumulator::new(&anim).compare(&decoded);
     let s = sted(&anim, &decoded, StedParams::default());
+    stage.done(None);
     let rate = bpfv(bytes.len(), anim.vertex_count, anim.frame_count);
+    let mut sweep = None;
+    let mut plots = vec![];
+    let file_name = dym
+        .file_name()
+        .map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    if let Some(path) = &a.plot {
+        let mut points = vec![];
+        let stage = Stage::new("sweep");
+        for &kg in &a.sweep_kg {
+            stage.set(&format!("sweep: encoding at KG {kg} %"));
+            let opts = Options {
+                target: Target::Kg(kg),
+                clusters: a.sweep_clusters,
+                ..Options::default()
+            };
+            let enc = codec::encode(&anim, &opts)?;
+            let dec = codec::decode_all(&enc.bytes)
+                .map_err(|e| Failure::Other(format!("decoding own output: {e}")))?;
+            let r = ErrorAccumulator::new(&anim).compare(&dec.positions);
+            points.push(plot::RdPoint {
+                label: format!("kg {kg}"),
+                bpfv: bpfv(enc.bytes.len(), anim.vertex_count, anim.frame_count),
+                kg_percent: r.kg_percent,
+                sted: sted(&anim, &dec.positions, StedParams::default()),
+            });
+        }
+        stage.done(None);
+        let marked = plot::RdPoint {
+            label: file_name.clone(),
+            bpfv: rate,
+            kg_percent: report.kg_percent,
+            sted: s,
+        };
+        let title = format!(
+            "{}: {} vertices x {} frames, rate-distortion",
+            originals[0]
+                .file_stem()
+                .map_or(String::new(), |n| n.to_string_lossy().into_owned()),
+            anim.vertex_count,
+            anim.frame_count
+        );
+        plot::rd_svg(path, &title, &points, Some(&marked)).map_err(|e| write_failed(path, e))?;
+        plots.push(path.clone());
+        sweep = Some(points);
+    }
+    let mut frame_errors = None;
+    if let Some(path) = &a.plot_frames {
+        let (rms, max) = frame_errors_percent(&anim, &decoded);
+        plot::frames_svg(
+            path,
+            &format!("{file_name}: error per frame"),
+            "% of the bounding-box diagonal",
+            &[("RMS distance", rms.clone()), ("max distance", max.clone())],
+        )
+        .map_err(|e| write_failed(path, e))?;
+        plots.push(path.clone());
+        frame_errors = Some(json!({"rms_percent": rms, "max_percent": max}));
+    }
     if a.json {
         println!(
             "{}",
             json!({"command": "eval", "input": dym, "bytes": bytes.len(), "bpfv": rate,
-            "kg_percent": report.kg_percent, "sted": s, "mse": report.mse, "max_abs": report.max_abs})
+            "kg_percent": report.kg_percent, "sted": s, "mse": report.mse, "max_abs": report.max_abs,
+            "sweep": sweep, "frame_errors": frame_errors, "plots": plots})
         );
     } else {
-        println!(
+        report!(
             "{}: {} bytes, {:.4} bpfv, KG error {:.4} %, STED {:.6}, max error {:.3e}, MSE {:.3e}",
             dym.display(),
             bytes.len(),
@@ -493,6 +832,18 @@ fn eval(a: EvalArgs) -> Result<(), Failure> {
             report.max_abs,
             report.mse
         );
+        for p in sweep.iter().flatten() {
+            report!(
+                "  sweep {}: {:.4} bpfv, KG error {:.4} %, STED {:.6}",
+                p.label,
+                p.bpfv,
+                p.kg_percent,
+                p.sted
+            );
+        }
+        for p in &plots {
+            report!("  wrote {}", p.display());
+        }
     }
     Ok(())
 }
@@ -500,7 +851,9 @@ fn eval(a: EvalArgs) -> Result<(), Failure> {
 fn demo(a: DemoArgs) -> Result<(), Failure> {
     let anim = synth::generate(&synth::SynthParams::with_size(a.vertices, a.frames));
     let start = Instant::now();
+    let stage = Stage::new("encoding the demo");
     let encoded = codec::encode(&anim, &a.rate.options())?;
+    stage.done(None);
     let encode_s = start.elapsed().as_secs_f64();
     let start = Instant::now();
     let decoded = codec::decode_all(&encoded.bytes)
@@ -522,23 +875,113 @@ fn demo(a: DemoArgs) -> Result<(), Failure> {
             "encode_seconds": encode_s, "decode_seconds": decode_s})
         );
     } else {
-        println!("dymesh demo: procedural swimming tube + orbiting cube, {} vertices, {} triangles, {} frames",
+        report!("dymesh demo: procedural swimming tube + orbiting cube, {} vertices, {} triangles, {} frames",
             anim.vertex_count, anim.triangles.len(), anim.frame_count);
-        println!(
+        report!(
             "  raw f32 {} bytes -> {} bytes ({:.1}:1, {:.4} bpfv)",
             raw,
             encoded.bytes.len(),
             raw as f64 / encoded.bytes.len() as f64,
             rate
         );
-        println!(
+        report!(
             "  KG error {:.4} % (measured on the decoded frames), basis {:?}",
-            report.kg_percent, encoded.basis_sizes
+            report.kg_percent,
+            encoded.basis_sizes
         );
-        println!(
+        report!(
             "  encode {:.2} s, decode all frames {:.3} s",
-            encode_s, decode_s
+            encode_s,
+            decode_s
         );
     }
     Ok(())
+}
+
+fn export(a: ExportArgs) -> Result<(), Failure> {
+    use dymesh_encoder::export::{
+        self, Container, ExportError, ExportOptions, Form, Interpolation,
+    };
+    let start = Instant::now();
+    let bytes = read_dym(&a.input)?;
+    let opts = ExportOptions {
+        form: if a.frames { Form::Frames } else { Form::Pca },
+        fps: a.fps,
+        interpolation: if a.step {
+            Interpolation::Step
+        } else {
+            Interpolation::Linear
+        },
+        container: Container::for_path(&a.output),
+        name: a
+            .input
+            .file_stem()
+            .map_or("dymesh".into(), |s| s.to_string_lossy().into_owned()),
+    };
+    let out = export::export(&bytes, &opts).map_err(|e| match e {
+        ExportError::Decode(d) => bad_file(&a.input, d),
+        ExportError::Options(m) => Failure::BadInput(m),
+        ExportError::Model(m) => Failure::Other(m),
+    })?;
+    io::write_atomic(&a.output, &out.bytes).map_err(|e| write_failed(&a.output, e))?;
+    let seconds = start.elapsed().as_secs_f64();
+    let form = if a.frames { "frames" } else { "pca" };
+    if a.json {
+        println!(
+            "{}",
+            json!({"command": "export", "input": a.input, "output": a.output, "form": form,
+                   "container": if opts.container == Container::Glb { "glb" } else { "gltf" },
+                   "vertices": out.vertices, "triangles": out.triangles, "frames": out.frames,
+                   "morph_targets": out.targets, "bytes": out.bytes.len(), "fps": a.fps,
+                   "seconds": seconds})
+        );
+    } else {
+        report!(
+            "{} -> {}: {} vertices, {} triangles, {} frames, {} morph targets ({form}), {} bytes ({seconds:.2} s)",
+            a.input.display(),
+            a.output.display(),
+            out.vertices,
+            out.triangles,
+            out.frames,
+            out.targets,
+            out.bytes.len()
+        );
+    }
+    Ok(())
+}
+
+/// Per frame: RMS and largest vertex distance between the original and the
+/// decoded positions, in percent of the original's bounding-box diagonal.
+fn frame_errors_percent(anim: &dymesh_encoder::Animation, decoded: &[f32]) -> (Vec<f64>, Vec<f64>) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in anim.positions.chunks_exact(3) {
+        for k in 0..3 {
+            lo[k] = lo[k].min(f64::from(p[k]));
+            hi[k] = hi[k].max(f64::from(p[k]));
+        }
+    }
+    let diag = (0..3)
+        .map(|k| (hi[k] - lo[k]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+        .max(1e-300);
+    let v = anim.vertex_count;
+    (0..anim.frame_count)
+        .map(|f| {
+            let (mut sq, mut max) = (0f64, 0f64);
+            for i in 0..v {
+                let j = (f * v + i) * 3;
+                let d: f64 = (0..3)
+                    .map(|k| (f64::from(anim.positions[j + k]) - f64::from(decoded[j + k])).powi(2))
+                    .sum();
+                sq += d;
+                max = max.max(d.sqrt());
+            }
+            (
+                100.0 * (sq / v.max(1) as f64).sqrt() / diag,
+                100.0 * max / diag,
+            )
+        })
+        .unzip()
 }

@@ -8,6 +8,7 @@
 //! | `mesh.obj anim.pc2`       | [`obj::read`] + [`pc2::read`]             |
 //! | `mesh.obj anim.mdd`       | [`obj::read`] + [`mdd::read`]             |
 //! | `mesh.obj`                | [`obj::read`], a one-frame animation      |
+//! | `anim.gltf` / `anim.glb`  | [`crate::import_gltf::read`]              |
 //!
 //! Every failure is an [`InputError`] naming the file and, where it applies,
 //! the line (OBJ) or the frame and vertex (caches). No reader panics on any
@@ -421,7 +422,7 @@ pub(crate) fn has_extension(path: &Path, ext: &str) -> bool {
 }
 
 const USAGE: &str = "expected one of: a directory of OBJ frames; mesh.obj; \
-                     mesh.obj plus a .pc2 or .mdd point cache";
+                     mesh.obj plus a .pc2 or .mdd point cache; an animated .gltf or .glb";
 
 /// Reads the animation the command-line `inputs` describe:
 ///
@@ -442,6 +443,8 @@ pub fn load_animation(inputs: &[PathBuf]) -> Result<Animation, InputError> {
         [single] => {
             if single.is_dir() {
                 sequence::read(single)
+            } else if has_extension(single, "gltf") || has_extension(single, "glb") {
+                crate::import_gltf::read(single, &crate::import_gltf::ImportOptions::default())
             } else if has_extension(single, "obj") {
                 let mesh = obj::read(single)?;
                 Ok(Animation {

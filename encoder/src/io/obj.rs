@@ -28,7 +28,7 @@
 //! failure deep inside the encoder. A triangle with the same vertices in the
 //! opposite orientation is accepted (each edge is then still used once in
 //! each direction). Meshes without any face are refused too (an animation needs
-//! triangles).
+//! triangles), and so are files with a NUL byte (binary data, not an OBJ).
 
 use super::{invalid_input, write_atomic, InputError};
 use std::fmt::Write as _;
@@ -91,6 +91,10 @@ pub(crate) fn parse_with(
 
     for (i, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line = i + 1;
+        // OBJ is text: a NUL byte means some binary file was given.
+        if raw.contains(&0) {
+            return Err(syntax(line, "not an OBJ file (binary data)".to_string()));
+        }
         let content = raw.split(|&b| b == b'#').next().unwrap_or(raw);
         let mut tokens = content
             .split(|b| b.is_ascii_whitespace())

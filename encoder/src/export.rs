@@ -1,0 +1,730 @@
+//! glTF 2.0 export of a .dym file (`dymesh export`).
+//!
+//! Two forms, both standard glTF that any viewer plays (three.js, Babylon.js,
+//! Godot, Blender):
+//!
+//! * [`Form::Pca`] (the default): the clustered PCA model itself as morph
+//!   targets, so the GPU reconstructs every frame with the usual morph sum
+//!   `position = base + sum_t weight_t * target_t`. For cluster `c` with basis
+//!   size `N_c`, shift `S_c`, means `M_c` and basis `B_c` (FORMAT.md section 8)
+//!   and vertex `v` of `c` with coefficients `C[v]`:
+//!   - the base position is frame 0 of the model (before the decoder's
+//!     rounding): `origin + step * (M_c[a] + sum_k C[v][k] B_c[a][k] / 2^S_c)`;
+//!   - 3 targets per component `k` (axes x, y, z), sparse over the cluster's
+//!     vertices: target `(c, k, a)` moves vertex `v` by `step * C[v][k]` along
+//!     axis `a`; its weight in frame `f` is
+//!     `(B_c[3f + a][k] - B_c[a][k]) / 2^S_c`;
+//!   - 3 targets for the cluster's mean (a unit move of its vertices along each
+//!     axis) weighted by `step * (M_c[3f + a] - M_c[a])`.
+//!
+//!   That is `3 (N_c + 1)` targets per cluster, and a weights animation with
+//!   one keyframe per frame. At a keyframe the sum equals the decoder's `f32`
+//!   output up to the decoder's final rounding to the grid (half a grid step)
+//!   and `f32` rounding.
+//! * [`Form::Frames`]: frame 0 as the base and one dense target per later
+//!   frame (its displacement from frame 0), one weight at 1 per keyframe.
+//!
+//! Vertex order and triangles are as decoded. The output is a binary `.glb`
+//! or a `.gltf` with the buffer embedded as a `data:` URI.
+
+use dymesh_decoder::{geometry::reconstruct, Decoder, Error as DecodeError, Info};
+use serde_json::{json, Value};
+use std::fmt;
+
+/// Which morph-target form to write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Form {
+    /// The PCA model as `3 (N_c + 1)` sparse targets per cluster.
+    #[default]
+    Pca,
+    /// One dense target per frame after the first.
+    Frames,
+}
+
+/// How the weights animation interpolates between frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Interpolation {
+    /// Linear blend between frames (smooth playback; exact at keyframes).
+    #[default]
+    Linear,
+    /// Hold each frame until the next.
+    Step,
+}
+
+/// The container of the output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Container {
+    /// Binary glTF (`.glb`).
+    #[default]
+    Glb,
+    /// JSON glTF with the buffer embedded as a base64 `data:` URI (`.gltf`).
+    Gltf,
+}
+
+impl Container {
+    /// The container for a file name: `.gltf` is JSON, anything else binary.
+    pub fn for_path(path: &std::path::Path) -> Container {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("gltf") => Container::Gltf,
+            _ => Container::Glb,
+        }
+    }
+}
+
+/// Export settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportOptions {
+    /// Morph-target form.
+    pub form: Form,
+    /// Frames per second of the animation (keyframe `f` at `f / fps` s).
+    pub fps: f32,
+    /// Interpolation of the weights animation.
+    pub interpolation: Interpolation,
+    /// Output container.
+    pub container: Container,
+    /// Name of the mesh, node and animation.
+    pub name: String,
+}
+
+impl Default for ExportOptions {
+    fn default() -> Self {
+        ExportOptions {
+            form: Form::Pca,
+            fps: 30.0,
+            interpolation: Interpolation::Linear,
+            container: Container::Glb,
+            name: "dymesh".into(),
+        }
+    }
+}
+
+/// What export produced, for reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exported {
+    /// The file's bytes.
+    pub bytes: Vec<u8>,
+    /// Number of morph targets.
+    pub targets: usize,
+    /// Vertices, triangles and frames of the mesh.
+    pub vertices: usize,
+    pub triangles: usize,
+    pub frames: usize,
+}
+
+/// Why an export failed.
+#[derive(Debug)]
+pub enum ExportError {
+    /// The .dym file does not decode.
+    Decode(DecodeError),
+    /// The settings are unusable (e.g. a non-positive frame rate).
+    Options(String),
+    /// The PCA model read from the decoder does not reproduce its output
+    /// (an internal error: please report it).
+    Model(String),
+}
+
+impl fmt::Display for ExportError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ExportError::Decode(e) => write!(f, "{e}"),
+            ExportError::Options(m) => write!(f, "{m}"),
+            ExportError::Model(m) => write!(f, "internal error: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for ExportError {}
+
+impl From<DecodeError> for ExportError {
+    fn from(e: DecodeError) -> Self {
+        ExportError::Decode(e)
+    }
+}
+
+/// The clustered PCA model of a file, as the decoder holds it.
+///
+/// This is the interface the exporter needs from the decoder. [`PcaModel`]
+/// implements it with the decoder's accessors (and checks the copy against
+/// the decoder's own output on every frame).
+pub trait PcaSource {
+    /// The header.
+    fn info(&self) -> &Info;
+    /// Cluster of vertex `v` (output order).
+    fn vertex_cluster(&self, v: u32) -> u32;
+    /// Basis size `N_c`.
+    fn cluster_basis_size(&self, c: u32) -> u32;
+    /// Reconstruction shift `S_c`.
+    fn cluster_shift(&self, c: u32) -> u32;
+    /// Means `M_c`: `3 F` values, row `3 f + axis`.
+    fn cluster_means(&self, c: u32) -> &[i32];
+    /// Basis `B_c`: `3 F` rows of `N_c` values, row-major (row `3 f + axis`).
+    fn cluster_basis(&self, c: u32) -> &[i32];
+    /// Coefficients `C[v]` of vertex `v`: `N_c` values.
+    fn vertex_coefficients(&self, v: u32) -> &[i32];
+}
+
+/// A decoded file: the PCA model (copied out of the decoder through its
+/// accessors), the triangles and the decoder's grid positions of every frame.
+pub struct PcaModel {
+    info: Info,
+    triangles: Vec<[u32; 3]>,
+    /// Frame-major grid positions as the decoder outputs them.
+    grid: Vec<[i32; 3]>,
+    labels: Vec<u32>,
+    /// Per cluster: basis size and shift.
+    clusters: Vec<(u32, u32)>,
+    /// Per cluster: means `M_c`.
+    means: Vec<Vec<i32>>,
+    /// Per cluster: basis `B_c`.
+    bases: Vec<Vec<i32>>,
+    /// Coefficients of every vertex, back to back; `coef_offsets[v]` is where `v`'s start.
+    coefs: Vec<i32>,
+    coef_offsets: Vec<usize>,
+}
+
+impl PcaModel {
+    /// Decodes `bytes` and reads the model out of the decoder.
+    pub fn new(bytes: &[u8]) -> Result<PcaModel, ExportError> {
+        let info = Info::parse(bytes)?;
+        let mut work = vec![0i32; info.work_words()];
+        let v = info.vertex_count as usize;
+        let frames = info.frame_count as usize;
+        let mut triangles = vec![[0u32; 3]; info.triangle_count as usize];
+        let mut grid = vec![[0i32; 3]; v * frames];
+        let mut dec = Decoder::new(bytes, &mut work)?;
+        dec.triangles(&mut triangles)?;
+        for (f, out) in grid.chunks_exact_mut(v.max(1)).enumerate().take(frames) {
+            dec.decode_frame(f as u32, out)?;
+        }
+        let k = info.cluster_count;
+        let clusters = (0..k)
+            .map(|c| (dec.cluster_basis_size(c), dec.cluster_shift(c)))
+            .collect();
+        let means = (0..k).map(|c| dec.cluster_mean(c).to_vec()).collect();
+        let bases = (0..k).map(|c| dec.cluster_basis(c).to_vec()).collect();
+        let labels: Vec<u32> = (0..info.vertex_count)
+            .map(|i| dec.vertex_cluster(i))
+            .collect();
+        let mut coefs = Vec::with_capacity(info.coefficient_count as usize);
+        let mut coef_offsets = Vec::with_capacity(v);
+        for i in 0..info.vertex_count {
+            coef_offsets.push(coefs.len());
+            coefs.extend_from_slice(dec.vertex_coefficients(i));
+        }
+        let model = PcaModel {
+            info,
+            triangles,
+            grid,
+            labels,
+            clusters,
+            means,
+            bases,
+            coefs,
+            coef_offsets,
+        };
+        model.check()?;
+        Ok(model)
+    }
+
+    /// Recomputes every frame from the model with the decoder's
+    /// reconstruction and compares with the decoder's output.
+    fn check(&self) -> Result<(), ExportError> {
+        let v = self.info.vertex_count as usize;
+        for f in 0..self.info.frame_count as usize {
+            for i in 0..v {
+                let c = self.labels[i];
+                let (means, basis) = (self.cluster_means(c), self.cluster_basis(c));
+                let n = self.cluster_basis_size(c) as usize;
+                let coef = self.vertex_coefficients(i as u32);
+                for a in 0..3 {
+                    let row = 3 * f + a;
+                    let g = reconstruct(
+                        means[row],
+                        coef,
+                        &basis[row * n..][..n],
+                        self.cluster_shift(c),
+                    );
+                    if g != self.grid[f * v + i][a] {
+                        return Err(ExportError::Model(format!(
+                            "model does not reproduce frame {f}, vertex {i}"
+                        )));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Triangles as decoded.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// The decoder's `f32` position of vertex `v` in frame `f`.
+    pub fn position(&self, f: usize, v: usize) -> [f32; 3] {
+        let g = self.grid[f * self.info.vertex_count as usize + v];
+        dymesh_decoder::decoder::grid_to_f32(&self.info, g)
+    }
+}
+
+impl PcaSource for PcaModel {
+    fn info(&self) -> &Info {
+        &self.info
+    }
+    fn vertex_cluster(&self, v: u32) -> u32 {
+        self.labels[v as usize]
+    }
+    fn cluster_basis_size(&self, c: u32) -> u32 {
+        self.clusters[c as usize].0
+    }
+    fn cluster_shift(&self, c: u32) -> u32 {
+        self.clusters[c as usize].1
+    }
+    fn cluster_means(&self, c: u32) -> &[i32] {
+        &self.means[c as usize]
+    }
+    fn cluster_basis(&self, c: u32) -> &[i32] {
+        &self.bases[c as usize]
+    }
+    fn vertex_coefficients(&self, v: u32) -> &[i32] {
+        let n = self.clusters[self.labels[v as usize] as usize].0 as usize;
+        &self.coefs[self.coef_offsets[v as usize]..][..n]
+    }
+}
+
+/// Exports a .dym file as glTF.
+///
+/// ```
+/// use dymesh_encoder::{codec, export, synth};
+/// let anim = synth::generate(&synth::SynthParams::with_size(200, 8));
+/// let dym = codec::encode(&anim, &codec::Options::default()).unwrap().bytes;
+/// let glb = export::export(&dym, &export::ExportOptions::default()).unwrap();
+/// assert_eq!(&glb.bytes[..4], b"glTF");
+/// ```
+pub fn export(dym: &[u8], opts: &ExportOptions) -> Result<Exported, ExportError> {
+    if !(opts.fps.is_finite() && opts.fps > 0.0) {
+        return Err(ExportError::Options(format!(
+            "frame rate {} is not a positive number",
+            opts.fps
+        )));
+    }
+    let model = PcaModel::new(dym)?;
+    Ok(export_model(&model, opts))
+}
+
+/// Exports an already decoded model.
+pub fn export_model(model: &PcaModel, opts: &ExportOptions) -> Exported {
+    let info = *model.info();
+    let v = info.vertex_count as usize;
+    let frames = info.frame_count as usize;
+    let mut b = Builder::default();
+    let (base, targets, weights, names) = match opts.form {
+        Form::Pca => pca_targets(model, &mut b),
+        Form::Frames => frame_targets(model, &mut b),
+    };
+    let base_acc = b.vec3_dense(&base, Some(ARRAY_BUFFER));
+    let index_acc = b.indices(model.triangles(), v);
+    let times: Vec<f32> = (0..frames).map(|f| f as f32 / opts.fps).collect();
+    let n_targets = targets.len();
+
+    let mut primitive = json!({
+        "attributes": {"POSITION": base_acc},
+        "indices": index_acc,
+        "mode": 4,
+    });
+    let mut mesh = json!({"name": opts.name, "primitives": []});
+    let mut node = json!({"name": opts.name, "mesh": 0});
+    let mut animations = vec![];
+    if n_targets > 0 {
+        primitive["targets"] =
+            Value::Array(targets.iter().map(|&a| json!({ "POSITION": a })).collect());
+        mesh["extras"] = json!({ "targetNames": names });
+        node["weights"] = json!(vec![0.0; n_targets]);
+        let input = b.scalars(&times, true);
+        let output = b.scalars(&weights, false);
+        let interpolation = match opts.interpolation {
+            Interpolation::Linear => "LINEAR",
+            Interpolation::Step => "STEP",
+        };
+        animations.push(json!({
+            "name": opts.name,
+            "samplers": [{"input": input, "output": output, "interpolation": interpolation}],
+            "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
+        }));
+    }
+    mesh["primitives"] = json!([primitive]);
+    let form = match opts.form {
+        Form::Pca => "pca",
+        Form::Frames => "frames",
+    };
+    let mut doc = json!({
+        "asset": {"version": "2.0", "generator": concat!("dymesh ", env!("CARGO_PKG_VERSION"))},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [node],
+        "meshes": [mesh],
+        "accessors": b.accessors,
+        "bufferViews": b.views,
+        "buffers": [{"byteLength": b.bin.len()}],
+        "extras": {"dymesh": {"form": form, "frames": frames, "fps": opts.fps}},
+    });
+    if !animations.is_empty() {
+        doc["animations"] = Value::Array(animations);
+    }
+    let bytes = match opts.container {
+        Container::Glb => glb(&doc, &b.bin),
+        Container::Gltf => {
+            doc["buffers"][0]["uri"] = json!(format!(
+                "data:application/octet-stream;base64,{}",
+                base64(&b.bin)
+            ));
+            serde_json::to_vec_pretty(&doc).expect("JSON of plain values")
+        }
+    };
+    Exported {
+        bytes,
+        targets: n_targets,
+        vertices: v,
+        triangles: model.triangles().len(),
+        frames,
+    }
+}
+
+/// `(base positions, target accessors, weights frame-major, target names)`.
+type Targets = (Vec<[f32; 3]>, Vec<usize>, Vec<f32>, Vec<String>);
+
+fn pca_targets(m: &PcaModel, b: &mut Builder) -> Targets {
+    let info = *m.info();
+    let v = info.vertex_count as usize;
+    let frames = info.frame_count as usize;
+    let step = f64::from(info.grid_step);
+    let origin = info.grid_origin.map(f64::from);
+    let k = info.cluster_count as usize;
+    let mut members: Vec<Vec<u32>> = vec![vec![]; k];
+    for i in 0..v as u32 {
+        members[m.vertex_cluster(i) as usize].push(i);
+    }
+    let mut base = vec![[0f32; 3]; v];
+    let mut targets = vec![];
+    // Per target: its weight in every frame.
+    let mut series: Vec<Vec<f32>> = vec![];
+    let mut names = vec![];
+    for (c, verts) in members.iter().enumerate() {
+        if verts.is_empty() {
+            continue;
+        }
+        let c32 = c as u32;
+        let n = m.cluster_basis_size(c32) as usize;
+        let scale = 0.5f64.powi(m.cluster_shift(c32) as i32);
+        let means = m.cluster_means(c32);
+        let basis = m.cluster_basis(c32);
+        for &i in verts {
+            let coef = m.vertex_coefficients(i);
+            for a in 0..3 {
+                let acc: f64 = coef
+                    .iter()
+                    .zip(&basis[a * n..][..n])
+                    .map(|(&cv, &bv)| f64::from(cv) * f64::from(bv))
+                    .sum();
+                base[i as usize][a] =
+                    (origin[a] + step * (f64::from(means[a]) + acc * scale)) as f32;
+            }
+        }
+        let indices = b.sparse_indices(verts, v);
+        for comp in 0..n {
+            for a in 0..3 {
+                let values: Vec<f32> = verts
+                    .iter()
+                    .map(|&i| (step * f64::from(m.vertex_coefficients(i)[comp])) as f32)
+                    .collect();
+                targets.push(b.vec3_sparse(v, indices, verts.len(), a, &values));
+                series.push(
+                    (0..frames)
+                        .map(|f| {
+                            let d = i64::from(basis[(3 * f + a) * n + comp])
+                                - i64::from(basis[a * n + comp]);
+                            (d as f64 * scale) as f32
+                        })
+                        .collect(),
+                );
+                names.push(format!("c{c}.k{comp}.{}", AXES[a]));
+            }
+        }
+        for a in 0..3 {
+            let ones = vec![1f32; verts.len()];
+            targets.push(b.vec3_sparse(v, indices, verts.len(), a, &ones));
+            series.push(
+                (0..frames)
+                    .map(|f| {
+                        let d = i64::from(means[3 * f + a]) - i64::from(means[a]);
+                        (step * d as f64) as f32
+                    })
+                    .collect(),
+            );
+            names.push(format!("c{c}.mean.{}", AXES[a]));
+        }
+    }
+    let t = targets.len();
+    let mut weights = vec![0f32; frames * t];
+    for (j, s) in series.iter().enumerate() {
+        for (f, &w) in s.iter().enumerate() {
+            weights[f * t + j] = w;
+        }
+    }
+    (base, targets, weights, names)
+}
+
+fn frame_targets(m: &PcaModel, b: &mut Builder) -> Targets {
+    let info = *m.info();
+    let v = info.vertex_count as usize;
+    let frames = info.frame_count as usize;
+    let base: Vec<[f32; 3]> = (0..v).map(|i| m.position(0, i)).collect();
+    let mut targets = vec![];
+    let mut names = vec![];
+    for f in 1..frames {
+        let d: Vec<[f32; 3]> = (0..v)
+            .map(|i| {
+                let p = m.position(f, i);
+                [p[0] - base[i][0], p[1] - base[i][1], p[2] - base[i][2]]
+            })
+            .collect();
+        targets.push(b.vec3_dense(&d, Some(ARRAY_BUFFER)));
+        names.push(format!("frame{f}"));
+    }
+    let t = targets.len();
+    let mut weights = vec![0f32; frames * t];
+    for f in 1..frames {
+        weights[f * t + f - 1] = 1.0;
+    }
+    (base, targets, weights, names)
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+const ARRAY_BUFFER: u32 = 34962;
+const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+const FLOAT: u32 = 5126;
+const UNSIGNED_SHORT: u32 = 5123;
+const UNSIGNED_INT: u32 = 5125;
+
+/// Accumulates the binary buffer, buffer views and accessors.
+#[derive(Default)]
+struct Builder {
+    bin: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+}
+
+/// A sparse-index buffer view: its index and component type.
+#[derive(Clone, Copy)]
+struct SparseIndices {
+    view: usize,
+    component_type: u32,
+}
+
+impl Builder {
+    /// Appends `bytes` as a new buffer view (4-byte aligned).
+    fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
+        while !self.bin.len().is_multiple_of(4) {
+            self.bin.push(0);
+        }
+        let mut view =
+            json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
+        if let Some(t) = target {
+            view["target"] = json!(t);
+        }
+        self.bin.extend_from_slice(bytes);
+        self.views.push(view);
+        self.views.len() - 1
+    }
+
+    fn accessor(&mut self, a: Value) -> usize {
+        self.accessors.push(a);
+        self.accessors.len() - 1
+    }
+
+    fn vec3_dense(&mut self, values: &[[f32; 3]], target: Option<u32>) -> usize {
+        let mut bytes = Vec::with_capacity(values.len() * 12);
+        for p in values {
+            for x in p {
+                bytes.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        let (min, max) = min_max(values.iter().copied(), false);
+        let view = self.view(&bytes, target);
+        self.accessor(json!({
+            "bufferView": view, "componentType": FLOAT, "count": values.len(),
+            "type": "VEC3", "min": min, "max": max,
+        }))
+    }
+
+    fn sparse_indices(&mut self, verts: &[u32], vertex_count: usize) -> SparseIndices {
+        let mut bytes = vec![];
+        let component_type = if vertex_count <= usize::from(u16::MAX) {
+            for &i in verts {
+                bytes.extend_from_slice(&(i as u16).to_le_bytes());
+            }
+            UNSIGNED_SHORT
+        } else {
+            for &i in verts {
+                bytes.extend_from_slice(&i.to_le_bytes());
+            }
+            UNSIGNED_INT
+        };
+        SparseIndices {
+            view: self.view(&bytes, None),
+            component_type,
+        }
+    }
+
+    /// A VEC3 accessor of `count` zeros but for `values` on axis `axis` at
+    /// the sparse indices.
+    fn vec3_sparse(
+        &mut self,
+        count: usize,
+        indices: SparseIndices,
+        n: usize,
+        axis: usize,
+        values: &[f32],
+    ) -> usize {
+        let mut bytes = Vec::with_capacity(n * 12);
+        let mut vec3 = Vec::with_capacity(n);
+        for &x in values {
+            let mut p = [0f32; 3];
+            p[axis] = x;
+            vec3.push(p);
+            for y in p {
+                bytes.extend_from_slice(&y.to_le_bytes());
+            }
+        }
+        let (min, max) = min_max(vec3.into_iter(), n < count);
+        let view = self.view(&bytes, None);
+        self.accessor(json!({
+            "componentType": FLOAT, "count": count, "type": "VEC3", "min": min, "max": max,
+            "sparse": {
+                "count": n,
+                "indices": {"bufferView": indices.view, "componentType": indices.component_type},
+                "values": {"bufferView": view},
+            },
+        }))
+    }
+
+    fn scalars(&mut self, values: &[f32], with_bounds: bool) -> usize {
+        let bytes: Vec<u8> = values.iter().flat_map(|x| x.to_le_bytes()).collect();
+        let view = self.view(&bytes, None);
+        let mut a = json!({"bufferView": view, "componentType": FLOAT, "count": values.len(), "type": "SCALAR"});
+        if with_bounds {
+            let min = values.iter().copied().fold(f32::INFINITY, f32::min);
+            let max = values.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            a["min"] = json!([min]);
+            a["max"] = json!([max]);
+        }
+        self.accessor(a)
+    }
+
+    fn indices(&mut self, triangles: &[[u32; 3]], vertex_count: usize) -> usize {
+        let mut bytes = vec![];
+        let component_type = if vertex_count <= usize::from(u16::MAX) {
+            for i in triangles.iter().flatten() {
+                bytes.extend_from_slice(&(*i as u16).to_le_bytes());
+            }
+            UNSIGNED_SHORT
+        } else {
+            for i in triangles.iter().flatten() {
+                bytes.extend_from_slice(&i.to_le_bytes());
+            }
+            UNSIGNED_INT
+        };
+        let max = triangles.iter().flatten().copied().max().unwrap_or(0);
+        let min = triangles.iter().flatten().copied().min().unwrap_or(0);
+        let view = self.view(&bytes, Some(ELEMENT_ARRAY_BUFFER));
+        self.accessor(json!({
+            "bufferView": view, "componentType": component_type,
+            "count": triangles.len() * 3, "type": "SCALAR", "min": [min], "max": [max],
+        }))
+    }
+}
+
+/// Per-component minimum and maximum (with 0 included if `with_zero`), as
+/// JSON numbers that read back as the same `f32`.
+fn min_max(values: impl Iterator<Item = [f32; 3]>, with_zero: bool) -> (Vec<f64>, Vec<f64>) {
+    let init = if with_zero { 0.0 } else { f32::INFINITY };
+    let mut min = [init; 3];
+    let mut max = [if with_zero { 0.0 } else { f32::NEG_INFINITY }; 3];
+    for p in values {
+        for a in 0..3 {
+            min[a] = min[a].min(p[a]);
+            max[a] = max[a].max(p[a]);
+        }
+    }
+    let fix = |x: f32| if x.is_finite() { f64::from(x) } else { 0.0 };
+    (min.map(fix).to_vec(), max.map(fix).to_vec())
+}
+
+/// A binary glTF: header, JSON chunk (space-padded), BIN chunk (zero-padded).
+fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
+    let mut json = serde_json::to_vec(doc).expect("JSON of plain values");
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    let mut bin = bin.to_vec();
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    if !bin.is_empty() {
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(&bin);
+    }
+    out
+}
+
+/// Standard base64 with padding.
+fn base64(bytes: &[u8]) -> String {
+    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            chunk.get(1).copied().unwrap_or(0),
+            chunk.get(2).copied().unwrap_or(0),
+        ];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for i in 0..4 {
+            if i <= chunk.len() {
+                out.push(ALPHABET[(n >> (18 - 6 * i)) as usize & 63] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_known_values() {
+        assert_eq!(base64(b""), "");
+        assert_eq!(base64(b"f"), "Zg==");
+        assert_eq!(base64(b"fo"), "Zm8=");
+        assert_eq!(base64(b"foo"), "Zm9v");
+        assert_eq!(base64(b"foobar"), "Zm9vYmFy");
+    }
+
+    #[test]
+    fn container_from_extension() {
+        use std::path::Path;
+        assert_eq!(Container::for_path(Path::new("a.GLTF")), Container::Gltf);
+        assert_eq!(Container::for_path(Path::new("a.glb")), Container::Glb);
+    }
+}

@@ -1,0 +1,212 @@
+//! Every `dymesh` command with `--json`: its output parses and has exactly
+//! the fields, with the types, that docs/cli-json.md documents.
+
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+
+/// `command name -> (field -> type)` from the tables of docs/cli-json.md.
+fn schemas() -> BTreeMap<String, BTreeMap<String, String>> {
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/cli-json.md"))
+            .unwrap();
+    let mut out = BTreeMap::new();
+    let mut current: Option<String> = None;
+    for line in doc.lines() {
+        if let Some(h) = line.strip_prefix("## `") {
+            current = Some(h.trim_end_matches('`').to_string());
+            out.insert(current.clone().unwrap(), BTreeMap::new());
+        } else if let (Some(c), Some(row)) = (&current, line.strip_prefix("| `")) {
+            let mut cells = row.split(" | ");
+            let field = cells.next().unwrap().trim_end_matches('`').to_string();
+            let ty = cells.next().unwrap().replace("\\|", "|");
+            out.get_mut(c).unwrap().insert(field, ty);
+        }
+    }
+    out
+}
+
+fn type_ok(v: &Value, ty: &str) -> bool {
+    ty.split('|').any(|t| match t {
+        "string" => v.is_string(),
+        "integer" => v.is_u64() || v.is_i64(),
+        "number" => v.is_number(),
+        "boolean" => v.is_boolean(),
+        "array" => v.is_array(),
+        "object" => v.is_object(),
+        "null" => v.is_null(),
+        other => panic!("unknown type {other} in docs/cli-json.md"),
+    })
+}
+
+fn check(schemas: &BTreeMap<String, BTreeMap<String, String>>, v: &Value) {
+    let obj = v.as_object().expect("a JSON object");
+    let name = obj["command"].as_str().unwrap();
+    let schema = schemas
+        .get(name)
+        .unwrap_or_else(|| panic!("{name} not documented"));
+    let got: Vec<&String> = obj.keys().collect();
+    let want: Vec<&String> = schema.keys().collect();
+    assert_eq!(got, want, "fields of `{name}`");
+    for (field, ty) in schema {
+        assert!(
+            type_ok(&obj[field], ty),
+            "`{name}`.{field} = {} is not {ty}",
+            obj[field]
+        );
+    }
+}
+
+fn run(args: &[&str]) -> Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_dymesh"))
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "dymesh {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.lines().count(), 1, "one line: {text}");
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn every_command_matches_its_documented_schema() {
+    let schemas = schemas();
+    for c in [
+        "encode",
+        "encode_batch",
+        "decode",
+        "info",
+        "eval",
+        "demo",
+        "export",
+    ] {
+        assert!(schemas.contains_key(c), "docs/cli-json.md lacks {c}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let small = ["--frames", "8", "--vertices", "300"];
+    let demo = run(&[&["demo", "-o", &p("demo.dym")][..], &small].concat());
+    check(&schemas, &demo);
+    let mut seen = vec!["demo".to_string()];
+    let all = vec![
+        run(&["info", &p("demo.dym")]),
+        run(&[
+            "decode",
+            &p("demo.dym"),
+            "-o",
+            &p("demo.pc2"),
+            "--mesh",
+            &p("demo.obj"),
+        ]),
+        run(&[
+            "encode",
+            &p("demo.obj"),
+            &p("demo.pc2"),
+            "-o",
+            &p("again.dym"),
+            "--clusters",
+            "2",
+        ]),
+        run(&[
+            "encode",
+            "--batch",
+            &p("demo.obj"),
+            &p("demo.pc2"),
+            &p("demo.obj"),
+            "-o",
+            &p("batch/"),
+            "--clusters",
+            "1",
+            "--reorder",
+        ]),
+        run(&["eval", &p("demo.obj"), &p("demo.pc2"), &p("demo.dym")]),
+        run(&[
+            "eval",
+            &p("demo.obj"),
+            &p("demo.pc2"),
+            &p("demo.dym"),
+            "--plot",
+            &p("rd.svg"),
+            "--sweep-kg",
+            "0.1,0.5",
+            "--sweep-clusters",
+            "2",
+            "--plot-frames",
+            &p("err.svg"),
+        ]),
+        run(&["export", &p("demo.dym"), "-o", &p("demo.glb")]),
+        run(&[
+            "export",
+            &p("demo.dym"),
+            "-o",
+            &p("demo.gltf"),
+            "--frames",
+            "--step",
+        ]),
+    ];
+    for v in &all {
+        check(&schemas, v);
+        seen.push(v["command"].as_str().unwrap().to_string());
+    }
+    for c in schemas.keys() {
+        assert!(seen.contains(c), "{c} documented but not run");
+    }
+    // What the outputs say is true.
+    let batch = &all[3];
+    assert_eq!(batch["results"].as_array().unwrap().len(), 2);
+    assert!(
+        dir.path().join("batch/demo.dym").exists() || dir.path().join("batch/demo-1.dym").exists()
+    );
+    assert_eq!(batch["results"][0]["sted"], Value::Null);
+    let eval = &all[5];
+    assert_eq!(eval["sweep"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        eval["frame_errors"]["rms_percent"]
+            .as_array()
+            .unwrap()
+            .len(),
+        8
+    );
+    for svg in ["rd.svg", "err.svg"] {
+        let s = std::fs::read_to_string(dir.path().join(svg)).unwrap();
+        assert!(s.contains("<svg"), "{svg}");
+    }
+    assert_eq!(all[4]["sweep"], Value::Null);
+    assert_eq!(all[6]["form"], "pca");
+    assert_eq!(all[7]["container"], "gltf");
+    assert_eq!(all[7]["form"], "frames");
+}
+
+#[test]
+fn quiet_prints_nothing_and_errors_print_no_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().join("q.dym");
+    let out = Command::new(env!("CARGO_BIN_EXE_dymesh"))
+        .args([
+            "demo",
+            "--frames",
+            "4",
+            "--vertices",
+            "200",
+            "--quiet",
+            "-o",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(out.stdout.is_empty() && out.stderr.is_empty());
+    let out = Command::new(env!("CARGO_BIN_EXE_dymesh"))
+        .args(["info", "--json"])
+        .arg(dir.path().join("missing.dym"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+}

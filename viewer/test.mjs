@@ -1,0 +1,115 @@
+// Headless-Chromium test of the viewer: serves this folder, opens
+// index.html?src=MODEL, steps to two frames, takes screenshots and checks
+// that the rendered mesh moved (pixel difference).
+// Usage: node test.mjs MODEL.glb [SCREENSHOT_DIR]
+import http from 'node:http';
+import { readFile, mkdir, writeFile, mkdtemp, rm } from 'node:fs/promises';
+import { tmpdir } from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import test from 'node:test';
+import assert from 'node:assert/strict';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const model = path.resolve(process.argv[2] || process.env.DYMESH_VIEWER_MODEL || '');
+const shots = path.resolve(process.argv[3] || process.env.DYMESH_VIEWER_SHOTS || path.join(here, 'out'));
+const types = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.glb': 'model/gltf-binary', '.gltf': 'model/gltf+json', '.json': 'application/json' };
+
+function serve() {
+  const server = http.createServer(async (req, res) => {
+    const url = new URL(req.url, 'http://x');
+    const p = url.pathname === '/model.glb' ? model : path.join(here, path.normalize(decodeURIComponent(url.pathname)));
+    if (!p.startsWith(here) && p !== model) { res.writeHead(403).end(); return; }
+    try {
+      const body = await readFile(p);
+      res.writeHead(200, { 'content-type': types[path.extname(p)] || 'application/octet-stream' }).end(body);
+    } catch { res.writeHead(404).end(); }
+  });
+  return new Promise((r) => server.listen(0, '127.0.0.1', () => r(server)));
+}
+
+// Decodes the screenshot's pixels in the page itself (no PNG library here).
+async function pixels(page, png) {
+  return page.evaluate(async (b64) => {
+    const img = new Image();
+    img.src = 'data:image/png;base64,' + b64;
+    await img.decode();
+    const c = new OffscreenCanvas(img.width, img.height);
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0);
+    return Array.from(g.getImageData(0, 0, img.width, img.height).data);
+  }, png.toString('base64'));
+}
+
+test('viewer plays an exported glb and the mesh moves', { timeout: 120000 }, async () => {
+  assert.ok(model && model !== path.resolve(''), 'give the .glb to play');
+  const server = await serve();
+  const profile = await mkdtemp(path.join(tmpdir(), 'dymesh-chromium-'));
+  let browser = null;
+  try {
+    // A fresh profile directory (--user-data-dir) for every run.
+    browser = await chromium.launchPersistentContext(profile, {
+      executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+      headless: true,
+      viewport: { width: 640, height: 480 },
+      args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+        '--disable-background-networking', '--disable-component-update', '--disable-sync',
+        '--enable-unsafe-swiftshader', '--use-angle=swiftshader'],
+    });
+    const page = await browser.newPage();
+    const errors = [];
+    page.on('pageerror', (e) => errors.push(String(e)));
+    page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+    const port = server.address().port;
+    await page.goto(`http://127.0.0.1:${port}/index.html?src=/model.glb&autoplay=0`);
+    const info = await page.evaluate(() => window.viewer.ready);
+    console.log('# loaded', JSON.stringify(info));
+    assert.ok(info.frames > 1, 'an animation with several frames');
+    assert.ok(info.targets > 0, 'morph targets reach three.js');
+    const a = Math.floor(info.frames / 4);
+    const b = Math.floor((3 * info.frames) / 4);
+    const shot = async (f) => {
+      await page.evaluate((f) => window.viewer.setFrame(f), f);
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => r())));
+      return page.screenshot({ type: 'png' });
+    };
+    const s0 = await shot(0);
+    const sa = await shot(a);
+    const sb = await shot(b);
+    await mkdir(shots, { recursive: true });
+    await writeFile(path.join(shots, `frame-${a}.png`), sa);
+    await writeFile(path.join(shots, `frame-${b}.png`), sb);
+    const [p0, pa, pb] = [await pixels(page, s0), await pixels(page, sa), await pixels(page, sb)];
+    const background = [0x20, 0x24, 0x2b];
+    const covered = (p) => {
+      let n = 0;
+      for (let i = 0; i < p.length; i += 4) {
+        if (Math.abs(p[i] - background[0]) + Math.abs(p[i + 1] - background[1]) + Math.abs(p[i + 2] - background[2]) > 30) n++;
+      }
+      return n / (p.length / 4);
+    };
+    const diff = (p, q) => {
+      let n = 0;
+      for (let i = 0; i < p.length; i += 4) {
+        if (Math.abs(p[i] - q[i]) + Math.abs(p[i + 1] - q[i + 1]) + Math.abs(p[i + 2] - q[i + 2]) > 30) n++;
+      }
+      return n / (p.length / 4);
+    };
+    const cov = covered(pa);
+    const dab = diff(pa, pb);
+    const d0a = diff(p0, pa);
+    console.log(`# mesh covers ${(100 * cov).toFixed(1)} % of frame ${a}; frames ${a} and ${b} differ in ${(100 * dab).toFixed(1)} % of the pixels, 0 and ${a} in ${(100 * d0a).toFixed(1)} %`);
+    assert.ok(cov > 0.01, 'the mesh is drawn');
+    assert.ok(dab > 0.005, 'the mesh moves between the two frames');
+    // Stepping back to a frame draws the same picture again.
+    const again = await pixels(page, await shot(a));
+    assert.ok(diff(pa, again) < 0.001, 'frames are reproducible');
+    assert.deepEqual(errors, []);
+  } finally {
+    if (browser) await browser.close();
+    server.close();
+    server.closeAllConnections();
+    await rm(profile, { recursive: true, force: true });
+  }
+});
