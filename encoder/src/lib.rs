@@ -9,6 +9,7 @@
 //! ```
 
 pub mod animation;
+pub mod bench;
 pub mod cluster;
 pub mod codec;
 pub mod connectivity;

@@ -117,6 +117,20 @@ enum Command {
     Demo(DemoArgs),
     /// Write a glTF 2.0 file (.glb or .gltf) that plays the animation with morph targets.
     Export(ExportArgs),
+    /// Measure decoding: setup time, all-frame throughput, one-frame latency, decoder memory.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// The .dym file.
+    input: PathBuf,
+    /// Runs per figure (the best, or the median for one-frame latency, is reported).
+    #[arg(long, default_value = "10")]
+    repeats: usize,
+    /// Print a JSON object instead of text.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args, Clone)]
@@ -371,6 +385,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => eval(a),
         Command::Demo(a) => demo(a),
         Command::Export(a) => export(a),
+        Command::Bench(a) => bench(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -844,6 +859,21 @@ fn eval(a: EvalArgs) -> Result<(), Failure> {
         for p in &plots {
             report!("  wrote {}", p.display());
         }
+    }
+    Ok(())
+}
+
+fn bench(a: BenchArgs) -> Result<(), Failure> {
+    let bytes = read_dym(&a.input)?;
+    let report = dymesh_encoder::bench::bench_file(&bytes, a.repeats.max(1))
+        .map_err(|e| bad_file(&a.input, e))?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string(&report).map_err(|e| Failure::Other(e.to_string()))?
+        );
+    } else {
+        print!("{}", dymesh_encoder::bench::render_text(&report));
     }
     Ok(())
 }

@@ -1,0 +1,562 @@
+//! `dymesh-bench`: dymesh against its peers on the corpus, and a scaling study.
+//!
+//! ```text
+//! cargo run --release -p dymesh-bench -- peers [--json] [--out FILE.json] [--repeats N] [--kg P] [--save-dir DIR]
+//! cargo run --release -p dymesh-bench -- scaling [--json] [--out FILE.json] [--clusters 1|auto|both] [--repeats N] [--budget-s S]
+//! ```
+
+use dymesh_bench::{
+    best_of, corpus_files, data_dir, log_log_slope, meshopt_encode, peak_rss_bytes, peer_decode,
+    reset_peak_rss, zstd_encode, PeerData, Quantised, Scratch,
+};
+use dymesh_encoder::bench::bench_file;
+use dymesh_encoder::codec::{self, ClusterCount, Options, Target};
+use dymesh_encoder::metrics::{bpfv, kg_error};
+use dymesh_encoder::synth::{generate, SynthParams};
+use dymesh_encoder::{io, Animation};
+use serde::Serialize;
+use serde_json::json;
+use std::process::ExitCode;
+use std::time::Instant;
+
+const ZSTD_LEVEL: i32 = 19;
+
+fn usage() -> ExitCode {
+    eprintln!(
+        "usage: dymesh-bench peers [--json] [--out FILE.json] [--repeats N] [--kg P] [--save-dir DIR]\n       \
+         dymesh-bench scaling [--json] [--out FILE.json] [--clusters 1|auto|both] [--repeats N] [--budget-s S]"
+    );
+    ExitCode::from(2)
+}
+
+struct Flags {
+    json: bool,
+    clusters: String,
+    out: Option<std::path::PathBuf>,
+    save_dir: Option<std::path::PathBuf>,
+    repeats: usize,
+    kg: f64,
+    budget_s: f64,
+}
+
+fn parse_flags(args: &[String]) -> Option<Flags> {
+    let mut f = Flags {
+        json: false,
+        clusters: "1".into(),
+        out: None,
+        save_dir: None,
+        repeats: 10,
+        kg: 0.1,
+        budget_s: 120.0,
+    };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--json" => f.json = true,
+            "--clusters" => f.clusters = it.next()?.clone(),
+            "--out" => f.out = Some(it.next()?.into()),
+            "--save-dir" => f.save_dir = Some(it.next()?.into()),
+            "--repeats" => f.repeats = it.next()?.parse().ok()?,
+            "--kg" => f.kg = it.next()?.parse().ok()?,
+            "--budget-s" => f.budget_s = it.next()?.parse().ok()?,
+            _ => return None,
+        }
+    }
+    Some(f)
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let Some((cmd, rest)) = args.split_first() else {
+        return usage();
+    };
+    let Some(flags) = parse_flags(rest) else {
+        return usage();
+    };
+    match cmd.as_str() {
+        "peers" => peers(&flags),
+        "scaling" => scaling(&flags),
+        _ => usage(),
+    }
+}
+
+/// Prints `doc` with `--json`, writes it to `--out`; false if writing failed.
+fn emit_json(flags: &Flags, doc: &serde_json::Value) -> bool {
+    let text = serde_json::to_string_pretty(doc).expect("serialisable");
+    if flags.json {
+        println!("{text}");
+    }
+    if let Some(path) = &flags.out {
+        if let Err(e) = std::fs::write(path, text + "\n") {
+            eprintln!("{}: {e}", path.display());
+            return false;
+        }
+    }
+    true
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "?".into())
+}
+
+/// One row of the peer table.
+#[derive(Serialize)]
+struct Row {
+    sequence: String,
+    codec: String,
+    bytes: usize,
+    bpfv: f64,
+    kg_percent: f64,
+    encode_s: f64,
+    /// All frames to f32, single thread, best of `repeats`.
+    decode_ms: f64,
+    decode_mvf_per_s: f64,
+    decode_gb_per_s: f64,
+    /// All frames to the codec's own integers (peers only; dymesh: same as decode).
+    codec_only_mvf_per_s: f64,
+    /// dymesh bytes / this codec's bytes.
+    size_ratio_dymesh_over_peer: f64,
+    /// dymesh decode_mvf_per_s / this codec's.
+    speed_ratio_dymesh_over_peer: f64,
+}
+
+fn peers(flags: &Flags) -> ExitCode {
+    let mut rows = Vec::new();
+    let mut extra = Vec::new();
+    let load_before = load_average();
+    for name in ["chicken", "horse-gallop"] {
+        let Some(files) = corpus_files(name) else {
+            eprintln!(
+                "skipping {name}: {}/{name}.{{obj,pc2}} not found",
+                data_dir().display()
+            );
+            continue;
+        };
+        let anim = match io::load_animation(&files) {
+            Ok(a) => a,
+            Err(e) => {
+                eprintln!("{name}: {e}");
+                return ExitCode::FAILURE;
+            }
+        };
+        eprintln!(
+            "{name}: {} vertices, {} frames; encoding with dymesh --kg {} ...",
+            anim.vertex_count, anim.frame_count, flags.kg
+        );
+        let opts = Options {
+            target: Target::Kg(flags.kg),
+            ..Options::default()
+        };
+        let t = Instant::now();
+        let enc = match codec::encode(&anim, &opts) {
+            Ok(e) => e,
+            Err(e) => {
+                eprintln!("{name}: encode: {e}");
+                return ExitCode::FAILURE;
+            }
+        };
+        let dymesh_encode_s = t.elapsed().as_secs_f64();
+        if let Some(dir) = &flags.save_dir {
+            let path = dir.join(format!("{name}.dym"));
+            if let Err(e) = std::fs::write(&path, &enc.bytes) {
+                eprintln!("{}: {e}", path.display());
+                return ExitCode::FAILURE;
+            }
+        }
+        let decoded = codec::decode_all(&enc.bytes).expect("own output decodes");
+        let dymesh_kg = kg_error(&anim, &decoded.positions);
+        drop(decoded);
+        let report = bench_file(&enc.bytes, flags.repeats).expect("own output decodes");
+        let (v, f) = (anim.vertex_count, anim.frame_count);
+        let dy = Row {
+            sequence: name.into(),
+            codec: format!("dymesh --kg {}", flags.kg),
+            bytes: enc.bytes.len(),
+            bpfv: bpfv(enc.bytes.len(), v, f),
+            kg_percent: dymesh_kg,
+            encode_s: dymesh_encode_s,
+            decode_ms: report.decode_all_ms,
+            decode_mvf_per_s: report.decode_mvf_per_s,
+            decode_gb_per_s: report.decode_gb_per_s,
+            codec_only_mvf_per_s: report.decode_mvf_per_s,
+            size_ratio_dymesh_over_peer: 1.0,
+            speed_ratio_dymesh_over_peer: 1.0,
+        };
+        let (dy_bytes, dy_speed) = (dy.bytes as f64, dy.decode_mvf_per_s);
+        rows.push(dy);
+        extra.push(json!({"sequence": name, "dymesh_bench": report}));
+
+        // The peers: 16 bits per axis, and meshopt also at the coarsest grid
+        // whose KG error is still at least dymesh's (equal or larger error).
+        let mut grids = vec![16u32];
+        if let Some(b) = (8..16u32)
+            .rev()
+            .find(|&b| kg_error(&anim, &Quantised::new(&anim, b).dequantised()) >= dymesh_kg)
+        {
+            grids.push(b);
+        }
+        for &bits in &grids {
+            let q = Quantised::new(&anim, bits);
+            let kg = kg_error(&anim, &q.dequantised());
+            let mut codecs: Vec<(String, Box<dyn Fn() -> PeerData>)> = vec![
+                (
+                    format!("meshopt {bits}-bit plain"),
+                    Box::new(|| meshopt_encode(&q, false)),
+                ),
+                (
+                    format!("meshopt {bits}-bit delta"),
+                    Box::new(|| meshopt_encode(&q, true)),
+                ),
+            ];
+            if bits == 16 {
+                codecs.push((
+                    format!("zstd -{ZSTD_LEVEL} {bits}-bit delta"),
+                    Box::new(|| zstd_encode(&q, ZSTD_LEVEL)),
+                ));
+            }
+            for (label, encode) in codecs {
+                eprintln!("{name}: {label} ...");
+                let t = Instant::now();
+                let data = encode();
+                let encode_s = t.elapsed().as_secs_f64();
+                let mut out = vec![0f32; v * f * 3];
+                let mut scratch = Scratch::default();
+                peer_decode(&q, &data, &mut scratch, Some(&mut out));
+                let decoded_kg = kg_error(&anim, &out);
+                debug_assert!((decoded_kg - kg).abs() < 1e-9);
+                let full = best_of(flags.repeats, || {
+                    peer_decode(&q, &data, &mut scratch, Some(&mut out))
+                });
+                let codec_only =
+                    best_of(flags.repeats, || peer_decode(&q, &data, &mut scratch, None));
+                let vf = (v * f) as f64;
+                let mvf = vf / full.as_secs_f64() / 1e6;
+                rows.push(Row {
+                    sequence: name.into(),
+                    codec: label,
+                    bytes: data.bytes(),
+                    bpfv: bpfv(data.bytes(), v, f),
+                    kg_percent: decoded_kg,
+                    encode_s,
+                    decode_ms: full.as_secs_f64() * 1e3,
+                    decode_mvf_per_s: mvf,
+                    decode_gb_per_s: 12.0 * vf / full.as_secs_f64() / 1e9,
+                    codec_only_mvf_per_s: vf / codec_only.as_secs_f64() / 1e6,
+                    size_ratio_dymesh_over_peer: dy_bytes / data.bytes() as f64,
+                    speed_ratio_dymesh_over_peer: dy_speed / mvf,
+                });
+            }
+        }
+    }
+    let load_after = load_average();
+    let doc = json!({
+        "command": "peers",
+        "repeats": flags.repeats,
+        "load_average_before": load_before,
+        "load_average_after": load_after,
+        "rows": rows,
+        "dymesh": extra,
+    });
+    if !emit_json(flags, &doc) {
+        return ExitCode::FAILURE;
+    }
+    if !flags.json {
+        println!(
+            "load average before {load_before}, after {load_after}; best of {} runs, one thread\n",
+            flags.repeats
+        );
+        println!("| sequence | codec | bytes | bpfv | KG % | encode s | decode ms | M vf/s (f32 out) | GB/s f32 | M vf/s codec only | dymesh/peer bytes | dymesh/peer speed |");
+        println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+        for r in &rows {
+            println!(
+                "| {} | {} | {} | {:.4} | {:.4} | {:.2} | {:.3} | {:.1} | {:.3} | {:.1} | {:.3} | {:.2} |",
+                r.sequence,
+                r.codec,
+                r.bytes,
+                r.bpfv,
+                r.kg_percent,
+                r.encode_s,
+                r.decode_ms,
+                r.decode_mvf_per_s,
+                r.decode_gb_per_s,
+                r.codec_only_mvf_per_s,
+                r.size_ratio_dymesh_over_peer,
+                r.speed_ratio_dymesh_over_peer
+            );
+        }
+        for e in &extra {
+            if let Ok(r) = serde_json::from_value::<serde_json::Value>(e["dymesh_bench"].clone()) {
+                println!(
+                    "\n{}: dymesh setup {:.3} ms ({:.1} MB/s), random frame {:.2} us median vs {:.2} us average (ratio {:.2}), decoder memory {} bytes ({:.2} x (file + one frame))",
+                    e["sequence"].as_str().unwrap_or("?"),
+                    r["setup_ms"].as_f64().unwrap_or(0.0),
+                    r["setup_mb_per_s"].as_f64().unwrap_or(0.0),
+                    r["frame_decode_us"].as_f64().unwrap_or(0.0),
+                    r["frame_average_us"].as_f64().unwrap_or(0.0),
+                    r["frame_latency_ratio"].as_f64().unwrap_or(0.0),
+                    r["decoder_memory_bytes"].as_u64().unwrap_or(0),
+                    r["memory_ratio"].as_f64().unwrap_or(0.0),
+                );
+            }
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+/// One point of the scaling study.
+#[derive(Serialize)]
+struct Point {
+    clusters: String,
+    vertices: usize,
+    frames: usize,
+    vertex_frames: usize,
+    bytes: usize,
+    bpfv: f64,
+    kg_percent: f64,
+    basis_sizes: Vec<usize>,
+    encode_s: f64,
+    encoder_peak_rss_bytes: Option<u64>,
+    setup_ms: f64,
+    decode_all_ms: f64,
+    decode_mvf_per_s: f64,
+    frame_decode_us: f64,
+    decoder_memory_bytes: usize,
+}
+
+/// A skipped point and why.
+#[derive(Serialize)]
+struct Skipped {
+    clusters: String,
+    vertices: usize,
+    frames: usize,
+    reason: String,
+}
+
+fn scaling(flags: &Flags) -> ExitCode {
+    let load_before = load_average();
+    let modes: Vec<(&str, ClusterCount)> = match flags.clusters.as_str() {
+        "1" => vec![("1", ClusterCount::Fixed(1))],
+        "auto" => vec![("auto", ClusterCount::Auto)],
+        "both" => vec![("1", ClusterCount::Fixed(1)), ("auto", ClusterCount::Auto)],
+        _ => return usage(),
+    };
+    let mut sizes: Vec<(usize, usize)> = [1_000, 10_000, 100_000]
+        .iter()
+        .flat_map(|&v| [100, 1000].map(|f| (v, f)))
+        .collect();
+    sizes.sort_by_key(|&(v, f)| v * f);
+    let memory_limit = 8u64 << 30;
+    let mut points = Vec::new();
+    let mut skipped = Vec::new();
+    for (mode, clusters) in modes {
+        let mut done: Vec<(f64, f64, f64, usize)> = Vec::new(); // (V x F, encode s, peak rss, F)
+        for &(v_target, f) in &sizes {
+            let p = SynthParams::with_size(v_target, f);
+            let vf = ((p.around * p.along + 8) * f) as f64;
+            // Predict from the nearest measured point (same F and the
+            // largest V, else the largest V x F) with the slope seen so far,
+            // at least linear.
+            let base = done.iter().rfind(|d| d.3 == f).or(done.last()).copied();
+            if let Some((vf0, s0, m0, _)) = base {
+                let slope = log_log_slope(&done.iter().map(|d| (d.0, d.1)).collect::<Vec<_>>())
+                    .unwrap_or(1.0)
+                    .max(1.0);
+                let predicted_s = s0 * (vf / vf0).powf(slope);
+                let predicted_mem = m0 * vf / vf0;
+                if predicted_s > flags.budget_s || predicted_mem > memory_limit as f64 {
+                    let reason = format!(
+                        "predicted encode {predicted_s:.0} s, peak memory {:.1} GB (limits {:.0} s, 8 GB)",
+                        predicted_mem / 1e9,
+                        flags.budget_s
+                    );
+                    eprintln!("skipping clusters {mode}, V ~ {v_target}, F = {f}: {reason}");
+                    skipped.push(Skipped {
+                        clusters: mode.into(),
+                        vertices: v_target,
+                        frames: f,
+                        reason,
+                    });
+                    continue;
+                }
+            }
+            eprintln!("clusters {mode}, V ~ {v_target}, F = {f} ...");
+            reset_peak_rss();
+            let anim: Animation = generate(&p);
+            let opts = Options {
+                clusters,
+                ..Options::default()
+            };
+            let t = Instant::now();
+            let enc = match codec::encode(&anim, &opts) {
+                Ok(e) => e,
+                Err(e) => {
+                    eprintln!("encode failed: {e}");
+                    return ExitCode::FAILURE;
+                }
+            };
+            let encode_s = t.elapsed().as_secs_f64();
+            let rss = peak_rss_bytes();
+            let report = bench_file(&enc.bytes, flags.repeats).expect("own output decodes");
+            let vertices = anim.vertex_count;
+            done.push(((vertices * f) as f64, encode_s, rss.unwrap_or(0) as f64, f));
+            points.push(Point {
+                clusters: mode.into(),
+                vertices,
+                frames: f,
+                vertex_frames: vertices * f,
+                bytes: enc.bytes.len(),
+                bpfv: bpfv(enc.bytes.len(), vertices, f),
+                kg_percent: enc.kg,
+                basis_sizes: enc.basis_sizes.clone(),
+                encode_s,
+                encoder_peak_rss_bytes: rss,
+                setup_ms: report.setup_ms,
+                decode_all_ms: report.decode_all_ms,
+                decode_mvf_per_s: report.decode_mvf_per_s,
+                frame_decode_us: report.frame_decode_us,
+                decoder_memory_bytes: report.decoder_memory_bytes,
+            });
+        }
+    }
+    let load_after = load_average();
+    let slope = |mode: &str, y: fn(&Point) -> f64| {
+        log_log_slope(
+            &points
+                .iter()
+                .filter(|p| p.clusters == mode)
+                .map(|p| (p.vertex_frames as f64, y(p)))
+                .collect::<Vec<_>>(),
+        )
+    };
+    let mut slopes = Vec::new();
+    for mode in ["1", "auto"] {
+        if points.iter().any(|p| p.clusters == mode) {
+            slopes.push(json!({
+                "clusters": mode,
+                "encode_s": slope(mode, |p| p.encode_s),
+                "encoder_peak_rss_bytes": slope(mode, |p| p.encoder_peak_rss_bytes.unwrap_or(0) as f64),
+                "setup_ms": slope(mode, |p| p.setup_ms),
+                "decode_all_ms": slope(mode, |p| p.decode_all_ms),
+                "decoder_memory_bytes": slope(mode, |p| p.decoder_memory_bytes as f64),
+            }));
+        }
+    }
+    // Encode-time slopes along one axis: against V at each F, against F at each V.
+    let mut axis_slopes = Vec::new();
+    for mode in ["1", "auto"] {
+        let pts: Vec<&Point> = points.iter().filter(|p| p.clusters == mode).collect();
+        for f in [100usize, 1000] {
+            let xy: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| p.frames == f)
+                .map(|p| (p.vertices as f64, p.encode_s))
+                .collect();
+            if let Some(s) = log_log_slope(&xy) {
+                axis_slopes
+                    .push(json!({"clusters": mode, "against": "V", "frames": f, "encode_s": s}));
+            }
+        }
+        for v in [1_000usize, 10_000, 100_000] {
+            let xy: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| p.vertices.abs_diff(v) * 10 < v)
+                .map(|p| (p.frames as f64, p.encode_s))
+                .collect();
+            if let Some(s) = log_log_slope(&xy) {
+                axis_slopes.push(
+                    json!({"clusters": mode, "against": "F", "vertices_about": v, "encode_s": s}),
+                );
+            }
+        }
+    }
+    let doc = json!({
+        "command": "scaling",
+        "encode_slopes_along_one_axis": axis_slopes,
+        "repeats": flags.repeats,
+        "load_average_before": load_before,
+        "load_average_after": load_after,
+        "points": points,
+        "skipped": skipped,
+        "log_log_slopes_against_vertex_frames": slopes,
+    });
+    if !emit_json(flags, &doc) {
+        return ExitCode::FAILURE;
+    }
+    if !flags.json {
+        println!("load average before {load_before}, after {load_after}; encoder on all cores, decoder one thread, best of {}\n", flags.repeats);
+        println!("| clusters | V | F | V x F | bytes | bpfv | KG % | basis | encode s | encoder peak RSS MB | setup ms | decode all ms | M vf/s | frame us | decoder memory bytes |");
+        println!("|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|");
+        for p in &points {
+            let basis = if p.basis_sizes.len() <= 4 {
+                p.basis_sizes
+                    .iter()
+                    .map(|b| b.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            } else {
+                format!(
+                    "{} clusters, max {}",
+                    p.basis_sizes.len(),
+                    p.basis_sizes.iter().max().unwrap_or(&0)
+                )
+            };
+            println!(
+                "| {} | {} | {} | {} | {} | {:.4} | {:.4} | {} | {:.2} | {:.0} | {:.3} | {:.3} | {:.1} | {:.2} | {} |",
+                p.clusters,
+                p.vertices,
+                p.frames,
+                p.vertex_frames,
+                p.bytes,
+                p.bpfv,
+                p.kg_percent,
+                basis,
+                p.encode_s,
+                p.encoder_peak_rss_bytes.unwrap_or(0) as f64 / 1e6,
+                p.setup_ms,
+                p.decode_all_ms,
+                p.decode_mvf_per_s,
+                p.frame_decode_us,
+                p.decoder_memory_bytes
+            );
+        }
+        for s in &skipped {
+            println!(
+                "\nskipped: clusters {}, V ~ {}, F = {}: {}",
+                s.clusters, s.vertices, s.frames, s.reason
+            );
+        }
+        println!("\nlog-log slopes against V x F:");
+        for s in &slopes {
+            let f = |k: &str| {
+                s[k].as_f64()
+                    .map(|x| format!("{x:.2}"))
+                    .unwrap_or_else(|| "-".into())
+            };
+            println!(
+                "- clusters {}: encode time {}, encoder peak RSS {}, setup {}, all-frame decode {}, decoder memory {}",
+                s["clusters"].as_str().unwrap_or("?"),
+                f("encode_s"),
+                f("encoder_peak_rss_bytes"),
+                f("setup_ms"),
+                f("decode_all_ms"),
+                f("decoder_memory_bytes")
+            );
+        }
+        for a in &axis_slopes {
+            println!(
+                "- clusters {}: encode time against {} ({}): {:.2}",
+                a["clusters"].as_str().unwrap_or("?"),
+                a["against"].as_str().unwrap_or("?"),
+                if a["against"] == "V" {
+                    format!("F = {}", a["frames"])
+                } else {
+                    format!("V ~ {}", a["vertices_about"])
+                },
+                a["encode_s"].as_f64().unwrap_or(0.0)
+            );
+        }
+    }
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,208 @@
+//! Helpers shared by the fuzz targets: decoding everything a player would
+//! (with the bounds a careful caller applies), resealing a mutated file's
+//! CRCs so that the fuzzer gets past them, and a byte cursor.
+
+use dymesh_decoder::container::{CHUNK_COUNT, CHUNK_TAGS, FIXED_HEADER_BYTES, HEADER_BYTES, MAGIC};
+use dymesh_decoder::crc::crc32;
+use dymesh_decoder::decoder::grid_to_f32;
+use dymesh_decoder::{Decoder, Error, Info, FORMAT_VERSION};
+
+/// Most working-memory words a fuzz target hands the decoder: a caller
+/// refuses larger files from `Info` before decoding (4 MiB; decoding is
+/// linear in it, so larger files only make slower inputs).
+pub const MAX_WORK_WORDS: usize = 1 << 20;
+
+/// Most vertex positions (vertices x decoded frames) decoded per input, so
+/// that a tiny file declaring many frames of many vertices does not make a
+/// slow input (decoding frame by frame is linear in it anyway).
+pub const MAX_POSITIONS: usize = 1 << 16;
+
+/// The conformance vectors, the seeds of every decoding target.
+pub const VECTORS: [&[u8]; 9] = [
+    include_bytes!("../../tests/vectors/parts-clusters5.dym"),
+    include_bytes!("../../tests/vectors/parts-coarse.dym"),
+    include_bytes!("../../tests/vectors/parts-one-frame.dym"),
+    include_bytes!("../../tests/vectors/torus-basis3.dym"),
+    include_bytes!("../../tests/vectors/torus-clusters6-reorder.dym"),
+    include_bytes!("../../tests/vectors/torus-fine-reorder.dym"),
+    include_bytes!("../../tests/vectors/tube-cube-clusters4.dym"),
+    include_bytes!("../../tests/vectors/tube-cube-keep.dym"),
+    include_bytes!("../../tests/vectors/tube-cube-reorder.dym"),
+];
+
+/// The frames worth decoding: all of them if they fit in
+/// [`MAX_POSITIONS`], else the first, the middle and the last.
+pub fn frames_to_decode(info: &Info) -> Vec<u32> {
+    let f = info.frame_count;
+    let v = (info.vertex_count as usize).max(1);
+    if (f as usize).saturating_mul(v) <= MAX_POSITIONS {
+        (0..f).collect()
+    } else {
+        let mut fs = vec![0, f / 2, f - 1];
+        fs.dedup();
+        fs
+    }
+}
+
+/// What a successful decode produced.
+pub struct Decoded {
+    pub info: Info,
+    pub triangles: Vec<[u32; 3]>,
+    /// `(frame, grid positions)` for [`frames_to_decode`].
+    pub frames: Vec<(u32, Vec<[i32; 3]>)>,
+}
+
+/// Decodes everything a player would: header, setup, triangles, the frames
+/// of [`frames_to_decode`] (grid, `f32`, and two levels of detail), and
+/// checks what a successful decode promises: triangle corners are vertex
+/// indices, distinct within a triangle; `f32` positions are exactly the
+/// grid positions mapped by the header's grid; the full level of detail is
+/// the default one. Returns `Ok(None)` for a file a careful caller refuses
+/// from its header (more than [`MAX_WORK_WORDS`] words of memory).
+pub fn decode_everything(bytes: &[u8]) -> Result<Option<Decoded>, Error> {
+    let info = Info::parse(bytes)?;
+    if info.work_words() > MAX_WORK_WORDS {
+        return Ok(None);
+    }
+    let mut work = vec![0i32; info.work_words()];
+    let mut dec = Decoder::new(bytes, &mut work)?;
+    assert_eq!(*dec.info(), info);
+    let v = info.vertex_count as usize;
+    let mut triangles = vec![[0u32; 3]; info.triangle_count as usize];
+    dec.triangles(&mut triangles)?;
+    for t in &triangles {
+        assert!(
+            t.iter().all(|&c| (c as usize) < v),
+            "corner out of range: {t:?}"
+        );
+        assert!(
+            t[0] != t[1] && t[1] != t[2] && t[0] != t[2],
+            "degenerate: {t:?}"
+        );
+    }
+    for c in 0..info.cluster_count {
+        assert!(dec.cluster_basis_size(c) <= info.max_basis);
+    }
+    for i in 0..info.vertex_count {
+        assert!(dec.vertex_cluster(i) < info.cluster_count);
+    }
+    let mut frames = Vec::new();
+    let mut grid_f32 = vec![[0f32; 3]; v];
+    let mut lod = vec![[0i32; 3]; v];
+    for f in frames_to_decode(&info) {
+        let mut grid = vec![[0i32; 3]; v];
+        dec.decode_frame(f, &mut grid)?;
+        dec.decode_frame_f32(f, &mut grid_f32)?;
+        for (g, p) in grid.iter().zip(&grid_f32) {
+            let q = grid_to_f32(&info, *g);
+            assert_eq!(
+                q.map(f32::to_bits),
+                p.map(f32::to_bits),
+                "f32 differs from grid"
+            );
+        }
+        dec.decode_frame_lod(f, info.max_basis, &mut lod)?;
+        assert_eq!(lod, grid, "full level of detail differs from the default");
+        dec.decode_frame_lod(f, 0, &mut lod)?;
+        frames.push((f, grid));
+    }
+    // Frames outside the file are refused.
+    let past = dec.decode_frame(info.frame_count, &mut lod);
+    assert!(
+        matches!(past, Err(Error::FrameOutOfRange { .. })),
+        "{past:?}"
+    );
+    Ok(Some(Decoded {
+        info,
+        triangles,
+        frames,
+    }))
+}
+
+/// Makes the container of `data` self-consistent so that the decoder gets
+/// past it into the chunk bodies: the magic, version, chunk count and tags
+/// are set, unknown flag bits cleared, the chunk lengths made to add up to
+/// the bytes present (each kept if it fits, the last one taking the rest),
+/// and every chunk CRC and the header CRC recomputed. The counts are kept
+/// as they are. Inputs shorter than the header are returned unchanged.
+pub fn reseal(data: &[u8]) -> Vec<u8> {
+    let mut b = data.to_vec();
+    if b.len() < HEADER_BYTES {
+        return b;
+    }
+    b[..4].copy_from_slice(&MAGIC);
+    b[4] = FORMAT_VERSION;
+    b[5] &= dymesh_decoder::container::FLAG_KEEPS_ORDER;
+    b[6..8].copy_from_slice(&(CHUNK_COUNT as u16).to_le_bytes());
+    let mut remaining = b.len() - HEADER_BYTES;
+    let mut offset = HEADER_BYTES;
+    for (i, tag) in CHUNK_TAGS.iter().enumerate() {
+        let e = FIXED_HEADER_BYTES + 12 * i;
+        let declared = u32::from_le_bytes([b[e + 4], b[e + 5], b[e + 6], b[e + 7]]) as usize;
+        let len = if i + 1 == CHUNK_COUNT {
+            remaining
+        } else {
+            declared.min(remaining)
+        };
+        let crc = crc32(&b[offset..offset + len]);
+        b[e..e + 4].copy_from_slice(&tag.to_le_bytes());
+        b[e + 4..e + 8].copy_from_slice(&(len as u32).to_le_bytes());
+        b[e + 8..e + 12].copy_from_slice(&crc.to_le_bytes());
+        offset += len;
+        remaining -= len;
+    }
+    let crc = crc32(&b[..HEADER_BYTES - 4]);
+    b[HEADER_BYTES - 4..HEADER_BYTES].copy_from_slice(&crc.to_le_bytes());
+    b
+}
+
+/// Reads fuzz input bytes one value at a time; zeros once it runs out.
+pub struct Cursor<'a> {
+    data: &'a [u8],
+}
+
+impl<'a> Cursor<'a> {
+    pub fn new(data: &'a [u8]) -> Self {
+        Cursor { data }
+    }
+
+    pub fn u8(&mut self) -> u8 {
+        match self.data.split_first() {
+            Some((&b, rest)) => {
+                self.data = rest;
+                b
+            }
+            None => 0,
+        }
+    }
+
+    pub fn u16(&mut self) -> u16 {
+        u16::from(self.u8()) | u16::from(self.u8()) << 8
+    }
+
+    pub fn u32(&mut self) -> u32 {
+        u32::from(self.u16()) | u32::from(self.u16()) << 16
+    }
+
+    /// A value in `0..n` (`n >= 1`).
+    pub fn below(&mut self, n: usize) -> usize {
+        if n <= 256 {
+            self.u8() as usize % n
+        } else {
+            self.u32() as usize % n
+        }
+    }
+
+    pub fn bool(&mut self) -> bool {
+        self.u8() & 1 != 0
+    }
+
+    /// The bytes not read yet.
+    pub fn rest(&self) -> &'a [u8] {
+        self.data
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+}

@@ -1,0 +1,302 @@
+//! Corruption sweep over every conformance vector (tests/vectors/manifest.txt):
+//! every truncated prefix and every single-bit flip (all bits of vectors up
+//! to 4 kB, a fixed sample of 5,000 positions plus the whole header of larger
+//! ones) gives a typed error, never a panic; with the CRCs, each flip is
+//! reported as exactly the error of the region it hits. The same flips with
+//! the CRCs recomputed ("resealed", so that the chunk decoders see them)
+//! give a typed error or a decode whose output is within bounds.
+//!
+//! Also the regression tests of the findings of the fuzz targets (fuzz/,
+//! docs/robustness.md), each named after its finding.
+
+use dymesh_decoder::container::{tag, CHUNK_COUNT, CHUNK_TAGS, FIXED_HEADER_BYTES, HEADER_BYTES};
+use dymesh_decoder::crc::crc32;
+use dymesh_decoder::decoder::grid_to_f32;
+use dymesh_decoder::{Decoder, Error, Info};
+use rayon::prelude::*;
+use std::path::PathBuf;
+
+/// Vectors up to this size get every bit flipped; larger ones a sample.
+const ALL_BITS_UP_TO: usize = 4096;
+/// Flipped positions sampled in larger vectors (besides every header bit).
+const SAMPLE: usize = 5000;
+/// Working memory a caller would hand out at most (64 MiB).
+const MAX_WORK_WORDS: usize = 1 << 24;
+
+fn vectors() -> Vec<(String, Vec<u8>)> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/vectors");
+    let manifest = std::fs::read_to_string(dir.join("manifest.txt")).expect("manifest.txt");
+    let out: Vec<(String, Vec<u8>)> = manifest
+        .lines()
+        .filter_map(|l| l.strip_prefix("vector "))
+        .map(|l| {
+            let name = l
+                .split_whitespace()
+                .next()
+                .expect("vector name")
+                .to_string();
+            let bytes = std::fs::read(dir.join(&name)).expect("vector file");
+            (name, bytes)
+        })
+        .collect();
+    assert!(out.len() >= 9, "expected the conformance vectors");
+    out
+}
+
+/// Decodes everything a player would (setup, triangles, every frame as
+/// grid and f32 positions, the coarsest level of detail) and checks that a
+/// successful decode is within bounds: triangle corners below the vertex
+/// count and distinct, clusters and basis sizes within the header's, f32
+/// positions exactly the grid's. Files needing more than
+/// [`MAX_WORK_WORDS`] are refused as a caller would (`Ok(false)`).
+fn decode_everything(bytes: &[u8]) -> Result<bool, Error> {
+    let info = Info::parse(bytes)?;
+    if info.work_words() > MAX_WORK_WORDS {
+        return Ok(false);
+    }
+    let mut work = vec![0i32; info.work_words()];
+    let mut dec = Decoder::new(bytes, &mut work)?;
+    let v = info.vertex_count as usize;
+    let mut tris = vec![[0u32; 3]; info.triangle_count as usize];
+    dec.triangles(&mut tris)?;
+    for t in &tris {
+        assert!(
+            t.iter().all(|&c| (c as usize) < v),
+            "corner out of range: {t:?}"
+        );
+        assert!(
+            t[0] != t[1] && t[1] != t[2] && t[0] != t[2],
+            "degenerate: {t:?}"
+        );
+    }
+    for c in 0..info.cluster_count {
+        assert!(dec.cluster_basis_size(c) <= info.max_basis);
+    }
+    for i in 0..info.vertex_count {
+        assert!(dec.vertex_cluster(i) < info.cluster_count);
+    }
+    let frames = if info.frame_count as usize * v <= 1 << 20 {
+        info.frame_count
+    } else {
+        1
+    };
+    let mut grid = vec![[0i32; 3]; v];
+    let mut coarse = vec![[0i32; 3]; v];
+    let mut pos = vec![[0f32; 3]; v];
+    for f in 0..frames {
+        dec.decode_frame(f, &mut grid)?;
+        dec.decode_frame_f32(f, &mut pos)?;
+        dec.decode_frame_lod(f, 0, &mut coarse)?;
+        for (g, p) in grid.iter().zip(&pos) {
+            assert_eq!(
+                grid_to_f32(&info, *g).map(f32::to_bits),
+                p.map(f32::to_bits)
+            );
+        }
+    }
+    Ok(true)
+}
+
+/// Runs `decode_everything`, turning a panic into a message naming `what`.
+fn checked(bytes: &[u8], what: &dyn Fn() -> String) -> Result<bool, Error> {
+    std::panic::catch_unwind(|| decode_everything(bytes))
+        .unwrap_or_else(|_| panic!("decoder panicked on {}", what()))
+}
+
+/// The bit positions to flip in a file of `len` bytes: all of them, or every
+/// header bit plus a fixed sample of `SAMPLE` positions (a deterministic
+/// xorshift sequence, the same on every run).
+fn flip_positions(len: usize) -> Vec<usize> {
+    let bits = len * 8;
+    if len <= ALL_BITS_UP_TO {
+        return (0..bits).collect();
+    }
+    let mut out: Vec<usize> = (0..HEADER_BYTES * 8).collect();
+    let mut x = 0x9E37_79B9_7F4A_7C15u64;
+    for _ in 0..SAMPLE {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        out.push(HEADER_BYTES * 8 + (x % (bits - HEADER_BYTES * 8) as u64) as usize);
+    }
+    out
+}
+
+/// Recomputes every chunk CRC and the header CRC (lengths as declared).
+fn reseal(bytes: &mut [u8]) {
+    let mut offset = HEADER_BYTES;
+    for i in 0..CHUNK_COUNT {
+        let e = FIXED_HEADER_BYTES + 12 * i;
+        let len = u32::from_le_bytes(bytes[e + 4..e + 8].try_into().unwrap()) as usize;
+        let end = offset.saturating_add(len).min(bytes.len());
+        let crc = crc32(&bytes[offset.min(end)..end]);
+        bytes[e + 8..e + 12].copy_from_slice(&crc.to_le_bytes());
+        offset = end;
+    }
+    let crc = crc32(&bytes[..HEADER_BYTES - 4]);
+    bytes[HEADER_BYTES - 4..HEADER_BYTES].copy_from_slice(&crc.to_le_bytes());
+}
+
+/// The error a flip of byte `at` must give, by the region it lies in.
+fn expected_error(file: &[u8], at: usize, flipped: &[u8]) -> Error {
+    if at < 4 {
+        return Error::BadMagic;
+    }
+    if at == 4 {
+        return Error::UnsupportedVersion {
+            version: flipped[4],
+        };
+    }
+    if at < HEADER_BYTES {
+        return Error::ChecksumMismatch {
+            chunk: tag(b"HEAD"),
+        };
+    }
+    let info = Info::parse(file).unwrap();
+    let chunk = info
+        .chunks
+        .iter()
+        .find(|c| (c.offset as usize..(c.offset + c.length) as usize).contains(&at))
+        .expect("every byte after the header is in a chunk");
+    Error::ChecksumMismatch { chunk: chunk.tag }
+}
+
+#[test]
+fn every_vector_decodes_within_bounds() {
+    for (name, bytes) in vectors() {
+        assert_eq!(decode_everything(&bytes), Ok(true), "{name}");
+        let info = Info::parse(&bytes).unwrap();
+        assert_eq!(info.chunks.map(|c| c.tag), CHUNK_TAGS, "{name}");
+    }
+}
+
+#[test]
+fn every_truncated_prefix_is_truncated() {
+    vectors().par_iter().for_each(|(name, bytes)| {
+        for cut in 0..bytes.len() {
+            let r = checked(&bytes[..cut], &|| format!("{name} cut to {cut} bytes"));
+            assert_eq!(r, Err(Error::Truncated), "{name} cut to {cut} bytes");
+        }
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert_eq!(
+            decode_everything(&longer),
+            Err(Error::TrailingBytes),
+            "{name}"
+        );
+    });
+}
+
+#[test]
+fn every_bit_flip_is_reported_as_the_error_of_its_region() {
+    let total: usize = vectors()
+        .par_iter()
+        .map(|(name, bytes)| {
+            let positions = flip_positions(bytes.len());
+            positions.par_iter().for_each(|&bit| {
+                let mut b = bytes.clone();
+                b[bit / 8] ^= 1 << (bit % 8);
+                let r = checked(&b, &|| format!("{name} with bit {bit} flipped"));
+                let want = expected_error(bytes, bit / 8, &b);
+                assert_eq!(r, Err(want), "{name} with bit {bit} flipped");
+            });
+            positions.len()
+        })
+        .sum();
+    assert!(total >= 9 * 2000, "only {total} flips");
+}
+
+#[test]
+fn every_resealed_bit_flip_is_an_error_or_a_decode_within_bounds() {
+    let outcomes: Vec<[usize; 3]> = vectors()
+        .par_iter()
+        .map(|(name, bytes)| {
+            flip_positions(bytes.len())
+                .par_iter()
+                .map(|&bit| {
+                    let mut b = bytes.clone();
+                    b[bit / 8] ^= 1 << (bit % 8);
+                    reseal(&mut b);
+                    let mut count = [0usize; 3];
+                    match checked(&b, &|| format!("{name} with bit {bit} flipped, resealed")) {
+                        Err(_) => count[0] += 1,
+                        Ok(true) => count[1] += 1,
+                        Ok(false) => count[2] += 1,
+                    }
+                    count
+                })
+                .reduce(|| [0; 3], |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]])
+        })
+        .collect();
+    // Most flips of a compressed stream are caught by the chunks' own
+    // consistency checks even without the CRCs.
+    for ((name, _), [errors, decoded, refused]) in vectors().iter().zip(&outcomes) {
+        println!("{name}: {errors} errors, {decoded} decodes, {refused} refused from the header");
+        assert!(
+            errors > decoded,
+            "{name}: {errors} errors, {decoded} decodes, {refused} refused"
+        );
+    }
+}
+
+// ---- regression tests of findings ----------------------------------------
+
+/// Finding: the sum of the cluster table's basis sizes (times 3F) was
+/// accumulated in `usize` and checked only after the loop. On 32-bit
+/// targets (armv7, wasm32) a crafted cluster table overflowed it: a panic
+/// with overflow checks, and without them a sum wrapping to exactly the
+/// header's basis size, after which a basis slice went out of range (a
+/// panic). Now every partial sum is checked against the header's: the table
+/// is `Corrupt { CLUS }` on every target.
+#[test]
+fn cluster_basis_sizes_overflowing_32_bits_are_corrupt() {
+    use dymesh_decoder::connectivity::ConnectivityCounts;
+    use dymesh_encoder::container::{write, Header};
+    use dymesh_encoder::entropy::{RangeEncoder, UIntModel};
+    // F = 2^16 frames (3F = 196608 rows), 65 clusters: 64 of 1024 basis
+    // vectors and one of 1, so that 3F x sum N_c = 3F x (2^16 + 1) wraps
+    // modulo 2^32 to 3F x basis_total with basis_total = 1.
+    let (frames, clusters, max_basis) = (1u32 << 16, 65u32, 1024u32);
+    let mut clus = RangeEncoder::new();
+    let (mut sizes, mut shifts) = (UIntModel::new(), UIntModel::new());
+    for c in 0..clusters {
+        sizes.code(&mut clus, if c + 1 < clusters { max_basis } else { 1 });
+        shifts.code(&mut clus, 0);
+    }
+    let empty = RangeEncoder::new().finish();
+    let header = Header {
+        vertex_count: clusters,
+        triangle_count: 0,
+        frame_count: frames,
+        cluster_count: clusters,
+        basis_total: 1,
+        coefficient_count: 0,
+        max_basis,
+        connectivity: ConnectivityCounts {
+            vertex_count: clusters,
+            ..ConnectivityCounts::default()
+        },
+        grid_origin: [0.0; 3],
+        grid_step: 1.0,
+        keeps_order: false,
+    };
+    let chunks = [
+        empty.clone(),
+        Vec::new(),
+        clus.finish(),
+        empty.clone(),
+        empty.clone(),
+        empty,
+    ];
+    let file = write(&header, &chunks);
+    let info = Info::parse(&file).expect("the header is within the limits");
+    assert!(info.work_words() < 1 << 24, "{}", info.work_words());
+    let mut work = vec![0i32; info.work_words()];
+    let r = Decoder::new(&file, &mut work).err();
+    assert_eq!(
+        r,
+        Some(Error::Corrupt {
+            chunk: tag(b"CLUS")
+        })
+    );
+}
