@@ -1,5 +1,5 @@
 //! Support code for the cross-crate tests in `tests/`: where the corpus is,
-//! and triangle-set comparison.
+//! triangle-set comparison, and resealing edited files.
 
 use std::path::PathBuf;
 
@@ -36,4 +36,22 @@ pub fn canonical_triangles(tris: &[[u32; 3]]) -> Vec<[u32; 3]> {
         .collect();
     out.sort_unstable();
     out
+}
+
+/// Recomputes every chunk CRC and the header CRC of a .dym file whose bodies
+/// were edited, so that the chunk decoders (not the CRC checks) see the edit.
+pub fn reseal(bytes: &mut [u8]) {
+    use dymesh_decoder::container::{CHUNK_COUNT, FIXED_HEADER_BYTES, HEADER_BYTES};
+    use dymesh_decoder::crc::crc32;
+    let mut offset = HEADER_BYTES;
+    for i in 0..CHUNK_COUNT {
+        let e = FIXED_HEADER_BYTES + 12 * i;
+        let len = u32::from_le_bytes(bytes[e + 4..e + 8].try_into().unwrap()) as usize;
+        let end = offset.saturating_add(len).min(bytes.len());
+        let crc = crc32(&bytes[offset.min(end)..end]);
+        bytes[e + 8..e + 12].copy_from_slice(&crc.to_le_bytes());
+        offset = end;
+    }
+    let crc = crc32(&bytes[..HEADER_BYTES - 4]);
+    bytes[HEADER_BYTES - 4..HEADER_BYTES].copy_from_slice(&crc.to_le_bytes());
 }

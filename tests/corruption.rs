@@ -9,8 +9,8 @@
 //! Also the regression tests of the findings of the fuzz targets (fuzz/,
 //! docs/robustness.md), each named after its finding.
 
-use dymesh_decoder::container::{tag, CHUNK_COUNT, CHUNK_TAGS, FIXED_HEADER_BYTES, HEADER_BYTES};
-use dymesh_decoder::crc::crc32;
+use dymesh::reseal;
+use dymesh_decoder::container::{tag, CHUNK_TAGS, HEADER_BYTES};
 use dymesh_decoder::decoder::grid_to_f32;
 use dymesh_decoder::{Decoder, Error, Info};
 use rayon::prelude::*;
@@ -120,21 +120,6 @@ fn flip_positions(len: usize) -> Vec<usize> {
         out.push(HEADER_BYTES * 8 + (x % (bits - HEADER_BYTES * 8) as u64) as usize);
     }
     out
-}
-
-/// Recomputes every chunk CRC and the header CRC (lengths as declared).
-fn reseal(bytes: &mut [u8]) {
-    let mut offset = HEADER_BYTES;
-    for i in 0..CHUNK_COUNT {
-        let e = FIXED_HEADER_BYTES + 12 * i;
-        let len = u32::from_le_bytes(bytes[e + 4..e + 8].try_into().unwrap()) as usize;
-        let end = offset.saturating_add(len).min(bytes.len());
-        let crc = crc32(&bytes[offset.min(end)..end]);
-        bytes[e + 8..e + 12].copy_from_slice(&crc.to_le_bytes());
-        offset = end;
-    }
-    let crc = crc32(&bytes[..HEADER_BYTES - 4]);
-    bytes[HEADER_BYTES - 4..HEADER_BYTES].copy_from_slice(&crc.to_le_bytes());
 }
 
 /// The error a flip of byte `at` must give, by the region it lies in.

@@ -2,8 +2,8 @@
 //! valid header and valid CRCs must give a typed error or a valid decode,
 //! never a panic, an out-of-bounds access or an endless loop.
 
-use dymesh_decoder::container::{CHUNK_COUNT, FIXED_HEADER_BYTES, HEADER_BYTES};
-use dymesh_decoder::crc::crc32;
+use dymesh::reseal;
+use dymesh_decoder::container::{FIXED_HEADER_BYTES, HEADER_BYTES};
 use dymesh_decoder::{Decoder, Error, Info};
 use dymesh_encoder::codec::{self, Options};
 use dymesh_encoder::synth::{generate, SynthParams};
@@ -34,21 +34,6 @@ fn decode_everything(bytes: &[u8]) -> Result<(), Error> {
         dec.decode_frame_f32(f, &mut framef)?;
     }
     Ok(())
-}
-
-/// Recomputes every chunk CRC and the header CRC after the bodies changed.
-fn reseal(bytes: &mut [u8]) {
-    let mut offset = HEADER_BYTES;
-    for i in 0..CHUNK_COUNT {
-        let e = FIXED_HEADER_BYTES + 12 * i;
-        let len = u32::from_le_bytes(bytes[e + 4..e + 8].try_into().unwrap()) as usize;
-        let end = (offset + len).min(bytes.len());
-        let crc = crc32(&bytes[offset.min(end)..end]);
-        bytes[e + 8..e + 12].copy_from_slice(&crc.to_le_bytes());
-        offset = end;
-    }
-    let crc = crc32(&bytes[..HEADER_BYTES - 4]);
-    bytes[HEADER_BYTES - 4..HEADER_BYTES].copy_from_slice(&crc.to_le_bytes());
 }
 
 struct Rng(u64);
