@@ -72,9 +72,12 @@ fn decode_everything(bytes: &[u8]) -> Result<bool, Error> {
     for c in 0..info.cluster_count {
         assert!(dec.cluster_basis_size(c) <= info.max_basis);
     }
-    for i in 0..info.vertex_count {
-        assert!(dec.vertex_cluster(i) < info.cluster_count);
-    }
+    let mut seen = vec![false; v];
+    dec.for_each_vertex(|out, c, values| {
+        assert!(c < info.cluster_count && values.len() == dec.cluster_basis_size(c) as usize);
+        assert!(!std::mem::replace(&mut seen[out as usize], true));
+    });
+    assert!(seen.iter().all(|&s| s));
     let frames = if info.frame_count as usize * v <= 1 << 20 {
         info.frame_count
     } else {
@@ -257,6 +260,7 @@ fn cluster_basis_sizes_overflowing_32_bits_are_corrupt() {
         basis_total: 1,
         coefficient_count: 0,
         max_basis,
+        basis_words: 0,
         connectivity: ConnectivityCounts {
             vertex_count: clusters,
             ..ConnectivityCounts::default()

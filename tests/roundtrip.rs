@@ -267,26 +267,32 @@ fn accessors_reconstruct_what_decode_frame_gives() {
     let mut work = vec![0i32; info.work_words()];
     let dec = Decoder::new(&bytes, &mut work).unwrap();
     let mut frame = vec![[0i32; 3]; info.vertex_count as usize];
+    let mut seen = 0;
     for f in [0u32, 7, 14] {
         dec.decode_frame(f, &mut frame).unwrap();
-        for (v, p) in frame.iter().enumerate() {
-            let c = dec.vertex_cluster(v as u32);
+        dec.for_each_vertex(|v, c, coef| {
             let n = dec.cluster_basis_size(c) as usize;
-            let coef = dec.vertex_coefficients(v as u32);
             assert_eq!(coef.len(), n);
-            for (axis, &g) in p.iter().enumerate() {
-                let row = 3 * f as usize + axis;
-                let basis = &dec.cluster_basis(c)[row * n..(row + 1) * n];
+            for (axis, &g) in frame[v as usize].iter().enumerate() {
+                let row = 3 * f + axis as u32;
+                let basis: Vec<i32> = (0..n as u32).map(|k| dec.basis_value(c, row, k)).collect();
                 let expect = dymesh_decoder::geometry::reconstruct(
-                    dec.cluster_mean(c)[row],
+                    dec.cluster_mean(c)[row as usize],
                     coef,
-                    basis,
+                    &basis,
                     dec.cluster_shift(c),
                 );
                 assert_eq!(g, expect);
             }
-        }
+            seen += 1;
+        });
     }
+    assert_eq!(seen, 3 * info.vertex_count);
     assert!(dec.cluster_mean(info.cluster_count).is_empty());
-    assert!(dec.vertex_coefficients(info.vertex_count).is_empty());
+    assert_eq!(dec.basis_value(info.cluster_count, 0, 0), 0);
+    assert_eq!(dec.cluster_vertex_count(info.cluster_count), 0);
+    let total: u32 = (0..info.cluster_count)
+        .map(|c| dec.cluster_vertex_count(c))
+        .sum();
+    assert_eq!(total, info.vertex_count);
 }

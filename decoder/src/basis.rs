@@ -82,8 +82,49 @@ impl Default for SeriesModels {
     }
 }
 
-/// Largest magnitude of a dequantised basis or mean value.
+/// Largest magnitude of a dequantised mean value.
 pub const MAX_VALUE: i64 = 1 << 30;
+
+/// Largest magnitude of a dequantised basis value: bases are 16-bit, so
+/// that the reconstruction is a sum of exact 32-bit products.
+pub const MAX_BASIS_VALUE: i32 = 32767;
+
+/// Bits of the two's-complement column that holds `values` (1 to 32): the
+/// smallest `w` with `-2^(w-1) <= v < 2^(w-1)` for every value.
+pub fn value_width(values: impl Iterator<Item = i32>) -> u32 {
+    let most = values.fold(0u32, |m, v| m.max(if v < 0 { !v as u32 } else { v as u32 }));
+    33 - most.leading_zeros()
+}
+
+/// Words of a bit-packed column of `rows` values of `width` bits.
+pub fn column_words(rows: usize, width: u32) -> usize {
+    (rows * width as usize + 31) / 32
+}
+
+/// Writes `value` (which must fit `width` bits) as entry `index` of the
+/// bit-packed column `words`, which starts zeroed.
+pub fn pack(words: &mut [i32], index: usize, width: u32, value: i32) {
+    let bit = index * width as usize;
+    let (word, offset) = (bit / 32, (bit % 32) as u32);
+    let raw = (value as u32) & (u32::MAX >> (32 - width));
+    words[word] |= (raw << offset) as i32;
+    if offset + width > 32 {
+        words[word + 1] |= (raw >> (32 - offset)) as i32;
+    }
+}
+
+/// Reads entry `index` of a bit-packed column of `width`-bit values.
+#[inline]
+pub fn unpack(words: &[i32], index: usize, width: u32) -> i32 {
+    let bit = index * width as usize;
+    let (word, offset) = (bit / 32, (bit % 32) as u32);
+    let mut raw = (words[word] as u32) >> offset;
+    if offset + width > 32 {
+        raw |= (words[word + 1] as u32) << (32 - offset);
+    }
+    // Sign-extend the low `width` bits.
+    ((raw << (32 - width)) as i32) >> (32 - width)
+}
 
 /// Where a series lives: value `(f, axis)` at `values[(3 f + axis) * stride]`.
 pub struct Series<'a> {
@@ -98,8 +139,8 @@ pub struct Series<'a> {
 /// Codes one quantised vector of `3 * frames` values: its step multiplier,
 /// its predictor and the residuals of each axis along time, with residual
 /// context `ctx`. `history` is scratch of `frames` values. When decoding,
-/// the values are written multiplied by the step. Returns `false` on a value
-/// out of range.
+/// the values are written multiplied by the step. Returns the step, or
+/// `None` on a value out of range.
 pub fn code_series<C: BitCoder>(
     c: &mut C,
     models: &mut SeriesModels,
@@ -107,7 +148,7 @@ pub fn code_series<C: BitCoder>(
     (step, predictor): (u32, TemporalPredictor),
     series: Series<'_>,
     history: &mut [i32],
-) -> bool {
+) -> Option<u32> {
     let Series {
         values,
         stride,
@@ -115,10 +156,7 @@ pub fn code_series<C: BitCoder>(
     } = series;
     let step = i64::from(models.step.code(c, step.wrapping_sub(1))) + 1;
     let code = code_uniform(c, predictor as u32, PREDICTOR_COUNT);
-    let predictor = match TemporalPredictor::from_code(code) {
-        Some(p) => p,
-        None => return false,
-    };
+    let predictor = TemporalPredictor::from_code(code)?;
     let model = &mut models.residual[ctx.min(BASIS_CONTEXTS - 1)];
     for axis in 0..3 {
         for f in 0..frames {
@@ -131,11 +169,11 @@ pub fn code_series<C: BitCoder>(
             let value = pred.wrapping_add(i64::from(r));
             let scaled = value.wrapping_mul(step);
             if value.abs() > MAX_VALUE || scaled.abs() > MAX_VALUE {
-                return false;
+                return None;
             }
             history[f] = value as i32;
             values[at] = scaled as i32;
         }
     }
-    true
+    u32::try_from(step).ok()
 }

@@ -46,22 +46,33 @@ pub struct ConnectivityCounts {
     pub virtual_vertex_count: u32,
     /// Virtual triangles: one per boundary edge.
     pub virtual_triangle_count: u32,
+    /// Most border elements alive at once during decoding (the encoder
+    /// measures it with [`decode`]'s [`Usage`]); sizes the scratch.
+    pub border_elements: u32,
+    /// Most loops on the stack at once; sizes the scratch.
+    pub stack_depth: u32,
 }
 
 impl ConnectivityCounts {
     /// Checks the counts for plausibility: each within its limit, at most
     /// three boundary edges per triangle, at least three boundary edges per
-    /// boundary loop, holes only in meshes with triangles.
+    /// boundary loop, holes only in meshes with triangles, and border and
+    /// stack sizes that a traversal of this many triangles can reach.
     pub fn validate(&self) -> Result<(), Error> {
         let t = u64::from(self.triangle_count);
         let vt = u64::from(self.virtual_triangle_count);
         let vv = u64::from(self.virtual_vertex_count);
+        let all = t + vt;
+        let border = u64::from(self.border_elements);
         let ok = self.vertex_count <= MAX_VERTICES
             && self.triangle_count <= MAX_TRIANGLES
             && vt <= 3 * t
             && 3 * vv <= vt
             && (vv == 0) == (vt == 0)
-            && (t == 0 || self.vertex_count >= 3);
+            && (t == 0 || self.vertex_count >= 3)
+            && border <= 3 * all + 3
+            && (all == 0 || border >= 3)
+            && u64::from(self.stack_depth) <= all + 1;
         if ok {
             Ok(())
         } else {
@@ -73,15 +84,37 @@ impl ConnectivityCounts {
     fn all_triangles(&self) -> Option<usize> {
         (self.triangle_count as usize).checked_add(self.virtual_triangle_count as usize)
     }
+
+    /// The same counts with the largest border and stack any traversal of
+    /// them can need: what an encoder decodes its own chunk with to measure
+    /// the real [`Usage`].
+    pub fn with_worst_case_scratch(mut self) -> ConnectivityCounts {
+        let all = self
+            .triangle_count
+            .saturating_add(self.virtual_triangle_count);
+        self.border_elements = all.saturating_mul(3).saturating_add(3);
+        self.stack_depth = all.saturating_add(1);
+        self
+    }
 }
 
-/// Words of `i32` scratch that [`decode`] needs: O(V + T), `None` on
-/// overflow.
+/// Words of `i32` scratch that [`decode`] needs: four per border element and
+/// two per stack entry (O(border), not O(T)); `None` on overflow.
 pub fn scratch_words(counts: &ConnectivityCounts) -> Option<usize> {
-    let t_all = counts.all_triangles()?;
-    let elements = t_all.checked_mul(3)?.checked_add(3)?;
-    let stack = t_all.checked_add(1)?;
+    let elements = counts.border_elements as usize;
+    let stack = counts.stack_depth as usize;
     elements.checked_mul(4)?.checked_add(stack.checked_mul(2)?)
+}
+
+/// What a decoding used of its scratch: the encoder writes these into the
+/// header as [`ConnectivityCounts::border_elements`] and
+/// [`ConnectivityCounts::stack_depth`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Usage {
+    /// Most border elements alive at once.
+    pub border_elements: u32,
+    /// Most loops on the stack at once.
+    pub stack_depth: u32,
 }
 
 /// The most border steps that `S` and `M` offsets may walk in total:
@@ -263,25 +296,49 @@ struct Border<'a> {
     /// Far vertex of the decoded triangle across the edge `e -> next(e)`.
     opp: &'a mut [i32],
     used: usize,
+    /// Head of the list of removed elements (linked through `next`), -1 if empty.
+    free: i32,
+    live: usize,
+    most_live: usize,
     stack_gate: &'a mut [i32],
     /// Element count of each stacked loop; -1 once merged away.
     stack_len: &'a mut [i32],
     stack_top: usize,
+    most_stacked: usize,
     budget: u64,
 }
 
 impl<'a> Border<'a> {
+    /// Takes a removed element if there is one, else a fresh one; fails when
+    /// more elements are alive than the header declared.
     fn new_element(&mut self, vertex: i32, opp: i32) -> Result<usize, Error> {
-        let e = self.used;
-        if e >= self.vertex.len() {
-            return Err(CORRUPT);
-        }
+        let e = if self.free >= 0 {
+            let e = self.free as usize;
+            self.free = self.next[e];
+            e
+        } else {
+            let e = self.used;
+            if e >= self.vertex.len() {
+                return Err(CORRUPT);
+            }
+            self.used += 1;
+            e
+        };
+        self.live += 1;
+        self.most_live = self.most_live.max(self.live);
         self.vertex[e] = vertex;
         self.opp[e] = opp;
         self.next[e] = e as i32;
         self.prev[e] = e as i32;
-        self.used += 1;
         Ok(e)
+    }
+
+    /// Returns an element that left the border to the free list.
+    fn remove(&mut self, e: usize) {
+        self.next[e] = self.free;
+        self.prev[e] = -1;
+        self.free = e as i32;
+        self.live = self.live.saturating_sub(1);
     }
 
     /// Reads a link; every stored link is below `used`, but check anyway.
@@ -331,6 +388,7 @@ impl<'a> Border<'a> {
         self.stack_gate[self.stack_top] = gate as i32;
         self.stack_len[self.stack_top] = len as i32;
         self.stack_top += 1;
+        self.most_stacked = self.most_stacked.max(self.stack_top);
         Ok(())
     }
 
@@ -420,18 +478,19 @@ fn tip_prediction(left: i32, right: i32, opposite: i32, fallback: Prediction) ->
     }
 }
 
-/// Decodes the CONN chunk, reporting vertices and triangles to `sink`.
+/// Decodes the CONN chunk, reporting vertices and triangles to `sink`, and
+/// returns how much of its scratch the traversal used.
 ///
 /// `scratch` must hold at least [`scratch_words`] words. Fails with
 /// `Error::Corrupt { chunk: TAG_CONN }` on any inconsistency, including a
-/// stream that does not end exactly at the chunk's end, and passes on the
-/// sink's errors.
+/// stream that does not end exactly at the chunk's end or a border or stack
+/// larger than `counts` declares, and passes on the sink's errors.
 pub fn decode<S: ConnectivitySink>(
     chunk: &[u8],
     counts: &ConnectivityCounts,
     scratch: &mut [i32],
     sink: &mut S,
-) -> Result<(), Error> {
+) -> Result<Usage, Error> {
     counts.validate()?;
     let needed = scratch_words(counts).ok_or(Error::InvalidHeader)?;
     if scratch.len() < needed {
@@ -441,22 +500,27 @@ pub fn decode<S: ConnectivitySink>(
         });
     }
     let t_all = counts.all_triangles().ok_or(Error::InvalidHeader)?;
-    let elements = 3 * t_all + 3;
+    let elements = counts.border_elements as usize;
+    let stack = counts.stack_depth as usize;
     let (vertex, rest) = scratch.split_at_mut(elements);
     let (next, rest) = rest.split_at_mut(elements);
     let (prev, rest) = rest.split_at_mut(elements);
     let (opp, rest) = rest.split_at_mut(elements);
-    let (stack_gate, rest) = rest.split_at_mut(t_all + 1);
-    let (stack_len, _) = rest.split_at_mut(t_all + 1);
+    let (stack_gate, rest) = rest.split_at_mut(stack);
+    let (stack_len, _) = rest.split_at_mut(stack);
     let mut b = Border {
         vertex,
         next,
         prev,
         opp,
         used: 0,
+        free: -1,
+        live: 0,
+        most_live: 0,
         stack_gate,
         stack_len,
         stack_top: 0,
+        most_stacked: 0,
         budget: walk_budget(counts),
     };
     let mut out = Output {
@@ -530,6 +594,7 @@ pub fn decode<S: ConnectivitySink>(
                     out.triangle(u, b.vertex[pe], w)?;
                     b.opp[pe] = u;
                     b.join(pe, we);
+                    b.remove(ue);
                     gate = pe;
                     len -= 1;
                 }
@@ -541,6 +606,7 @@ pub fn decode<S: ConnectivitySink>(
                     out.triangle(u, b.vertex[ne], w)?;
                     b.opp[ue] = w;
                     b.join(ue, ne);
+                    b.remove(we);
                     len -= 1;
                 }
                 SYMBOL_E => {
@@ -549,6 +615,9 @@ pub fn decode<S: ConnectivitySink>(
                     }
                     let pe = b.prev_of(ue)?;
                     out.triangle(u, b.vertex[pe], w)?;
+                    b.remove(pe);
+                    b.remove(ue);
+                    b.remove(we);
                     match b.pop() {
                         Some((g, l)) => {
                             gate = g;
@@ -643,5 +712,8 @@ pub fn decode<S: ConnectivitySink>(
         let p = out.after_previous();
         out.real_vertex(p)?;
     }
-    Ok(())
+    Ok(Usage {
+        border_elements: b.most_live as u32,
+        stack_depth: b.most_stacked as u32,
+    })
 }

@@ -34,7 +34,7 @@ pub const CHUNK_COUNT: usize = 6;
 /// The four magic bytes at the start of every file.
 pub const MAGIC: [u8; 4] = *b"DYMS";
 /// Bytes of the fixed header before the chunk table.
-pub const FIXED_HEADER_BYTES: usize = 64;
+pub const FIXED_HEADER_BYTES: usize = 72;
 /// Bytes of the whole header: fixed part, chunk table, header CRC.
 pub const HEADER_BYTES: usize = FIXED_HEADER_BYTES + CHUNK_COUNT * 12 + 4;
 
@@ -91,6 +91,8 @@ pub struct Info {
     pub coefficient_count: u32,
     /// Largest basis size of a cluster.
     pub max_basis: u32,
+    /// Words of the bit-packed bases in working memory (FORMAT.md section 7).
+    pub basis_words: u32,
     /// The connectivity chunk's counts.
     pub connectivity: ConnectivityCounts,
     /// Quantisation grid: position = origin + step * grid value, per axis.
@@ -120,7 +122,8 @@ impl Info {
             return Err(Error::BadMagic);
         }
         let version = bytes[4];
-        if version == 0 || version > FORMAT_VERSION {
+        // Version 1 (before 16-bit bases and coefficients) is not read.
+        if version != FORMAT_VERSION {
             return Err(Error::UnsupportedVersion { version });
         }
         if bytes.len() < HEADER_BYTES {
@@ -150,8 +153,10 @@ impl Info {
             triangle_count,
             virtual_vertex_count: r.u32()?,
             virtual_triangle_count: r.u32()?,
+            border_elements: r.u32()?,
+            stack_depth: r.u32()?,
         };
-        let _reserved = r.u32()?;
+        let basis_words = r.u32()?;
         let grid_origin = [
             f32::from_bits(r.u32()?),
             f32::from_bits(r.u32()?),
@@ -193,6 +198,7 @@ impl Info {
             basis_total,
             coefficient_count,
             max_basis,
+            basis_words,
             connectivity,
             grid_origin,
             grid_step,
@@ -225,6 +231,8 @@ impl Info {
                 <= u64::from(self.max_basis) * u64::from(self.cluster_count)
             && u64::from(self.coefficient_count)
                 <= u64::from(self.max_basis) * u64::from(self.vertex_count)
+            && u64::from(self.basis_words)
+                <= u64::from(self.basis_total) * (u64::from(self.frame_count) * 3 / 2 + 1)
             && self.grid_step.is_finite()
             && self.grid_step > 0.0
             && self.grid_origin.iter().all(|x| x.is_finite());
@@ -274,56 +282,85 @@ impl Info {
     }
 
     /// Where each array lives in the working memory, or `None` if the sizes
-    /// overflow.
+    /// overflow. The coefficients share their region with the setup's
+    /// temporaries (permutation, Fenwick tree, one basis column), which are
+    /// dead before the first coefficient is written.
     pub(crate) fn layout(&self) -> Option<Layout> {
         let v = self.vertex_count as usize;
         let k = self.cluster_count as usize;
-        let rows = (self.frame_count as usize).checked_mul(3)?;
+        let frames = self.frame_count as usize;
+        let rows = frames.checked_mul(3)?;
         let mut at = 0usize;
         let mut take = |n: usize| -> Option<core::ops::Range<usize>> {
             let start = at;
             at = at.checked_add(n)?;
             Some(start..at)
         };
-        let perm = take(v)?;
-        let label = take(v)?;
-        let offset = take(v)?;
         let clusters = take(k.checked_mul(CLUSTER_WORDS)?)?;
-        let coef = take(self.coefficient_count as usize)?;
+        let components = take((self.basis_total as usize).checked_mul(COMPONENT_WORDS)?)?;
+        let slots = v.checked_add(k.checked_mul(LANES - 1)?)?;
+        let output = take(slots)?;
+        let slot = take(v)?;
         let means = take(rows.checked_mul(k)?)?;
-        let basis = take(rows.checked_mul(self.basis_total as usize)?)?;
-        let conn = crate::connectivity::scratch_words(&self.connectivity)?;
-        // Scratch: the connectivity decoder, the permutation's Fenwick tree
-        // (V + 1) or one series' history (F), whichever is largest.
-        let scratch = take(conn.max(v.checked_add(1)?).max(self.frame_count as usize))?;
+        let basis = take(self.basis_words as usize)?;
+        let border = take(crate::connectivity::scratch_words(&self.connectivity)?)?;
+        // Coefficient words: sum over clusters of ceil(n / 2) * (m rounded up
+        // to LANES) <= (coefficients + (LANES - 1) * basis_total + V
+        // + (LANES - 1) * K) / 2.
+        let coef_bound = (self.coefficient_count as usize)
+            .checked_add((LANES - 1).checked_mul(self.basis_total as usize)?)?
+            .checked_add(slots)?
+            / 2
+            + 1;
+        // Setup temporaries: permutation (V) then the Fenwick tree (V + 1)
+        // or one basis column (3F) with its history (F).
+        let temporaries = v.checked_add((v + 1).max(rows.checked_add(frames)?))?;
+        let coef = take(coef_bound.max(temporaries))?;
         Some(Layout {
-            perm,
-            label,
-            offset,
             clusters,
-            coef,
+            components,
+            output,
+            slot,
             means,
             basis,
-            scratch,
+            border,
+            coef,
             total: at,
         })
     }
 }
 
-/// Words per cluster record in the working memory: basis size, shift,
-/// offset of its means, offset of its basis, last decoded vertex id + 1.
-pub(crate) const CLUSTER_WORDS: usize = 5;
+/// Words per cluster record in the working memory (see `decoder::Record`).
+pub(crate) const CLUSTER_WORDS: usize = 9;
+
+/// Words per basis component in the working memory: its column's first
+/// word, and `width << 16 | step`.
+pub(crate) const COMPONENT_WORDS: usize = 2;
+
+/// Each cluster's vertices are padded to a multiple of this many slots, the
+/// width of the reconstruction kernel.
+pub(crate) const LANES: usize = 8;
 
 /// The working-memory layout (ranges of `i32` words).
 #[derive(Debug, Clone)]
 pub(crate) struct Layout {
-    pub perm: core::ops::Range<usize>,
-    pub label: core::ops::Range<usize>,
-    pub offset: core::ops::Range<usize>,
+    /// Cluster records.
     pub clusters: core::ops::Range<usize>,
-    pub coef: core::ops::Range<usize>,
+    /// Per basis component: column offset, width and step.
+    pub components: core::ops::Range<usize>,
+    /// Per slot: the output index of the vertex in it.
+    pub output: core::ops::Range<usize>,
+    /// Per vertex id (traversal order): its slot.
+    pub slot: core::ops::Range<usize>,
+    /// Mean trajectories, `3F` words per cluster.
     pub means: core::ops::Range<usize>,
+    /// Bit-packed basis columns.
     pub basis: core::ops::Range<usize>,
-    pub scratch: core::ops::Range<usize>,
+    /// The connectivity decoder's border and stack.
+    pub border: core::ops::Range<usize>,
+    /// Coefficients as 16-bit pairs, cluster by cluster (and, during setup,
+    /// the temporaries).
+    pub coef: core::ops::Range<usize>,
+    /// Words in all.
     pub total: usize,
 }

@@ -1,13 +1,26 @@
 //! Setup (one pass over every chunk into the caller's working memory) and
 //! per-frame decoding.
+//!
+//! Working memory (see [`Info::work_words`]) holds, after setup: the cluster
+//! records, each basis component's bit-packed column (its values divided by
+//! its step, in as many bits as its largest value needs), the means, the
+//! coefficients as 16-bit pairs grouped by cluster, and per vertex its slot
+//! and per slot its output index. Nothing of size O(T) is kept: the
+//! connectivity decoder needs only the border and the loop stack, whose
+//! sizes the header declares.
 
-use crate::basis::{code_series, Series, SeriesModels, TemporalPredictor};
+use crate::basis::{
+    code_series, column_words, pack, unpack, value_width, Series, SeriesModels, TemporalPredictor,
+    MAX_BASIS_VALUE,
+};
 use crate::connectivity::{self, ConnectivitySink, Prediction};
 use crate::container::{
-    Info, Layout, CLUSTER_WORDS, TAG_BASI, TAG_CLUS, TAG_COEF, TAG_MEAN, TAG_PERM,
+    Info, Layout, CLUSTER_WORDS, COMPONENT_WORDS, LANES, TAG_BASI, TAG_CLUS, TAG_COEF, TAG_CONN,
+    TAG_MEAN, TAG_PERM,
 };
 use crate::entropy::{code_uniform, BitCoder, BitModel, RangeDecoder, UIntModel};
-use crate::geometry::{code_coefficients, reconstruct, CoefficientModels, References};
+use crate::geometry::{code_coefficients, CoefficientModels, References};
+use crate::kernel::{self, pair, Rows, MAX_PAIRS};
 use crate::{permutation, Error};
 
 /// Chunk indices in the file, in [`crate::container::CHUNK_TAGS`] order.
@@ -19,7 +32,29 @@ const MEAN: usize = 4;
 const COEF: usize = 5;
 
 /// Most bits of the reconstruction shift.
-pub const MAX_SHIFT: u32 = 40;
+pub const MAX_SHIFT: u32 = 30;
+
+/// Words of a cluster record (`CLUSTER_WORDS` of them).
+mod record {
+    /// Basis size `N_c`.
+    pub const BASIS: usize = 0;
+    /// Reconstruction shift `S_c`.
+    pub const SHIFT: usize = 1;
+    /// First word of its means in the means region.
+    pub const MEANS: usize = 2;
+    /// Its first component in the component table.
+    pub const COMPONENTS: usize = 3;
+    /// During setup: vertices seen so far, then last decoded id + 1.
+    pub const CURSOR: usize = 4;
+    /// Vertices in the cluster.
+    pub const VERTICES: usize = 5;
+    /// Its first slot.
+    pub const FIRST_SLOT: usize = 6;
+    /// First word of its coefficient pairs.
+    pub const COEFS: usize = 7;
+    /// Slots, the vertex count rounded up to `LANES`.
+    pub const SLOTS: usize = 8;
+}
 
 /// A decoder set up over a file and the caller's working memory: gives the
 /// triangles and decodes any frame on its own.
@@ -66,46 +101,7 @@ impl<'a> Decoder<'a> {
         &self.info
     }
 
-    /// The reconstruction shift `S_c` of cluster `cluster` (0 if out of range).
-    pub fn cluster_shift(&self, cluster: u32) -> u32 {
-        self.cluster_record(cluster).map_or(0, |r| r[1] as u32)
-    }
-
-    /// The mean trajectory of cluster `cluster` in grid units: `3F` values,
-    /// row `3 f + axis` (empty if out of range).
-    pub fn cluster_mean(&self, cluster: u32) -> &[i32] {
-        let rows = 3 * self.info.frame_count as usize;
-        match self.cluster_record(cluster) {
-            Some(r) => &self.work[self.layout.means.start + r[2] as usize..][..rows],
-            None => &[],
-        }
-    }
-
-    /// The fixed-point basis of cluster `cluster`: `3F` rows of `N_c` values,
-    /// row-major (`basis[(3 f + axis) * N_c + k]`; empty if out of range).
-    /// Position = mean + (sum_k coef[k] * basis[row][k] + 2^(S-1)) >> S.
-    pub fn cluster_basis(&self, cluster: u32) -> &[i32] {
-        let rows = 3 * self.info.frame_count as usize;
-        match self.cluster_record(cluster) {
-            Some(r) => {
-                &self.work[self.layout.basis.start + r[3] as usize..][..rows * r[0] as usize]
-            }
-            None => &[],
-        }
-    }
-
-    /// The coefficients of vertex `vertex` (output order): its cluster's
-    /// basis size of them (empty if out of range).
-    pub fn vertex_coefficients(&self, vertex: u32) -> &[i32] {
-        if vertex >= self.info.vertex_count {
-            return &[];
-        }
-        let n = self.cluster_basis_size(self.vertex_cluster(vertex)) as usize;
-        let at = self.work[self.layout.offset.start + vertex as usize] as usize;
-        &self.work[self.layout.coef.start + at..][..n]
-    }
-
-    fn cluster_record(&self, cluster: u32) -> Option<&[i32]> {
+    fn record(&self, cluster: u32) -> Option<&[i32]> {
         if cluster >= self.info.cluster_count {
             return None;
         }
@@ -115,20 +111,78 @@ impl<'a> Decoder<'a> {
         )
     }
 
-    /// The cluster of vertex `vertex` (in output order; 0 if out of range).
-    pub fn vertex_cluster(&self, vertex: u32) -> u32 {
-        if vertex >= self.info.vertex_count {
-            return 0;
-        }
-        self.work[self.layout.label.start + vertex as usize] as u32
-    }
-
     /// Number of basis vectors of cluster `cluster` (0 if out of range).
     pub fn cluster_basis_size(&self, cluster: u32) -> u32 {
-        if cluster >= self.info.cluster_count {
-            return 0;
+        self.record(cluster).map_or(0, |r| r[record::BASIS] as u32)
+    }
+
+    /// The reconstruction shift `S_c` of cluster `cluster` (0 if out of range).
+    pub fn cluster_shift(&self, cluster: u32) -> u32 {
+        self.record(cluster).map_or(0, |r| r[record::SHIFT] as u32)
+    }
+
+    /// Number of vertices in cluster `cluster` (0 if out of range).
+    pub fn cluster_vertex_count(&self, cluster: u32) -> u32 {
+        self.record(cluster)
+            .map_or(0, |r| r[record::VERTICES] as u32)
+    }
+
+    /// The mean trajectory of cluster `cluster` in grid units: `3F` values,
+    /// row `3 f + axis` (empty if out of range).
+    pub fn cluster_mean(&self, cluster: u32) -> &[i32] {
+        let rows = 3 * self.info.frame_count as usize;
+        match self.record(cluster) {
+            Some(r) => &self.work[self.layout.means.start + r[record::MEANS] as usize..][..rows],
+            None => &[],
         }
-        self.work[self.layout.clusters.start + cluster as usize * CLUSTER_WORDS] as u32
+    }
+
+    /// The fixed-point basis value `B_c[row][k]` of cluster `cluster`
+    /// (`row = 3 f + axis`; 0 if out of range). Position = mean +
+    /// (sum_k coef[k] * B[row][k] + 2^(S-1)) >> S.
+    pub fn basis_value(&self, cluster: u32, row: u32, k: u32) -> i32 {
+        let rows = 3 * self.info.frame_count;
+        match self.record(cluster) {
+            Some(r) if k < r[record::BASIS] as u32 && row < rows => {
+                self.component_value(r[record::COMPONENTS] as usize + k as usize, row as usize)
+            }
+            _ => 0,
+        }
+    }
+
+    /// Calls `f(output_index, cluster, coefficients)` for every vertex, cluster
+    /// by cluster; `coefficients` has the cluster's basis size of values.
+    pub fn for_each_vertex(&self, mut f: impl FnMut(u32, u32, &[i32])) {
+        let mut values = [0i32; crate::container::limits::MAX_BASIS as usize];
+        for c in 0..self.info.cluster_count {
+            let r = match self.record(c) {
+                Some(r) => r,
+                None => return,
+            };
+            let n = r[record::BASIS] as usize;
+            let first = r[record::FIRST_SLOT] as usize;
+            let pm = r[record::SLOTS] as usize;
+            let coef = &self.work[self.layout.coef.start + r[record::COEFS] as usize..];
+            for j in 0..r[record::VERTICES] as usize {
+                for (k, v) in values[..n].iter_mut().enumerate() {
+                    *v = half(coef[(k / 2) * pm + j], k);
+                }
+                let out = self.work[self.layout.output.start + first + j] as u32;
+                f(out, c, &values[..n]);
+            }
+        }
+    }
+
+    /// Value `row` of basis component `component` (an index into the
+    /// component table), times its step.
+    fn component_value(&self, component: usize, row: usize) -> i32 {
+        let entry = &self.work[self.layout.components.start + component * COMPONENT_WORDS..];
+        let (at, width, step) = (
+            entry[0] as usize,
+            (entry[1] >> 16) as u32,
+            entry[1] & 0xffff,
+        );
+        unpack(&self.work[self.layout.basis.start + at..], row, width) * step
     }
 
     fn setup(&mut self) -> Result<(), Error> {
@@ -137,14 +191,15 @@ impl<'a> Decoder<'a> {
         let v = info.vertex_count as usize;
         let frames = info.frame_count as usize;
         let rows = 3 * frames;
+        let k = info.cluster_count as usize;
 
-        // Permutation: traversal id -> input index.
+        // Permutation (traversal id -> input index) into the first V words
+        // of the coefficient region, which holds the temporaries.
         {
-            let (head, tail) = self.work.split_at_mut(l.scratch.start);
-            let perm = &mut head[l.perm.clone()];
-            let fenwick = &mut tail[..l.scratch.len()];
+            let temp = &mut self.work[l.coef.clone()];
+            let (perm, rest) = temp.split_at_mut(v);
             if info.keeps_order() {
-                permutation::decode(info.chunk(self.file, PERM)?, perm, fenwick)?;
+                permutation::decode(info.chunk(self.file, PERM)?, perm, &mut rest[..v + 1])?;
             } else {
                 if !info.chunk(self.file, PERM)?.is_empty() {
                     return Err(Error::Corrupt { chunk: TAG_PERM });
@@ -162,8 +217,7 @@ impl<'a> Decoder<'a> {
             shift: UIntModel::new(),
             same_label: BitModel::new(),
         };
-        let k = info.cluster_count as usize;
-        let mut basis_at = 0usize;
+        let mut components = 0usize;
         let mut max_basis = 0u32;
         for c in 0..k {
             let n = cmodels.basis_size.code(&mut clus, 0);
@@ -173,70 +227,95 @@ impl<'a> Decoder<'a> {
             }
             max_basis = max_basis.max(n);
             let rec = &mut self.work[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
-            rec[0] = n as i32;
-            rec[1] = shift as i32;
-            rec[2] = (c * rows) as i32;
-            rec[3] = basis_at as i32;
-            rec[4] = 0;
-            // Checked at every cluster: the sum may not overflow (32-bit
-            // targets) nor pass the header's basis_total.
-            basis_at += rows * n as usize;
-            if basis_at > l.basis.len() {
+            rec.fill(0);
+            rec[record::BASIS] = n as i32;
+            rec[record::SHIFT] = shift as i32;
+            rec[record::MEANS] = (c * rows) as i32;
+            rec[record::COMPONENTS] = components as i32;
+            // Checked at every cluster: the sum may not pass basis_total.
+            components += n as usize;
+            if components * COMPONENT_WORDS > l.components.len() {
                 return Err(Error::Corrupt { chunk: TAG_CLUS });
             }
         }
-        if basis_at != l.basis.len() || max_basis != info.max_basis {
+        if components * COMPONENT_WORDS != l.components.len() || max_basis != info.max_basis {
             return Err(Error::Corrupt { chunk: TAG_CLUS });
         }
 
-        // Bases and means, cluster by cluster.
+        // Means, and bases packed column by column.
         {
-            let (head, tail) = self.work.split_at_mut(l.scratch.start);
-            let history = &mut tail[..frames];
+            let (head, temp) = self.work.split_at_mut(l.coef.start);
+            let (history, column) = temp[v..].split_at_mut(frames);
+            let column = &mut column[..rows];
             let mut basi = RangeDecoder::new(info.chunk(self.file, BASI)?);
             let mut mean = RangeDecoder::new(info.chunk(self.file, MEAN)?);
             let mut bmodels = SeriesModels::default();
             let mut mmodels = SeriesModels::default();
+            let mut packed = 0usize;
             for c in 0..k {
                 let rec = &head[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
-                let (n, mean_at, basis_at) = (rec[0] as usize, rec[2] as usize, rec[3] as usize);
+                let (n, mean_at, first) = (
+                    rec[record::BASIS] as usize,
+                    rec[record::MEANS] as usize,
+                    rec[record::COMPONENTS] as usize,
+                );
                 let means = &mut head[l.means.start + mean_at..][..rows];
                 let series = Series {
                     values: means,
                     stride: 1,
                     frames,
                 };
-                if !code_series(
+                if code_series(
                     &mut mean,
                     &mut mmodels,
                     0,
                     (0, TemporalPredictor::Zero),
                     series,
                     history,
-                ) {
+                )
+                .is_none()
+                {
                     return Err(Error::Corrupt { chunk: TAG_MEAN });
                 }
-                let basis = &mut head[l.basis.start + basis_at..][..rows * n];
                 for comp in 0..n {
-                    let column = &mut basis[comp..];
                     let series = Series {
                         values: column,
-                        stride: n,
+                        stride: 1,
                         frames,
                     };
-                    if !code_series(
+                    let step = code_series(
                         &mut basi,
                         &mut bmodels,
                         comp,
                         (0, TemporalPredictor::Zero),
                         series,
                         history,
-                    ) {
+                    )
+                    .ok_or(Error::Corrupt { chunk: TAG_BASI })?;
+                    if step as i32 > MAX_BASIS_VALUE
+                        || column.iter().any(|b| b.abs() > MAX_BASIS_VALUE)
+                    {
                         return Err(Error::Corrupt { chunk: TAG_BASI });
                     }
+                    let step = step as i32;
+                    let width = value_width(column.iter().map(|&b| b / step));
+                    let words = column_words(rows, width);
+                    if packed + words > l.basis.len() {
+                        return Err(Error::Corrupt { chunk: TAG_BASI });
+                    }
+                    let col = &mut head[l.basis.start + packed..][..words];
+                    col.fill(0);
+                    for (i, &b) in column.iter().enumerate() {
+                        pack(col, i, width, b / step);
+                    }
+                    let entry =
+                        &mut head[l.components.start + (first + comp) * COMPONENT_WORDS..][..2];
+                    entry[0] = packed as i32;
+                    entry[1] = (width << 16) as i32 | step;
+                    packed += words;
                 }
             }
-            if !basi.finish() {
+            if packed != l.basis.len() || !basi.finish() {
                 return Err(Error::Corrupt { chunk: TAG_BASI });
             }
             if !mean.finish() {
@@ -244,33 +323,87 @@ impl<'a> Decoder<'a> {
             }
         }
 
-        // Labels and coefficients along the connectivity traversal.
-        let conn_chunk = info.chunk(self.file, CONN)?;
-        let (head, scratch) = self.work.split_at_mut(l.scratch.start);
-        let mut sink = SetupSink {
+        // First traversal: the labels (kept in the slot array for now) and
+        // each cluster's vertex count.
+        let conn = info.chunk(self.file, CONN)?;
+        {
+            let (head, rest) = self.work.split_at_mut(l.border.start);
+            let border = &mut rest[..l.border.len()];
+            let mut sink = LabelSink {
+                head,
+                layout: &l,
+                clus: &mut clus,
+                same: &mut cmodels.same_label,
+                cluster_count: k as u32,
+                next_id: 0,
+            };
+            connectivity::decode(conn, &info.connectivity, border, &mut sink)?;
+            if sink.next_id as usize != v {
+                return Err(Error::Corrupt { chunk: TAG_CONN });
+            }
+        }
+        if !clus.finish() {
+            return Err(Error::Corrupt { chunk: TAG_CLUS });
+        }
+
+        // Slots and coefficient storage per cluster, then each vertex's slot
+        // and each slot's output index.
+        let mut slot = 0usize;
+        let mut coef_words = 0usize;
+        let mut coefficients = 0u64;
+        for c in 0..k {
+            let rec = &mut self.work[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
+            let (n, m) = (rec[record::BASIS] as usize, rec[record::CURSOR] as usize);
+            let slots = (m + LANES - 1) / LANES * LANES;
+            rec[record::VERTICES] = m as i32;
+            rec[record::FIRST_SLOT] = slot as i32;
+            rec[record::COEFS] = coef_words as i32;
+            rec[record::SLOTS] = slots as i32;
+            rec[record::CURSOR] = 0;
+            slot += slots;
+            coef_words += (n + 1) / 2 * slots;
+            coefficients += (n * m) as u64;
+        }
+        if coefficients != u64::from(info.coefficient_count)
+            || slot > l.output.len()
+            || coef_words > l.coef.len()
+        {
+            return Err(Error::Corrupt { chunk: TAG_CLUS });
+        }
+        for id in 0..v {
+            let c = self.work[l.slot.start + id] as usize;
+            let rec = &mut self.work[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
+            let s = (rec[record::FIRST_SLOT] + rec[record::CURSOR]) as usize;
+            rec[record::CURSOR] += 1;
+            self.work[l.slot.start + id] = s as i32;
+            self.work[l.output.start + s] = self.work[l.coef.start + id];
+        }
+        for c in 0..k {
+            self.work[l.clusters.start + c * CLUSTER_WORDS + record::CURSOR] = 0;
+        }
+        // The temporaries are dead: odd components' high halves and padding
+        // slots must read as zero.
+        self.work[l.coef.clone()].fill(0);
+
+        // Second traversal: the coefficients.
+        let (head, rest) = self.work.split_at_mut(l.border.start);
+        let (border, coef) = rest.split_at_mut(l.coef.start - l.border.start);
+        let mut sink = CoefficientSink {
             head,
+            coef,
             layout: &l,
-            clus,
-            cmodels,
-            coef: RangeDecoder::new(info.chunk(self.file, COEF)?),
+            decoder: RangeDecoder::new(info.chunk(self.file, COEF)?),
             models: CoefficientModels::default(),
             cluster_count: k as u32,
             next_id: 0,
-            next_offset: 0,
             predicted: [0u64; FLAG_WORDS],
         };
         for comp in 0..info.max_basis as usize {
-            let bit = sink.coef.bit(&mut sink.models.predicted, 0);
+            let bit = sink.decoder.bit(&mut sink.models.predicted, 0);
             sink.predicted[comp / 64] |= u64::from(bit) << (comp % 64);
         }
-        connectivity::decode(conn_chunk, &info.connectivity, scratch, &mut sink)?;
-        if sink.next_id as usize != v || sink.next_offset != l.coef.len() {
-            return Err(Error::Corrupt { chunk: TAG_COEF });
-        }
-        if !sink.clus.finish() {
-            return Err(Error::Corrupt { chunk: TAG_CLUS });
-        }
-        if !sink.coef.finish() {
+        connectivity::decode(conn, &info.connectivity, border, &mut sink)?;
+        if sink.next_id as usize != v || !sink.decoder.finish() {
             return Err(Error::Corrupt { chunk: TAG_COEF });
         }
         Ok(())
@@ -288,23 +421,21 @@ impl<'a> Decoder<'a> {
             });
         }
         let l = &self.layout;
-        let (head, scratch) = self.work.split_at_mut(l.scratch.start);
+        let (head, rest) = self.work.split_at_mut(l.border.start);
         let mut sink = TriangleSink {
-            perm: &head[l.perm.clone()],
+            slot: &head[l.slot.clone()],
+            output: &head[l.output.clone()],
             out,
             next: 0,
-            vertices: 0,
         };
         connectivity::decode(
             self.info.chunk(self.file, CONN)?,
             &self.info.connectivity,
-            scratch,
+            &mut rest[..l.border.len()],
             &mut sink,
         )?;
         if sink.next != needed {
-            return Err(Error::Corrupt {
-                chunk: crate::container::TAG_CONN,
-            });
+            return Err(Error::Corrupt { chunk: TAG_CONN });
         }
         Ok(())
     }
@@ -319,8 +450,8 @@ impl<'a> Decoder<'a> {
         components: u32,
         out: &mut [[i32; 3]],
     ) -> Result<(), Error> {
-        let v = self.check_frame(frame, out.len())?;
-        self.reconstruct_range(frame as usize, components as usize, 0, &mut out[..v]);
+        self.check_frame(frame, out.len())?;
+        self.reconstruct(frame as usize, components as usize, |o, g| out[o] = g);
         Ok(())
     }
 
@@ -342,20 +473,11 @@ impl<'a> Decoder<'a> {
         components: u32,
         out: &mut [[f32; 3]],
     ) -> Result<(), Error> {
-        let v = self.check_frame(frame, out.len())?;
-        // Through a small stack buffer of grid positions, block by block.
-        const BLOCK: usize = 256;
-        let mut grid = [[0i32; 3]; BLOCK];
-        let mut start = 0;
-        while start < v {
-            let end = (start + BLOCK).min(v);
-            let block = &mut grid[..end - start];
-            self.reconstruct_range(frame as usize, components as usize, start, block);
-            for (o, g) in out[start..end].iter_mut().zip(block.iter()) {
-                *o = grid_to_f32(&self.info, *g);
-            }
-            start = end;
-        }
+        self.check_frame(frame, out.len())?;
+        let info = &self.info;
+        self.reconstruct(frame as usize, components as usize, |o, g| {
+            out[o] = grid_to_f32(info, g)
+        });
         Ok(())
     }
 
@@ -378,31 +500,57 @@ impl<'a> Decoder<'a> {
         Ok(v)
     }
 
-    /// Grid positions of vertices `first..first + out.len()` in frame `f`
-    /// with at most `components` basis vectors per cluster.
-    fn reconstruct_range(&self, f: usize, components: usize, first: usize, out: &mut [[i32; 3]]) {
+    /// Reconstructs every vertex of frame `f` with at most `components`
+    /// basis vectors per cluster, handing `(output index, grid position)`
+    /// to `write`: cluster by cluster, `LANES` vertices at a time.
+    #[inline(always)]
+    fn reconstruct(&self, f: usize, components: usize, mut write: impl FnMut(usize, [i32; 3])) {
         let l = &self.layout;
         let w = &*self.work;
-        let rows = 3 * self.info.frame_count as usize;
-        for (j, p) in out.iter_mut().enumerate() {
-            let i = first + j;
-            let c = w[l.label.start + i] as usize;
+        let mut rows: Rows = [[0; MAX_PAIRS]; 3];
+        for c in 0..self.info.cluster_count as usize {
             let rec = &w[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
-            let n = rec[0] as usize;
-            let used = n.min(components);
-            let means = &w[l.means.start + rec[2] as usize..][..rows];
-            let basis = &w[l.basis.start + rec[3] as usize..][..rows * n];
-            let cv = &w[l.coef.start + w[l.offset.start + i] as usize..][..used];
-            for (axis, out) in p.iter_mut().enumerate() {
-                let row = 3 * f + axis;
-                *out = reconstruct(
-                    means[row],
-                    cv,
-                    &basis[row * n..row * n + used],
-                    rec[1] as u32,
-                );
+            let used = (rec[record::BASIS] as usize).min(components);
+            let pairs = (used + 1) / 2;
+            let first_component = rec[record::COMPONENTS] as usize;
+            for (axis, row) in rows.iter_mut().enumerate() {
+                let r = 3 * f + axis;
+                for (p, word) in row[..pairs].iter_mut().enumerate() {
+                    let low = self.component_value(first_component + 2 * p, r);
+                    let high = if 2 * p + 1 < used {
+                        self.component_value(first_component + 2 * p + 1, r)
+                    } else {
+                        0
+                    };
+                    *word = pair(low, high);
+                }
+            }
+            let means = &w[l.means.start + rec[record::MEANS] as usize..][3 * f..3 * f + 3];
+            let mean = [means[0], means[1], means[2]];
+            let shift = rec[record::SHIFT] as u32;
+            let m = rec[record::VERTICES] as usize;
+            let pm = rec[record::SLOTS] as usize;
+            let coef = &w[l.coef.start + rec[record::COEFS] as usize..];
+            let output = &w[l.output.start + rec[record::FIRST_SLOT] as usize..][..pm];
+            let mut first = 0;
+            while first < m {
+                let g = kernel::block(coef, pm, first, pairs, &rows, mean, shift);
+                let lanes = (m - first).min(LANES);
+                for (j, &o) in output[first..first + lanes].iter().enumerate() {
+                    write(o as usize, [g[0][j], g[1][j], g[2][j]]);
+                }
+                first += LANES;
             }
         }
+    }
+}
+
+/// Component `k`'s half of a coefficient pair word.
+fn half(word: i32, k: usize) -> i32 {
+    if k % 2 == 0 {
+        i32::from(word as i16)
+    } else {
+        word >> 16
     }
 }
 
@@ -418,21 +566,6 @@ pub fn grid_to_f32(info: &Info, g: [i32; 3]) -> [f32; 3] {
 
 /// Words of the per-component "predicted" flags (shared by all clusters).
 const FLAG_WORDS: usize = (crate::container::limits::MAX_BASIS as usize + 63) / 64;
-
-/// Decodes each vertex's cluster label and coefficients as the connectivity
-/// traversal reaches it.
-struct SetupSink<'f, 'w> {
-    head: &'w mut [i32],
-    layout: &'w Layout,
-    clus: RangeDecoder<'f>,
-    cmodels: ClusterModels,
-    coef: RangeDecoder<'f>,
-    models: CoefficientModels,
-    cluster_count: u32,
-    next_id: u32,
-    next_offset: usize,
-    predicted: [u64; FLAG_WORDS],
-}
 
 /// Codes the cluster label of a vertex: "same as the reference vertex's"
 /// with an adaptive bit, else uniformly among the other clusters.
@@ -472,93 +605,53 @@ pub fn label_reference(p: Prediction) -> Option<u32> {
     }
 }
 
-impl<'f, 'w> ConnectivitySink for SetupSink<'f, 'w> {
+/// Checks that a prediction names only vertices decoded before `id`.
+fn check_prediction(prediction: Prediction, id: u32) -> Result<(), Error> {
+    let ok = |x: u32| x < id;
+    let fine = match prediction {
+        Prediction::None => true,
+        Prediction::Delta(a) => ok(a),
+        Prediction::Average(a, b) => ok(a) && ok(b),
+        Prediction::Parallelogram {
+            left,
+            right,
+            opposite,
+        } => ok(left) && ok(right) && ok(opposite),
+    };
+    if fine {
+        Ok(())
+    } else {
+        Err(Error::Corrupt { chunk: TAG_CONN })
+    }
+}
+
+/// First traversal: decodes each vertex's cluster label (stored in the slot
+/// array) and counts the vertices of each cluster.
+struct LabelSink<'f, 'w, 'm> {
+    head: &'w mut [i32],
+    layout: &'w Layout,
+    clus: &'m mut RangeDecoder<'f>,
+    same: &'m mut BitModel,
+    cluster_count: u32,
+    next_id: u32,
+}
+
+impl<'f, 'w, 'm> ConnectivitySink for LabelSink<'f, 'w, 'm> {
     fn vertex(&mut self, prediction: Prediction) -> Result<(), Error> {
         let l = self.layout;
         let id = self.next_id;
-        let v = l.perm.len() as u32;
-        if id >= v {
-            return Err(Error::Corrupt { chunk: TAG_COEF });
+        if id as usize >= l.slot.len() {
+            return Err(Error::Corrupt { chunk: TAG_CONN });
         }
-        let check = |x: u32| {
-            if x < id {
-                Ok(())
-            } else {
-                Err(Error::Corrupt {
-                    chunk: crate::container::TAG_CONN,
-                })
-            }
-        };
-        match prediction {
-            Prediction::None => {}
-            Prediction::Delta(a) => check(a)?,
-            Prediction::Average(a, b) => {
-                check(a)?;
-                check(b)?
-            }
-            Prediction::Parallelogram {
-                left,
-                right,
-                opposite,
-            } => {
-                check(left)?;
-                check(right)?;
-                check(opposite)?
-            }
-        }
-        let head = &mut *self.head;
-        let row_of = |head: &[i32], id: u32| head[l.perm.start + id as usize] as usize;
-        let row = row_of(head, id);
+        check_prediction(prediction, id)?;
         let reference =
-            label_reference(prediction).map(|r| head[l.label.start + row_of(head, r)] as u32);
-        let label = code_label(
-            &mut self.clus,
-            &mut self.cmodels.same_label,
-            0,
-            reference,
-            self.cluster_count,
-        );
+            label_reference(prediction).map(|r| self.head[l.slot.start + r as usize] as u32);
+        let label = code_label(self.clus, self.same, 0, reference, self.cluster_count);
         if label >= self.cluster_count {
             return Err(Error::Corrupt { chunk: TAG_CLUS });
         }
-        head[l.label.start + row] = label as i32;
-        let rec_at = l.clusters.start + label as usize * CLUSTER_WORDS;
-        let n = head[rec_at] as usize;
-        let last = head[rec_at + 4];
-        let refs = References::resolve(
-            prediction,
-            label,
-            |x| head[l.label.start + row_of(head, x)] as u32,
-            if last > 0 {
-                Some(last as u32 - 1)
-            } else {
-                None
-            },
-        );
-        let at = self.next_offset;
-        if at + n > l.coef.len() {
-            return Err(Error::Corrupt { chunk: TAG_COEF });
-        }
-        head[l.offset.start + row] = at as i32;
-        let (before, current) = head.split_at_mut(l.coef.start + at);
-        let before = &*before;
-        let predicted = &self.predicted;
-        let ok = code_coefficients(
-            &mut self.coef,
-            &mut self.models,
-            refs,
-            |k| predicted[k / 64] >> (k % 64) & 1 != 0,
-            |x, k| {
-                let r = before[l.perm.start + x as usize] as usize;
-                before[l.coef.start + before[l.offset.start + r] as usize + k]
-            },
-            &mut current[..n],
-        );
-        if !ok {
-            return Err(Error::Corrupt { chunk: TAG_COEF });
-        }
-        head[rec_at + 4] = id as i32 + 1;
-        self.next_offset = at + n;
+        self.head[l.slot.start + id as usize] = label as i32;
+        self.head[l.clusters.start + label as usize * CLUSTER_WORDS + record::CURSOR] += 1;
         self.next_id = id + 1;
         Ok(())
     }
@@ -568,27 +661,121 @@ impl<'f, 'w> ConnectivitySink for SetupSink<'f, 'w> {
     }
 }
 
-/// Writes triangles in input vertex indices.
+/// Second traversal: decodes each vertex's coefficients into its slot.
+struct CoefficientSink<'f, 'w> {
+    head: &'w mut [i32],
+    coef: &'w mut [i32],
+    layout: &'w Layout,
+    decoder: RangeDecoder<'f>,
+    models: CoefficientModels,
+    cluster_count: u32,
+    next_id: u32,
+    predicted: [u64; FLAG_WORDS],
+}
+
+/// The cluster whose slots hold slot `slot`: the last with its first slot
+/// at or before it (empty clusters share their successor's first slot).
+fn cluster_of_slot(head: &[i32], l: &Layout, clusters: u32, slot: i32) -> u32 {
+    let first = |c: u32| head[l.clusters.start + c as usize * CLUSTER_WORDS + record::FIRST_SLOT];
+    let (mut lo, mut hi) = (0u32, clusters);
+    // Invariant: first(lo) <= slot, and every c >= hi has first(c) > slot.
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if first(mid) <= slot {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+impl<'f, 'w> ConnectivitySink for CoefficientSink<'f, 'w> {
+    fn vertex(&mut self, prediction: Prediction) -> Result<(), Error> {
+        let l = self.layout;
+        let id = self.next_id;
+        if id as usize >= l.slot.len() {
+            return Err(Error::Corrupt { chunk: TAG_COEF });
+        }
+        check_prediction(prediction, id)?;
+        let head = &mut *self.head;
+        let k = self.cluster_count;
+        let slot_of = |head: &[i32], x: u32| head[l.slot.start + x as usize];
+        let own = slot_of(head, id);
+        let c = cluster_of_slot(head, l, k, own);
+        let rec_at = l.clusters.start + c as usize * CLUSTER_WORDS;
+        let rec = &head[rec_at..rec_at + CLUSTER_WORDS];
+        let (n, first, pm, base) = (
+            rec[record::BASIS] as usize,
+            rec[record::FIRST_SLOT],
+            rec[record::SLOTS] as usize,
+            rec[record::COEFS] as usize,
+        );
+        let last = rec[record::CURSOR];
+        let refs = References::resolve(
+            prediction,
+            c,
+            |x| cluster_of_slot(head, l, k, slot_of(head, x)),
+            if last > 0 {
+                Some(last as u32 - 1)
+            } else {
+                None
+            },
+        );
+        let coef = &mut *self.coef;
+        let mut values = [0i32; crate::container::limits::MAX_BASIS as usize];
+        let predicted = &self.predicted;
+        {
+            let coef = &*coef;
+            let ok = code_coefficients(
+                &mut self.decoder,
+                &mut self.models,
+                refs,
+                |k| predicted[k / 64] >> (k % 64) & 1 != 0,
+                |x, k| {
+                    let j = (slot_of(head, x) - first) as usize;
+                    half(coef[base + (k / 2) * pm + j], k)
+                },
+                &mut values[..n],
+            );
+            if !ok {
+                return Err(Error::Corrupt { chunk: TAG_COEF });
+            }
+        }
+        let j = (own - first) as usize;
+        for p in 0..(n + 1) / 2 {
+            let high = if 2 * p + 1 < n { values[2 * p + 1] } else { 0 };
+            coef[base + p * pm + j] = pair(values[2 * p], high);
+        }
+        head[rec_at + record::CURSOR] = id as i32 + 1;
+        self.next_id = id + 1;
+        Ok(())
+    }
+
+    fn triangle(&mut self, _corners: [u32; 3]) -> Result<(), Error> {
+        Ok(())
+    }
+}
+
+/// Writes triangles in output vertex indices.
 struct TriangleSink<'a> {
-    perm: &'a [i32],
+    slot: &'a [i32],
+    output: &'a [i32],
     out: &'a mut [[u32; 3]],
     next: usize,
-    vertices: u32,
 }
 
 impl<'a> ConnectivitySink for TriangleSink<'a> {
     fn vertex(&mut self, _prediction: Prediction) -> Result<(), Error> {
-        self.vertices += 1;
         Ok(())
     }
 
     fn triangle(&mut self, corners: [u32; 3]) -> Result<(), Error> {
-        let corrupt = Error::Corrupt {
-            chunk: crate::container::TAG_CONN,
-        };
+        let corrupt = Error::Corrupt { chunk: TAG_CONN };
         let slot = self.out.get_mut(self.next).ok_or(corrupt)?;
         for (s, &c) in slot.iter_mut().zip(&corners) {
-            *s = *self.perm.get(c as usize).ok_or(corrupt)? as u32;
+            let at = *self.slot.get(c as usize).ok_or(corrupt)?;
+            *s = *self.output.get(at as usize).ok_or(corrupt)? as u32;
         }
         self.next += 1;
         Ok(())

@@ -10,8 +10,9 @@ use crate::entropy::{BitCoder, BitModel, SIntModel};
 /// Coefficient residual contexts: component `k` uses `min(k, COEF_CONTEXTS - 1)`.
 pub const COEF_CONTEXTS: usize = 24;
 
-/// Largest magnitude of a quantised coefficient.
-pub const MAX_COEF: i32 = 1 << 26;
+/// Largest magnitude of a quantised coefficient: coefficients are 16-bit,
+/// so that the reconstruction is a sum of exact 32-bit products.
+pub const MAX_COEF: i32 = 32767;
 
 /// The vertices a coefficient vector is predicted from, after keeping only
 /// those in the vertex's own cluster (rows in the coefficient store).
@@ -134,15 +135,17 @@ pub fn code_coefficients<C: BitCoder>(
     true
 }
 
-/// One coordinate: `mean + round(sum_k coef[k] * basis_row[k] / 2^shift)`,
-/// in wrapping integer arithmetic (identical on every target; a valid file
-/// never wraps).
+/// One coordinate: `mean + ((sum_k coef[k] * basis_row[k]) + 2^(shift-1)) >> shift`
+/// in wrapping 32-bit arithmetic (FORMAT.md section 8). With 16-bit
+/// coefficients and basis values each product is exact; the sum wraps the
+/// same way on every target, in any order. [`crate::kernel`] computes the
+/// same, many vertices at a time.
 #[inline]
 pub fn reconstruct(mean: i32, coef: &[i32], basis_row: &[i32], shift: u32) -> i32 {
-    let mut acc: i64 = 0;
+    let mut acc: i32 = 0;
     for (&c, &b) in coef.iter().zip(basis_row) {
-        acc = acc.wrapping_add(i64::from(c) * i64::from(b));
+        acc = acc.wrapping_add(c.wrapping_mul(b));
     }
-    let rounding = if shift == 0 { 0 } else { 1i64 << (shift - 1) };
-    (i64::from(mean).wrapping_add(acc.wrapping_add(rounding) >> shift)) as i32
+    let rounding = ((1u32 << shift) >> 1) as i32;
+    mean.wrapping_add(acc.wrapping_add(rounding) >> shift)
 }

@@ -34,6 +34,7 @@ pub mod decoder;
 pub mod entropy;
 mod error;
 pub mod geometry;
+pub mod kernel;
 pub mod permutation;
 pub mod reader;
 
@@ -43,4 +44,4 @@ pub use error::Error;
 
 /// The format version this decoder writes into [`Info`] and accepts (it
 /// accepts every version up to this one).
-pub const FORMAT_VERSION: u8 = 1;
+pub const FORMAT_VERSION: u8 = 2;

@@ -518,6 +518,10 @@ impl<'p> Model<'p> {
             basis_total: clusters.iter().map(|c| c.n as u32).sum(),
             coefficient_count: clusters.iter().map(|c| c.coefs.len() as u32).sum(),
             max_basis: max_basis as u32,
+            basis_words: clusters
+                .iter()
+                .map(|c| c.packed_basis_words(frames) as u32)
+                .sum(),
             connectivity: prep.conn.counts,
             grid_origin: prep.grid.origin,
             grid_step: prep.grid.step,

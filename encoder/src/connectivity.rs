@@ -366,12 +366,15 @@ fn encode_with_stats(
         }
     }
 
-    let counts = ConnectivityCounts {
+    let mut counts = ConnectivityCounts {
         vertex_count: v_real as u32,
         triangle_count: t_real as u32,
         virtual_vertex_count: virtual_vertices,
         virtual_triangle_count: virtual_triangles as u32,
-    };
+        border_elements: 0,
+        stack_depth: 0,
+    }
+    .with_worst_case_scratch();
     counts.validate().map_err(|_| too_large.clone())?;
 
     // The traversal.
@@ -608,10 +611,23 @@ fn encode_with_stats(
         predictions: Vec::with_capacity(v_real),
         triangles: Vec::with_capacity(t_real),
     };
+    // Decoded with the worst-case scratch, the stream tells the border and
+    // stack sizes the header declares; a second decoding checks they suffice.
     let words = scratch_words(&counts).ok_or_else(|| too_large.clone())?;
     let mut scratch = vec![0i32; words];
+    let usage = decode(&bytes, &counts, &mut scratch, &mut NullSink).map_err(|e| {
+        ConnectivityError::Internal {
+            reason: format!("own stream does not decode: {}", e),
+        }
+    })?;
+    counts.border_elements = usage.border_elements;
+    counts.stack_depth = usage.stack_depth;
+    scratch.truncate(scratch_words(&counts).ok_or_else(|| too_large.clone())?);
     decode(&bytes, &counts, &mut scratch, &mut sink).map_err(|e| ConnectivityError::Internal {
-        reason: format!("own stream does not decode: {}", e),
+        reason: format!(
+            "own stream does not decode with its declared scratch: {}",
+            e
+        ),
     })?;
     if sink.predictions.len() != v_real || order.len() != v_real {
         return Err(ConnectivityError::Internal {
@@ -682,6 +698,18 @@ fn canonical(triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
         .collect();
     v.sort_unstable();
     v
+}
+
+struct NullSink;
+
+impl ConnectivitySink for NullSink {
+    fn vertex(&mut self, _prediction: Prediction) -> Result<(), dymesh_decoder::Error> {
+        Ok(())
+    }
+
+    fn triangle(&mut self, _corners: [u32; 3]) -> Result<(), dymesh_decoder::Error> {
+        Ok(())
+    }
 }
 
 struct CollectSink {
@@ -1189,9 +1217,16 @@ mod tests {
         for (name, mesh, loops) in [("chicken", &chicken, 31), ("horse-gallop", &horse, 2)] {
             let (e, s) = round_trip(name, mesh);
             assert_eq!(e.counts.virtual_vertex_count, loops);
+            // The decoder's scratch follows the border, far below O(T).
+            let t_all = (e.counts.triangle_count + e.counts.virtual_triangle_count) as usize;
+            assert!(
+                scratch_words(&e.counts).unwrap() * 4 < t_all,
+                "{:?}",
+                e.counts
+            );
             println!(
                 "{}: {} vertices, {} triangles, CONN {} bytes, {:.3} bits/triangle; \
-                 symbols C L E R S M = {:?}; walked {} of budget {}",
+                 symbols C L E R S M = {:?}; walked {} of budget {}; border {}, stack {}",
                 name,
                 mesh.0,
                 mesh.1.len(),
@@ -1199,7 +1234,9 @@ mod tests {
                 bits_per_triangle(&e),
                 s.symbols,
                 s.walked,
-                walk_budget(&e.counts)
+                walk_budget(&e.counts),
+                e.counts.border_elements,
+                e.counts.stack_depth
             );
         }
         round_trip("chicken scrambled", &scramble(&chicken, 7));
@@ -1354,7 +1391,10 @@ mod tests {
             triangle_count: n,
             virtual_vertex_count: 0,
             virtual_triangle_count: 0,
-        };
+            border_elements: 0,
+            stack_depth: 0,
+        }
+        .with_worst_case_scratch();
         let mut enc = RangeEncoder::new();
         let mut m = ConnectivityModels::new();
         m.start_component();
@@ -1460,36 +1500,48 @@ mod tests {
                 triangle_count: 1,
                 virtual_vertex_count: 1,
                 virtual_triangle_count: 4,
+                border_elements: 0,
+                stack_depth: 0,
             },
             ConnectivityCounts {
                 vertex_count: 3,
                 triangle_count: 1,
                 virtual_vertex_count: 2,
                 virtual_triangle_count: 3,
+                border_elements: 0,
+                stack_depth: 0,
             },
             ConnectivityCounts {
                 vertex_count: 3,
                 triangle_count: 1,
                 virtual_vertex_count: 0,
                 virtual_triangle_count: 3,
+                border_elements: 0,
+                stack_depth: 0,
             },
             ConnectivityCounts {
                 vertex_count: 2,
                 triangle_count: 1,
                 virtual_vertex_count: 0,
                 virtual_triangle_count: 0,
+                border_elements: 0,
+                stack_depth: 0,
             },
             ConnectivityCounts {
                 vertex_count: MAX_VERTICES + 1,
                 triangle_count: 1,
                 virtual_vertex_count: 0,
                 virtual_triangle_count: 0,
+                border_elements: 0,
+                stack_depth: 0,
             },
             ConnectivityCounts {
                 vertex_count: 3,
                 triangle_count: MAX_TRIANGLES + 1,
                 virtual_vertex_count: 0,
                 virtual_triangle_count: 0,
+                border_elements: 0,
+                stack_depth: 0,
             },
         ];
         for c in &bad {
@@ -1502,6 +1554,8 @@ mod tests {
             triangle_count: u32::MAX,
             virtual_vertex_count: u32::MAX,
             virtual_triangle_count: u32::MAX,
+            border_elements: 0,
+            stack_depth: 0,
         };
         let _ = scratch_words(&huge);
     }
@@ -1536,7 +1590,9 @@ mod tests {
                 vertex_count: 5,
                 triangle_count: 4,
                 virtual_vertex_count: 1,
-                virtual_triangle_count: 4
+                virtual_triangle_count: 4,
+                border_elements: 5,
+                stack_depth: 0,
             }
         );
         assert_eq!(e.order, [1, 2, 0, 3, 4]);

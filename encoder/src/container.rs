@@ -25,6 +25,8 @@ pub struct Header {
     pub coefficient_count: u32,
     /// Largest basis size.
     pub max_basis: u32,
+    /// Words of the bit-packed bases in the decoder's working memory.
+    pub basis_words: u32,
     /// Counts of the connectivity chunk.
     pub connectivity: ConnectivityCounts,
     /// Grid origin.
@@ -53,7 +55,9 @@ pub fn write(h: &Header, chunks: &[Vec<u8>; CHUNK_COUNT]) -> Vec<u8> {
         h.max_basis,
         h.connectivity.virtual_vertex_count,
         h.connectivity.virtual_triangle_count,
-        0,
+        h.connectivity.border_elements,
+        h.connectivity.stack_depth,
+        h.basis_words,
         h.grid_origin[0].to_bits(),
         h.grid_origin[1].to_bits(),
         h.grid_origin[2].to_bits(),

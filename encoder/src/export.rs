@@ -201,16 +201,23 @@ impl PcaModel {
             .map(|c| (dec.cluster_basis_size(c), dec.cluster_shift(c)))
             .collect();
         let means = (0..k).map(|c| dec.cluster_mean(c).to_vec()).collect();
-        let bases = (0..k).map(|c| dec.cluster_basis(c).to_vec()).collect();
-        let labels: Vec<u32> = (0..info.vertex_count)
-            .map(|i| dec.vertex_cluster(i))
+        let rows = 3 * info.frame_count;
+        let bases = (0..k)
+            .map(|c| {
+                let n = dec.cluster_basis_size(c);
+                (0..rows * n)
+                    .map(|i| dec.basis_value(c, i / n, i % n))
+                    .collect()
+            })
             .collect();
+        let mut labels = vec![0u32; v];
         let mut coefs = Vec::with_capacity(info.coefficient_count as usize);
-        let mut coef_offsets = Vec::with_capacity(v);
-        for i in 0..info.vertex_count {
-            coef_offsets.push(coefs.len());
-            coefs.extend_from_slice(dec.vertex_coefficients(i));
-        }
+        let mut coef_offsets = vec![0usize; v];
+        dec.for_each_vertex(|out, c, values| {
+            labels[out as usize] = c;
+            coef_offsets[out as usize] = coefs.len();
+            coefs.extend_from_slice(values);
+        });
         let model = PcaModel {
             info,
             triangles,

@@ -4,7 +4,10 @@
 
 use crate::entropy::{BitCoder, BitModel, RangeEncoder, UIntModel};
 use crate::pca::Pca;
-use dymesh_decoder::basis::{code_series, Series, SeriesModels, TemporalPredictor};
+use dymesh_decoder::basis::{
+    code_series, column_words, value_width, Series, SeriesModels, TemporalPredictor,
+    MAX_BASIS_VALUE,
+};
 use dymesh_decoder::connectivity::Prediction;
 use dymesh_decoder::decoder::{code_label, label_reference, MAX_SHIFT};
 use dymesh_decoder::geometry::{code_coefficients, CoefficientModels, References, MAX_COEF};
@@ -51,12 +54,12 @@ pub struct QuantCluster {
 
 /// Quantises the PCA of a cluster whose members' trajectories (grid units,
 /// `3F` each) are `rows`.
+///
+/// Basis values and coefficients are 16-bit (FORMAT.md section 8): the shift
+/// puts the largest basis value just inside 16 bits, and is lowered further
+/// if the worst-case sum of products would not fit 32 bits.
 pub fn quantize(pca: &Pca, rows: &[f64], frames: usize, p: &QuantParams) -> QuantCluster {
-    let dim = 3 * frames;
-    let members = rows.len() / dim;
     let n = p.basis_size.min(pca.basis.len());
-    let sigma = p.coef_step;
-    // Shift: the fixed-point basis sigma * 2^shift * b stays within 2^24.
     let max_b = pca
         .basis
         .iter()
@@ -64,10 +67,30 @@ pub fn quantize(pca: &Pca, rows: &[f64], frames: usize, p: &QuantParams) -> Quan
         .flat_map(|b| b.iter())
         .fold(0.0f64, |m, x| m.max(x.abs()))
         .max(1e-12);
-    let shift = ((1u64 << 24) as f64 / (sigma * max_b))
+    let mut shift = (f64::from(MAX_BASIS_VALUE) / (p.coef_step * max_b))
         .log2()
         .floor()
         .clamp(0.0, MAX_SHIFT as f64) as u32;
+    loop {
+        let q = quantize_with_shift(pca, rows, frames, p, n, shift);
+        if shift == 0 || q.worst_sum() <= i64::from(i32::MAX) {
+            return q;
+        }
+        shift -= 1;
+    }
+}
+
+fn quantize_with_shift(
+    pca: &Pca,
+    rows: &[f64],
+    frames: usize,
+    p: &QuantParams,
+    n: usize,
+    shift: u32,
+) -> QuantCluster {
+    let dim = 3 * frames;
+    let members = rows.len() / dim;
+    let sigma = p.coef_step;
     let scale = sigma * (shift as f64).exp2();
     let mut basis = vec![0i32; dim * n];
     let mut basis_steps = Vec::with_capacity(n);
@@ -77,10 +100,12 @@ pub fn quantize(pca: &Pca, rows: &[f64], frames: usize, p: &QuantParams) -> Quan
         let lambda = pca.eigenvalues[k].max(1e-12);
         let step = (p.basis_factor * sigma * scale / lambda.sqrt())
             .round()
-            .clamp(1.0, (1u32 << 24) as f64);
+            .clamp(1.0, f64::from(MAX_BASIS_VALUE));
         let m = step as u32;
+        // Values whose product with the step stays within 16 bits.
+        let most = MAX_BASIS_VALUE / m as i32;
         for (j, s) in series.iter_mut().enumerate() {
-            *s = (pca.basis[k][j] * scale / step).round() as i32;
+            *s = ((pca.basis[k][j] * scale / step).round() as i32).clamp(-most, most);
         }
         basis_predictors.push(best_predictor(&series, frames));
         for (j, s) in series.iter().enumerate() {
@@ -130,6 +155,39 @@ pub fn quantize(pca: &Pca, rows: &[f64], frames: usize, p: &QuantParams) -> Quan
         basis_predictors,
         basis,
         coefs,
+    }
+}
+
+impl QuantCluster {
+    /// The largest magnitude the reconstruction's sum (with its rounding)
+    /// can reach: what must fit 32 bits.
+    fn worst_sum(&self) -> i64 {
+        let n = self.n;
+        if n == 0 {
+            return 0;
+        }
+        let mut coef = vec![0i64; n];
+        for (i, &c) in self.coefs.iter().enumerate() {
+            coef[i % n] = coef[i % n].max(i64::from(c).abs());
+        }
+        let mut basis = vec![0i64; n];
+        for (i, &b) in self.basis.iter().enumerate() {
+            basis[i % n] = basis[i % n].max(i64::from(b).abs());
+        }
+        let sum: i64 = coef.iter().zip(&basis).map(|(c, b)| c * b).sum();
+        sum + (1i64 << self.shift >> 1)
+    }
+
+    /// Words of working memory the decoder packs this cluster's basis into.
+    pub fn packed_basis_words(&self, frames: usize) -> usize {
+        let rows = 3 * frames;
+        (0..self.n)
+            .map(|k| {
+                let step = self.basis_steps[k] as i32;
+                let width = value_width((0..rows).map(|r| self.basis[r * self.n + k] / step));
+                column_words(rows, width)
+            })
+            .sum()
     }
 }
 
@@ -190,7 +248,7 @@ pub fn code_bases(clusters: &[QuantCluster], frames: usize) -> (Vec<u8>, Vec<u8>
             series,
             &mut history,
         );
-        debug_assert!(ok && m == c.mean);
+        debug_assert!(ok.is_some() && m == c.mean);
         let mut b = c.basis.clone();
         for k in 0..c.n {
             let series = Series {
@@ -206,7 +264,7 @@ pub fn code_bases(clusters: &[QuantCluster], frames: usize) -> (Vec<u8>, Vec<u8>
                 series,
                 &mut history,
             );
-            debug_assert!(ok);
+            debug_assert_eq!(ok, Some(c.basis_steps[k]));
         }
         debug_assert!(b == c.basis);
     }

@@ -85,7 +85,7 @@ fn versions_and_sizes() {
     assert_eq!(dymesh_version(), 0x0000_0100); // 0.1.0
     let s = unsafe { CStr::from_ptr(dymesh_version_string()) };
     assert_eq!(s.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
-    assert_eq!(dymesh_format_version(), 1);
+    assert_eq!(dymesh_format_version(), 2);
     assert!(dymesh_decoder_size() <= DYMESH_DECODER_MAX_SIZE);
     assert!(dymesh_decoder_align() <= DYMESH_DECODER_MAX_ALIGN);
     assert!(dymesh_decoder_align().is_power_of_two());
@@ -172,12 +172,12 @@ fn info_read_and_work_words() {
     assert_eq!(info.work_words, words as u64);
     assert_eq!(info.work_bytes, 4 * words as u64);
     assert_eq!(info.file_size, VECTOR.len() as u64);
-    assert_eq!(info.version, 1);
+    assert_eq!(info.version, 2);
     assert!(info.cluster_count > 1);
     assert_eq!(info.keeps_order, 1);
     assert_eq!(&info.chunk_tags[0].to_le_bytes(), b"CONN");
     assert_eq!(
-        info.chunk_sizes.iter().map(|&s| u64::from(s)).sum::<u64>() + 64 + 6 * 12 + 4,
+        info.chunk_sizes.iter().map(|&s| u64::from(s)).sum::<u64>() + 72 + 6 * 12 + 4,
         info.file_size
     );
 }

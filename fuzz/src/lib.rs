@@ -83,9 +83,12 @@ pub fn decode_everything(bytes: &[u8]) -> Result<Option<Decoded>, Error> {
     for c in 0..info.cluster_count {
         assert!(dec.cluster_basis_size(c) <= info.max_basis);
     }
-    for i in 0..info.vertex_count {
-        assert!(dec.vertex_cluster(i) < info.cluster_count);
-    }
+    let mut seen = vec![false; v];
+    dec.for_each_vertex(|out, c, values| {
+        assert!(c < info.cluster_count && values.len() == dec.cluster_basis_size(c) as usize);
+        assert!(!std::mem::replace(&mut seen[out as usize], true), "vertex {out} twice");
+    });
+    assert!(seen.iter().all(|&s| s));
     let mut frames = Vec::new();
     let mut grid_f32 = vec![[0f32; 3]; v];
     let mut lod = vec![[0i32; 3]; v];

@@ -2,10 +2,14 @@
 # Cross-target conformance: decodes every vector of tests/vectors on each
 # target and compares the SHA-256 of its triangles and frames with
 # tests/vectors/manifest.txt. Prints exactly one line per target,
-#   x86_64 | c | cpp | armv7 | wasm32: N vectors bit-exact
+#   x86_64 | x86_64-portable | c | cpp | armv7 | wasm32: N vectors bit-exact
 # and exits non-zero, after printing the first difference, on any mismatch.
 #
-#   x86_64  the Rust decoder, natively (tests/cross/harness, host rustc)
+#   x86_64  the Rust decoder, natively (tests/cross/harness), with its SSE2
+#           kernel (feature `simd`, the `safe_arch` crate), built by Debian's
+#           rustc 1.63
+#   x86_64-portable  the same without the feature (the portable kernel),
+#           built by the host rustc
 #   c       C11 through include/dymesh.h + libdymesh_ffi.a, ASan + UBSan
 #   cpp     C++17, the same
 #   armv7   the decoder built by Debian 12's rustc 1.63 for
@@ -17,11 +21,10 @@
 # Before the targets it checks that include/dymesh.h is what the pinned
 # cbindgen makes (ffi/generate-header.sh --check). Installs the Debian
 # packages it needs when they are missing (root, apt). The Debian-rustc builds
-# call /usr/bin/rustc directly (no cargo, no crates: the decoder has no
-# dependencies), which also checks the decoder's declared rust-version.
-# Should the decoder gain a dependency (heapless, libm), build it the same way
-# (one more rustc --crate-type rlib + --extern) or switch these steps to
-# Debian's cargo over `cargo vendor` sources (ARCHITECTURE.md).
+# call /usr/bin/rustc directly (no cargo), which also checks the decoder's
+# declared rust-version. The decoder's one optional dependency, `safe_arch`
+# (x86 only), is built the same way from cargo's registry copy; armv7 and
+# wasm32 use the portable kernel.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -93,14 +96,26 @@ fi
 bash ffi/generate-header.sh --check
 lap "header check"
 
-# ---- x86_64: the Rust decoder natively --------------------------------------
+# ---- x86_64: the Rust decoder natively, SSE2 and portable kernels ------------
 RUSTC_FLAGS=(--edition 2021 -C opt-level=2)
-mkdir -p "$OUT/x86_64"
-rustc "${RUSTC_FLAGS[@]}" --crate-type rlib --crate-name dymesh_decoder \
+cargo fetch --quiet
+SAFE_ARCH_VERSION=$(sed -n '/^name = "safe_arch"/{n;s/^version = "\(.*\)"/\1/p}' Cargo.lock)
+SAFE_ARCH=$(ls -d "${CARGO_HOME:-$HOME/.cargo}"/registry/src/*/safe_arch-"$SAFE_ARCH_VERSION" | head -1)
+mkdir -p "$OUT/x86_64" "$OUT/x86_64-portable"
+$DEBIAN_RUSTC --edition 2018 -C opt-level=2 --crate-type rlib --crate-name safe_arch \
+  "$SAFE_ARCH/src/lib.rs" --cap-lints allow --out-dir "$OUT/x86_64"
+$DEBIAN_RUSTC "${RUSTC_FLAGS[@]}" --crate-type rlib --crate-name dymesh_decoder \
+  --cfg 'feature="simd"' --extern safe_arch="$OUT/x86_64/libsafe_arch.rlib" \
   decoder/src/lib.rs --out-dir "$OUT/x86_64"
-rustc "${RUSTC_FLAGS[@]}" tests/cross/harness/main.rs \
+$DEBIAN_RUSTC "${RUSTC_FLAGS[@]}" tests/cross/harness/main.rs -L "$OUT/x86_64" \
   --extern dymesh_decoder="$OUT/x86_64/libdymesh_decoder.rlib" -o "$OUT/x86_64/harness"
 expect x86_64 "$OUT/x86_64/harness" x86_64 "$VECTORS"
+rustc "${RUSTC_FLAGS[@]}" --crate-type rlib --crate-name dymesh_decoder \
+  decoder/src/lib.rs --out-dir "$OUT/x86_64-portable"
+rustc "${RUSTC_FLAGS[@]}" tests/cross/harness/main.rs \
+  --extern dymesh_decoder="$OUT/x86_64-portable/libdymesh_decoder.rlib" \
+  -o "$OUT/x86_64-portable/harness"
+expect x86_64-portable "$OUT/x86_64-portable/harness" x86_64-portable "$VECTORS"
 lap "x86_64"
 
 # ---- c and cpp: through the C ABI --------------------------------------------

@@ -654,10 +654,9 @@ fn info(a: InfoArgs) -> Result<(), Failure> {
     let basis: Vec<u32> = (0..info.cluster_count)
         .map(|c| dec.cluster_basis_size(c))
         .collect();
-    let mut cluster_sizes = vec![0u32; info.cluster_count as usize];
-    for v in 0..info.vertex_count {
-        cluster_sizes[dec.vertex_cluster(v) as usize] += 1;
-    }
+    let cluster_sizes: Vec<u32> = (0..info.cluster_count)
+        .map(|c| dec.cluster_vertex_count(c))
+        .collect();
     let chunks: Vec<(String, u32)> = info
         .chunks
         .iter()

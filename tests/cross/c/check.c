@@ -80,7 +80,7 @@ int main(int argc, char **argv) {
     return 2;
   }
   target = argv[1];
-  if (dymesh_format_version() != 1) fail("format", "library", "not format 1");
+  if (dymesh_format_version() != 2) fail("format", "library", "not format 2");
   snprintf(path, sizeof path, "%s/manifest.txt", argv[2]);
   manifest = fopen(path, "r");
   if (!manifest) fail("manifest", path, "cannot open");

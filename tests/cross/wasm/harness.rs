@@ -29,6 +29,12 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 }
 
 /// Where the caller writes the file (`file_capacity()` bytes).
+/// The format version this decoder reads (the manifest must be for it).
+#[no_mangle]
+pub extern "C" fn format_version() -> u32 {
+    u32::from(dymesh_decoder::FORMAT_VERSION)
+}
+
 #[no_mangle]
 pub extern "C" fn file_ptr() -> *mut u8 {
     unsafe { FILE.as_mut_ptr() }

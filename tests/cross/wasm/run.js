@@ -36,7 +36,7 @@ WebAssembly.instantiate(fs.readFileSync(wasmPath), {}).then(({ module, instance 
     if (line === '' || line.startsWith('#')) continue;
     const f = line.split(' ');
     if (f[0] === 'format') {
-      if (f[1] !== '1') fail(`manifest is for format ${f[1]}`);
+      if (f[1] !== String(x.format_version())) fail(`manifest is for format ${f[1]}`);
     } else if (f[0] === 'vector' && f.length === 8) {
       name = f[1];
       const bytes = fs.readFileSync(path.join(dir, name));
