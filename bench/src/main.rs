@@ -160,7 +160,9 @@ fn peers(flags: &Flags) -> ExitCode {
         let dymesh_encode_s = t.elapsed().as_secs_f64();
         if let Some(dir) = &flags.save_dir {
             let path = dir.join(format!("{name}.dym"));
-            if let Err(e) = std::fs::write(&path, &enc.bytes) {
+            if let Err(e) =
+                std::fs::create_dir_all(dir).and_then(|_| std::fs::write(&path, &enc.bytes))
+            {
                 eprintln!("{}: {e}", path.display());
                 return ExitCode::FAILURE;
             }

@@ -96,15 +96,14 @@ pub fn value_width(values: impl Iterator<Item = i32>) -> u32 {
     33 - most.leading_zeros()
 }
 
-/// Words of a bit-packed column of `rows` values of `width` bits.
-pub fn column_words(rows: usize, width: u32) -> usize {
-    (rows * width as usize + 31) / 32
+/// Words of `rows` bit-packed rows of `row_bits` bits each.
+pub fn packed_words(rows: usize, row_bits: usize) -> usize {
+    (rows * row_bits + 31) / 32
 }
 
-/// Writes `value` (which must fit `width` bits) as entry `index` of the
-/// bit-packed column `words`, which starts zeroed.
-pub fn pack(words: &mut [i32], index: usize, width: u32, value: i32) {
-    let bit = index * width as usize;
+/// Writes `value` (which must fit `width` bits) at bit `bit` of the
+/// bit-packed words `words`, which start zeroed.
+pub fn pack(words: &mut [i32], bit: usize, width: u32, value: i32) {
     let (word, offset) = (bit / 32, (bit % 32) as u32);
     let raw = (value as u32) & (u32::MAX >> (32 - width));
     words[word] |= (raw << offset) as i32;
@@ -113,10 +112,9 @@ pub fn pack(words: &mut [i32], index: usize, width: u32, value: i32) {
     }
 }
 
-/// Reads entry `index` of a bit-packed column of `width`-bit values.
+/// Reads the `width`-bit value at bit `bit` of bit-packed words.
 #[inline]
-pub fn unpack(words: &[i32], index: usize, width: u32) -> i32 {
-    let bit = index * width as usize;
+pub fn unpack(words: &[i32], bit: usize, width: u32) -> i32 {
     let (word, offset) = (bit / 32, (bit % 32) as u32);
     let mut raw = (words[word] as u32) >> offset;
     if offset + width > 32 {

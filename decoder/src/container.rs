@@ -331,10 +331,10 @@ impl Info {
 }
 
 /// Words per cluster record in the working memory (see `decoder::Record`).
-pub(crate) const CLUSTER_WORDS: usize = 9;
+pub(crate) const CLUSTER_WORDS: usize = 11;
 
-/// Words per basis component in the working memory: its column's first
-/// word, and `width << 16 | step`.
+/// Words per basis component in the working memory: its bit offset within
+/// its cluster's packed rows, and `width << 16 | step`.
 pub(crate) const COMPONENT_WORDS: usize = 2;
 
 /// Each cluster's vertices are padded to a multiple of this many slots, the
@@ -354,7 +354,7 @@ pub(crate) struct Layout {
     pub slot: core::ops::Range<usize>,
     /// Mean trajectories, `3F` words per cluster.
     pub means: core::ops::Range<usize>,
-    /// Bit-packed basis columns.
+    /// Bit-packed basis rows, cluster by cluster.
     pub basis: core::ops::Range<usize>,
     /// The connectivity decoder's border and stack.
     pub border: core::ops::Range<usize>,

@@ -10,7 +10,7 @@
 //! sizes the header declares.
 
 use crate::basis::{
-    code_series, column_words, pack, unpack, value_width, Series, SeriesModels, TemporalPredictor,
+    code_series, pack, packed_words, unpack, value_width, Series, SeriesModels, TemporalPredictor,
     MAX_BASIS_VALUE,
 };
 use crate::connectivity::{self, ConnectivitySink, Prediction};
@@ -54,6 +54,10 @@ mod record {
     pub const COEFS: usize = 7;
     /// Slots, the vertex count rounded up to `LANES`.
     pub const SLOTS: usize = 8;
+    /// Bits of one packed basis row (the sum of its components' widths).
+    pub const ROW_BITS: usize = 9;
+    /// First word of its packed basis rows.
+    pub const BASIS_AT: usize = 10;
 }
 
 /// A decoder set up over a file and the caller's working memory: gives the
@@ -144,7 +148,7 @@ impl<'a> Decoder<'a> {
         let rows = 3 * self.info.frame_count;
         match self.record(cluster) {
             Some(r) if k < r[record::BASIS] as u32 && row < rows => {
-                self.component_value(r[record::COMPONENTS] as usize + k as usize, row as usize)
+                self.component_value(r, k as usize, row as usize)
             }
             _ => 0,
         }
@@ -173,16 +177,23 @@ impl<'a> Decoder<'a> {
         }
     }
 
-    /// Value `row` of basis component `component` (an index into the
-    /// component table), times its step.
-    fn component_value(&self, component: usize, row: usize) -> i32 {
-        let entry = &self.work[self.layout.components.start + component * COMPONENT_WORDS..];
+    /// Basis value `B[row][k]` of the cluster with record `rec`: the packed
+    /// value times the component's step.
+    #[inline(always)]
+    fn component_value(&self, rec: &[i32], k: usize, row: usize) -> i32 {
+        let entry = &self.work[self.layout.components.start
+            + (rec[record::COMPONENTS] as usize + k) * COMPONENT_WORDS..][..COMPONENT_WORDS];
         let (at, width, step) = (
             entry[0] as usize,
             (entry[1] >> 16) as u32,
             entry[1] & 0xffff,
         );
-        unpack(&self.work[self.layout.basis.start + at..], row, width) * step
+        let bits = row * rec[record::ROW_BITS] as usize + at;
+        unpack(
+            &self.work[self.layout.basis.start + rec[record::BASIS_AT] as usize..],
+            bits,
+            width,
+        ) * step
     }
 
     fn setup(&mut self) -> Result<(), Error> {
@@ -242,84 +253,92 @@ impl<'a> Decoder<'a> {
             return Err(Error::Corrupt { chunk: TAG_CLUS });
         }
 
-        // Means, and bases packed column by column.
+        // Means; bases bit-packed row by row, so that a frame's row of a
+        // cluster is a few adjacent words. The row layout needs every
+        // component's width first: a first pass over BASI finds them, a
+        // second packs the values.
         {
             let (head, temp) = self.work.split_at_mut(l.coef.start);
             let (history, column) = temp[v..].split_at_mut(frames);
             let column = &mut column[..rows];
-            let mut basi = RangeDecoder::new(info.chunk(self.file, BASI)?);
             let mut mean = RangeDecoder::new(info.chunk(self.file, MEAN)?);
-            let mut bmodels = SeriesModels::default();
             let mut mmodels = SeriesModels::default();
-            let mut packed = 0usize;
             for c in 0..k {
-                let rec = &head[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
-                let (n, mean_at, first) = (
-                    rec[record::BASIS] as usize,
-                    rec[record::MEANS] as usize,
-                    rec[record::COMPONENTS] as usize,
-                );
-                let means = &mut head[l.means.start + mean_at..][..rows];
+                let mean_at = head[l.clusters.start + c * CLUSTER_WORDS + record::MEANS] as usize;
                 let series = Series {
-                    values: means,
+                    values: &mut head[l.means.start + mean_at..][..rows],
                     stride: 1,
                     frames,
                 };
-                if code_series(
-                    &mut mean,
-                    &mut mmodels,
-                    0,
-                    (0, TemporalPredictor::Zero),
-                    series,
-                    history,
-                )
-                .is_none()
-                {
+                let zero = (0, TemporalPredictor::Zero);
+                if code_series(&mut mean, &mut mmodels, 0, zero, series, history).is_none() {
                     return Err(Error::Corrupt { chunk: TAG_MEAN });
                 }
-                for comp in 0..n {
-                    let series = Series {
-                        values: column,
-                        stride: 1,
-                        frames,
-                    };
-                    let step = code_series(
-                        &mut basi,
-                        &mut bmodels,
-                        comp,
-                        (0, TemporalPredictor::Zero),
-                        series,
-                        history,
-                    )
-                    .ok_or(Error::Corrupt { chunk: TAG_BASI })?;
-                    if step as i32 > MAX_BASIS_VALUE
-                        || column.iter().any(|b| b.abs() > MAX_BASIS_VALUE)
-                    {
-                        return Err(Error::Corrupt { chunk: TAG_BASI });
-                    }
-                    let step = step as i32;
-                    let width = value_width(column.iter().map(|&b| b / step));
-                    let words = column_words(rows, width);
-                    if packed + words > l.basis.len() {
-                        return Err(Error::Corrupt { chunk: TAG_BASI });
-                    }
-                    let col = &mut head[l.basis.start + packed..][..words];
-                    col.fill(0);
-                    for (i, &b) in column.iter().enumerate() {
-                        pack(col, i, width, b / step);
-                    }
-                    let entry =
-                        &mut head[l.components.start + (first + comp) * COMPONENT_WORDS..][..2];
-                    entry[0] = packed as i32;
-                    entry[1] = (width << 16) as i32 | step;
-                    packed += words;
-                }
-            }
-            if packed != l.basis.len() || !basi.finish() {
-                return Err(Error::Corrupt { chunk: TAG_BASI });
             }
             if !mean.finish() {
                 return Err(Error::Corrupt { chunk: TAG_MEAN });
+            }
+            for pass in 0..2 {
+                let mut basi = RangeDecoder::new(info.chunk(self.file, BASI)?);
+                let mut bmodels = SeriesModels::default();
+                let mut packed = 0usize;
+                for c in 0..k {
+                    let rec_at = l.clusters.start + c * CLUSTER_WORDS;
+                    let (n, first) = (
+                        head[rec_at + record::BASIS] as usize,
+                        head[rec_at + record::COMPONENTS] as usize,
+                    );
+                    let row_bits = head[rec_at + record::ROW_BITS] as usize;
+                    let words = head[rec_at + record::BASIS_AT] as usize;
+                    let mut prefix = 0usize;
+                    for comp in 0..n {
+                        let series = Series {
+                            values: column,
+                            stride: 1,
+                            frames,
+                        };
+                        let zero = (0, TemporalPredictor::Zero);
+                        let step =
+                            code_series(&mut basi, &mut bmodels, comp, zero, series, history)
+                                .ok_or(Error::Corrupt { chunk: TAG_BASI })?;
+                        if step as i32 > MAX_BASIS_VALUE
+                            || column.iter().any(|b| b.abs() > MAX_BASIS_VALUE)
+                        {
+                            return Err(Error::Corrupt { chunk: TAG_BASI });
+                        }
+                        let step = step as i32;
+                        let entry = l.components.start + (first + comp) * COMPONENT_WORDS;
+                        if pass == 0 {
+                            let width = value_width(column.iter().map(|&b| b / step));
+                            head[entry] = prefix as i32;
+                            head[entry + 1] = (width << 16) as i32 | step;
+                            prefix += width as usize;
+                        } else {
+                            let width = (head[entry + 1] >> 16) as u32;
+                            let at = head[entry] as usize;
+                            let cluster =
+                                &mut head[l.basis.start + words..][..packed_words(rows, row_bits)];
+                            for (r, &b) in column.iter().enumerate() {
+                                pack(cluster, r * row_bits + at, width, b / step);
+                            }
+                        }
+                    }
+                    if pass == 0 {
+                        // The cluster's rows: its words follow the previous
+                        // cluster's, zeroed for packing.
+                        let words = packed_words(rows, prefix);
+                        if packed + words > l.basis.len() {
+                            return Err(Error::Corrupt { chunk: TAG_BASI });
+                        }
+                        head[l.basis.start + packed..][..words].fill(0);
+                        head[rec_at + record::ROW_BITS] = prefix as i32;
+                        head[rec_at + record::BASIS_AT] = packed as i32;
+                        packed += words;
+                    }
+                }
+                if (pass == 0 && packed != l.basis.len()) || !basi.finish() {
+                    return Err(Error::Corrupt { chunk: TAG_BASI });
+                }
             }
         }
 
@@ -370,13 +389,28 @@ impl<'a> Decoder<'a> {
         {
             return Err(Error::Corrupt { chunk: TAG_CLUS });
         }
-        for id in 0..v {
-            let c = self.work[l.slot.start + id] as usize;
-            let rec = &mut self.work[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
-            let s = (rec[record::FIRST_SLOT] + rec[record::CURSOR]) as usize;
-            rec[record::CURSOR] += 1;
-            self.work[l.slot.start + id] = s as i32;
-            self.work[l.output.start + s] = self.work[l.coef.start + id];
+        // Within a cluster, slots follow the output order, so that a block
+        // of consecutive vertices is written with plain stores. The
+        // temporaries hold perm[id] (V words) and, after it, a per-output
+        // array: first its label, then its slot.
+        {
+            let (head, temp) = self.work.split_at_mut(l.coef.start);
+            let (perm, by_output) = temp.split_at_mut(v);
+            let by_output = &mut by_output[..v];
+            for id in 0..v {
+                by_output[perm[id] as usize] = head[l.slot.start + id];
+            }
+            for (o, entry) in by_output.iter_mut().enumerate() {
+                let rec = &mut head[l.clusters.start + *entry as usize * CLUSTER_WORDS..]
+                    [..CLUSTER_WORDS];
+                let s = rec[record::FIRST_SLOT] + rec[record::CURSOR];
+                rec[record::CURSOR] += 1;
+                head[l.output.start + s as usize] = o as i32;
+                *entry = s;
+            }
+            for id in 0..v {
+                head[l.slot.start + id] = by_output[perm[id] as usize];
+            }
         }
         for c in 0..k {
             self.work[l.clusters.start + c * CLUSTER_WORDS + record::CURSOR] = 0;
@@ -451,7 +485,9 @@ impl<'a> Decoder<'a> {
         out: &mut [[i32; 3]],
     ) -> Result<(), Error> {
         self.check_frame(frame, out.len())?;
-        self.reconstruct(frame as usize, components as usize, |o, g| out[o] = g);
+        self.reconstruct(frame as usize, components as usize, |block, slots| {
+            write_block(out, slots, &block.grid())
+        });
         Ok(())
     }
 
@@ -474,9 +510,9 @@ impl<'a> Decoder<'a> {
         out: &mut [[f32; 3]],
     ) -> Result<(), Error> {
         self.check_frame(frame, out.len())?;
-        let info = &self.info;
-        self.reconstruct(frame as usize, components as usize, |o, g| {
-            out[o] = grid_to_f32(info, g)
+        let grid = (self.info.grid_origin, self.info.grid_step);
+        self.reconstruct(frame as usize, components as usize, |block, slots| {
+            write_block(out, slots, &block.f32(grid))
         });
         Ok(())
     }
@@ -501,10 +537,11 @@ impl<'a> Decoder<'a> {
     }
 
     /// Reconstructs every vertex of frame `f` with at most `components`
-    /// basis vectors per cluster, handing `(output index, grid position)`
-    /// to `write`: cluster by cluster, `LANES` vertices at a time.
+    /// basis vectors per cluster, cluster by cluster, `LANES` vertices at a
+    /// time: `write(output indices, grid positions per axis)` for each block
+    /// (the last block of a cluster has fewer indices than lanes).
     #[inline(always)]
-    fn reconstruct(&self, f: usize, components: usize, mut write: impl FnMut(usize, [i32; 3])) {
+    fn reconstruct(&self, f: usize, components: usize, mut write: impl FnMut(Block<'_>, &[i32])) {
         let l = &self.layout;
         let w = &*self.work;
         let mut rows: Rows = [[0; MAX_PAIRS]; 3];
@@ -512,13 +549,12 @@ impl<'a> Decoder<'a> {
             let rec = &w[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
             let used = (rec[record::BASIS] as usize).min(components);
             let pairs = (used + 1) / 2;
-            let first_component = rec[record::COMPONENTS] as usize;
             for (axis, row) in rows.iter_mut().enumerate() {
                 let r = 3 * f + axis;
                 for (p, word) in row[..pairs].iter_mut().enumerate() {
-                    let low = self.component_value(first_component + 2 * p, r);
+                    let low = self.component_value(rec, 2 * p, r);
                     let high = if 2 * p + 1 < used {
-                        self.component_value(first_component + 2 * p + 1, r)
+                        self.component_value(rec, 2 * p + 1, r)
                     } else {
                         0
                     };
@@ -534,14 +570,69 @@ impl<'a> Decoder<'a> {
             let output = &w[l.output.start + rec[record::FIRST_SLOT] as usize..][..pm];
             let mut first = 0;
             while first < m {
-                let g = kernel::block(coef, pm, first, pairs, &rows, mean, shift);
+                let block = Block {
+                    coef,
+                    pm,
+                    first,
+                    pairs,
+                    rows: &rows,
+                    mean,
+                    shift,
+                };
                 let lanes = (m - first).min(LANES);
-                for (j, &o) in output[first..first + lanes].iter().enumerate() {
-                    write(o as usize, [g[0][j], g[1][j], g[2][j]]);
-                }
+                write(block, &output[first..first + lanes]);
                 first += LANES;
             }
         }
+    }
+}
+
+/// One kernel step: `LANES` slots of a cluster in one frame, computed as
+/// grid positions or as `f32` positions.
+struct Block<'r> {
+    coef: &'r [i32],
+    pm: usize,
+    first: usize,
+    pairs: usize,
+    rows: &'r Rows,
+    mean: [i32; 3],
+    shift: u32,
+}
+
+impl<'r> Block<'r> {
+    #[inline(always)]
+    fn grid(&self) -> [[i32; LANES]; 3] {
+        kernel::block(
+            self.coef, self.pm, self.first, self.pairs, self.rows, self.mean, self.shift,
+        )
+    }
+
+    #[inline(always)]
+    fn f32(&self, grid: ([f32; 3], f32)) -> [[f32; LANES]; 3] {
+        kernel::block_f32(
+            self.coef, self.pm, self.first, self.pairs, self.rows, self.mean, self.shift, grid,
+        )
+    }
+}
+
+/// Writes a block of positions (per axis) to the output indices `slots`:
+/// with plain stores when they are consecutive, else one by one.
+#[inline(always)]
+fn write_block<T: Copy>(out: &mut [[T; 3]], slots: &[i32], p: &[[T; LANES]; 3]) {
+    let first = slots[0] as usize;
+    if slots.len() == LANES && slots[LANES - 1] as usize == first + LANES - 1 {
+        let dst: Option<&mut [[T; 3]; LANES]> = out
+            .get_mut(first..first + LANES)
+            .and_then(|d| d.try_into().ok());
+        if let Some(dst) = dst {
+            for (j, d) in dst.iter_mut().enumerate() {
+                *d = [p[0][j], p[1][j], p[2][j]];
+            }
+            return;
+        }
+    }
+    for (j, &o) in slots.iter().enumerate() {
+        out[o as usize] = [p[0][j], p[1][j], p[2][j]];
     }
 }
 

@@ -55,6 +55,47 @@ pub fn block(
     }
 }
 
+/// [`block`] followed by [`to_f32`], fused where the kernel is SIMD.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn block_f32(
+    coef: &[i32],
+    pm: usize,
+    first: usize,
+    pairs: usize,
+    rows: &Rows,
+    mean: [i32; 3],
+    shift: u32,
+    (origin, step): ([f32; 3], f32),
+) -> [[f32; LANES]; 3] {
+    #[cfg(all(feature = "simd", target_arch = "x86_64"))]
+    {
+        sse2::block_f32(coef, pm, first, pairs, rows, mean, shift, origin, step)
+    }
+    #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
+    {
+        to_f32(
+            &portable_block(coef, pm, first, pairs, rows, mean, shift),
+            origin,
+            step,
+        )
+    }
+}
+
+/// [`block`]'s grid positions as `origin + step * grid` in `f32`, exactly
+/// as [`crate::decoder::grid_to_f32`] computes them (one rounding for the
+/// conversion, one for the product, one for the sum).
+#[inline]
+pub fn to_f32(g: &[[i32; LANES]; 3], origin: [f32; 3], step: f32) -> [[f32; LANES]; 3] {
+    let mut out = [[0f32; LANES]; 3];
+    for ((o, g), origin) in out.iter_mut().zip(g).zip(origin) {
+        for (o, &g) in o.iter_mut().zip(g) {
+            *o = origin + step * g as f32;
+        }
+    }
+    out
+}
+
 /// The portable kernel, the definition the SIMD path must match.
 pub fn portable_block(
     coef: &[i32],
@@ -66,8 +107,8 @@ pub fn portable_block(
     shift: u32,
 ) -> [[i32; LANES]; 3] {
     let mut acc = [[0i32; LANES]; 3];
-    for p in 0..pairs {
-        let words = &coef[p * pm + first..][..LANES];
+    for (p, words) in coef[first..].chunks(pm).take(pairs).enumerate() {
+        let words = &words[..LANES];
         for (axis, acc) in acc.iter_mut().enumerate() {
             let b = rows[axis][p];
             for (a, &w) in acc.iter_mut().zip(words) {
@@ -89,9 +130,10 @@ mod sse2 {
     use super::{Rows, LANES};
     use safe_arch::*;
 
-    /// [`super::portable_block`] with `pmaddwd`, eight slots as two vectors.
-    #[inline]
-    pub fn block(
+    /// The sums of [`super::portable_block`] with `pmaddwd`, eight slots as
+    /// two vectors per axis, shifted and offset by the mean.
+    #[inline(always)]
+    fn grid(
         coef: &[i32],
         pm: usize,
         first: usize,
@@ -99,8 +141,9 @@ mod sse2 {
         rows: &Rows,
         mean: [i32; 3],
         shift: u32,
-    ) -> [[i32; LANES]; 3] {
+    ) -> [m128i; 6] {
         let mut acc = [zeroed_m128i(); 6];
+        let pairs = pairs.min(rows[0].len());
         for p in 0..pairs {
             let w = &coef[p * pm + first..][..LANES];
             let c0 = m128i::from([w[0], w[1], w[2], w[3]]);
@@ -114,17 +157,56 @@ mod sse2 {
         }
         let round = set_splat_i32_m128i(((1u32 << shift) >> 1) as i32);
         let count = set_i32_m128i_s(shift as i32);
+        for (i, a) in acc.iter_mut().enumerate() {
+            let m = set_splat_i32_m128i(mean[i / 2]);
+            *a = add_i32_m128i(m, shr_all_i32_m128i(add_i32_m128i(*a, round), count));
+        }
+        acc
+    }
+
+    /// [`super::portable_block`] on SSE2.
+    #[inline]
+    pub fn block(
+        coef: &[i32],
+        pm: usize,
+        first: usize,
+        pairs: usize,
+        rows: &Rows,
+        mean: [i32; 3],
+        shift: u32,
+    ) -> [[i32; LANES]; 3] {
+        let g = grid(coef, pm, first, pairs, rows, mean, shift);
         let mut out = [[0i32; LANES]; 3];
-        for (axis, out) in out.iter_mut().enumerate() {
-            let m = set_splat_i32_m128i(mean[axis]);
-            for half in 0..2 {
-                let v = add_i32_m128i(
-                    m,
-                    shr_all_i32_m128i(add_i32_m128i(acc[2 * axis + half], round), count),
-                );
-                let v: [i32; 4] = v.into();
-                out[4 * half..4 * half + 4].copy_from_slice(&v);
-            }
+        for (i, v) in g.iter().enumerate() {
+            let v: [i32; 4] = (*v).into();
+            out[i / 2][4 * (i % 2)..4 * (i % 2) + 4].copy_from_slice(&v);
+        }
+        out
+    }
+
+    /// [`super::block_f32`] on SSE2: `cvtdq2ps`, `mulps`, `addps` round
+    /// exactly as the scalar conversion, product and sum.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn block_f32(
+        coef: &[i32],
+        pm: usize,
+        first: usize,
+        pairs: usize,
+        rows: &Rows,
+        mean: [i32; 3],
+        shift: u32,
+        origin: [f32; 3],
+        step: f32,
+    ) -> [[f32; LANES]; 3] {
+        let g = grid(coef, pm, first, pairs, rows, mean, shift);
+        let s = set_splat_m128(step);
+        let mut out = [[0f32; LANES]; 3];
+        for (i, v) in g.iter().enumerate() {
+            let o = set_splat_m128(origin[i / 2]);
+            let f = add_m128(o, mul_m128(s, convert_to_m128_from_i32_m128i(*v)));
+            let f: [f32; 4] = f.into();
+            out[i / 2][4 * (i % 2)..4 * (i % 2) + 4].copy_from_slice(&f);
         }
         out
     }
@@ -167,11 +249,18 @@ mod tests {
             for shift in [0u32, 1, 9, 30] {
                 for first in [0, LANES] {
                     let mean = [next() as i32, -5, 1 << 20];
+                    let expect = portable_block(&coef, pm, first, pairs, &rows, mean, shift);
                     assert_eq!(
                         block(&coef, pm, first, pairs, &rows, mean, shift),
-                        portable_block(&coef, pm, first, pairs, &rows, mean, shift),
+                        expect,
                         "pairs {pairs} shift {shift}"
                     );
+                    let grid = ([-1.5e3, 0.25, 7.0], 3.1e-4);
+                    let f = block_f32(&coef, pm, first, pairs, &rows, mean, shift, grid);
+                    let e = to_f32(&expect, grid.0, grid.1);
+                    for (f, e) in f.iter().flatten().zip(e.iter().flatten()) {
+                        assert_eq!(f.to_bits(), e.to_bits());
+                    }
                 }
             }
         }

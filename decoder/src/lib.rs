@@ -3,7 +3,10 @@
 //!
 //! `#![no_std]`, no allocation, no `unsafe`, integer arithmetic only: the
 //! decoded triangles and integer grid positions are a pure function of the
-//! file's bytes on every target. The caller reads [`Info`] from the header,
+//! file's bytes on every target. The per-frame reconstruction runs eight
+//! vertices at a time; with the default feature `simd` it uses SSE2
+//! `pmaddwd` on x86_64 (through the safe wrappers of `safe_arch`), and a
+//! portable kernel with the same bits everywhere else. The caller reads [`Info`] from the header,
 //! hands [`Decoder::new`] `Info::work_words()` words of memory, and then reads
 //! the triangles and decodes any frame on its own.
 //!
@@ -42,6 +45,6 @@ pub use container::Info;
 pub use decoder::Decoder;
 pub use error::Error;
 
-/// The format version this decoder writes into [`Info`] and accepts (it
-/// accepts every version up to this one).
+/// The format version this decoder reads; files of other versions are
+/// refused with [`Error::UnsupportedVersion`] (FORMAT.md section 1).
 pub const FORMAT_VERSION: u8 = 2;

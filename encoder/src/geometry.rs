@@ -5,7 +5,7 @@
 use crate::entropy::{BitCoder, BitModel, RangeEncoder, UIntModel};
 use crate::pca::Pca;
 use dymesh_decoder::basis::{
-    code_series, column_words, value_width, Series, SeriesModels, TemporalPredictor,
+    code_series, packed_words, value_width, Series, SeriesModels, TemporalPredictor,
     MAX_BASIS_VALUE,
 };
 use dymesh_decoder::connectivity::Prediction;
@@ -178,16 +178,17 @@ impl QuantCluster {
         sum + (1i64 << self.shift >> 1)
     }
 
-    /// Words of working memory the decoder packs this cluster's basis into.
+    /// Words of working memory the decoder packs this cluster's basis into:
+    /// `3F` rows of the sum of its components' widths (FORMAT.md section 7).
     pub fn packed_basis_words(&self, frames: usize) -> usize {
         let rows = 3 * frames;
-        (0..self.n)
+        let row_bits: usize = (0..self.n)
             .map(|k| {
                 let step = self.basis_steps[k] as i32;
-                let width = value_width((0..rows).map(|r| self.basis[r * self.n + k] / step));
-                column_words(rows, width)
+                value_width((0..rows).map(|r| self.basis[r * self.n + k] / step)) as usize
             })
-            .sum()
+            .sum();
+        packed_words(rows, row_bits)
     }
 }
 
