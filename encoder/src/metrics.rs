@@ -67,7 +67,10 @@ impl<'a> ErrorAccumulator<'a> {
 
     /// Compares frame-major decoded positions with the original.
     pub fn compare(&self, decoded: &[f32]) -> ErrorReport {
-        let (sq, max) = self
+        // Per-chunk sums added up in chunk order (not rayon's reduction
+        // tree, whose shape follows the thread count): the same figure for
+        // every number of threads, so that decisions taken on it are too.
+        let parts: Vec<(f64, f64)> = self
             .anim
             .positions
             .par_chunks(4096)
@@ -82,7 +85,10 @@ impl<'a> ErrorAccumulator<'a> {
                 }
                 (sq, max)
             })
-            .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+            .collect();
+        let (sq, max) = parts
+            .iter()
+            .fold((0.0f64, 0.0f64), |a, b| (a.0 + b.0, a.1.max(b.1)));
         ErrorReport {
             kg_percent: 100.0 * sq.sqrt() / self.denominator.max(1e-300),
             mse: sq / self.anim.positions.len().max(1) as f64,
@@ -111,6 +117,9 @@ fn kg_denominator(anim: &Animation) -> f64 {
                 .map(|p| (0..3).map(|a| (p[a] as f64 - c[a]).powi(2)).sum::<f64>())
                 .sum::<f64>()
         })
+        .collect::<Vec<f64>>()
+        // In frame order, whatever the thread count.
+        .iter()
         .sum::<f64>()
         .sqrt()
 }
