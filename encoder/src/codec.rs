@@ -23,10 +23,14 @@ const CLUSTER_MAX_BASIS: usize = 256;
 /// Clusters' PCAs are solved in the subspace of the global components that
 /// leaves a truncation KG error (percent) of at most this.
 const SUBSPACE_KG: f64 = 0.002;
+use crate::ratecontrol::{Effort, Hint};
 use dymesh_decoder::{Decoder, Info};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
+use serde::Serialize;
 use std::fmt;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
 
 /// What the encoder aims for.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -169,9 +173,87 @@ pub struct Encoded {
     pub kg: f64,
 }
 
+/// Where an encoding spent its time, in seconds, and how many candidate
+/// files the rate control built and decoded.
+///
+/// The stages are wall-clock times of steps the encoder runs one after the
+/// other (each may use every thread inside): `connectivity` (EdgeBreaker
+/// coding and the permutation), `global_pca` (trajectories, the PCA of all
+/// of them and their subspace coordinates), `clustering` (the clustering
+/// method, repair and k-subspace refinement), `cluster_pca` (the PCA of
+/// every cluster of every clustering tried) and `rate_search` (the search
+/// over truncation levels and steps, building and decoding included).
+/// `entropy_coding` and `decoding` are the time spent building candidate
+/// files (quantisation and range coding) and decoding them to measure their
+/// error, summed over the threads that did it: they are parts of
+/// `rate_search` and may add up to more than its wall time.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    /// Connectivity and permutation coding.
+    pub connectivity: f64,
+    /// Global PCA and subspace coordinates.
+    pub global_pca: f64,
+    /// Clustering and refinement.
+    pub clustering: f64,
+    /// Cluster PCAs.
+    pub cluster_pca: f64,
+    /// Rate search (includes `entropy_coding` and `decoding`).
+    pub rate_search: f64,
+    /// Building candidate files, summed over threads.
+    pub entropy_coding: f64,
+    /// Decoding candidate files for their KG error, summed over threads.
+    pub decoding: f64,
+    /// Candidate files built.
+    pub files_built: u64,
+    /// Candidate files decoded.
+    pub files_decoded: u64,
+}
+
+/// Nanosecond counters behind [`StageTimes`], shared by the threads.
+#[derive(Debug, Default)]
+struct Clock {
+    nanos: [AtomicU64; 7],
+    built: AtomicU64,
+    decoded: AtomicU64,
+}
+
+#[derive(Clone, Copy)]
+enum Stage {
+    Connectivity = 0,
+    GlobalPca = 1,
+    Clustering = 2,
+    ClusterPca = 3,
+    RateSearch = 4,
+    Coding = 5,
+    Decoding = 6,
+}
+
+impl Clock {
+    fn add(&self, stage: Stage, since: Instant) {
+        let ns = since.elapsed().as_nanos().min(u64::MAX as u128) as u64;
+        self.nanos[stage as usize].fetch_add(ns, Ordering::Relaxed);
+    }
+
+    fn times(&self) -> StageTimes {
+        let s = |st: Stage| self.nanos[st as usize].load(Ordering::Relaxed) as f64 * 1e-9;
+        StageTimes {
+            connectivity: s(Stage::Connectivity),
+            global_pca: s(Stage::GlobalPca),
+            clustering: s(Stage::Clustering),
+            cluster_pca: s(Stage::ClusterPca),
+            rate_search: s(Stage::RateSearch),
+            entropy_coding: s(Stage::Coding),
+            decoding: s(Stage::Decoding),
+            files_built: self.built.load(Ordering::Relaxed),
+            files_decoded: self.decoded.load(Ordering::Relaxed),
+        }
+    }
+}
+
 /// Everything about an animation that depends neither on the clustering
 /// nor on the rate parameters: computed once.
 pub struct Prepared<'a> {
+    clock: Clock,
     anim: &'a Animation,
     conn: EncodedConnectivity,
     grid: Grid,
@@ -202,7 +284,17 @@ impl<'a> Prepared<'a> {
                 "--grid-bits must be between 8 and 24".to_string(),
             ));
         }
+        let clock = Clock::default();
+        let t = Instant::now();
         let conn = connectivity::encode(anim.vertex_count, &anim.triangles)?;
+        let keeps_order = !opts.reorder;
+        let perm_chunk = if keeps_order {
+            permutation::encode(&conn.order)
+        } else {
+            Vec::new()
+        };
+        clock.add(Stage::Connectivity, t);
+        let t = Instant::now();
         let grid = Grid::fit(anim, opts.grid_bits);
         // Finite coordinates can still span more than f32 holds (-3e38 to
         // 3e38: an infinite step) or so little that the step underflows.
@@ -255,23 +347,31 @@ impl<'a> Prepared<'a> {
             }
         }
         let frame = DMatrix::from_fn(dim, rank, |j, k| global.basis[k][j]);
+        // Coordinates: the centred trajectories times the frame, as one
+        // matrix product per block of vertices (blocks in parallel; each
+        // block's product does not depend on the thread count).
         let mut coords = vec![0.0; v * rank];
-        coords
-            .par_chunks_mut(rank.max(1))
-            .zip(trajectories.par_chunks(dim))
-            .for_each(|(o, t)| {
-                let centred: Vec<f64> = t.iter().zip(&global.mean).map(|(x, m)| x - m).collect();
-                for (slot, b) in o.iter_mut().zip(&global.basis) {
-                    *slot = centred.iter().zip(b).map(|(x, y)| x * y).sum();
-                }
-            });
-        let keeps_order = !opts.reorder;
-        let perm_chunk = if keeps_order {
-            permutation::encode(&conn.order)
-        } else {
-            Vec::new()
-        };
+        const BLOCK: usize = 256;
+        if rank > 0 {
+            coords
+                .par_chunks_mut(BLOCK * rank)
+                .zip(trajectories.par_chunks(BLOCK * dim))
+                .for_each(|(o, t)| {
+                    let rows = t.len() / dim;
+                    let centred =
+                        DMatrix::from_fn(rows, dim, |i, j| t[i * dim + j] - global.mean[j]);
+                    let product = centred * &frame;
+                    for i in 0..rows {
+                        for k in 0..rank {
+                            o[i * rank + k] = product[(i, k)];
+                        }
+                    }
+                });
+        }
+        let average_edge = average_edge_length(anim);
+        clock.add(Stage::GlobalPca, t);
         Ok(Prepared {
+            clock,
             anim,
             errors,
             coords,
@@ -282,8 +382,13 @@ impl<'a> Prepared<'a> {
             keeps_order,
             trajectories,
             global,
-            average_edge: average_edge_length(anim),
+            average_edge,
         })
+    }
+
+    /// Where the encodings with this preparation spent their time so far.
+    pub fn stage_times(&self) -> StageTimes {
+        self.clock.times()
     }
 
     /// What the clustering methods see: trajectories and their coordinates
@@ -299,6 +404,13 @@ impl<'a> Prepared<'a> {
 
     /// Clusters the vertices as `opts` asks (`clusters` of them, before repair).
     pub fn cluster(&self, opts: &Options, clusters: usize) -> Vec<u32> {
+        let t = Instant::now();
+        let labels = self.cluster_untimed(opts, clusters);
+        self.clock.add(Stage::Clustering, t);
+        labels
+    }
+
+    fn cluster_untimed(&self, opts: &Options, clusters: usize) -> Vec<u32> {
         if clusters <= 1 {
             return vec![0; self.anim.vertex_count];
         }
@@ -342,8 +454,20 @@ impl<'a> Prepared<'a> {
         step: f64,
         small_part: usize,
     ) -> Vec<u32> {
+        self.refine_model(&self.model(labels.to_vec()), sizes, step, small_part)
+    }
+
+    /// [`Prepared::refine`] of the clustering of `model`, with its PCAs.
+    pub fn refine_model(
+        &self,
+        model: &Model,
+        sizes: &[usize],
+        step: f64,
+        small_part: usize,
+    ) -> Vec<u32> {
         const REFINE_PRICE: f64 = 2.0;
-        let model = self.model(labels.to_vec());
+        let t = Instant::now();
+        let labels = &model.labels[..];
         let dim = 3 * self.anim.frame_count;
         let mut out: Vec<u32> = (0..self.anim.vertex_count)
             .into_par_iter()
@@ -377,11 +501,19 @@ impl<'a> Prepared<'a> {
             &self.anim.triangles,
             small_part,
         );
+        self.clock.add(Stage::Clustering, t);
         out
     }
 
     /// The model for a clustering (`labels[v]` in `0..K`, contiguous).
     pub fn model(&self, labels: Vec<u32>) -> Model<'_> {
+        let t = Instant::now();
+        let model = self.model_untimed(labels);
+        self.clock.add(Stage::ClusterPca, t);
+        model
+    }
+
+    fn model_untimed(&self, labels: Vec<u32>) -> Model<'_> {
         let k = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(1);
         let dim = 3 * self.anim.frame_count;
         let mut members: Vec<Vec<u32>> = vec![Vec::new(); k];
@@ -476,6 +608,14 @@ impl<'p> Model<'p> {
 
     /// Quantises every cluster with `params[c]` and writes the file.
     pub fn build(&self, params: &[QuantParams]) -> Vec<u8> {
+        let t = Instant::now();
+        let bytes = self.build_untimed(params);
+        self.prep.clock.add(Stage::Coding, t);
+        self.prep.clock.built.fetch_add(1, Ordering::Relaxed);
+        bytes
+    }
+
+    fn build_untimed(&self, params: &[QuantParams]) -> Vec<u8> {
         let prep = self.prep;
         let frames = self.frames();
         let clusters: Vec<QuantCluster> = self
@@ -537,6 +677,14 @@ impl<'p> Model<'p> {
     /// Decodes `bytes` with the decoder and measures its KG error (percent)
     /// against the input.
     pub fn measure(&self, bytes: &[u8]) -> Result<f64, EncodeError> {
+        let t = Instant::now();
+        let kg = self.measure_untimed(bytes);
+        self.prep.clock.add(Stage::Decoding, t);
+        self.prep.clock.decoded.fetch_add(1, Ordering::Relaxed);
+        kg
+    }
+
+    fn measure_untimed(&self, bytes: &[u8]) -> Result<f64, EncodeError> {
         let prep = self.prep;
         let order = if prep.keeps_order {
             None
@@ -707,9 +855,18 @@ impl<'p> Model<'p> {
 
 /// Encodes `anim` as `opts` asks.
 pub fn encode(anim: &Animation, opts: &Options) -> Result<Encoded, EncodeError> {
+    Ok(encode_timed(anim, opts)?.0)
+}
+
+/// [`encode`], and where it spent its time.
+pub fn encode_timed(
+    anim: &Animation,
+    opts: &Options,
+) -> Result<(Encoded, StageTimes), EncodeError> {
     check_options(opts)?;
     let prep = Prepared::new(anim, opts)?;
-    encode_prepared(&prep, opts)
+    let encoded = encode_prepared(&prep, opts)?;
+    Ok((encoded, prep.stage_times()))
 }
 
 fn check_options(opts: &Options) -> Result<(), EncodeError> {
@@ -737,49 +894,107 @@ fn check_options(opts: &Options) -> Result<(), EncodeError> {
     }
 }
 
+/// A clustering, its model and the best file the rate control found for it.
+struct Trial<'p> {
+    model: Model<'p>,
+    searched: crate::ratecontrol::Searched,
+}
+
+/// The rate control for one clustering at `effort`.
+fn search_model<'p>(
+    prep: &'p Prepared,
+    model: Model<'p>,
+    opts: &Options,
+    effort: Effort,
+    hint: Hint,
+) -> Result<Trial<'p>, EncodeError> {
+    let t = Instant::now();
+    let searched = match opts.target {
+        Target::Kg(target) => {
+            crate::ratecontrol::search(&model, target, opts.basis_size, effort, hint)?
+        }
+        Target::ErrorBound(_) => crate::ratecontrol::Searched {
+            encoded: model.encode(opts.target, opts.basis_size)?,
+            hint,
+            level: None,
+        },
+    };
+    prep.clock.add(Stage::RateSearch, t);
+    Ok(Trial { model, searched })
+}
+
 /// Encodes with a prepared animation: a fixed cluster count, or the descent
 /// over the count that `--clusters auto` asks for.
+///
+/// Every clustering tried is judged by an [`Effort::Estimate`] search (the
+/// levels compared on undecoded files, the winner decoded); the clustering
+/// that is kept in the end gets an [`Effort::Full`] search. Each search
+/// starts from what the one before learned ([`Hint`]), in the fixed order
+/// the counts are tried in.
 pub fn encode_prepared(prep: &Prepared, opts: &Options) -> Result<Encoded, EncodeError> {
     // Each count is judged after one refinement round (refined clusterings
     // favour other counts than raw ones); the winner gets the remaining rounds.
     let during_descent = opts.refine_rounds.min(1);
-    let at = |k: usize| -> Result<Encoded, EncodeError> {
-        let first = prep
-            .model(prep.cluster(opts, k))
-            .encode(opts.target, opts.basis_size)?;
-        refine_while_smaller(prep, opts, first, during_descent)
+    let mut hint = Hint::default();
+    let mut at = |k: usize| -> Result<Trial, EncodeError> {
+        let model = prep.model(prep.cluster(opts, k));
+        let first = search_model(prep, model, opts, Effort::Estimate, hint)?;
+        let trial = refine_while_smaller(prep, opts, first, during_descent)?;
+        hint = trial.searched.hint;
+        Ok(trial)
     };
     let best = match opts.clusters {
         ClusterCount::Fixed(k) => at(k.min(prep.anim.vertex_count))?,
         ClusterCount::Auto => {
-            crate::ratecontrol::descend_cluster_count(prep.anim.vertex_count, at)?.0
+            crate::ratecontrol::descend_cluster_count(prep.anim.vertex_count, &mut at, |t| {
+                t.searched.encoded.bytes.len()
+            })?
+            .0
         }
     };
-    refine_while_smaller(prep, opts, best, opts.refine_rounds - during_descent)
+    let best = refine_while_smaller(prep, opts, best, opts.refine_rounds - during_descent)?;
+    if matches!(opts.target, Target::Kg(_)) {
+        let hint = best.searched.hint;
+        let last = search_model(prep, best.model, opts, Effort::Full, hint)?;
+        // The full search starts over from the estimates; keep the smaller.
+        if last.searched.encoded.bytes.len() <= best.searched.encoded.bytes.len() {
+            return Ok(last.searched.encoded);
+        }
+        return Ok(best.searched.encoded);
+    }
+    Ok(best.searched.encoded)
 }
 
-/// Up to `rounds` rounds of k-subspace refinement, kept while the file shrinks.
-fn refine_while_smaller(
-    prep: &Prepared,
+/// Up to `rounds` rounds of k-subspace refinement, kept while the file
+/// shrinks. A round is two assignment steps (each vertex to the cluster
+/// whose subspace codes it cheapest, see [`Prepared::refine`], then the
+/// cluster PCAs again) and one rate search.
+fn refine_while_smaller<'p>(
+    prep: &'p Prepared,
     opts: &Options,
-    mut best: Encoded,
+    mut best: Trial<'p>,
     rounds: usize,
-) -> Result<Encoded, EncodeError> {
+) -> Result<Trial<'p>, EncodeError> {
     for _ in 0..rounds {
-        if best.basis_sizes.len() < 2 {
+        let e = &best.searched.encoded;
+        if e.basis_sizes.len() < 2 {
             break;
         }
-        let labels = prep.refine(
-            &best.labels,
-            &best.basis_sizes,
-            best.coef_step,
-            opts.small_part,
-        );
-        if labels == best.labels {
+        let labels = prep.refine_model(&best.model, &e.basis_sizes, e.coef_step, opts.small_part);
+        if labels == e.labels {
             break;
         }
-        let next = prep.model(labels).encode(opts.target, opts.basis_size)?;
-        if next.bytes.len() >= best.bytes.len() {
+        // A second assignment step against the moved clusters' own PCAs
+        // (same sizes and step): a round gets closer to a fixed point of
+        // the k-subspace iteration before the rate control judges it.
+        let mut model = prep.model(labels);
+        let again = prep.refine_model(&model, &e.basis_sizes, e.coef_step, opts.small_part);
+        if again != model.labels {
+            model = prep.model(again);
+        }
+        let hint = best.searched.hint;
+        let next = search_model(prep, model, opts, Effort::Estimate, hint)?;
+        if next.searched.encoded.bytes.len() >= e.bytes.len() {
             break;
         }
         best = next;
@@ -831,6 +1046,9 @@ pub fn average_edge_length(anim: &Animation) -> f64 {
                 })
                 .sum::<f64>()
         })
+        .collect::<Vec<f64>>()
+        // In frame order, whatever the thread count.
+        .iter()
         .sum();
     total / (edges.len() * anim.frame_count).max(1) as f64
 }
