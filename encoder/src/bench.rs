@@ -149,6 +149,23 @@ pub fn bench_file(bytes: &[u8], repeats: usize) -> Result<BenchReport, Error> {
     })
 }
 
+/// The peak resident memory of this process so far (`VmHWM` of
+/// `/proc/self/status`, in bytes): Linux only, `None` elsewhere or if it
+/// cannot be read. It is never reset, so for a process that did several
+/// things it is the largest of them.
+pub fn peak_memory_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line
+        .trim_start_matches("VmHWM:")
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kb * 1024)
+}
+
 /// The report as aligned text lines.
 pub fn render_text(r: &BenchReport) -> String {
     let mut s = String::new();

@@ -384,3 +384,63 @@ fn bad_inputs_are_refused_cleanly() {
         &out,
     );
 }
+
+/// `--threads N` runs the encoder on a pool of N threads: the file is the
+/// same byte for byte for every N (single and batch mode), the JSON reports
+/// the count and the stage times, and 0 is refused.
+#[test]
+fn thread_count_does_not_change_the_output() {
+    let f = Fixture::new();
+    let (mesh, pc2) = (f.p("mesh.obj"), f.p("anim.pc2"));
+    let mut files = vec![];
+    for n in ["1", "2", "3"] {
+        let out = f.p(&format!("t{n}.dym"));
+        let v = json(&[
+            "encode",
+            s(&mesh),
+            s(&pc2),
+            "-o",
+            s(&out),
+            "--kg",
+            "0.5",
+            "--threads",
+            n,
+            "--json",
+        ]);
+        assert_eq!(v["threads"].as_u64(), Some(n.parse().unwrap()));
+        let stages = v["stage_seconds"].as_object().unwrap();
+        for key in ["read", "connectivity", "clustering", "rate_search", "write"] {
+            assert!(stages[key].as_f64().unwrap() >= 0.0, "{key}");
+        }
+        assert!(v["candidates_decoded"].as_u64().unwrap() >= 1);
+        files.push(std::fs::read(&out).unwrap());
+    }
+    assert!(files.windows(2).all(|w| w[0] == w[1]));
+    for n in ["1", "2"] {
+        let dir = f.p(&format!("batch{n}"));
+        ok(&[
+            "encode",
+            "--batch",
+            s(&mesh),
+            s(&pc2),
+            "-o",
+            s(&dir),
+            "--kg",
+            "0.5",
+            "--threads",
+            n,
+            "--quiet",
+        ]);
+        assert_eq!(std::fs::read(dir.join("mesh.dym")).unwrap(), files[0]);
+    }
+    let out = dymesh(&[
+        "encode",
+        s(&mesh),
+        s(&pc2),
+        "-o",
+        s(&f.p("t0.dym")),
+        "--threads",
+        "0",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+}

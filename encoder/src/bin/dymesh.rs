@@ -231,6 +231,9 @@ struct EncodeArgs {
     animation: Option<usize>,
     #[command(flatten)]
     rate: RateArgs,
+    /// Threads to encode with (default: one per core); the output is the same for every count.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    threads: Option<u32>,
     /// Print a JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -470,8 +473,11 @@ fn encode_one(
         "{name}: encoding {} vertices x {} frames",
         anim.vertex_count, anim.frame_count
     ));
-    let encoded = codec::encode(&anim, &a.rate.options()).map_err(|e| about_inputs(inputs, e))?;
+    let (encoded, stages) =
+        codec::encode_timed(&anim, &a.rate.options()).map_err(|e| about_inputs(inputs, e))?;
+    let written = Instant::now();
     io::write_atomic(output, &encoded.bytes).map_err(|e| write_failed(output, e))?;
+    let write_seconds = written.elapsed().as_secs_f64();
     let seconds = start.elapsed().as_secs_f64();
     // STED of the result (thesis 2.6.3): it sees cracks at cluster borders that KG misses.
     stage.set(&format!("{name}: measuring STED"));
@@ -499,6 +505,21 @@ fn encode_one(
         "coef_step_grid": encoded.coef_step,
         "read_seconds": loaded,
         "seconds": seconds,
+        "threads": rayon::current_num_threads(),
+        "stage_seconds": {
+            "read": loaded,
+            "connectivity": stages.connectivity,
+            "global_pca": stages.global_pca,
+            "clustering": stages.clustering,
+            "cluster_pca": stages.cluster_pca,
+            "rate_search": stages.rate_search,
+            "entropy_coding": stages.entropy_coding,
+            "decoding": stages.decoding,
+            "write": write_seconds,
+        },
+        "candidates_built": stages.files_built,
+        "candidates_decoded": stages.files_decoded,
+        "peak_memory_bytes": dymesh_encoder::bench::peak_memory_bytes(),
     });
     let text = format!(
             "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, STED {}, {} cluster(s), basis {:?}, {:.2} s",
@@ -525,6 +546,19 @@ fn encode_one(
 }
 
 fn encode(a: EncodeArgs) -> Result<(), Failure> {
+    // A pool of our own (not rayon's global one), so that the count holds
+    // for everything the encoder runs in parallel.
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = a.threads {
+        pool = pool.num_threads(n as usize);
+    }
+    let pool = pool
+        .build()
+        .map_err(|e| Failure::Other(format!("cannot start threads: {e}")))?;
+    pool.install(|| encode_in_pool(a))
+}
+
+fn encode_in_pool(a: EncodeArgs) -> Result<(), Failure> {
     if !a.batch {
         let (value, text) = encode_one(&a.inputs, &a.output, &a, None)?;
         if a.json {
