@@ -289,3 +289,46 @@ fn cluster_basis_sizes_overflowing_32_bits_are_corrupt() {
         })
     );
 }
+
+/// Format 2's header fields that size the working memory (border elements,
+/// stack depth, packed basis words) are enforced: smaller or larger values
+/// than the file needs give a typed error, never a panic or an overrun.
+#[test]
+fn declared_scratch_and_basis_words_are_enforced() {
+    let field = |bytes: &[u8], at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+    let mut checked = 0;
+    for (name, bytes) in vectors() {
+        let info = Info::parse(&bytes).unwrap();
+        assert_eq!(
+            field(&bytes, 44),
+            info.connectivity.border_elements,
+            "{name}"
+        );
+        assert_eq!(field(&bytes, 48), info.connectivity.stack_depth, "{name}");
+        assert_eq!(field(&bytes, 52), info.basis_words, "{name}");
+        for (at, delta) in [(44usize, -1i64), (48, -1), (52, -1), (52, 1)] {
+            let declared = i64::from(field(&bytes, at));
+            if declared + delta < 0 {
+                continue;
+            }
+            let mut edited = bytes.clone();
+            edited[at..at + 4].copy_from_slice(&((declared + delta) as u32).to_le_bytes());
+            reseal(&mut edited);
+            let r = match Info::parse(&edited) {
+                Err(e) => Err(e),
+                Ok(info) => {
+                    let mut work = vec![0i32; info.work_words()];
+                    Decoder::new(&edited, &mut work).map(|_| ())
+                }
+            };
+            let expected_chunk = if at == 52 { tag(b"BASI") } else { tag(b"CONN") };
+            match r {
+                Err(Error::InvalidHeader) => {}
+                Err(Error::Corrupt { chunk }) if chunk == expected_chunk => {}
+                other => panic!("{name}: field at {at} {delta:+}: {other:?}"),
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 27, "{checked}");
+}
