@@ -486,7 +486,7 @@ impl<'a> Decoder<'a> {
     ) -> Result<(), Error> {
         self.check_frame(frame, out.len())?;
         self.reconstruct(frame as usize, components as usize, |block, slots| {
-            write_block(out, slots, &block.grid())
+            kernel::scatter(out, slots, &block.grid())
         });
         Ok(())
     }
@@ -511,8 +511,10 @@ impl<'a> Decoder<'a> {
     ) -> Result<(), Error> {
         self.check_frame(frame, out.len())?;
         let grid = (self.info.grid_origin, self.info.grid_step);
-        self.reconstruct(frame as usize, components as usize, |block, slots| {
-            write_block(out, slots, &block.f32(grid))
+        self.reconstruct(frame as usize, components as usize, |b, slots| {
+            kernel::write_f32(
+                out, slots, b.coef, b.pm, b.first, b.pairs, b.rows, b.mean, b.shift, grid,
+            )
         });
         Ok(())
     }
@@ -605,34 +607,6 @@ impl<'r> Block<'r> {
         kernel::block(
             self.coef, self.pm, self.first, self.pairs, self.rows, self.mean, self.shift,
         )
-    }
-
-    #[inline(always)]
-    fn f32(&self, grid: ([f32; 3], f32)) -> [[f32; LANES]; 3] {
-        kernel::block_f32(
-            self.coef, self.pm, self.first, self.pairs, self.rows, self.mean, self.shift, grid,
-        )
-    }
-}
-
-/// Writes a block of positions (per axis) to the output indices `slots`:
-/// with plain stores when they are consecutive, else one by one.
-#[inline(always)]
-fn write_block<T: Copy>(out: &mut [[T; 3]], slots: &[i32], p: &[[T; LANES]; 3]) {
-    let first = slots[0] as usize;
-    if slots.len() == LANES && slots[LANES - 1] as usize == first + LANES - 1 {
-        let dst: Option<&mut [[T; 3]; LANES]> = out
-            .get_mut(first..first + LANES)
-            .and_then(|d| d.try_into().ok());
-        if let Some(dst) = dst {
-            for (j, d) in dst.iter_mut().enumerate() {
-                *d = [p[0][j], p[1][j], p[2][j]];
-            }
-            return;
-        }
-    }
-    for (j, &o) in slots.iter().enumerate() {
-        out[o as usize] = [p[0][j], p[1][j], p[2][j]];
     }
 }
 

@@ -82,6 +82,59 @@ pub fn block_f32(
     }
 }
 
+/// [`block_f32`] written to `out` at the output indices `slots` (as many as
+/// the block has vertices, at most `LANES`): where they are consecutive, the
+/// SSE2 kernel interleaves x, y, z in registers and stores whole vectors.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn write_f32(
+    out: &mut [[f32; 3]],
+    slots: &[i32],
+    coef: &[i32],
+    pm: usize,
+    first: usize,
+    pairs: usize,
+    rows: &Rows,
+    mean: [i32; 3],
+    shift: u32,
+    grid: ([f32; 3], f32),
+) {
+    #[cfg(all(feature = "simd", target_arch = "x86_64"))]
+    {
+        sse2::write_f32(out, slots, coef, pm, first, pairs, rows, mean, shift, grid)
+    }
+    #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
+    {
+        let p = block_f32(coef, pm, first, pairs, rows, mean, shift, grid);
+        scatter(out, slots, &p)
+    }
+}
+
+/// Writes a block of positions (per axis) to the output indices `slots`:
+/// with plain stores when they are consecutive, else one by one.
+#[inline(always)]
+pub fn scatter<T: Copy>(out: &mut [[T; 3]], slots: &[i32], p: &[[T; LANES]; 3]) {
+    if let Some(dst) = consecutive(out, slots) {
+        for (j, d) in dst.iter_mut().enumerate() {
+            *d = [p[0][j], p[1][j], p[2][j]];
+        }
+        return;
+    }
+    for (j, &o) in slots.iter().enumerate() {
+        out[o as usize] = [p[0][j], p[1][j], p[2][j]];
+    }
+}
+
+/// The `LANES` outputs at `slots` when they are a full, consecutive block.
+#[inline(always)]
+fn consecutive<'o, T>(out: &'o mut [[T; 3]], slots: &[i32]) -> Option<&'o mut [[T; 3]; LANES]> {
+    let first = *slots.first()? as usize;
+    if slots.len() != LANES || slots[LANES - 1] as usize != first + LANES - 1 {
+        return None;
+    }
+    out.get_mut(first..first + LANES)?.try_into().ok()
+}
+
 /// [`block`]'s grid positions as `origin + step * grid` in `f32`, exactly
 /// as [`crate::decoder::grid_to_f32`] computes them (one rounding for the
 /// conversion, one for the product, one for the sum).
@@ -199,16 +252,89 @@ mod sse2 {
         origin: [f32; 3],
         step: f32,
     ) -> [[f32; LANES]; 3] {
-        let g = grid(coef, pm, first, pairs, rows, mean, shift);
-        let s = set_splat_m128(step);
+        let f = positions(coef, pm, first, pairs, rows, mean, shift, origin, step);
         let mut out = [[0f32; LANES]; 3];
-        for (i, v) in g.iter().enumerate() {
-            let o = set_splat_m128(origin[i / 2]);
-            let f = add_m128(o, mul_m128(s, convert_to_m128_from_i32_m128i(*v)));
-            let f: [f32; 4] = f.into();
-            out[i / 2][4 * (i % 2)..4 * (i % 2) + 4].copy_from_slice(&f);
+        for (i, v) in f.iter().enumerate() {
+            let v: [f32; 4] = (*v).into();
+            out[i / 2][4 * (i % 2)..4 * (i % 2) + 4].copy_from_slice(&v);
         }
         out
+    }
+
+    /// The `f32` positions as vectors: x of slots 0-3, x of 4-7, y, y, z, z.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn positions(
+        coef: &[i32],
+        pm: usize,
+        first: usize,
+        pairs: usize,
+        rows: &Rows,
+        mean: [i32; 3],
+        shift: u32,
+        origin: [f32; 3],
+        step: f32,
+    ) -> [m128; 6] {
+        let g = grid(coef, pm, first, pairs, rows, mean, shift);
+        let s = set_splat_m128(step);
+        let mut f = [zeroed_m128(); 6];
+        for (i, (f, v)) in f.iter_mut().zip(&g).enumerate() {
+            let o = set_splat_m128(origin[i / 2]);
+            *f = add_m128(o, mul_m128(s, convert_to_m128_from_i32_m128i(*v)));
+        }
+        f
+    }
+
+    /// Four vertices' x, y, z as three vectors of consecutive xyz triples.
+    #[inline(always)]
+    fn interleave(x: m128, y: m128, z: m128) -> [[f32; 4]; 3] {
+        // _MM_SHUFFLE-style masks: lanes 0, 1 from the first operand, 2, 3
+        // from the second, two bits each.
+        let lo = unpack_low_m128(x, y); // x0 y0 x1 y1
+        let hi = unpack_high_m128(x, y); // x2 y2 x3 y3
+        let u = shuffle_abi_f32_all_m128::<0b10_10_00_00>(z, lo); // z0 z0 x1 x1
+        let a = shuffle_abi_f32_all_m128::<0b10_00_01_00>(lo, u); // x0 y0 z0 x1
+        let v = shuffle_abi_f32_all_m128::<0b01_01_11_11>(lo, z); // y1 y1 z1 z1
+        let b = shuffle_abi_f32_all_m128::<0b01_00_10_00>(v, hi); // y1 z1 x2 y2
+        let w1 = shuffle_abi_f32_all_m128::<0b10_10_10_10>(z, hi); // z2 z2 x3 x3
+        let w2 = shuffle_abi_f32_all_m128::<0b11_11_11_11>(hi, z); // y3 y3 z3 z3
+        let c = shuffle_abi_f32_all_m128::<0b10_00_10_00>(w1, w2); // z2 x3 y3 z3
+        [a.into(), b.into(), c.into()]
+    }
+
+    /// [`super::write_f32`] on SSE2.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn write_f32(
+        out: &mut [[f32; 3]],
+        slots: &[i32],
+        coef: &[i32],
+        pm: usize,
+        first: usize,
+        pairs: usize,
+        rows: &Rows,
+        mean: [i32; 3],
+        shift: u32,
+        (origin, step): ([f32; 3], f32),
+    ) {
+        let f = positions(coef, pm, first, pairs, rows, mean, shift, origin, step);
+        if let Some(dst) = super::consecutive(out, slots) {
+            for half in 0..2 {
+                let [a, b, c] = interleave(f[half], f[2 + half], f[4 + half]);
+                let d = &mut dst[4 * half..4 * half + 4];
+                d[0] = [a[0], a[1], a[2]];
+                d[1] = [a[3], b[0], b[1]];
+                d[2] = [b[2], b[3], c[0]];
+                d[3] = [c[1], c[2], c[3]];
+            }
+            return;
+        }
+        let mut p = [[0f32; LANES]; 3];
+        for (i, v) in f.iter().enumerate() {
+            let v: [f32; 4] = (*v).into();
+            p[i / 2][4 * (i % 2)..4 * (i % 2) + 4].copy_from_slice(&v);
+        }
+        super::scatter(out, slots, &p)
     }
 }
 
@@ -260,6 +386,29 @@ mod tests {
                     let e = to_f32(&expect, grid.0, grid.1);
                     for (f, e) in f.iter().flatten().zip(e.iter().flatten()) {
                         assert_eq!(f.to_bits(), e.to_bits());
+                    }
+                    // Written to consecutive and to scattered outputs.
+                    let scattered = [9, 2, 11, 4, 0, 6, 15, 8];
+                    for slots in [[3, 4, 5, 6, 7, 8, 9, 10], scattered] {
+                        for lanes in [LANES, 5] {
+                            let mut got = [[f32::NAN; 3]; 16];
+                            let mut want = got;
+                            let slots = &slots[..lanes];
+                            write_f32(
+                                &mut got, slots, &coef, pm, first, pairs, &rows, mean, shift, grid,
+                            );
+                            scatter(&mut want, slots, &e);
+                            assert_eq!(
+                                got.iter()
+                                    .flatten()
+                                    .map(|x| x.to_bits())
+                                    .collect::<std::vec::Vec<_>>(),
+                                want.iter()
+                                    .flatten()
+                                    .map(|x| x.to_bits())
+                                    .collect::<std::vec::Vec<_>>()
+                            );
+                        }
                     }
                 }
             }
