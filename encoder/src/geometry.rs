@@ -98,9 +98,14 @@ fn quantize_with_shift(
     let mut series = vec![0i32; dim];
     for k in 0..n {
         let lambda = pca.eigenvalues[k].max(1e-12);
-        let step = (p.basis_factor * sigma * scale / lambda.sqrt())
-            .round()
-            .clamp(1.0, f64::from(MAX_BASIS_VALUE));
+        let raw = p.basis_factor * sigma * scale / lambda.sqrt();
+        // A non-finite ratio (an infinite step times a zero factor, say)
+        // takes the finest step rather than a zero one.
+        let step = if raw.is_nan() {
+            1.0
+        } else {
+            raw.round().clamp(1.0, f64::from(MAX_BASIS_VALUE))
+        };
         let m = step as u32;
         // Values whose product with the step stays within 16 bits.
         let most = MAX_BASIS_VALUE / m as i32;
@@ -360,4 +365,33 @@ pub fn choose_predicted<'a>(
         last_in_cluster[label as usize] = Some(id as u32);
     }
     with.iter().zip(&without).map(|(w, wo)| w <= wo).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Fuzz finding (roundtrip target, format 2): a basis step ratio that is
+    /// NaN became a zero step multiplier, and the 16-bit clamp divided by it.
+    #[test]
+    fn quantize_survives_a_nan_basis_step() {
+        let frames = 2;
+        let pca = Pca {
+            mean: vec![0.0; 3 * frames],
+            basis: vec![vec![0.5; 3 * frames]],
+            eigenvalues: vec![f64::INFINITY],
+        };
+        let rows = vec![1.0; 3 * frames];
+        for (coef_step, basis_factor) in [(f64::INFINITY, 1.0), (1.0, f64::NAN), (1e300, 0.0)] {
+            let p = QuantParams {
+                basis_size: 1,
+                coef_step,
+                basis_factor,
+                mean_factor: 1.0,
+            };
+            let q = quantize(&pca, &rows, frames, &p);
+            assert!(q.basis_steps.iter().all(|&m| m >= 1), "{:?}", q.basis_steps);
+            assert!(q.basis.iter().all(|b| b.abs() <= MAX_BASIS_VALUE));
+        }
+    }
 }
