@@ -23,6 +23,10 @@ const CLUSTER_MAX_BASIS: usize = 256;
 /// Clusters' PCAs are solved in the subspace of the global components that
 /// leaves a truncation KG error (percent) of at most this.
 const SUBSPACE_KG: f64 = 0.002;
+/// A cluster PCA computes its leading components until those left out
+/// (all clusters' together) would cause a truncation KG error of at most
+/// this fraction of a `--kg` target.
+const TAIL_KG: f64 = 0.05;
 use crate::ratecontrol::{Effort, Hint};
 use dymesh_decoder::{Decoder, Info};
 use nalgebra::DMatrix;
@@ -272,6 +276,11 @@ pub struct Prepared<'a> {
     frame: DMatrix<f64>,
     /// Average edge length (world units), for eq. 3.6.
     pub average_edge: f64,
+    /// Squared error (grid units) that the cluster PCAs may leave out
+    /// altogether: components beyond it are never computed (0: all are).
+    tail_energy: f64,
+    /// Fewest components a cluster PCA computes (a fixed `--basis`).
+    min_basis: usize,
 }
 
 impl<'a> Prepared<'a> {
@@ -369,6 +378,21 @@ impl<'a> Prepared<'a> {
                 });
         }
         let average_edge = average_edge_length(anim);
+        // For a KG target, components whose energy together gives a
+        // truncation error of TAIL_KG times the target are too small for
+        // the rate control to ever keep; the error bound target keeps all.
+        let tail_energy = match opts.target {
+            Target::Kg(kg) => {
+                let e = TAIL_KG * kg / 100.0 * errors.kg_denominator() / step;
+                if e.is_finite() {
+                    e * e
+                } else {
+                    0.0
+                }
+            }
+            Target::ErrorBound(_) => 0.0,
+        };
+        let min_basis = opts.basis_size.unwrap_or(0);
         clock.add(Stage::GlobalPca, t);
         Ok(Prepared {
             clock,
@@ -383,6 +407,8 @@ impl<'a> Prepared<'a> {
             trajectories,
             global,
             average_edge,
+            tail_energy,
+            min_basis,
         })
     }
 
@@ -578,8 +604,18 @@ impl<'a> Prepared<'a> {
                         rows.extend_from_slice(&self.trajectories[v * dim..(v + 1) * dim]);
                         coords.extend_from_slice(&self.coords[v * r..(v + 1) * r]);
                     }
-                    let pca =
-                        Pca::fit_in_subspace(&rows, dim, &coords, &self.frame, CLUSTER_MAX_BASIS);
+                    // The energy the left-out components may carry: this
+                    // cluster's share (by vertex count) of `tail_energy`.
+                    let tail = self.tail_energy * m.len() as f64 / self.anim.vertex_count as f64;
+                    let pca = Pca::fit_in_subspace(
+                        &rows,
+                        dim,
+                        &coords,
+                        &self.frame,
+                        CLUSTER_MAX_BASIS,
+                        tail,
+                        self.min_basis,
+                    );
                     (rows, pca)
                 })
                 .collect()

@@ -3,7 +3,7 @@
 //! autocorrelation, found from the smaller of the `3F x 3F` and `V x V`
 //! Gram matrices.
 
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
 /// The PCA of a set of trajectories.
 #[derive(Debug, Clone)]
@@ -65,12 +65,18 @@ impl Pca {
     /// are fewer rows than `r`), so a cluster's PCA costs `O(r^3)` instead of
     /// `O(dim^3)`. The mean is the rows' exact mean; the basis is exact
     /// within the subspace.
+    ///
+    /// With `tail > 0`, only the leading components are computed (see
+    /// [`leading_eigen`]): enough that the energy of the ones left out is at
+    /// most `tail`, and at least `min_basis`; `tail <= 0` computes all.
     pub fn fit_in_subspace(
         rows: &[f64],
         dim: usize,
         coords: &[f64],
         frame: &DMatrix<f64>,
         max_basis: usize,
+        tail: f64,
+        min_basis: usize,
     ) -> Pca {
         let r = frame.ncols();
         let n = rows.len() / dim;
@@ -84,14 +90,14 @@ impl Pca {
             // An empty subspace (nothing moves): no basis, and no eigen
             // problem (nalgebra refuses empty matrices).
         } else if r <= n {
-            let (vals, vecs) = sorted_eigen(y.transpose() * &y);
+            let (vals, vecs) = leading_eigen(&(y.transpose() * &y), tail, min_basis);
             for (k, &val) in vals.iter().enumerate().take(keep) {
                 weights.push(vecs.column(k).into_owned());
                 eigenvalues.push(val);
             }
         } else {
-            let (vals, vecs) = sorted_eigen(&y * y.transpose());
-            for k in 0..keep {
+            let (vals, vecs) = leading_eigen(&(&y * y.transpose()), tail, min_basis);
+            for k in 0..keep.min(vals.len()) {
                 if vals[k] <= 1e-12 * vals[0].max(1e-300) {
                     break;
                 }
@@ -161,6 +167,107 @@ fn column_mean(rows: &[f64], dim: usize) -> Vec<f64> {
     mean
 }
 
+/// The leading eigenpairs of the symmetric positive semi-definite `g`, by
+/// decreasing eigenvalue: enough of them that the eigenvalues left out sum
+/// to at most `tail` (the trace tells without computing them), and at least
+/// `min_count` (both capped by `g`'s order). With `tail <= 0`, or a small
+/// matrix, every pair from the dense solver.
+///
+/// Lanczos with full reorthogonalisation (twice) from a fixed start vector,
+/// so the result is deterministic; Ritz pairs are accepted once their
+/// residual norms are below `1e-10` times the largest eigenvalue. The work
+/// is `O(n^2 j)` for `j` Lanczos steps (a few times the count returned)
+/// instead of the dense solver's `O(n^3)`.
+fn leading_eigen(g: &DMatrix<f64>, tail: f64, min_count: usize) -> (Vec<f64>, DMatrix<f64>) {
+    let n = g.nrows();
+    if tail <= 0.0 || n <= 48 {
+        return sorted_eigen(g.clone());
+    }
+    const TOL: f64 = 1e-10;
+    let trace = g.trace().max(0.0);
+    let min_count = min_count.min(n);
+    // A fixed pseudo-random start vector (splitmix64).
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut random = move || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut q: Vec<DVector<f64>> = Vec::new();
+    let mut alpha: Vec<f64> = Vec::new();
+    let mut beta: Vec<f64> = Vec::new();
+    let orthogonalise = |w: &mut DVector<f64>, q: &[DVector<f64>]| {
+        for _ in 0..2 {
+            for qi in q {
+                let d = qi.dot(w);
+                w.axpy(-d, qi, 1.0);
+            }
+        }
+    };
+    let mut v = DVector::from_fn(n, |_, _| random());
+    v /= v.norm();
+    let mut next_check = (min_count + 8).max(16);
+    loop {
+        let j = q.len();
+        let mut w = g * &v;
+        let a = v.dot(&w);
+        q.push(v);
+        alpha.push(a);
+        orthogonalise(&mut w, &q);
+        let b = w.norm();
+        let steps = j + 1;
+        let exhausted = steps == n;
+        let invariant = b <= 1e-13 * trace.max(1e-300);
+        if exhausted || steps >= next_check || invariant {
+            // Rayleigh-Ritz on the tridiagonal matrix of the steps so far.
+            let mut t = DMatrix::<f64>::zeros(steps, steps);
+            for i in 0..steps {
+                t[(i, i)] = alpha[i];
+                if i + 1 < steps {
+                    t[(i, i + 1)] = beta[i];
+                    t[(i + 1, i)] = beta[i];
+                }
+            }
+            let (theta, s) = sorted_eigen(t);
+            let mut count = min_count.min(steps);
+            let mut kept: f64 = theta[..count].iter().sum();
+            while count < steps && trace - kept > tail {
+                kept += theta[count];
+                count += 1;
+            }
+            let enough = trace - kept <= tail || exhausted;
+            let scale = theta[0].max(1e-300);
+            let converged =
+                exhausted || (0..count).all(|i| (b * s[(steps - 1, i)]).abs() <= TOL * scale);
+            if (enough && converged && count < steps) || exhausted {
+                let basis = DMatrix::from_columns(&q);
+                let vecs = basis * s.columns(0, count);
+                return (theta[..count].to_vec(), vecs);
+            }
+            next_check = steps + 8.max(steps / 4);
+        }
+        if invariant {
+            // The Krylov space is invariant: go on from a new direction.
+            let mut w = DVector::from_fn(n, |_, _| random());
+            orthogonalise(&mut w, &q);
+            let norm = w.norm();
+            if norm <= 1e-8 {
+                // Cannot happen before `steps == n` in exact arithmetic.
+                let (theta, s) = sorted_eigen(g.clone());
+                return (theta, s);
+            }
+            beta.push(0.0);
+            v = w / norm;
+        } else {
+            beta.push(b);
+            v = w / b;
+        }
+    }
+}
+
 fn sorted_eigen(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let eig = SymmetricEigen::new(g);
     let mut order: Vec<usize> = (0..eig.eigenvalues.len()).collect();
@@ -203,7 +310,7 @@ mod tests {
         let e = encode(&anim, &opts).expect("encodes");
         assert_eq!(e.basis_sizes.len(), 2);
         let empty = DMatrix::<f64>::zeros(15, 0);
-        let p = Pca::fit_in_subspace(&[0.0; 30], 15, &[], &empty, 8);
+        let p = Pca::fit_in_subspace(&[0.0; 30], 15, &[], &empty, 8, 0.0, 0);
         assert!(p.basis.is_empty() && p.eigenvalues.is_empty());
     }
 
@@ -236,7 +343,7 @@ mod tests {
                 })
                 .collect();
             let a = Pca::fit(&sub, dim, dim);
-            let b = Pca::fit_in_subspace(&sub, dim, &coords, &frame, dim);
+            let b = Pca::fit_in_subspace(&sub, dim, &coords, &frame, dim, 0.0, 0);
             for (x, y) in a.eigenvalues.iter().zip(&b.eigenvalues).take(3) {
                 assert!((x - y).abs() <= 1e-6 * a.eigenvalues[0], "{x} vs {y}");
             }
@@ -244,6 +351,44 @@ mod tests {
                 assert!((x - y).abs() < 1e-9);
             }
         }
+    }
+
+    /// The Lanczos solver finds the leading pairs of the dense solver, as
+    /// many as the tail energy asks for (and at least `min_count`).
+    #[test]
+    fn leading_eigen_matches_the_dense_solver() {
+        // G = Q diag(0.85^k) Q^T with a pseudo-random orthogonal Q.
+        let n = 120usize;
+        let a = DMatrix::<f64>::from_fn(n, n, |i, j| ((i * 131 + j * 71) as f64 * 0.7345).sin());
+        let q = a.qr().q();
+        let d = DMatrix::<f64>::from_fn(
+            n,
+            n,
+            |i, j| if i == j { 0.85f64.powi(i as i32) } else { 0.0 },
+        );
+        let g = &q * d * q.transpose();
+        let (dense_vals, dense_vecs) = sorted_eigen(g.clone());
+        let trace = g.trace();
+        for (tail, min_count) in [
+            (1e-3 * trace, 0usize),
+            (1e-6 * trace, 0),
+            (1e-3 * trace, 40),
+        ] {
+            let (vals, vecs) = leading_eigen(&g, tail, min_count);
+            let left: f64 = trace - vals.iter().sum::<f64>();
+            assert!(left <= tail * (1.0 + 1e-9), "left {left} > tail {tail}");
+            assert!(vals.len() >= min_count && vals.len() < n);
+            for (k, v) in vals.iter().enumerate() {
+                assert!(
+                    (v - dense_vals[k]).abs() <= 1e-8 * dense_vals[0],
+                    "{k}: {v}"
+                );
+                let dot = vecs.column(k).dot(&dense_vecs.column(k)).abs();
+                assert!(dot > 1.0 - 1e-6, "{k}: |cos| {dot}");
+            }
+        }
+        // No tail: every pair, as the dense solver gives them.
+        assert_eq!(leading_eigen(&g, 0.0, 0).0.len(), n);
     }
 
     #[test]
