@@ -444,3 +444,40 @@ fn thread_count_does_not_change_the_output() {
     ]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// The same on an animation large enough that the cluster PCAs take the
+/// Lanczos path (subspaces beyond the dense solver's 48 dimensions) and
+/// the refinement its blocked products (several blocks of 256 vertices).
+#[test]
+fn thread_count_does_not_change_a_larger_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let anim = dymesh_encoder::synth::generate(&dymesh_encoder::synth::SynthParams {
+        around: 16,
+        along: 48,
+        frames: 60,
+    });
+    let (mesh, pc2) = (dir.path().join("m.obj"), dir.path().join("m.pc2"));
+    dymesh_encoder::io::obj::write(&mesh, anim.frame(0), &anim.triangles).unwrap();
+    dymesh_encoder::io::pc2::write(&pc2, anim.vertex_count, anim.frame_count, &anim.positions)
+        .unwrap();
+    let files: Vec<Vec<u8>> = ["1", "2"]
+        .iter()
+        .map(|n| {
+            let out = dir.path().join(format!("t{n}.dym"));
+            ok(&[
+                "encode",
+                s(&mesh),
+                s(&pc2),
+                "-o",
+                s(&out),
+                "--kg",
+                "0.1",
+                "--threads",
+                n,
+                "--quiet",
+            ]);
+            std::fs::read(&out).unwrap()
+        })
+        .collect();
+    assert_eq!(files[0], files[1]);
+}
