@@ -330,8 +330,29 @@ impl<'a> Prepared<'a> {
                     }
                 }
             });
-        let global = Pca::fit(&trajectories, dim, MAX_BASIS);
         let errors = ErrorAccumulator::new(anim);
+        // Energy (grid units) of a truncation KG error of `kg` percent.
+        let energy_of = |kg: f64| {
+            let e = kg / 100.0 * errors.kg_denominator() / step;
+            if e.is_finite() {
+                e * e
+            } else {
+                0.0
+            }
+        };
+        // For a KG target, components whose energy together gives a
+        // truncation error of TAIL_KG times the target are too small for
+        // the rate control to ever keep; the error bound target keeps all.
+        let tail_energy = match opts.target {
+            Target::Kg(kg) => energy_of(TAIL_KG * kg),
+            Target::ErrorBound(_) => 0.0,
+        };
+        let min_basis = opts.basis_size.unwrap_or(0);
+        // The global PCA serves as the one-cluster model and gives the
+        // subspace below: it needs the components down to the smaller of
+        // both tails (with a margin for rounding).
+        let global_tail = tail_energy.min(0.5 * energy_of(SUBSPACE_KG));
+        let global = Pca::fit_leading(&trajectories, dim, MAX_BASIS, global_tail, min_basis);
         // The subspace that keeps all but a negligible part of the motion
         // (truncation KG error below SUBSPACE_KG).
         let total: f64 = trajectories
@@ -378,21 +399,6 @@ impl<'a> Prepared<'a> {
                 });
         }
         let average_edge = average_edge_length(anim);
-        // For a KG target, components whose energy together gives a
-        // truncation error of TAIL_KG times the target are too small for
-        // the rate control to ever keep; the error bound target keeps all.
-        let tail_energy = match opts.target {
-            Target::Kg(kg) => {
-                let e = TAIL_KG * kg / 100.0 * errors.kg_denominator() / step;
-                if e.is_finite() {
-                    e * e
-                } else {
-                    0.0
-                }
-            }
-            Target::ErrorBound(_) => 0.0,
-        };
-        let min_basis = opts.basis_size.unwrap_or(0);
         clock.add(Stage::GlobalPca, t);
         Ok(Prepared {
             clock,

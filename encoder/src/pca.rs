@@ -22,23 +22,41 @@ impl Pca {
     /// PCA of `rows` (each a trajectory of `dim` values, given as a flat
     /// row-major matrix), keeping at most `max_basis` vectors.
     pub fn fit(rows: &[f64], dim: usize, max_basis: usize) -> Pca {
+        Pca::fit_leading(rows, dim, max_basis, 0.0, 0)
+    }
+
+    /// [`Pca::fit`] computing only the leading components when that is
+    /// cheaper (see [`leading_eigen`]): enough that the energy of the ones
+    /// left out is at most `tail`, and at least `min_basis`. When that takes
+    /// more than a quarter of the Gram matrix's order in Lanczos steps, or
+    /// with `tail <= 0`, it computes all, as [`Pca::fit`].
+    pub fn fit_leading(
+        rows: &[f64],
+        dim: usize,
+        max_basis: usize,
+        tail: f64,
+        min_basis: usize,
+    ) -> Pca {
         let n = rows.len() / dim;
         let mean = column_mean(rows, dim);
         let s = DMatrix::<f64>::from_fn(n, dim, |i, j| rows[i * dim + j] - mean[j]);
         let keep = max_basis.min(dim).min(n);
+        let solve = |g: DMatrix<f64>| {
+            let give_up = g.nrows() / 4;
+            leading_eigen_or_all(&g, tail, min_basis.min(keep), give_up)
+        };
         let (basis, eigenvalues) = if dim <= n {
-            let g = s.transpose() * &s;
-            let (vals, vecs) = sorted_eigen(g);
+            let (vals, vecs) = solve(s.transpose() * &s);
+            let keep = keep.min(vals.len());
             let basis: Vec<Vec<f64>> = (0..keep)
                 .map(|k| vecs.column(k).iter().copied().collect())
                 .collect();
             (basis, vals[..keep].to_vec())
         } else {
-            let g = &s * s.transpose();
-            let (vals, vecs) = sorted_eigen(g);
+            let (vals, vecs) = solve(&s * s.transpose());
             let mut basis = Vec::with_capacity(keep);
             let mut kept = Vec::with_capacity(keep);
-            for k in 0..keep {
+            for k in 0..keep.min(vals.len()) {
                 if vals[k] <= 1e-12 * vals[0].max(1e-300) {
                     break;
                 }
@@ -179,6 +197,18 @@ fn column_mean(rows: &[f64], dim: usize) -> Vec<f64> {
 /// is `O(n^2 j)` for `j` Lanczos steps (a few times the count returned)
 /// instead of the dense solver's `O(n^3)`.
 fn leading_eigen(g: &DMatrix<f64>, tail: f64, min_count: usize) -> (Vec<f64>, DMatrix<f64>) {
+    leading_eigen_or_all(g, tail, min_count, usize::MAX)
+}
+
+/// [`leading_eigen`], giving up after `give_up` Lanczos steps for the dense
+/// solver's every pair (when the count needed is a large part of the order,
+/// the dense solver is the cheaper).
+fn leading_eigen_or_all(
+    g: &DMatrix<f64>,
+    tail: f64,
+    min_count: usize,
+    give_up: usize,
+) -> (Vec<f64>, DMatrix<f64>) {
     let n = g.nrows();
     if tail <= 0.0 || n <= 48 {
         return sorted_eigen(g.clone());
@@ -219,6 +249,9 @@ fn leading_eigen(g: &DMatrix<f64>, tail: f64, min_count: usize) -> (Vec<f64>, DM
         orthogonalise(&mut w, &q);
         let b = w.norm();
         let steps = j + 1;
+        if steps > give_up {
+            return sorted_eigen(g.clone());
+        }
         let exhausted = steps == n;
         let invariant = b <= 1e-13 * trace.max(1e-300);
         if exhausted || steps >= next_check || invariant {
