@@ -28,7 +28,7 @@ impl Pca {
     /// [`Pca::fit`] computing only the leading components when that is
     /// cheaper (see [`leading_eigen`]): enough that the energy of the ones
     /// left out is at most `tail`, and at least `min_basis`. When that takes
-    /// more than a quarter of the Gram matrix's order in Lanczos steps, or
+    /// more than an eighth of the Gram matrix's order in Lanczos steps, or
     /// with `tail <= 0`, it computes all, as [`Pca::fit`].
     pub fn fit_leading(
         rows: &[f64],
@@ -42,7 +42,7 @@ impl Pca {
         let s = DMatrix::<f64>::from_fn(n, dim, |i, j| rows[i * dim + j] - mean[j]);
         let keep = max_basis.min(dim).min(n);
         let solve = |g: DMatrix<f64>| {
-            let give_up = g.nrows() / 4;
+            let give_up = g.nrows() / 8;
             leading_eigen_or_all(&g, tail, min_basis.min(keep), give_up)
         };
         let (basis, eigenvalues) = if dim <= n {
