@@ -23,6 +23,10 @@ const CLUSTER_MAX_BASIS: usize = 256;
 /// Clusters' PCAs are solved in the subspace of the global components that
 /// leaves a truncation KG error (percent) of at most this.
 const SUBSPACE_KG: f64 = 0.002;
+/// A cluster PCA computes its leading components until those left out
+/// (all clusters' together) would cause a truncation KG error of at most
+/// this fraction of a `--kg` target.
+const TAIL_KG: f64 = 0.05;
 use crate::ratecontrol::{Effort, Hint};
 use dymesh_decoder::{Decoder, Info};
 use nalgebra::DMatrix;
@@ -272,6 +276,11 @@ pub struct Prepared<'a> {
     frame: DMatrix<f64>,
     /// Average edge length (world units), for eq. 3.6.
     pub average_edge: f64,
+    /// Squared error (grid units) that the cluster PCAs may leave out
+    /// altogether: components beyond it are never computed (0: all are).
+    tail_energy: f64,
+    /// Fewest components a cluster PCA computes (a fixed `--basis`).
+    min_basis: usize,
 }
 
 impl<'a> Prepared<'a> {
@@ -321,8 +330,29 @@ impl<'a> Prepared<'a> {
                     }
                 }
             });
-        let global = Pca::fit(&trajectories, dim, MAX_BASIS);
         let errors = ErrorAccumulator::new(anim);
+        // Energy (grid units) of a truncation KG error of `kg` percent.
+        let energy_of = |kg: f64| {
+            let e = kg / 100.0 * errors.kg_denominator() / step;
+            if e.is_finite() {
+                e * e
+            } else {
+                0.0
+            }
+        };
+        // For a KG target, components whose energy together gives a
+        // truncation error of TAIL_KG times the target are too small for
+        // the rate control to ever keep; the error bound target keeps all.
+        let tail_energy = match opts.target {
+            Target::Kg(kg) => energy_of(TAIL_KG * kg),
+            Target::ErrorBound(_) => 0.0,
+        };
+        let min_basis = opts.basis_size.unwrap_or(0);
+        // The global PCA serves as the one-cluster model and gives the
+        // subspace below: it needs the components down to the smaller of
+        // both tails (with a margin for rounding).
+        let global_tail = tail_energy.min(0.5 * energy_of(SUBSPACE_KG));
+        let global = Pca::fit_leading(&trajectories, dim, MAX_BASIS, global_tail, min_basis);
         // The subspace that keeps all but a negligible part of the motion
         // (truncation KG error below SUBSPACE_KG).
         let total: f64 = trajectories
@@ -383,6 +413,8 @@ impl<'a> Prepared<'a> {
             trajectories,
             global,
             average_edge,
+            tail_energy,
+            min_basis,
         })
     }
 
@@ -469,32 +501,76 @@ impl<'a> Prepared<'a> {
         let t = Instant::now();
         let labels = &model.labels[..];
         let dim = 3 * self.anim.frame_count;
-        let mut out: Vec<u32> = (0..self.anim.vertex_count)
-            .into_par_iter()
-            .map(|v| {
-                let t = &self.trajectories[v * dim..(v + 1) * dim];
-                let mut best = (f64::INFINITY, labels[v]);
-                let mut d = vec![0.0; dim];
-                for (c, (p, &n)) in model.pcas.iter().zip(sizes).enumerate() {
-                    for ((o, x), m) in d.iter_mut().zip(t).zip(&p.mean) {
-                        *o = x - m;
-                    }
-                    let mut e: f64 = d.iter().map(|x| x * x).sum();
-                    for b in p.basis.iter().take(n) {
-                        let cf: f64 = d.iter().zip(b).map(|(x, y)| x * y).sum();
-                        e -= cf * cf;
-                    }
-                    let mut cost = e.max(0.0) + REFINE_PRICE * n as f64 * step * step;
-                    if c as u32 == labels[v] {
-                        cost *= 0.9;
-                    }
-                    if cost < best.0 {
-                        best = (cost, c as u32);
-                    }
-                }
-                best.1
+        let gmean = &self.global.mean;
+        // Every cluster's residual energy comes from one matrix product per
+        // block of vertices: the trajectories centred on the global mean
+        // times [the clusters' kept basis vectors | the clusters' mean
+        // offsets from the global mean]. With `x = t - global mean` and
+        // `o_c = mean_c - global mean`: `|t - mean_c|^2 = |x|^2 - 2 x.o_c +
+        // |o_c|^2` and the coefficient on `b` is `x.b - o_c.b`.
+        let sizes: Vec<usize> = model
+            .pcas
+            .iter()
+            .zip(sizes)
+            .map(|(p, &n)| n.min(p.basis.len()))
+            .collect();
+        let k = model.pcas.len();
+        let starts: Vec<usize> = sizes
+            .iter()
+            .scan(0usize, |acc, &n| {
+                let s = *acc;
+                *acc += n;
+                Some(s)
             })
             .collect();
+        let kept: usize = sizes.iter().sum();
+        let ncols = kept + k;
+        let offsets: Vec<Vec<f64>> = model
+            .pcas
+            .iter()
+            .map(|p| p.mean.iter().zip(gmean).map(|(m, g)| m - g).collect())
+            .collect();
+        let mut cols = DMatrix::<f64>::zeros(dim, ncols);
+        // Per cluster: |o_c|^2 and o_c.b for each kept basis vector b.
+        let mut offset_norm = vec![0.0; k];
+        let mut offset_proj = vec![0.0; kept];
+        for (c, p) in model.pcas.iter().enumerate() {
+            for (j, b) in p.basis.iter().take(sizes[c]).enumerate() {
+                cols.column_mut(starts[c] + j).copy_from_slice(b);
+                offset_proj[starts[c] + j] = offsets[c].iter().zip(b).map(|(o, x)| o * x).sum();
+            }
+            cols.column_mut(kept + c).copy_from_slice(&offsets[c]);
+            offset_norm[c] = offsets[c].iter().map(|o| o * o).sum();
+        }
+        const BLOCK: usize = 256;
+        let mut out = vec![0u32; self.anim.vertex_count];
+        out.par_chunks_mut(BLOCK)
+            .zip(self.trajectories.par_chunks(BLOCK * dim))
+            .zip(labels.par_chunks(BLOCK))
+            .for_each(|((out, traj), labels)| {
+                let rows = labels.len();
+                let centred = DMatrix::from_fn(rows, dim, |i, j| traj[i * dim + j] - gmean[j]);
+                let product = &centred * &cols;
+                for i in 0..rows {
+                    let x2: f64 = centred.row(i).iter().map(|x| x * x).sum();
+                    let mut best = (f64::INFINITY, labels[i]);
+                    for c in 0..k {
+                        let mut e = x2 - 2.0 * product[(i, kept + c)] + offset_norm[c];
+                        for j in starts[c]..starts[c] + sizes[c] {
+                            let cf = product[(i, j)] - offset_proj[j];
+                            e -= cf * cf;
+                        }
+                        let mut cost = e.max(0.0) + REFINE_PRICE * sizes[c] as f64 * step * step;
+                        if c as u32 == labels[i] {
+                            cost *= 0.9;
+                        }
+                        if cost < best.0 {
+                            best = (cost, c as u32);
+                        }
+                    }
+                    out[i] = best.1;
+                }
+            });
         cluster::repair(
             &mut out,
             self.anim.vertex_count,
@@ -534,8 +610,18 @@ impl<'a> Prepared<'a> {
                         rows.extend_from_slice(&self.trajectories[v * dim..(v + 1) * dim]);
                         coords.extend_from_slice(&self.coords[v * r..(v + 1) * r]);
                     }
-                    let pca =
-                        Pca::fit_in_subspace(&rows, dim, &coords, &self.frame, CLUSTER_MAX_BASIS);
+                    // The energy the left-out components may carry: this
+                    // cluster's share (by vertex count) of `tail_energy`.
+                    let tail = self.tail_energy * m.len() as f64 / self.anim.vertex_count as f64;
+                    let pca = Pca::fit_in_subspace(
+                        &rows,
+                        dim,
+                        &coords,
+                        &self.frame,
+                        CLUSTER_MAX_BASIS,
+                        tail,
+                        self.min_basis,
+                    );
                     (rows, pca)
                 })
                 .collect()
