@@ -24,7 +24,7 @@ const ZSTD_LEVEL: i32 = 19;
 fn usage() -> ExitCode {
     eprintln!(
         "usage: dymesh-bench peers [--json] [--out FILE.json] [--repeats N] [--kg P] [--save-dir DIR]\n       \
-         dymesh-bench scaling [--json] [--out FILE.json] [--clusters 1|auto|both] [--repeats N] [--budget-s S]"
+         dymesh-bench scaling [--json] [--out FILE.json] [--clusters 1|auto|both] [--repeats N] [--budget-s S] [--memory-gb G]"
     );
     ExitCode::from(2)
 }
@@ -37,6 +37,8 @@ struct Flags {
     repeats: usize,
     kg: f64,
     budget_s: f64,
+    /// Peak memory (GB) a scaling point may be predicted to need.
+    memory_gb: f64,
 }
 
 fn parse_flags(args: &[String]) -> Option<Flags> {
@@ -48,6 +50,7 @@ fn parse_flags(args: &[String]) -> Option<Flags> {
         repeats: 10,
         kg: 0.1,
         budget_s: 120.0,
+        memory_gb: 8.0,
     };
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -59,6 +62,7 @@ fn parse_flags(args: &[String]) -> Option<Flags> {
             "--repeats" => f.repeats = it.next()?.parse().ok()?,
             "--kg" => f.kg = it.next()?.parse().ok()?,
             "--budget-s" => f.budget_s = it.next()?.parse().ok()?,
+            "--memory-gb" => f.memory_gb = it.next()?.parse().ok()?,
             _ => return None,
         }
     }
@@ -349,7 +353,7 @@ fn scaling(flags: &Flags) -> ExitCode {
         .flat_map(|&v| [100, 1000].map(|f| (v, f)))
         .collect();
     sizes.sort_by_key(|&(v, f)| v * f);
-    let memory_limit = 8u64 << 30;
+    let memory_limit = (flags.memory_gb * (1u64 << 30) as f64) as u64;
     let mut points = Vec::new();
     let mut skipped = Vec::new();
     for (mode, clusters) in modes {
@@ -369,9 +373,10 @@ fn scaling(flags: &Flags) -> ExitCode {
                 let predicted_mem = m0 * vf / vf0;
                 if predicted_s > flags.budget_s || predicted_mem > memory_limit as f64 {
                     let reason = format!(
-                        "predicted encode {predicted_s:.0} s, peak memory {:.1} GB (limits {:.0} s, 8 GB)",
+                        "predicted encode {predicted_s:.0} s, peak memory {:.1} GB (limits {:.0} s, {} GB)",
                         predicted_mem / 1e9,
-                        flags.budget_s
+                        flags.budget_s,
+                        flags.memory_gb
                     );
                     eprintln!("skipping clusters {mode}, V ~ {v_target}, F = {f}: {reason}");
                     skipped.push(Skipped {
