@@ -34,7 +34,7 @@ N=$(grep -c '^vector ' "$VECTORS/manifest.txt")
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 START=$(date +%s)
-echo "== cross-target conformance: $N vectors on x86_64, c, cpp, armv7, wasm32"
+echo "== cross-target conformance: $N vectors on x86_64 (SSE2 and portable kernels), c, cpp, armv7, wasm32"
 LAST=$START
 
 lap() { # lap WHAT: prints the seconds since the previous lap
