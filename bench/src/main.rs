@@ -154,7 +154,7 @@ fn peers(flags: &Flags) -> ExitCode {
             ..Options::default()
         };
         let t = Instant::now();
-        let enc = match codec::encode(&anim, &opts) {
+        let (enc, stages) = match codec::encode_timed(&anim, &opts) {
             Ok(e) => e,
             Err(e) => {
                 eprintln!("{name}: encode: {e}");
@@ -192,7 +192,15 @@ fn peers(flags: &Flags) -> ExitCode {
         };
         let (dy_bytes, dy_speed) = (dy.bytes as f64, dy.decode_mvf_per_s);
         rows.push(dy);
-        extra.push(json!({"sequence": name, "dymesh_bench": report}));
+        // VmHWM so far: the encoder's peak plus what the process held before.
+        let peak = dymesh_encoder::bench::peak_memory_bytes();
+        extra.push(json!({
+            "sequence": name,
+            "dymesh_bench": report,
+            "dymesh_encode_s": dymesh_encode_s,
+            "dymesh_encode_stages": stages,
+            "process_peak_memory_bytes": peak,
+        }));
 
         // The peers: 16 bits per axis, and meshopt also at the coarsest grid
         // whose KG error is still at least dymesh's (equal or larger error).
@@ -293,6 +301,21 @@ fn peers(flags: &Flags) -> ExitCode {
             );
         }
         for e in &extra {
+            let st = &e["dymesh_encode_stages"];
+            let sec = |k: &str| st[k].as_f64().unwrap_or(0.0);
+            println!(
+                "\n{}: dymesh encode {:.2} s: global PCA {:.2}, clustering {:.2}, cluster PCA {:.2}, rate search {:.2} (building {:.2}, decoding {:.2} over threads), connectivity {:.3}; process peak memory {} MB",
+                e["sequence"].as_str().unwrap_or("?"),
+                e["dymesh_encode_s"].as_f64().unwrap_or(0.0),
+                sec("global_pca"),
+                sec("clustering"),
+                sec("cluster_pca"),
+                sec("rate_search"),
+                sec("entropy_coding"),
+                sec("decoding"),
+                sec("connectivity"),
+                e["process_peak_memory_bytes"].as_u64().unwrap_or(0) >> 20
+            );
             if let Ok(r) = serde_json::from_value::<serde_json::Value>(e["dymesh_bench"].clone()) {
                 println!(
                     "\n{}: dymesh setup {:.3} ms ({:.1} MB/s), random frame {:.2} us median vs {:.2} us average (ratio {:.2}), decoder memory {} bytes ({:.2} x (file + one frame))",
