@@ -20,7 +20,7 @@ use crate::container::{
 };
 use crate::entropy::{code_uniform, BitCoder, BitModel, RangeDecoder, UIntModel};
 use crate::geometry::{code_coefficients, CoefficientModels, References};
-use crate::kernel::{self, pair, Rows, MAX_PAIRS};
+use crate::kernel::{self, pair, Block, Rows, MAX_PAIRS};
 use crate::{permutation, Error};
 
 /// Chunk indices in the file, in [`crate::container::CHUNK_TAGS`] order.
@@ -511,10 +511,8 @@ impl<'a> Decoder<'a> {
     ) -> Result<(), Error> {
         self.check_frame(frame, out.len())?;
         let grid = (self.info.grid_origin, self.info.grid_step);
-        self.reconstruct(frame as usize, components as usize, |b, slots| {
-            kernel::write_f32(
-                out, slots, b.coef, b.pm, b.first, b.pairs, b.rows, b.mean, b.shift, grid,
-            )
+        self.reconstruct(frame as usize, components as usize, |block, slots| {
+            block.write_f32(out, slots, grid)
         });
         Ok(())
     }
@@ -586,27 +584,6 @@ impl<'a> Decoder<'a> {
                 first += LANES;
             }
         }
-    }
-}
-
-/// One kernel step: `LANES` slots of a cluster in one frame, computed as
-/// grid positions or as `f32` positions.
-struct Block<'r> {
-    coef: &'r [i32],
-    pm: usize,
-    first: usize,
-    pairs: usize,
-    rows: &'r Rows,
-    mean: [i32; 3],
-    shift: u32,
-}
-
-impl<'r> Block<'r> {
-    #[inline(always)]
-    fn grid(&self) -> [[i32; LANES]; 3] {
-        kernel::block(
-            self.coef, self.pm, self.first, self.pairs, self.rows, self.mean, self.shift,
-        )
     }
 }
 

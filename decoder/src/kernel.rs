@@ -32,81 +32,91 @@ pub fn pair(low: i32, high: i32) -> i32 {
     (low & 0xffff) | (high << 16)
 }
 
-/// The grid positions of slots `first..first + LANES` of a cluster whose
+/// One kernel step: slots `first..first + LANES` of a cluster whose
 /// coefficient pairs are `coef` (`pairs` of them per slot, `pm` slots per
-/// pair), from the frame's `rows`.
-#[inline]
-pub fn block(
-    coef: &[i32],
-    pm: usize,
-    first: usize,
-    pairs: usize,
-    rows: &Rows,
-    mean: [i32; 3],
-    shift: u32,
-) -> [[i32; LANES]; 3] {
-    #[cfg(all(feature = "simd", target_arch = "x86_64"))]
-    {
-        sse2::block(coef, pm, first, pairs, rows, mean, shift)
-    }
-    #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
-    {
-        portable_block(coef, pm, first, pairs, rows, mean, shift)
-    }
+/// pair), in the frame whose basis rows are `rows`.
+#[derive(Clone, Copy)]
+pub struct Block<'a> {
+    /// The cluster's coefficient pair words (and anything after them).
+    pub coef: &'a [i32],
+    /// Slots per pair: the stride between a slot's pairs.
+    pub pm: usize,
+    /// First slot of the block.
+    pub first: usize,
+    /// Pairs of components in use (the level of detail).
+    pub pairs: usize,
+    /// The frame's basis rows of the cluster.
+    pub rows: &'a Rows,
+    /// The cluster's mean in this frame.
+    pub mean: [i32; 3],
+    /// The cluster's reconstruction shift.
+    pub shift: u32,
 }
 
-/// [`block`] followed by [`to_f32`], fused where the kernel is SIMD.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn block_f32(
-    coef: &[i32],
-    pm: usize,
-    first: usize,
-    pairs: usize,
-    rows: &Rows,
-    mean: [i32; 3],
-    shift: u32,
-    (origin, step): ([f32; 3], f32),
-) -> [[f32; LANES]; 3] {
-    #[cfg(all(feature = "simd", target_arch = "x86_64"))]
-    {
-        sse2::block_f32(coef, pm, first, pairs, rows, mean, shift, origin, step)
+impl<'a> Block<'a> {
+    /// The grid positions of the block's slots, per axis.
+    #[inline]
+    pub fn grid(&self) -> [[i32; LANES]; 3] {
+        #[cfg(all(feature = "simd", target_arch = "x86_64"))]
+        {
+            sse2::lanes(sse2::grid(self))
+        }
+        #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
+        {
+            self.portable_grid()
+        }
     }
-    #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
-    {
-        to_f32(
-            &portable_block(coef, pm, first, pairs, rows, mean, shift),
-            origin,
-            step,
-        )
-    }
-}
 
-/// [`block_f32`] written to `out` at the output indices `slots` (as many as
-/// the block has vertices, at most `LANES`): where they are consecutive, the
-/// SSE2 kernel interleaves x, y, z in registers and stores whole vectors.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub fn write_f32(
-    out: &mut [[f32; 3]],
-    slots: &[i32],
-    coef: &[i32],
-    pm: usize,
-    first: usize,
-    pairs: usize,
-    rows: &Rows,
-    mean: [i32; 3],
-    shift: u32,
-    grid: ([f32; 3], f32),
-) {
-    #[cfg(all(feature = "simd", target_arch = "x86_64"))]
-    {
-        sse2::write_f32(out, slots, coef, pm, first, pairs, rows, mean, shift, grid)
+    /// [`Block::grid`] as `f32` positions ([`to_f32`]), fused where the
+    /// kernel is SIMD.
+    #[inline]
+    pub fn f32(&self, grid: ([f32; 3], f32)) -> [[f32; LANES]; 3] {
+        #[cfg(all(feature = "simd", target_arch = "x86_64"))]
+        {
+            sse2::lanes(sse2::positions(self, grid))
+        }
+        #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
+        {
+            to_f32(&self.portable_grid(), grid.0, grid.1)
+        }
     }
-    #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
-    {
-        let p = block_f32(coef, pm, first, pairs, rows, mean, shift, grid);
-        scatter(out, slots, &p)
+
+    /// [`Block::f32`] written to `out` at the output indices `slots` (as
+    /// many as the block has vertices, at most `LANES`): where they are
+    /// consecutive, the SSE2 kernel interleaves x, y, z in registers and
+    /// stores whole vectors.
+    #[inline]
+    pub fn write_f32(&self, out: &mut [[f32; 3]], slots: &[i32], grid: ([f32; 3], f32)) {
+        #[cfg(all(feature = "simd", target_arch = "x86_64"))]
+        {
+            sse2::write_f32(self, out, slots, grid)
+        }
+        #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
+        {
+            scatter(out, slots, &self.f32(grid))
+        }
+    }
+
+    /// The portable kernel, the definition the SIMD path must match.
+    pub fn portable_grid(&self) -> [[i32; LANES]; 3] {
+        let mut acc = [[0i32; LANES]; 3];
+        let words = self.coef[self.first..].chunks(self.pm).take(self.pairs);
+        for (p, words) in words.enumerate() {
+            let words = &words[..LANES];
+            for (axis, acc) in acc.iter_mut().enumerate() {
+                let b = self.rows[axis][p];
+                for (a, &w) in acc.iter_mut().zip(words) {
+                    *a = a.wrapping_add(madd(w, b));
+                }
+            }
+        }
+        let round = ((1u32 << self.shift) >> 1) as i32;
+        for (axis, acc) in acc.iter_mut().enumerate() {
+            for a in acc.iter_mut() {
+                *a = self.mean[axis].wrapping_add(a.wrapping_add(round) >> self.shift);
+            }
+        }
+        acc
     }
 }
 
@@ -135,8 +145,8 @@ fn consecutive<'o, T>(out: &'o mut [[T; 3]], slots: &[i32]) -> Option<&'o mut [[
     out.get_mut(first..first + LANES)?.try_into().ok()
 }
 
-/// [`block`]'s grid positions as `origin + step * grid` in `f32`, exactly
-/// as [`crate::decoder::grid_to_f32`] computes them (one rounding for the
+/// Grid positions as `origin + step * grid` in `f32`, exactly as
+/// [`crate::decoder::grid_to_f32`] computes them (one rounding for the
 /// conversion, one for the product, one for the sum).
 #[inline]
 pub fn to_f32(g: &[[i32; LANES]; 3], origin: [f32; 3], step: f32) -> [[f32; LANES]; 3] {
@@ -149,133 +159,44 @@ pub fn to_f32(g: &[[i32; LANES]; 3], origin: [f32; 3], step: f32) -> [[f32; LANE
     out
 }
 
-/// The portable kernel, the definition the SIMD path must match.
-pub fn portable_block(
-    coef: &[i32],
-    pm: usize,
-    first: usize,
-    pairs: usize,
-    rows: &Rows,
-    mean: [i32; 3],
-    shift: u32,
-) -> [[i32; LANES]; 3] {
-    let mut acc = [[0i32; LANES]; 3];
-    for (p, words) in coef[first..].chunks(pm).take(pairs).enumerate() {
-        let words = &words[..LANES];
-        for (axis, acc) in acc.iter_mut().enumerate() {
-            let b = rows[axis][p];
-            for (a, &w) in acc.iter_mut().zip(words) {
-                *a = a.wrapping_add(madd(w, b));
-            }
-        }
-    }
-    let round = ((1u32 << shift) >> 1) as i32;
-    for (axis, acc) in acc.iter_mut().enumerate() {
-        for a in acc.iter_mut() {
-            *a = mean[axis].wrapping_add(a.wrapping_add(round) >> shift);
-        }
-    }
-    acc
-}
-
 #[cfg(all(feature = "simd", target_arch = "x86_64"))]
 mod sse2 {
-    use super::{Rows, LANES};
+    use super::{Block, LANES};
     use safe_arch::*;
 
-    /// The sums of [`super::portable_block`] with `pmaddwd`, eight slots as
-    /// two vectors per axis, shifted and offset by the mean.
+    /// The sums of [`Block::portable_grid`] with `pmaddwd`, eight slots as
+    /// two vectors per axis (x of slots 0-3, x of 4-7, y, y, z, z), shifted
+    /// and offset by the mean.
     #[inline(always)]
-    fn grid(
-        coef: &[i32],
-        pm: usize,
-        first: usize,
-        pairs: usize,
-        rows: &Rows,
-        mean: [i32; 3],
-        shift: u32,
-    ) -> [m128i; 6] {
+    pub fn grid(b: &Block<'_>) -> [m128i; 6] {
         let mut acc = [zeroed_m128i(); 6];
-        let pairs = pairs.min(rows[0].len());
+        let pairs = b.pairs.min(b.rows[0].len());
         for p in 0..pairs {
-            let w = &coef[p * pm + first..][..LANES];
+            let w = &b.coef[p * b.pm + b.first..][..LANES];
             let c0 = m128i::from([w[0], w[1], w[2], w[3]]);
             let c1 = m128i::from([w[4], w[5], w[6], w[7]]);
             for axis in 0..3 {
-                let b = set_splat_i32_m128i(rows[axis][p]);
-                acc[2 * axis] = add_i32_m128i(acc[2 * axis], mul_i16_horizontal_add_m128i(c0, b));
+                let r = set_splat_i32_m128i(b.rows[axis][p]);
+                acc[2 * axis] = add_i32_m128i(acc[2 * axis], mul_i16_horizontal_add_m128i(c0, r));
                 acc[2 * axis + 1] =
-                    add_i32_m128i(acc[2 * axis + 1], mul_i16_horizontal_add_m128i(c1, b));
+                    add_i32_m128i(acc[2 * axis + 1], mul_i16_horizontal_add_m128i(c1, r));
             }
         }
-        let round = set_splat_i32_m128i(((1u32 << shift) >> 1) as i32);
-        let count = set_i32_m128i_s(shift as i32);
+        let round = set_splat_i32_m128i(((1u32 << b.shift) >> 1) as i32);
+        let count = set_i32_m128i_s(b.shift as i32);
         for (i, a) in acc.iter_mut().enumerate() {
-            let m = set_splat_i32_m128i(mean[i / 2]);
+            let m = set_splat_i32_m128i(b.mean[i / 2]);
             *a = add_i32_m128i(m, shr_all_i32_m128i(add_i32_m128i(*a, round), count));
         }
         acc
     }
 
-    /// [`super::portable_block`] on SSE2.
-    #[inline]
-    pub fn block(
-        coef: &[i32],
-        pm: usize,
-        first: usize,
-        pairs: usize,
-        rows: &Rows,
-        mean: [i32; 3],
-        shift: u32,
-    ) -> [[i32; LANES]; 3] {
-        let g = grid(coef, pm, first, pairs, rows, mean, shift);
-        let mut out = [[0i32; LANES]; 3];
-        for (i, v) in g.iter().enumerate() {
-            let v: [i32; 4] = (*v).into();
-            out[i / 2][4 * (i % 2)..4 * (i % 2) + 4].copy_from_slice(&v);
-        }
-        out
-    }
-
-    /// [`super::block_f32`] on SSE2: `cvtdq2ps`, `mulps`, `addps` round
-    /// exactly as the scalar conversion, product and sum.
-    #[allow(clippy::too_many_arguments)]
-    #[inline]
-    pub fn block_f32(
-        coef: &[i32],
-        pm: usize,
-        first: usize,
-        pairs: usize,
-        rows: &Rows,
-        mean: [i32; 3],
-        shift: u32,
-        origin: [f32; 3],
-        step: f32,
-    ) -> [[f32; LANES]; 3] {
-        let f = positions(coef, pm, first, pairs, rows, mean, shift, origin, step);
-        let mut out = [[0f32; LANES]; 3];
-        for (i, v) in f.iter().enumerate() {
-            let v: [f32; 4] = (*v).into();
-            out[i / 2][4 * (i % 2)..4 * (i % 2) + 4].copy_from_slice(&v);
-        }
-        out
-    }
-
-    /// The `f32` positions as vectors: x of slots 0-3, x of 4-7, y, y, z, z.
-    #[allow(clippy::too_many_arguments)]
+    /// The `f32` positions as vectors, in [`grid`]'s order: `cvtdq2ps`,
+    /// `mulps`, `addps` round exactly as the scalar conversion, product and
+    /// sum.
     #[inline(always)]
-    fn positions(
-        coef: &[i32],
-        pm: usize,
-        first: usize,
-        pairs: usize,
-        rows: &Rows,
-        mean: [i32; 3],
-        shift: u32,
-        origin: [f32; 3],
-        step: f32,
-    ) -> [m128; 6] {
-        let g = grid(coef, pm, first, pairs, rows, mean, shift);
+    pub fn positions(b: &Block<'_>, (origin, step): ([f32; 3], f32)) -> [m128; 6] {
+        let g = grid(b);
         let s = set_splat_m128(step);
         let mut f = [zeroed_m128(); 6];
         for (i, (f, v)) in f.iter_mut().zip(&g).enumerate() {
@@ -283,6 +204,17 @@ mod sse2 {
             *f = add_m128(o, mul_m128(s, convert_to_m128_from_i32_m128i(*v)));
         }
         f
+    }
+
+    /// Six vectors in [`grid`]'s order as lanes per axis.
+    #[inline(always)]
+    pub fn lanes<V: Into<[T; 4]> + Copy, T: Copy + Default>(v: [V; 6]) -> [[T; LANES]; 3] {
+        let mut out = [[T::default(); LANES]; 3];
+        for (i, v) in v.iter().enumerate() {
+            let v: [T; 4] = (*v).into();
+            out[i / 2][4 * (i % 2)..4 * (i % 2) + 4].copy_from_slice(&v);
+        }
+        out
     }
 
     /// Four vertices' x, y, z as three vectors of consecutive xyz triples.
@@ -302,22 +234,10 @@ mod sse2 {
         [a.into(), b.into(), c.into()]
     }
 
-    /// [`super::write_f32`] on SSE2.
-    #[allow(clippy::too_many_arguments)]
+    /// [`Block::write_f32`] on SSE2.
     #[inline]
-    pub fn write_f32(
-        out: &mut [[f32; 3]],
-        slots: &[i32],
-        coef: &[i32],
-        pm: usize,
-        first: usize,
-        pairs: usize,
-        rows: &Rows,
-        mean: [i32; 3],
-        shift: u32,
-        (origin, step): ([f32; 3], f32),
-    ) {
-        let f = positions(coef, pm, first, pairs, rows, mean, shift, origin, step);
+    pub fn write_f32(b: &Block<'_>, out: &mut [[f32; 3]], slots: &[i32], grid: ([f32; 3], f32)) {
+        let f = positions(b, grid);
         if let Some(dst) = super::consecutive(out, slots) {
             for half in 0..2 {
                 let [a, b, c] = interleave(f[half], f[2 + half], f[4 + half]);
@@ -329,12 +249,7 @@ mod sse2 {
             }
             return;
         }
-        let mut p = [[0f32; LANES]; 3];
-        for (i, v) in f.iter().enumerate() {
-            let v: [f32; 4] = (*v).into();
-            p[i / 2][4 * (i % 2)..4 * (i % 2) + 4].copy_from_slice(&v);
-        }
-        super::scatter(out, slots, &p)
+        super::scatter(out, slots, &lanes(f))
     }
 }
 
@@ -375,14 +290,19 @@ mod tests {
             for shift in [0u32, 1, 9, 30] {
                 for first in [0, LANES] {
                     let mean = [next() as i32, -5, 1 << 20];
-                    let expect = portable_block(&coef, pm, first, pairs, &rows, mean, shift);
-                    assert_eq!(
-                        block(&coef, pm, first, pairs, &rows, mean, shift),
-                        expect,
-                        "pairs {pairs} shift {shift}"
-                    );
+                    let block = Block {
+                        coef: &coef,
+                        pm,
+                        first,
+                        pairs,
+                        rows: &rows,
+                        mean,
+                        shift,
+                    };
+                    let expect = block.portable_grid();
+                    assert_eq!(block.grid(), expect, "pairs {pairs} shift {shift}");
                     let grid = ([-1.5e3, 0.25, 7.0], 3.1e-4);
-                    let f = block_f32(&coef, pm, first, pairs, &rows, mean, shift, grid);
+                    let f = block.f32(grid);
                     let e = to_f32(&expect, grid.0, grid.1);
                     for (f, e) in f.iter().flatten().zip(e.iter().flatten()) {
                         assert_eq!(f.to_bits(), e.to_bits());
@@ -394,9 +314,7 @@ mod tests {
                             let mut got = [[f32::NAN; 3]; 16];
                             let mut want = got;
                             let slots = &slots[..lanes];
-                            write_f32(
-                                &mut got, slots, &coef, pm, first, pairs, &rows, mean, shift, grid,
-                            );
+                            block.write_f32(&mut got, slots, grid);
                             scatter(&mut want, slots, &e);
                             assert_eq!(
                                 got.iter()

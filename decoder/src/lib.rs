@@ -26,7 +26,8 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-#[cfg(feature = "std")]
+// Unit tests use std's `vec!` whatever the features.
+#[cfg(any(test, feature = "std"))]
 extern crate std;
 
 pub mod basis;
