@@ -134,3 +134,77 @@ fn a_header_claiming_2_pow_31_vertices_is_refused_from_the_header() {
     reseal(&mut b);
     assert_eq!(Info::parse(&b), Err(Error::InvalidHeader));
 }
+
+/// A basis step of 2^31 or more over an all-zero column (no encoder writes
+/// one: steps are 16-bit) passed the 16-bit check as a negative `i32`, and
+/// the width stored beside it came back as nearly 2^32: with overflow checks
+/// a panic when the rows were packed, without them garbage widths. Every
+/// step above 32767 is now `Corrupt { BASI }`, like 32768 always was.
+#[test]
+fn basis_steps_beyond_16_bits_are_corrupt() {
+    use dymesh_decoder::basis::{
+        code_series, packed_words, Series, SeriesModels, TemporalPredictor,
+    };
+    use dymesh_decoder::container::tag;
+    use dymesh_encoder::container::{write, Header};
+    use dymesh_encoder::entropy::RangeEncoder;
+    let bytes = sample_file();
+    let info = Info::parse(&bytes).unwrap();
+    let sizes: Vec<u32> = {
+        let mut work = vec![0i32; info.work_words()];
+        let dec = Decoder::new(&bytes, &mut work).unwrap();
+        (0..info.cluster_count)
+            .map(|c| dec.cluster_basis_size(c))
+            .collect()
+    };
+    assert!(sizes.iter().any(|&n| n > 0));
+    let frames = info.frame_count as usize;
+    let body = |i: usize| {
+        let e = info.chunks[i];
+        bytes[e.offset as usize..][..e.length as usize].to_vec()
+    };
+    for step in [1u32 << 31, u32::MAX, 32768] {
+        // Every column zero with this step: one bit per column and row.
+        let mut basi = RangeEncoder::new();
+        let mut models = SeriesModels::default();
+        let mut history = vec![0i32; frames];
+        let mut words = 0;
+        for &n in &sizes {
+            for k in 0..n as usize {
+                let series = Series {
+                    values: &mut vec![0i32; 3 * frames],
+                    stride: 1,
+                    frames,
+                };
+                let zero = (step, TemporalPredictor::Zero);
+                code_series(&mut basi, &mut models, k, zero, series, &mut history);
+            }
+            words += packed_words(3 * frames, n as usize) as u32;
+        }
+        let mut bodies = [0, 1, 2, 3, 4, 5].map(body);
+        bodies[3] = basi.finish();
+        let header = Header {
+            vertex_count: info.vertex_count,
+            triangle_count: info.triangle_count,
+            frame_count: info.frame_count,
+            cluster_count: info.cluster_count,
+            basis_total: info.basis_total,
+            coefficient_count: info.coefficient_count,
+            max_basis: info.max_basis,
+            basis_words: words,
+            connectivity: info.connectivity,
+            grid_origin: info.grid_origin,
+            grid_step: info.grid_step,
+            keeps_order: info.keeps_order(),
+        };
+        let file = write(&header, &bodies);
+        let r = std::panic::catch_unwind(|| decode_everything(&file));
+        assert_eq!(
+            r.unwrap_or_else(|_| panic!("step {step}: decoder panicked")),
+            Err(Error::Corrupt {
+                chunk: tag(b"BASI")
+            }),
+            "step {step}"
+        );
+    }
+}

@@ -301,7 +301,9 @@ impl<'a> Decoder<'a> {
                         let step =
                             code_series(&mut basi, &mut bmodels, comp, zero, series, history)
                                 .ok_or(Error::Corrupt { chunk: TAG_BASI })?;
-                        if step as i32 > MAX_BASIS_VALUE
+                        // Steps are 16-bit too: compared as u32, so that one
+                        // of 2^31 or more is not a negative i32.
+                        if step > MAX_BASIS_VALUE as u32
                             || column.iter().any(|b| b.abs() > MAX_BASIS_VALUE)
                         {
                             return Err(Error::Corrupt { chunk: TAG_BASI });
@@ -367,13 +369,16 @@ impl<'a> Decoder<'a> {
 
         // Slots and coefficient storage per cluster, then each vertex's slot
         // and each slot's output index.
-        let mut slot = 0usize;
-        let mut coef_words = 0usize;
+        // The sums are 64-bit: N_c x vertices can pass 2^32 on a 32-bit
+        // target before the check.
+        let mut slot = 0u64;
+        let mut coef_words = 0u64;
         let mut coefficients = 0u64;
+        let lanes = LANES as u64;
         for c in 0..k {
             let rec = &mut self.work[l.clusters.start + c * CLUSTER_WORDS..][..CLUSTER_WORDS];
-            let (n, m) = (rec[record::BASIS] as usize, rec[record::CURSOR] as usize);
-            let slots = (m + LANES - 1) / LANES * LANES;
+            let (n, m) = (rec[record::BASIS] as u64, rec[record::CURSOR] as u64);
+            let slots = (m + lanes - 1) / lanes * lanes;
             rec[record::VERTICES] = m as i32;
             rec[record::FIRST_SLOT] = slot as i32;
             rec[record::COEFS] = coef_words as i32;
@@ -381,11 +386,11 @@ impl<'a> Decoder<'a> {
             rec[record::CURSOR] = 0;
             slot += slots;
             coef_words += (n + 1) / 2 * slots;
-            coefficients += (n * m) as u64;
+            coefficients += n * m;
         }
         if coefficients != u64::from(info.coefficient_count)
-            || slot > l.output.len()
-            || coef_words > l.coef.len()
+            || slot > l.output.len() as u64
+            || coef_words > l.coef.len() as u64
         {
             return Err(Error::Corrupt { chunk: TAG_CLUS });
         }
