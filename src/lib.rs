@@ -41,8 +41,8 @@ pub fn canonical_triangles(tris: &[[u32; 3]]) -> Vec<[u32; 3]> {
 /// Recomputes every chunk CRC and the header CRC of a .dym file whose bodies
 /// were edited, so that the chunk decoders (not the CRC checks) see the edit.
 pub fn reseal(bytes: &mut [u8]) {
-    use dymesh_decoder::container::{CHUNK_COUNT, FIXED_HEADER_BYTES, HEADER_BYTES};
-    use dymesh_decoder::crc::crc32;
+    use dymesh_decoder::codec::crc::crc32;
+    use dymesh_decoder::codec::format::{CHUNK_COUNT, FIXED_HEADER_BYTES, HEADER_BYTES};
     let mut offset = HEADER_BYTES;
     for i in 0..CHUNK_COUNT {
         let e = FIXED_HEADER_BYTES + 12 * i;

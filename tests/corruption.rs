@@ -10,8 +10,7 @@
 //! docs/robustness.md), each named after its finding.
 
 use dymesh::reseal;
-use dymesh_decoder::container::{tag, CHUNK_TAGS, HEADER_BYTES};
-use dymesh_decoder::decoder::grid_to_f32;
+use dymesh_decoder::codec::format::{tag, Chunk, HEADER_BYTES};
 use dymesh_decoder::{Decoder, Error, Info};
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -70,11 +69,12 @@ fn decode_everything(bytes: &[u8]) -> Result<bool, Error> {
         );
     }
     for c in 0..info.cluster_count {
-        assert!(dec.cluster_basis_size(c) <= info.max_basis);
+        assert!(dec.cluster(c).unwrap().basis_size() <= info.max_basis);
     }
     let mut seen = vec![false; v];
     dec.for_each_vertex(|out, c, values| {
-        assert!(c < info.cluster_count && values.len() == dec.cluster_basis_size(c) as usize);
+        let n = dec.cluster(c).map(|c| c.basis_size() as usize);
+        assert!(c < info.cluster_count && Some(values.len()) == n);
         assert!(!std::mem::replace(&mut seen[out as usize], true));
     });
     assert!(seen.iter().all(|&s| s));
@@ -91,10 +91,7 @@ fn decode_everything(bytes: &[u8]) -> Result<bool, Error> {
         dec.decode_frame_f32(f, &mut pos)?;
         dec.decode_frame_lod(f, 0, &mut coarse)?;
         for (g, p) in grid.iter().zip(&pos) {
-            assert_eq!(
-                grid_to_f32(&info, *g).map(f32::to_bits),
-                p.map(f32::to_bits)
-            );
+            assert_eq!(info.grid_to_f32(*g).map(f32::to_bits), p.map(f32::to_bits));
         }
     }
     Ok(true)
@@ -154,7 +151,11 @@ fn every_vector_decodes_within_bounds() {
     for (name, bytes) in vectors() {
         assert_eq!(decode_everything(&bytes), Ok(true), "{name}");
         let info = Info::parse(&bytes).unwrap();
-        assert_eq!(info.chunks.map(|c| c.tag), CHUNK_TAGS, "{name}");
+        assert_eq!(
+            info.chunks.map(|c| c.tag),
+            Chunk::ALL.map(Chunk::tag),
+            "{name}"
+        );
     }
 }
 
@@ -238,7 +239,7 @@ fn every_resealed_bit_flip_is_an_error_or_a_decode_within_bounds() {
 /// is `Corrupt { CLUS }` on every target.
 #[test]
 fn cluster_basis_sizes_overflowing_32_bits_are_corrupt() {
-    use dymesh_decoder::connectivity::ConnectivityCounts;
+    use dymesh_decoder::codec::format::ConnectivityCounts;
     use dymesh_encoder::container::{write, Header};
     use dymesh_encoder::entropy::{RangeEncoder, UIntModel};
     // F = 2^16 frames (3F = 196608 rows), 65 clusters: 64 of 1024 basis
@@ -267,7 +268,7 @@ fn cluster_basis_sizes_overflowing_32_bits_are_corrupt() {
         },
         grid_origin: [0.0; 3],
         grid_step: 1.0,
-        keeps_order: false,
+        ..Header::default()
     };
     let chunks = [
         empty.clone(),

@@ -3,7 +3,7 @@
 //! never a panic, an out-of-bounds access or an endless loop.
 
 use dymesh::reseal;
-use dymesh_decoder::container::{FIXED_HEADER_BYTES, HEADER_BYTES};
+use dymesh_decoder::codec::format::{FIXED_HEADER_BYTES, HEADER_BYTES};
 use dymesh_decoder::{Decoder, Error, Info};
 use dymesh_encoder::codec::{self, Options};
 use dymesh_encoder::synth::{generate, SynthParams};
@@ -142,11 +142,9 @@ fn a_header_claiming_2_pow_31_vertices_is_refused_from_the_header() {
 /// step above 32767 is now `Corrupt { BASI }`, like 32768 always was.
 #[test]
 fn basis_steps_beyond_16_bits_are_corrupt() {
-    use dymesh_decoder::basis::{
-        code_series, packed_words, Series, SeriesModels, TemporalPredictor,
-    };
-    use dymesh_decoder::container::tag;
-    use dymesh_encoder::container::{write, Header};
+    use dymesh_decoder::codec::format::{tag, Chunk};
+    use dymesh_decoder::codec::packing::packed_words;
+    use dymesh_decoder::codec::series::{code_series, Series, SeriesModels, TemporalPredictor};
     use dymesh_encoder::entropy::RangeEncoder;
     let bytes = sample_file();
     let info = Info::parse(&bytes).unwrap();
@@ -154,13 +152,13 @@ fn basis_steps_beyond_16_bits_are_corrupt() {
         let mut work = vec![0i32; info.work_words()];
         let dec = Decoder::new(&bytes, &mut work).unwrap();
         (0..info.cluster_count)
-            .map(|c| dec.cluster_basis_size(c))
+            .map(|c| dec.cluster(c).unwrap().basis_size())
             .collect()
     };
     assert!(sizes.iter().any(|&n| n > 0));
     let frames = info.frame_count as usize;
-    let body = |i: usize| {
-        let e = info.chunks[i];
+    let body = |c: Chunk| {
+        let e = info.chunks[c.index()];
         bytes[e.offset as usize..][..e.length as usize].to_vec()
     };
     for step in [1u32 << 31, u32::MAX, 32768] {
@@ -181,23 +179,16 @@ fn basis_steps_beyond_16_bits_are_corrupt() {
             }
             words += packed_words(3 * frames, n as usize) as u32;
         }
-        let mut bodies = [0, 1, 2, 3, 4, 5].map(body);
-        bodies[3] = basi.finish();
-        let header = Header {
-            vertex_count: info.vertex_count,
-            triangle_count: info.triangle_count,
-            frame_count: info.frame_count,
-            cluster_count: info.cluster_count,
-            basis_total: info.basis_total,
-            coefficient_count: info.coefficient_count,
-            max_basis: info.max_basis,
-            basis_words: words,
-            connectivity: info.connectivity,
-            grid_origin: info.grid_origin,
-            grid_step: info.grid_step,
-            keeps_order: info.keeps_order(),
-        };
-        let file = write(&header, &bodies);
+        let mut bodies = Chunk::ALL.map(body);
+        bodies[Chunk::Basi.index()] = basi.finish();
+        let mut header = info;
+        header.basis_words = words;
+        header
+            .set_chunks(bodies.each_ref().map(Vec::as_slice))
+            .unwrap();
+        let mut file = vec![0u8; HEADER_BYTES];
+        header.write_into(&mut file).unwrap();
+        file.extend(bodies.concat());
         let r = std::panic::catch_unwind(|| decode_everything(&file));
         assert_eq!(
             r.unwrap_or_else(|_| panic!("step {step}: decoder panicked")),

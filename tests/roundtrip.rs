@@ -271,16 +271,21 @@ fn accessors_reconstruct_what_decode_frame_gives() {
     for f in [0u32, 7, 14] {
         dec.decode_frame(f, &mut frame).unwrap();
         dec.for_each_vertex(|v, c, coef| {
-            let n = dec.cluster_basis_size(c) as usize;
-            assert_eq!(coef.len(), n);
+            let cluster = dec.cluster(c).unwrap();
+            let n = cluster.basis_size();
+            assert_eq!(coef.len(), n as usize);
             for (axis, &g) in frame[v as usize].iter().enumerate() {
                 let row = 3 * f + axis as u32;
-                let basis: Vec<i32> = (0..n as u32).map(|k| dec.basis_value(c, row, k)).collect();
-                let expect = dymesh_decoder::geometry::reconstruct(
-                    dec.cluster_mean(c)[row as usize],
+                let basis: Vec<i32> = (0..n)
+                    .map(|k| cluster.basis_value(row, k).unwrap())
+                    .collect();
+                assert_eq!(cluster.basis_value(row, n), None);
+                assert_eq!(cluster.basis_value(3 * info.frame_count, 0), None);
+                let expect = dymesh_decoder::codec::reconstruction::reconstruct(
+                    cluster.mean()[row as usize],
                     coef,
                     &basis,
-                    dec.cluster_shift(c),
+                    cluster.shift(),
                 );
                 assert_eq!(g, expect);
             }
@@ -288,11 +293,10 @@ fn accessors_reconstruct_what_decode_frame_gives() {
         });
     }
     assert_eq!(seen, 3 * info.vertex_count);
-    assert!(dec.cluster_mean(info.cluster_count).is_empty());
-    assert_eq!(dec.basis_value(info.cluster_count, 0, 0), 0);
-    assert_eq!(dec.cluster_vertex_count(info.cluster_count), 0);
+    assert!(dec.cluster(info.cluster_count).is_none());
+    assert!(dec.cluster(u32::MAX).is_none());
     let total: u32 = (0..info.cluster_count)
-        .map(|c| dec.cluster_vertex_count(c))
+        .map(|c| dec.cluster(c).unwrap().vertex_count())
         .sum();
     assert_eq!(total, info.vertex_count);
 }

@@ -1,4 +1,4 @@
-//! The decoder's one error type.
+//! The decoder's one error type, with `Display` in core.
 
 use core::fmt;
 
@@ -8,7 +8,8 @@ use core::fmt;
 pub enum Error {
     /// The first bytes are not the dymesh magic.
     BadMagic,
-    /// The file is of a newer format version than this decoder.
+    /// The file's format version is not the one this decoder reads
+    /// ([`crate::FORMAT_VERSION`]): an older or a newer one.
     UnsupportedVersion {
         /// The version found in the file.
         version: u8,

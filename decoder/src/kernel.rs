@@ -9,16 +9,25 @@
 //! order of summation gives the same bits: the SSE2 path (`pmaddwd`, through
 //! the safe wrappers of `safe_arch`) and the portable path agree exactly,
 //! which the conformance vectors check across targets.
+//!
+//! [`crate::codec::reconstruction::reconstruct`] is the same sum for one
+//! coordinate.
 
-use crate::container::LANES;
+use crate::codec::format::limits::MAX_BASIS;
+
+/// Vertices per kernel step: each cluster's vertices are padded to a
+/// multiple of this many slots.
+pub const LANES: usize = 8;
 
 /// Most pairs of components in one cluster (`MAX_BASIS / 2`).
-pub const MAX_PAIRS: usize = (crate::container::limits::MAX_BASIS as usize + 1) / 2;
+pub const MAX_PAIRS: usize = (MAX_BASIS as usize + 1) / 2;
 
 /// One frame's basis rows of one cluster, per axis, as 16-bit pairs.
 pub type Rows = [[i32; MAX_PAIRS]; 3];
 
 /// `lo(a) * lo(b) + hi(a) * hi(b)` of two words of 16-bit pairs.
+// With the SSE2 kernel only the tests call the portable definitions.
+#[cfg_attr(all(feature = "simd", target_arch = "x86_64"), allow(dead_code))]
 #[inline(always)]
 pub fn madd(a: i32, b: i32) -> i32 {
     let (a0, a1) = (i32::from(a as i16), a >> 16);
@@ -30,6 +39,16 @@ pub fn madd(a: i32, b: i32) -> i32 {
 #[inline(always)]
 pub fn pair(low: i32, high: i32) -> i32 {
     (low & 0xffff) | (high << 16)
+}
+
+/// Component `k`'s half of a pair word (the low half for even `k`).
+#[inline(always)]
+pub fn half(word: i32, k: usize) -> i32 {
+    if k % 2 == 0 {
+        i32::from(word as i16)
+    } else {
+        word >> 16
+    }
 }
 
 /// One kernel step: slots `first..first + LANES` of a cluster whose
@@ -69,6 +88,7 @@ impl<'a> Block<'a> {
 
     /// [`Block::grid`] as `f32` positions ([`to_f32`]), fused where the
     /// kernel is SIMD.
+    #[cfg_attr(all(feature = "simd", target_arch = "x86_64"), allow(dead_code))]
     #[inline]
     pub fn f32(&self, grid: ([f32; 3], f32)) -> [[f32; LANES]; 3] {
         #[cfg(all(feature = "simd", target_arch = "x86_64"))]
@@ -98,6 +118,7 @@ impl<'a> Block<'a> {
     }
 
     /// The portable kernel, the definition the SIMD path must match.
+    #[cfg_attr(all(feature = "simd", target_arch = "x86_64"), allow(dead_code))]
     pub fn portable_grid(&self) -> [[i32; LANES]; 3] {
         let mut acc = [[0i32; LANES]; 3];
         let words = self.coef[self.first..].chunks(self.pm).take(self.pairs);
@@ -146,8 +167,9 @@ fn consecutive<'o, T>(out: &'o mut [[T; 3]], slots: &[i32]) -> Option<&'o mut [[
 }
 
 /// Grid positions as `origin + step * grid` in `f32`, exactly as
-/// [`crate::decoder::grid_to_f32`] computes them (one rounding for the
+/// [`crate::Info::grid_to_f32`] computes them (one rounding for the
 /// conversion, one for the product, one for the sum).
+#[cfg_attr(all(feature = "simd", target_arch = "x86_64"), allow(dead_code))]
 #[inline]
 pub fn to_f32(g: &[[i32; LANES]; 3], origin: [f32; 3], step: f32) -> [[f32; LANES]; 3] {
     let mut out = [[0f32; LANES]; 3];
@@ -329,6 +351,44 @@ mod tests {
                         }
                     }
                 }
+            }
+        }
+    }
+
+    /// Each lane of the kernel is the one reconstruction that the encoder
+    /// and the exporters use, coordinate by coordinate.
+    #[test]
+    fn kernel_is_the_shared_reconstruction() {
+        use crate::codec::reconstruction::reconstruct;
+        let pm = LANES;
+        let pairs = 3;
+        let coef: std::vec::Vec<i32> = (0..pairs * pm)
+            .map(|i| pair(i as i32 * 977 - 9000, 32767 - i as i32 * 1231))
+            .collect();
+        let mut rows = [[0i32; MAX_PAIRS]; 3];
+        for (a, row) in rows.iter_mut().enumerate() {
+            for (p, b) in row.iter_mut().take(pairs).enumerate() {
+                *b = pair(-32767 + (a * 7 + p) as i32 * 4099, 1 << (a + p));
+            }
+        }
+        let block = Block {
+            coef: &coef,
+            pm,
+            first: 0,
+            pairs,
+            rows: &rows,
+            mean: [5, -70_000, 1 << 24],
+            shift: 13,
+        };
+        let grid = block.grid();
+        for j in 0..LANES {
+            let c: std::vec::Vec<i32> = (0..2 * pairs)
+                .map(|k| half(coef[k / 2 * pm + j], k))
+                .collect();
+            for a in 0..3 {
+                let b: std::vec::Vec<i32> =
+                    (0..2 * pairs).map(|k| half(rows[a][k / 2], k)).collect();
+                assert_eq!(grid[a][j], reconstruct(block.mean[a], &c, &b, block.shift));
             }
         }
     }

@@ -22,6 +22,14 @@
 //! decoder.decode_frame_f32(info.frame_count - 1, &mut frame)?;
 //! # Ok(()) }
 //! ```
+//!
+//! Exporters read each cluster's PCA model through [`Decoder::cluster`] and
+//! [`Decoder::for_each_vertex`].
+//!
+//! The modules follow the data: [`codec`] (internal, shared with
+//! `dymesh-encoder`) holds the file format and every chunk's coding; the
+//! decoder lays out the working memory, sets it up chunk by chunk and then
+//! reconstructs frames with its kernel.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -30,22 +38,18 @@
 #[cfg(any(test, feature = "std"))]
 extern crate std;
 
-pub mod basis;
-pub mod connectivity;
-pub mod container;
-pub mod crc;
-pub mod decoder;
-pub mod entropy;
+#[doc(hidden)]
+pub mod codec;
+mod decoder;
 mod error;
-pub mod geometry;
-pub mod kernel;
-pub mod permutation;
-pub mod reader;
+mod kernel;
+mod layout;
+mod reader;
+mod setup;
 
-pub use container::Info;
-pub use decoder::Decoder;
+pub use codec::format::limits;
+// The validated header is what a caller reads before decoding.
+pub use codec::format::Header as Info;
+pub use codec::format::FORMAT_VERSION;
+pub use decoder::{Cluster, Decoder};
 pub use error::Error;
-
-/// The format version this decoder reads; files of other versions are
-/// refused with [`Error::UnsupportedVersion`] (FORMAT.md section 1).
-pub const FORMAT_VERSION: u8 = 2;

@@ -5,7 +5,7 @@ use crate::Error;
 
 /// A cursor over a byte slice; every read checks the bounds first.
 #[derive(Debug, Clone)]
-pub struct Reader<'a> {
+pub(crate) struct Reader<'a> {
     data: &'a [u8],
     pos: usize,
 }
@@ -16,14 +16,9 @@ impl<'a> Reader<'a> {
         Reader { data, pos: 0 }
     }
 
-    /// Bytes not read yet.
-    pub fn remaining(&self) -> usize {
-        self.data.len() - self.pos
-    }
-
     /// The next `n` bytes.
     pub fn bytes(&mut self, n: usize) -> Result<&'a [u8], Error> {
-        if n > self.remaining() {
+        if n > self.data.len() - self.pos {
             return Err(Error::Truncated);
         }
         let out = &self.data[self.pos..self.pos + n];
@@ -46,19 +41,5 @@ impl<'a> Reader<'a> {
     pub fn u32(&mut self) -> Result<u32, Error> {
         let b = self.bytes(4)?;
         Ok(u32::from(b[0]) | u32::from(b[1]) << 8 | u32::from(b[2]) << 16 | u32::from(b[3]) << 24)
-    }
-
-    /// A little-endian `i32`.
-    pub fn i32(&mut self) -> Result<i32, Error> {
-        Ok(self.u32()? as i32)
-    }
-
-    /// Fails with [`Error::TrailingBytes`] unless every byte was read.
-    pub fn finish(&self) -> Result<(), Error> {
-        if self.remaining() == 0 {
-            Ok(())
-        } else {
-            Err(Error::TrailingBytes)
-        }
     }
 }

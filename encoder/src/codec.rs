@@ -10,10 +10,8 @@ use crate::geometry::{self, QuantCluster, QuantParams};
 use crate::metrics::ErrorAccumulator;
 use crate::pca::Pca;
 use crate::permutation;
-use dymesh_decoder::container::limits::{
-    MAX_BASIS as MAX_BASIS_U32, MAX_CLUSTERS as MAX_CLUSTERS_U32,
-};
-use dymesh_decoder::container::CHUNK_COUNT;
+use dymesh_decoder::codec::format::{CHUNK_COUNT, FLAG_KEEPS_ORDER};
+use dymesh_decoder::limits::{MAX_BASIS as MAX_BASIS_U32, MAX_CLUSTERS as MAX_CLUSTERS_U32};
 
 const MAX_BASIS: usize = MAX_BASIS_U32 as usize;
 const MAX_CLUSTERS: usize = MAX_CLUSTERS_U32 as usize;
@@ -751,7 +749,12 @@ impl<'p> Model<'p> {
             connectivity: prep.conn.counts,
             grid_origin: prep.grid.origin,
             grid_step: prep.grid.step,
-            keeps_order: prep.keeps_order,
+            flags: if prep.keeps_order {
+                FLAG_KEEPS_ORDER
+            } else {
+                0
+            },
+            ..Header::default()
         };
         let chunks: [Vec<u8>; CHUNK_COUNT] = [
             prep.conn.bytes.clone(),
@@ -1109,9 +1112,8 @@ fn validate(anim: &Animation) -> Result<(), EncodeError> {
     if anim.positions.iter().any(|x| !x.is_finite()) {
         return bad("non-finite coordinate");
     }
-    let limits = dymesh_decoder::container::limits::MAX_VERTICES as usize;
-    if anim.vertex_count > limits
-        || anim.frame_count > dymesh_decoder::container::limits::MAX_FRAMES as usize
+    let limits = dymesh_decoder::limits::MAX_VERTICES as usize;
+    if anim.vertex_count > limits || anim.frame_count > dymesh_decoder::limits::MAX_FRAMES as usize
     {
         return bad("too many vertices or frames for the format's limits (FORMAT.md)");
     }

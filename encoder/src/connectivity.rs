@@ -2,7 +2,7 @@
 //!
 //! The encoder builds a corner table, closes every boundary loop with a
 //! virtual vertex (Rossignac's extension), refuses non-manifold input, and
-//! runs the cut-border traversal that `dymesh_decoder::connectivity` undoes:
+//! runs the cut-border traversal that `dymesh_decoder::codec::connectivity` undoes:
 //! CLERS symbols plus `S` (split) and `M` (merge, for handles) offsets, all
 //! coded with the decoder's own models. The decoded vertex order and the
 //! vertex predictions are then taken from the decoder itself, run on the
@@ -11,10 +11,13 @@
 
 use std::fmt;
 
-use dymesh_decoder::connectivity::{
-    decode, scratch_words, walk_budget, ConnectivityCounts, ConnectivityModels, ConnectivitySink,
-    Offset, Prediction, MAX_TRIANGLES, MAX_VERTICES, SYMBOL_C, SYMBOL_E, SYMBOL_L, SYMBOL_M,
-    SYMBOL_R, SYMBOL_S,
+use dymesh_decoder::codec::connectivity::{
+    decode, walk_budget, ConnectivityModels, ConnectivitySink, Offset, Prediction, SYMBOL_C,
+    SYMBOL_E, SYMBOL_L, SYMBOL_M, SYMBOL_R, SYMBOL_S,
+};
+use dymesh_decoder::codec::format::{scratch_words, ConnectivityCounts};
+use dymesh_decoder::limits::{
+    CONNECTIVITY_MAX_TRIANGLES as MAX_TRIANGLES, CONNECTIVITY_MAX_VERTICES as MAX_VERTICES,
 };
 
 use crate::entropy::RangeEncoder;
@@ -1466,7 +1469,7 @@ mod tests {
         assert_eq!(
             decode(&bytes, &counts, &mut scratch, &mut sink),
             Err(Error::Corrupt {
-                chunk: dymesh_decoder::container::TAG_CONN
+                chunk: dymesh_decoder::codec::format::Chunk::Conn.tag()
             })
         );
         // It is the budget that stopped it.
@@ -1615,7 +1618,8 @@ mod tests {
     }
 
     /// The decoder's connectivity coding builds with Debian's rustc 1.63 (the
-    /// decoder's toolchain floor), checked on the modules it needs alone.
+    /// decoder's toolchain floor), checked on the decoder crate it is part of
+    /// (it needs the header's counts of `codec::format`).
     #[test]
     fn connectivity_decoder_builds_with_rust_1_63() {
         let rustc = std::path::Path::new("/usr/bin/rustc");
@@ -1623,22 +1627,8 @@ mod tests {
             println!("skipped: /usr/bin/rustc not found");
             return;
         }
-        let src = concat!(env!("CARGO_MANIFEST_DIR"), "/../decoder/src");
+        let lib = concat!(env!("CARGO_MANIFEST_DIR"), "/../decoder/src/lib.rs");
         let dir = tempfile::tempdir().unwrap();
-        let lib = dir.path().join("lib.rs");
-        std::fs::write(
-            &lib,
-            format!(
-                "#![no_std]\n#![forbid(unsafe_code)]\n\
-                 #[path = \"{src}/connectivity.rs\"] pub mod connectivity;\n\
-                 #[path = \"{src}/entropy.rs\"] pub mod entropy;\n\
-                 #[path = \"{src}/error.rs\"] mod error;\n\
-                 pub use error::Error;\n\
-                 pub mod container {{ pub const TAG_CONN: u32 = u32::from_le_bytes(*b\"CONN\"); }}\n",
-                src = src
-            ),
-        )
-        .unwrap();
         let out = std::process::Command::new(rustc)
             .args([
                 "--edition",
@@ -1648,7 +1638,7 @@ mod tests {
                 "--crate-name",
                 "conn163",
             ])
-            .arg(&lib)
+            .arg(lib)
             .arg("-o")
             .arg(dir.path().join("libconn163.rlib"))
             .output()

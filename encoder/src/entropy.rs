@@ -1,9 +1,9 @@
 //! The encoding side of the decoder's range coder. The models and
-//! binarisations are the decoder's own ([`dymesh_decoder::entropy`]); only
+//! binarisations are the decoder's own ([`dymesh_decoder::codec::entropy`]); only
 //! the byte output lives here.
 
-use dymesh_decoder::entropy::PROB_BITS;
-pub use dymesh_decoder::entropy::{
+use dymesh_decoder::codec::entropy::PROB_BITS;
+pub use dymesh_decoder::codec::entropy::{
     code_raw, code_uniform, BitCoder, BitModel, SIntModel, UIntModel,
 };
 
@@ -140,7 +140,7 @@ impl BitCoder for CostCounter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dymesh_decoder::entropy::RangeDecoder;
+    use dymesh_decoder::codec::entropy::RangeDecoder;
 
     #[test]
     fn round_trip_mixed_symbols() {

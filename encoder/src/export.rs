@@ -27,7 +27,8 @@
 //! Vertex order and triangles are as decoded. The output is a binary `.glb`
 //! or a `.gltf` with the buffer embedded as a `data:` URI.
 
-use dymesh_decoder::{geometry::reconstruct, Decoder, Error as DecodeError, Info};
+use dymesh_decoder::codec::reconstruction::reconstruct;
+use dymesh_decoder::{Cluster, Decoder, Error as DecodeError, Info};
 use serde_json::{json, Value};
 use std::fmt;
 
@@ -196,17 +197,18 @@ impl PcaModel {
         for (f, out) in grid.chunks_exact_mut(v.max(1)).enumerate().take(frames) {
             dec.decode_frame(f as u32, out)?;
         }
-        let k = info.cluster_count;
-        let clusters = (0..k)
-            .map(|c| (dec.cluster_basis_size(c), dec.cluster_shift(c)))
+        let models: Vec<Cluster<'_>> = (0..info.cluster_count)
+            .filter_map(|c| dec.cluster(c))
             .collect();
-        let means = (0..k).map(|c| dec.cluster_mean(c).to_vec()).collect();
+        let clusters = models.iter().map(|c| (c.basis_size(), c.shift())).collect();
+        let means = models.iter().map(|c| c.mean().to_vec()).collect();
         let rows = 3 * info.frame_count;
-        let bases = (0..k)
+        let bases = models
+            .iter()
             .map(|c| {
-                let n = dec.cluster_basis_size(c);
+                let n = c.basis_size();
                 (0..rows * n)
-                    .map(|i| dec.basis_value(c, i / n, i % n))
+                    .filter_map(|i| c.basis_value(i / n, i % n))
                     .collect()
             })
             .collect();
@@ -270,7 +272,7 @@ impl PcaModel {
     /// The decoder's `f32` position of vertex `v` in frame `f`.
     pub fn position(&self, f: usize, v: usize) -> [f32; 3] {
         let g = self.grid[f * self.info.vertex_count as usize + v];
-        dymesh_decoder::decoder::grid_to_f32(&self.info, g)
+        self.info.grid_to_f32(g)
     }
 }
 

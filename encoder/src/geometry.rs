@@ -4,13 +4,15 @@
 
 use crate::entropy::{BitCoder, BitModel, RangeEncoder, UIntModel};
 use crate::pca::Pca;
-use dymesh_decoder::basis::{
-    code_series, packed_words, value_width, Series, SeriesModels, TemporalPredictor,
-    MAX_BASIS_VALUE,
+use dymesh_decoder::codec::clusters::{code_label, label_reference, MAX_SHIFT};
+use dymesh_decoder::codec::coefficients::{
+    code_coefficients, CoefficientModels, References, MAX_COEF,
 };
-use dymesh_decoder::connectivity::Prediction;
-use dymesh_decoder::decoder::{code_label, label_reference, MAX_SHIFT};
-use dymesh_decoder::geometry::{code_coefficients, CoefficientModels, References, MAX_COEF};
+use dymesh_decoder::codec::connectivity::Prediction;
+use dymesh_decoder::codec::packing::{packed_words, value_width};
+use dymesh_decoder::codec::series::{
+    code_series, Series, SeriesModels, TemporalPredictor, MAX_BASIS_VALUE,
+};
 use nalgebra::DMatrix;
 
 /// How one cluster is quantised.

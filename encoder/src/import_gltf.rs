@@ -20,8 +20,8 @@ use std::path::Path;
 /// The highest frame rate inferred from keyframe times.
 pub const MAX_FPS: f64 = 240.0;
 
-/// Most frames an import produces.
-pub const MAX_FRAMES: usize = 1 << 16;
+/// Most frames an import produces: the format's.
+pub use dymesh_decoder::limits::MAX_FRAMES;
 
 /// Import settings.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -1,9 +1,9 @@
 //! Codes the permutation from traversal order to the input's vertex order
-//! with the decoder's rank coding ([`dymesh_decoder::permutation`]); both
+//! with the decoder's rank coding ([`dymesh_decoder::codec::permutation`]); both
 //! modes are tried and the smaller kept.
 
 use crate::entropy::{BitCoder, RangeEncoder};
-use dymesh_decoder::permutation::{code_rank, Fenwick, PermutationModels};
+use dymesh_decoder::codec::permutation::{code_rank, Fenwick, PermutationModels};
 
 /// The PERM chunk for `order[id] = input index`.
 pub fn encode(order: &[u32]) -> Vec<u8> {
@@ -53,7 +53,8 @@ mod tests {
                 let bytes = encode_mode(&order, mode);
                 let mut perm = vec![0i32; n];
                 let mut scratch = vec![0i32; n + 1];
-                dymesh_decoder::permutation::decode(&bytes, &mut perm, &mut scratch).unwrap();
+                dymesh_decoder::codec::permutation::decode(&bytes, &mut perm, &mut scratch)
+                    .unwrap();
                 assert!(perm.iter().zip(&order).all(|(a, &b)| *a as u32 == b));
             }
         }

@@ -20,7 +20,7 @@ use core::ffi::c_char;
 use core::mem::{align_of, size_of};
 use core::panic::AssertUnwindSafe;
 use core::{ptr, slice};
-use dymesh_decoder::container::CHUNK_COUNT;
+use dymesh_decoder::codec::format::CHUNK_COUNT;
 use dymesh_decoder::{Decoder, Error, Info, FORMAT_VERSION};
 
 /// Number of chunks in a format-1 file (the length of `dymesh_info::chunk_tags`
@@ -543,10 +543,11 @@ pub unsafe extern "C" fn dymesh_decoder_cluster_basis_size(
     guard(|| {
         let h = handle(decoder)?;
         check_ptr(out_size)?;
-        if cluster >= h.decoder.info().cluster_count {
-            return Err(DymeshResult::DymeshOutOfRange);
-        }
-        ptr::write(out_size, h.decoder.cluster_basis_size(cluster));
+        let cluster = h
+            .decoder
+            .cluster(cluster)
+            .ok_or(DymeshResult::DymeshOutOfRange)?;
+        ptr::write(out_size, cluster.basis_size());
         Ok(())
     })
 }

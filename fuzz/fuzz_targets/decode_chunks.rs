@@ -9,7 +9,7 @@
 //! the rest).
 #![no_main]
 
-use dymesh_decoder::container::HEADER_BYTES;
+use dymesh_decoder::codec::format::HEADER_BYTES;
 use dymesh_fuzz::{decode_everything, reseal, VECTORS};
 use libfuzzer_sys::fuzz_target;
 

@@ -183,7 +183,7 @@ fuzz_target!(|data: &[u8]| {
     let r = sane(unsafe { dymesh_decoder_cluster_basis_size(handle, cluster, &mut size) });
     if cluster < info.cluster_count {
         assert_eq!(r, DymeshOk);
-        assert_eq!(size, rust.cluster_basis_size(cluster));
+        assert_eq!(Some(size), rust.cluster(cluster).map(|c| c.basis_size()));
     } else {
         assert_eq!(r, DymeshOutOfRange);
     }

@@ -2,9 +2,10 @@
 //! (with the bounds a careful caller applies), resealing a mutated file's
 //! CRCs so that the fuzzer gets past them, and a byte cursor.
 
-use dymesh_decoder::container::{CHUNK_COUNT, CHUNK_TAGS, FIXED_HEADER_BYTES, HEADER_BYTES, MAGIC};
-use dymesh_decoder::crc::crc32;
-use dymesh_decoder::decoder::grid_to_f32;
+use dymesh_decoder::codec::crc::crc32;
+use dymesh_decoder::codec::format::{
+    Chunk, CHUNK_COUNT, FIXED_HEADER_BYTES, FLAG_KEEPS_ORDER, HEADER_BYTES, MAGIC,
+};
 use dymesh_decoder::{Decoder, Error, Info, FORMAT_VERSION};
 
 /// Most working-memory words a fuzz target hands the decoder: a caller
@@ -81,12 +82,17 @@ pub fn decode_everything(bytes: &[u8]) -> Result<Option<Decoded>, Error> {
         );
     }
     for c in 0..info.cluster_count {
-        assert!(dec.cluster_basis_size(c) <= info.max_basis);
+        assert!(dec.cluster(c).unwrap().basis_size() <= info.max_basis);
     }
+    assert!(dec.cluster(info.cluster_count).is_none());
     let mut seen = vec![false; v];
     dec.for_each_vertex(|out, c, values| {
-        assert!(c < info.cluster_count && values.len() == dec.cluster_basis_size(c) as usize);
-        assert!(!std::mem::replace(&mut seen[out as usize], true), "vertex {out} twice");
+        let n = dec.cluster(c).map(|c| c.basis_size() as usize);
+        assert!(c < info.cluster_count && Some(values.len()) == n);
+        assert!(
+            !std::mem::replace(&mut seen[out as usize], true),
+            "vertex {out} twice"
+        );
     });
     assert!(seen.iter().all(|&s| s));
     let mut frames = Vec::new();
@@ -97,7 +103,7 @@ pub fn decode_everything(bytes: &[u8]) -> Result<Option<Decoded>, Error> {
         dec.decode_frame(f, &mut grid)?;
         dec.decode_frame_f32(f, &mut grid_f32)?;
         for (g, p) in grid.iter().zip(&grid_f32) {
-            let q = grid_to_f32(&info, *g);
+            let q = info.grid_to_f32(*g);
             assert_eq!(
                 q.map(f32::to_bits),
                 p.map(f32::to_bits),
@@ -135,11 +141,11 @@ pub fn reseal(data: &[u8]) -> Vec<u8> {
     }
     b[..4].copy_from_slice(&MAGIC);
     b[4] = FORMAT_VERSION;
-    b[5] &= dymesh_decoder::container::FLAG_KEEPS_ORDER;
+    b[5] &= FLAG_KEEPS_ORDER;
     b[6..8].copy_from_slice(&(CHUNK_COUNT as u16).to_le_bytes());
     let mut remaining = b.len() - HEADER_BYTES;
     let mut offset = HEADER_BYTES;
-    for (i, tag) in CHUNK_TAGS.iter().enumerate() {
+    for (i, tag) in Chunk::ALL.map(Chunk::tag).iter().enumerate() {
         let e = FIXED_HEADER_BYTES + 12 * i;
         let declared = u32::from_le_bytes([b[e + 4], b[e + 5], b[e + 6], b[e + 7]]) as usize;
         let len = if i + 1 == CHUNK_COUNT {

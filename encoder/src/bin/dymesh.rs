@@ -2,7 +2,6 @@
 //! compressed dynamic meshes.
 
 use clap::{Args, Parser, Subcommand};
-use dymesh_decoder::container::CHUNK_TAGS;
 use dymesh_decoder::{Decoder, Info};
 use dymesh_encoder::cluster::Method;
 use dymesh_encoder::codec::{self, ClusterCount, EncodeError, Options, Target};
@@ -685,12 +684,9 @@ fn info(a: InfoArgs) -> Result<(), Failure> {
     let info = Info::parse(&bytes).map_err(|e| bad_file(&a.input, e))?;
     let mut work = vec![0i32; info.work_words()];
     let dec = Decoder::new(&bytes, &mut work).map_err(|e| bad_file(&a.input, e))?;
-    let basis: Vec<u32> = (0..info.cluster_count)
-        .map(|c| dec.cluster_basis_size(c))
-        .collect();
-    let cluster_sizes: Vec<u32> = (0..info.cluster_count)
-        .map(|c| dec.cluster_vertex_count(c))
-        .collect();
+    let clusters = (0..info.cluster_count).filter_map(|c| dec.cluster(c));
+    let basis: Vec<u32> = clusters.clone().map(|c| c.basis_size()).collect();
+    let cluster_sizes: Vec<u32> = clusters.map(|c| c.vertex_count()).collect();
     let chunks: Vec<(String, u32)> = info
         .chunks
         .iter()
@@ -762,7 +758,7 @@ fn info(a: InfoArgs) -> Result<(), Failure> {
             info.grid_origin,
             info.grid_step
         );
-        for ((n, (t, l)), _) in names.iter().zip(&chunks).zip(CHUNK_TAGS) {
+        for (n, (t, l)) in names.iter().zip(&chunks) {
             report!("  {t} {n:<13} {l:>10} bytes");
         }
         report!("  decoder memory: {memory} bytes");

@@ -24,91 +24,16 @@
 //! decoder a single forward pass whose walks are bounded by a budget
 //! ([`walk_budget`]), so any input terminates in O(T log T) steps.
 
-use crate::container::TAG_CONN;
-use crate::entropy::{BitCoder, BitModel, RangeDecoder, UIntModel};
+use crate::codec::entropy::{BitCoder, BitModel, RangeDecoder, UIntModel};
+use crate::codec::format::{scratch_words, Chunk, ConnectivityCounts};
 use crate::Error;
 
-/// Largest vertex count the connectivity coding accepts.
-pub const MAX_VERTICES: u32 = 1 << 28;
-/// Largest real triangle count the connectivity coding accepts.
-pub const MAX_TRIANGLES: u32 = 1 << 26;
-
-const CORRUPT: Error = Error::Corrupt { chunk: TAG_CONN };
-
-/// Counts stored in the file header; everything scratch memory depends on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct ConnectivityCounts {
-    /// Real vertices, isolated ones included.
-    pub vertex_count: u32,
-    /// Real triangles.
-    pub triangle_count: u32,
-    /// Virtual vertices: one per boundary loop.
-    pub virtual_vertex_count: u32,
-    /// Virtual triangles: one per boundary edge.
-    pub virtual_triangle_count: u32,
-    /// Most border elements alive at once during decoding (the encoder
-    /// measures it with [`decode`]'s [`Usage`]); sizes the scratch.
-    pub border_elements: u32,
-    /// Most loops on the stack at once; sizes the scratch.
-    pub stack_depth: u32,
-}
-
-impl ConnectivityCounts {
-    /// Checks the counts for plausibility: each within its limit, at most
-    /// three boundary edges per triangle, at least three boundary edges per
-    /// boundary loop, holes only in meshes with triangles, and border and
-    /// stack sizes that a traversal of this many triangles can reach.
-    pub fn validate(&self) -> Result<(), Error> {
-        let t = u64::from(self.triangle_count);
-        let vt = u64::from(self.virtual_triangle_count);
-        let vv = u64::from(self.virtual_vertex_count);
-        let all = t + vt;
-        let border = u64::from(self.border_elements);
-        let ok = self.vertex_count <= MAX_VERTICES
-            && self.triangle_count <= MAX_TRIANGLES
-            && vt <= 3 * t
-            && 3 * vv <= vt
-            && (vv == 0) == (vt == 0)
-            && (t == 0 || self.vertex_count >= 3)
-            && border <= 3 * all + 3
-            && (all == 0 || border >= 3)
-            && u64::from(self.stack_depth) <= all + 1;
-        if ok {
-            Ok(())
-        } else {
-            Err(Error::InvalidHeader)
-        }
-    }
-
-    /// Real plus virtual triangles: the number of CLERS steps.
-    fn all_triangles(&self) -> Option<usize> {
-        (self.triangle_count as usize).checked_add(self.virtual_triangle_count as usize)
-    }
-
-    /// The same counts with the largest border and stack any traversal of
-    /// them can need: what an encoder decodes its own chunk with to measure
-    /// the real [`Usage`].
-    pub fn with_worst_case_scratch(mut self) -> ConnectivityCounts {
-        let all = self
-            .triangle_count
-            .saturating_add(self.virtual_triangle_count);
-        self.border_elements = all.saturating_mul(3).saturating_add(3);
-        self.stack_depth = all.saturating_add(1);
-        self
-    }
-}
-
-/// Words of `i32` scratch that [`decode`] needs: four per border element and
-/// two per stack entry (O(border), not O(T)); `None` on overflow.
-pub fn scratch_words(counts: &ConnectivityCounts) -> Option<usize> {
-    let elements = counts.border_elements as usize;
-    let stack = counts.stack_depth as usize;
-    elements.checked_mul(4)?.checked_add(stack.checked_mul(2)?)
-}
+const CORRUPT: Error = Chunk::Conn.corrupt();
 
 /// What a decoding used of its scratch: the encoder writes these into the
 /// header as [`ConnectivityCounts::border_elements`] and
-/// [`ConnectivityCounts::stack_depth`].
+/// [`ConnectivityCounts::stack_depth`] (the counts are the header's, in
+/// [`crate::codec::format`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Usage {
     /// Most border elements alive at once.
@@ -482,7 +407,7 @@ fn tip_prediction(left: i32, right: i32, opposite: i32, fallback: Prediction) ->
 /// returns how much of its scratch the traversal used.
 ///
 /// `scratch` must hold at least [`scratch_words`] words. Fails with
-/// `Error::Corrupt { chunk: TAG_CONN }` on any inconsistency, including a
+/// `Error::Corrupt { chunk: CONN }` on any inconsistency, including a
 /// stream that does not end exactly at the chunk's end or a border or stack
 /// larger than `counts` declares, and passes on the sink's errors.
 pub fn decode<S: ConnectivitySink>(

@@ -1,9 +1,10 @@
-//! COBRA coding of the PCA bases and of the mean trajectories (thesis
-//! 2.5.6): each basis vector is read as the trajectory of a point (three
-//! time series, one per axis), quantised with its own step, and predicted
-//! along time with one of [`TemporalPredictor`]s.
+//! COBRA series (thesis 2.5.6, FORMAT.md section 7): the coding of the BASI
+//! and MEAN chunks. A basis vector and a mean trajectory are both read as
+//! the trajectory of a point (three time series, one per axis), quantised
+//! with its own step and predicted along time with one of the
+//! [`TemporalPredictor`]s.
 
-use crate::entropy::{code_uniform, BitCoder, SIntModel, UIntModel};
+use crate::codec::entropy::{code_uniform, BitCoder, SIntModel, UIntModel};
 
 /// Basis residual contexts: component index `k` uses `min(k, BASIS_CONTEXTS - 1)`.
 pub const BASIS_CONTEXTS: usize = 16;
@@ -88,41 +89,6 @@ pub const MAX_VALUE: i64 = 1 << 30;
 /// Largest magnitude of a dequantised basis value: bases are 16-bit, so
 /// that the reconstruction is a sum of exact 32-bit products.
 pub const MAX_BASIS_VALUE: i32 = 32767;
-
-/// Bits of the two's-complement column that holds `values` (1 to 32): the
-/// smallest `w` with `-2^(w-1) <= v < 2^(w-1)` for every value.
-pub fn value_width(values: impl Iterator<Item = i32>) -> u32 {
-    let most = values.fold(0u32, |m, v| m.max(if v < 0 { !v as u32 } else { v as u32 }));
-    33 - most.leading_zeros()
-}
-
-/// Words of `rows` bit-packed rows of `row_bits` bits each.
-pub fn packed_words(rows: usize, row_bits: usize) -> usize {
-    (rows * row_bits + 31) / 32
-}
-
-/// Writes `value` (which must fit `width` bits) at bit `bit` of the
-/// bit-packed words `words`, which start zeroed.
-pub fn pack(words: &mut [i32], bit: usize, width: u32, value: i32) {
-    let (word, offset) = (bit / 32, (bit % 32) as u32);
-    let raw = (value as u32) & (u32::MAX >> (32 - width));
-    words[word] |= (raw << offset) as i32;
-    if offset + width > 32 {
-        words[word + 1] |= (raw >> (32 - offset)) as i32;
-    }
-}
-
-/// Reads the `width`-bit value at bit `bit` of bit-packed words.
-#[inline]
-pub fn unpack(words: &[i32], bit: usize, width: u32) -> i32 {
-    let (word, offset) = (bit / 32, (bit % 32) as u32);
-    let mut raw = (words[word] as u32) >> offset;
-    if offset + width > 32 {
-        raw |= (words[word + 1] as u32) << (32 - offset);
-    }
-    // Sign-extend the low `width` bits.
-    ((raw << (32 - width)) as i32) >> (32 - width)
-}
 
 /// Where a series lives: value `(f, axis)` at `values[(3 f + axis) * stride]`.
 pub struct Series<'a> {

@@ -7,8 +7,8 @@
 //! an adaptive model, which is far cheaper when the input order follows the
 //! surface. The encoder picks the smaller.
 
-use crate::container::TAG_PERM;
-use crate::entropy::{code_uniform, BitCoder, BitModel, RangeDecoder, SIntModel};
+use crate::codec::entropy::{code_uniform, BitCoder, BitModel, RangeDecoder, SIntModel};
+use crate::codec::format::Chunk;
 use crate::Error;
 
 /// A Fenwick tree over `n` slots, each 1 (unused) or 0 (used), kept in
@@ -114,7 +114,7 @@ pub fn code_rank<C: BitCoder>(
 /// Decodes the PERM chunk into `perm[id] = input index` for `n` vertices,
 /// with `fenwick` (at least `n + 1` words) as scratch.
 pub fn decode(chunk: &[u8], perm: &mut [i32], fenwick: &mut [i32]) -> Result<(), Error> {
-    let corrupt = Error::Corrupt { chunk: TAG_PERM };
+    let corrupt = Chunk::Perm.corrupt();
     let n = perm.len();
     let mut fen = Fenwick::new_full(fenwick, n).ok_or(Error::WorkTooSmall {
         needed: n + 1,

@@ -1,11 +1,13 @@
-//! Vertex geometry: the PCA coefficients of each vertex, predicted along the
-//! connectivity traversal (thesis eq. 2.44), and the reconstruction of a
-//! position from a cluster's mean, basis and a vertex's coefficients.
+//! Coefficient prediction and coding (the COEF chunk, FORMAT.md section 8):
+//! each vertex's PCA coefficients are predicted from earlier vertices of its
+//! own cluster along the connectivity traversal (thesis eq. 2.44), and the
+//! residuals coded with a context per component index.
 //!
-//! The encoder calls these same functions: there is one reconstruction.
+//! The encoder codes with these same functions, so the two sides cannot
+//! disagree on a prediction.
 
-use crate::connectivity::Prediction;
-use crate::entropy::{BitCoder, BitModel, SIntModel};
+use crate::codec::connectivity::Prediction;
+use crate::codec::entropy::{BitCoder, BitModel, SIntModel};
 
 /// Coefficient residual contexts: component `k` uses `min(k, COEF_CONTEXTS - 1)`.
 pub const COEF_CONTEXTS: usize = 24;
@@ -23,7 +25,7 @@ pub enum References {
     /// Predict the coefficients of one vertex.
     One(u32),
     /// Predict the average of two vertices' coefficients (rounded down).
-    Two(u32, u32),
+    Average(u32, u32),
     /// The parallelogram rule: `left + right - opposite`.
     Parallelogram(u32, u32, u32),
 }
@@ -55,7 +57,7 @@ impl References {
                 }
             }
             Prediction::Average(a, b) => match (same(a), same(b)) {
-                (true, true) => References::Two(a, b),
+                (true, true) => References::Average(a, b),
                 (true, false) => References::One(a),
                 (false, true) => References::One(b),
                 (false, false) => fallback,
@@ -66,7 +68,7 @@ impl References {
                 opposite,
             } => match (same(left), same(right), same(opposite)) {
                 (true, true, true) => References::Parallelogram(left, right, opposite),
-                (true, true, false) => References::Two(left, right),
+                (true, true, false) => References::Average(left, right),
                 (true, false, _) => References::One(left),
                 (false, true, _) => References::One(right),
                 (false, false, true) => References::One(opposite),
@@ -80,7 +82,7 @@ impl References {
         match self {
             References::Zero => 0,
             References::One(a) => i64::from(coef(a, k)),
-            References::Two(a, b) => (i64::from(coef(a, k)) + i64::from(coef(b, k))) >> 1,
+            References::Average(a, b) => (i64::from(coef(a, k)) + i64::from(coef(b, k))) >> 1,
             References::Parallelogram(l, r, o) => {
                 i64::from(coef(l, k)) + i64::from(coef(r, k)) - i64::from(coef(o, k))
             }
@@ -133,19 +135,4 @@ pub fn code_coefficients<C: BitCoder>(
         *slot = value as i32;
     }
     true
-}
-
-/// One coordinate: `mean + ((sum_k coef[k] * basis_row[k]) + 2^(shift-1)) >> shift`
-/// in wrapping 32-bit arithmetic (FORMAT.md section 8). With 16-bit
-/// coefficients and basis values each product is exact; the sum wraps the
-/// same way on every target, in any order. [`crate::kernel`] computes the
-/// same, many vertices at a time.
-#[inline]
-pub fn reconstruct(mean: i32, coef: &[i32], basis_row: &[i32], shift: u32) -> i32 {
-    let mut acc: i32 = 0;
-    for (&c, &b) in coef.iter().zip(basis_row) {
-        acc = acc.wrapping_add(c.wrapping_mul(b));
-    }
-    let rounding = ((1u32 << shift) >> 1) as i32;
-    mean.wrapping_add(acc.wrapping_add(rounding) >> shift)
 }

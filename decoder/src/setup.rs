@@ -1,0 +1,526 @@
+//! Setup: one pass over the chunks into the caller's working memory, one
+//! function per step, in the order the data depends on: the permutation,
+//! the cluster table, the means, the bases (two passes: the packed rows need
+//! every column's width first), the labels (a first connectivity
+//! traversal), the slots, and the coefficients (a second traversal). Each
+//! step checks its chunk's stream to its end.
+//!
+//! The permutation, the Fenwick tree and one basis column live in the
+//! coefficient region until the coefficients are decoded (see
+//! [`Layout::new`]).
+
+use crate::codec::clusters::{code_label, label_reference, ClusterModels, MAX_SHIFT};
+use crate::codec::coefficients::{code_coefficients, CoefficientModels, References};
+use crate::codec::connectivity::{self, ConnectivitySink, Prediction};
+use crate::codec::entropy::{BitCoder, BitModel, RangeDecoder};
+use crate::codec::format::limits::MAX_BASIS;
+use crate::codec::format::{Chunk, Header};
+use crate::codec::packing::{pack, packed_words, value_width};
+use crate::codec::permutation;
+use crate::codec::series::{code_series, Series, SeriesModels, TemporalPredictor, MAX_BASIS_VALUE};
+use crate::kernel::{half, pair, LANES};
+use crate::layout::{ClusterRecord, Component, Layout};
+use crate::Error;
+
+/// Words of the per-component "predicted" flags (shared by all clusters).
+const FLAG_WORDS: usize = (MAX_BASIS as usize + 63) / 64;
+
+/// A file being set up into working memory laid out by `layout` (at least
+/// `layout.total` words).
+pub(crate) struct Setup<'a> {
+    pub header: &'a Header,
+    pub file: &'a [u8],
+    pub layout: &'a Layout,
+    pub work: &'a mut [i32],
+}
+
+impl<'a> Setup<'a> {
+    /// Decodes every chunk into the working memory.
+    pub fn run(mut self) -> Result<(), Error> {
+        self.permutation()?;
+        let (mut clus, mut models) = self.cluster_table()?;
+        self.means()?;
+        self.basis_widths()?;
+        self.pack_bases()?;
+        self.labels(&mut clus, &mut models.same_label)?;
+        if !clus.finish() {
+            return Err(Chunk::Clus.corrupt());
+        }
+        self.slots()?;
+        self.output_order();
+        self.coefficients()
+    }
+
+    /// PERM: traversal id -> input index, into the first V words of the
+    /// temporaries, with the Fenwick tree after them.
+    fn permutation(&mut self) -> Result<(), Error> {
+        let v = self.header.vertex_count as usize;
+        let chunk = self.header.chunk(self.file, Chunk::Perm)?;
+        let (perm, rest) = self.work[self.layout.coef.clone()].split_at_mut(v);
+        if self.header.keeps_order() {
+            permutation::decode(chunk, perm, &mut rest[..v + 1])
+        } else if !chunk.is_empty() {
+            Err(Chunk::Perm.corrupt())
+        } else {
+            for (i, p) in perm.iter_mut().enumerate() {
+                *p = i as i32;
+            }
+            Ok(())
+        }
+    }
+
+    /// CLUS, first part: each cluster's basis size and shift into its
+    /// record, with where its means and components go. Returns the stream,
+    /// whose labels follow during the first traversal.
+    fn cluster_table(&mut self) -> Result<(RangeDecoder<'a>, ClusterModels), Error> {
+        let (h, l) = (self.header, self.layout);
+        let rows = 3 * h.frame_count as usize;
+        let mut clus = RangeDecoder::new(h.chunk(self.file, Chunk::Clus)?);
+        let mut models = ClusterModels::default();
+        let mut components = 0usize;
+        let mut max_basis = 0u32;
+        for c in 0..h.cluster_count as usize {
+            let (n, shift) = models.record(&mut clus, 0, 0);
+            if n > h.max_basis || shift > MAX_SHIFT {
+                return Err(Chunk::Clus.corrupt());
+            }
+            max_basis = max_basis.max(n);
+            let record = ClusterRecord {
+                basis_size: n,
+                shift,
+                means: (c * rows) as u32,
+                components: components as u32,
+                ..ClusterRecord::default()
+            };
+            l.set_record(self.work, c, record);
+            // Checked at every cluster: the sum may not pass basis_total.
+            components += n as usize;
+            if components * Component::WORDS > l.components.len() {
+                return Err(Chunk::Clus.corrupt());
+            }
+        }
+        if components * Component::WORDS != l.components.len() || max_basis != h.max_basis {
+            return Err(Chunk::Clus.corrupt());
+        }
+        Ok((clus, models))
+    }
+
+    /// The memory before the coefficient region, and in the temporaries,
+    /// after the permutation, one series' history (F words) and one basis
+    /// column (3F words).
+    fn column_scratch(&mut self) -> (&mut [i32], &mut [i32], &mut [i32]) {
+        let frames = self.header.frame_count as usize;
+        let v = self.header.vertex_count as usize;
+        let (head, temp) = self.work.split_at_mut(self.layout.coef.start);
+        let (history, column) = temp[v..].split_at_mut(frames);
+        (head, history, &mut column[..3 * frames])
+    }
+
+    /// MEAN: each cluster's mean trajectory, in grid units.
+    fn means(&mut self) -> Result<(), Error> {
+        let (h, l) = (self.header, self.layout);
+        let frames = h.frame_count as usize;
+        let mut mean = RangeDecoder::new(h.chunk(self.file, Chunk::Mean)?);
+        let mut models = SeriesModels::default();
+        let (head, history, _) = self.column_scratch();
+        for c in 0..h.cluster_count as usize {
+            let at = l.means.start + l.record(head, c).means as usize;
+            let series = Series {
+                values: &mut head[at..][..3 * frames],
+                stride: 1,
+                frames,
+            };
+            let zero = (0, TemporalPredictor::Zero);
+            if code_series(&mut mean, &mut models, 0, zero, series, history).is_none() {
+                return Err(Chunk::Mean.corrupt());
+            }
+        }
+        if !mean.finish() {
+            return Err(Chunk::Mean.corrupt());
+        }
+        Ok(())
+    }
+
+    /// BASI, first pass: each component's width and place in its cluster's
+    /// rows, and each cluster's row size and place in the basis region,
+    /// which is zeroed for packing.
+    fn basis_widths(&mut self) -> Result<(), Error> {
+        let (h, l) = (self.header, self.layout);
+        let rows = 3 * h.frame_count as usize;
+        let mut bases = Bases::new(h.chunk(self.file, Chunk::Basi)?);
+        let (head, history, column) = self.column_scratch();
+        let mut packed = 0usize;
+        for c in 0..h.cluster_count as usize {
+            let mut record = l.record(head, c);
+            let mut row_bits = 0u32;
+            for k in 0..record.basis_size as usize {
+                let step = bases.column(k, column, history)?;
+                let width = value_width(column.iter().map(|&b| b / step));
+                let component = Component {
+                    at: row_bits,
+                    width,
+                    step,
+                };
+                l.set_component(head, record.components as usize + k, component);
+                row_bits += width;
+            }
+            // The cluster's rows follow the previous cluster's.
+            let words = packed_words(rows, row_bits as usize);
+            if packed + words > l.basis.len() {
+                return Err(Chunk::Basi.corrupt());
+            }
+            head[l.basis.start + packed..][..words].fill(0);
+            record.row_bits = row_bits;
+            record.basis_at = packed as u32;
+            l.set_record(head, c, record);
+            packed += words;
+        }
+        if packed != l.basis.len() || !bases.finish() {
+            return Err(Chunk::Basi.corrupt());
+        }
+        Ok(())
+    }
+
+    /// BASI, second pass: every column's values, divided by its step, into
+    /// its cluster's rows, so that one frame's row of a cluster is a few
+    /// adjacent words.
+    fn pack_bases(&mut self) -> Result<(), Error> {
+        let (h, l) = (self.header, self.layout);
+        let rows = 3 * h.frame_count as usize;
+        let mut bases = Bases::new(h.chunk(self.file, Chunk::Basi)?);
+        let (head, history, column) = self.column_scratch();
+        for c in 0..h.cluster_count as usize {
+            let record = l.record(head, c);
+            let row_bits = record.row_bits as usize;
+            for k in 0..record.basis_size as usize {
+                let step = bases.column(k, column, history)?;
+                let component = l.component(head, record.components as usize + k);
+                let words = &mut head[l.basis.start + record.basis_at as usize..]
+                    [..packed_words(rows, row_bits)];
+                for (r, &b) in column.iter().enumerate() {
+                    let bit = r * row_bits + component.at as usize;
+                    pack(words, bit, component.width, b / step);
+                }
+            }
+        }
+        if !bases.finish() {
+            return Err(Chunk::Basi.corrupt());
+        }
+        Ok(())
+    }
+
+    /// CLUS, second part: the first traversal decodes each vertex's label
+    /// (kept in the slot array for now) and counts each cluster's vertices.
+    fn labels(&mut self, clus: &mut RangeDecoder<'a>, same: &mut BitModel) -> Result<(), Error> {
+        let (h, l) = (self.header, self.layout);
+        let conn = h.chunk(self.file, Chunk::Conn)?;
+        let (head, rest) = self.work.split_at_mut(l.border.start);
+        let mut sink = LabelSink {
+            head,
+            layout: l,
+            clus,
+            same,
+            cluster_count: h.cluster_count,
+            next_id: 0,
+        };
+        connectivity::decode(
+            conn,
+            &h.connectivity,
+            &mut rest[..l.border.len()],
+            &mut sink,
+        )?;
+        if sink.next_id != h.vertex_count {
+            return Err(Chunk::Conn.corrupt());
+        }
+        Ok(())
+    }
+
+    /// Each cluster's slots (its vertices padded to `LANES`) and
+    /// coefficient words, cluster after cluster. The sums are checked
+    /// against the header in 64 bits, so that no count wraps on a 32-bit
+    /// target.
+    fn slots(&mut self) -> Result<(), Error> {
+        let (h, l) = (self.header, self.layout);
+        let mut slot = 0u64;
+        let mut coef_words = 0u64;
+        let mut coefficients = 0u64;
+        for c in 0..h.cluster_count as usize {
+            let mut record = l.record(self.work, c);
+            let (n, m) = (u64::from(record.basis_size), u64::from(record.cursor));
+            let slots = (m + LANES as u64 - 1) / LANES as u64 * LANES as u64;
+            record.vertices = m as u32;
+            record.first_slot = slot as u32;
+            record.coefs = coef_words as u32;
+            record.slots = slots as u32;
+            record.cursor = 0;
+            l.set_record(self.work, c, record);
+            slot += slots;
+            coef_words += (n + 1) / 2 * slots;
+            coefficients += n * m;
+        }
+        if coefficients != u64::from(h.coefficient_count)
+            || slot > l.output.len() as u64
+            || coef_words > l.coef.len() as u64
+        {
+            return Err(Chunk::Clus.corrupt());
+        }
+        Ok(())
+    }
+
+    /// Each slot's output index and each vertex's slot. Within a cluster,
+    /// slots follow the output order, so that a block of consecutive
+    /// vertices is written with plain stores. The temporaries hold perm[id]
+    /// (V words) and, after it, a per-output array: first its label, then
+    /// its slot. They are dead afterwards.
+    fn output_order(&mut self) {
+        let (h, l) = (self.header, self.layout);
+        let v = h.vertex_count as usize;
+        let (head, temp) = self.work.split_at_mut(l.coef.start);
+        let (perm, by_output) = temp.split_at_mut(v);
+        let by_output = &mut by_output[..v];
+        for id in 0..v {
+            by_output[perm[id] as usize] = head[l.slot.start + id];
+        }
+        for (o, entry) in by_output.iter_mut().enumerate() {
+            let c = *entry as usize;
+            let mut record = l.record(head, c);
+            let s = record.first_slot + record.cursor;
+            record.cursor += 1;
+            l.set_record(head, c, record);
+            head[l.output.start + s as usize] = o as i32;
+            *entry = s as i32;
+        }
+        for id in 0..v {
+            head[l.slot.start + id] = by_output[perm[id] as usize];
+        }
+        for c in 0..h.cluster_count as usize {
+            let mut record = l.record(head, c);
+            record.cursor = 0;
+            l.set_record(head, c, record);
+        }
+        // Odd components' high halves and padding slots must read as zero.
+        self.work[l.coef.clone()].fill(0);
+    }
+
+    /// COEF: the second traversal decodes each vertex's coefficients into
+    /// its slot.
+    fn coefficients(&mut self) -> Result<(), Error> {
+        let (h, l) = (self.header, self.layout);
+        let conn = h.chunk(self.file, Chunk::Conn)?;
+        let (head, rest) = self.work.split_at_mut(l.border.start);
+        let (border, coef) = rest.split_at_mut(l.coef.start - l.border.start);
+        let mut sink = CoefficientSink {
+            head,
+            coef,
+            layout: l,
+            decoder: RangeDecoder::new(h.chunk(self.file, Chunk::Coef)?),
+            models: CoefficientModels::default(),
+            cluster_count: h.cluster_count,
+            next_id: 0,
+            predicted: [0u64; FLAG_WORDS],
+        };
+        for comp in 0..h.max_basis as usize {
+            let bit = sink.decoder.bit(&mut sink.models.predicted, 0);
+            sink.predicted[comp / 64] |= u64::from(bit) << (comp % 64);
+        }
+        connectivity::decode(conn, &h.connectivity, border, &mut sink)?;
+        if sink.next_id != h.vertex_count || !sink.decoder.finish() {
+            return Err(Chunk::Coef.corrupt());
+        }
+        Ok(())
+    }
+}
+
+/// The BASI stream, one basis column at a time.
+struct Bases<'f> {
+    decoder: RangeDecoder<'f>,
+    models: SeriesModels,
+}
+
+impl<'f> Bases<'f> {
+    fn new(chunk: &'f [u8]) -> Self {
+        Bases {
+            decoder: RangeDecoder::new(chunk),
+            models: SeriesModels::default(),
+        }
+    }
+
+    /// Decodes component `k`'s column into `column` (values times their
+    /// step) with `history` (F words) as scratch; returns the step.
+    fn column(&mut self, k: usize, column: &mut [i32], history: &mut [i32]) -> Result<i32, Error> {
+        let series = Series {
+            values: &mut *column,
+            stride: 1,
+            frames: history.len(),
+        };
+        let zero = (0, TemporalPredictor::Zero);
+        let step = code_series(
+            &mut self.decoder,
+            &mut self.models,
+            k,
+            zero,
+            series,
+            history,
+        )
+        .ok_or(Chunk::Basi.corrupt())?;
+        // Bases are 16-bit, and so is every step (FORMAT.md section 7).
+        if step > MAX_BASIS_VALUE as u32 || column.iter().any(|b| b.abs() > MAX_BASIS_VALUE) {
+            return Err(Chunk::Basi.corrupt());
+        }
+        Ok(step as i32)
+    }
+
+    fn finish(&self) -> bool {
+        self.decoder.finish()
+    }
+}
+
+/// Checks that a prediction names only vertices decoded before `id`.
+fn check_prediction(prediction: Prediction, id: u32) -> Result<(), Error> {
+    let ok = |x: u32| x < id;
+    let fine = match prediction {
+        Prediction::None => true,
+        Prediction::Delta(a) => ok(a),
+        Prediction::Average(a, b) => ok(a) && ok(b),
+        Prediction::Parallelogram {
+            left,
+            right,
+            opposite,
+        } => ok(left) && ok(right) && ok(opposite),
+    };
+    if fine {
+        Ok(())
+    } else {
+        Err(Chunk::Conn.corrupt())
+    }
+}
+
+/// First traversal: decodes each vertex's cluster label (stored in the slot
+/// array) and counts the vertices of each cluster (in its record's cursor).
+struct LabelSink<'f, 'w, 'm> {
+    head: &'w mut [i32],
+    layout: &'w Layout,
+    clus: &'m mut RangeDecoder<'f>,
+    same: &'m mut BitModel,
+    cluster_count: u32,
+    next_id: u32,
+}
+
+impl<'f, 'w, 'm> ConnectivitySink for LabelSink<'f, 'w, 'm> {
+    fn vertex(&mut self, prediction: Prediction) -> Result<(), Error> {
+        let l = self.layout;
+        let id = self.next_id;
+        if id as usize >= l.slot.len() {
+            return Err(Chunk::Conn.corrupt());
+        }
+        check_prediction(prediction, id)?;
+        let reference =
+            label_reference(prediction).map(|r| self.head[l.slot.start + r as usize] as u32);
+        let label = code_label(self.clus, self.same, 0, reference, self.cluster_count);
+        if label >= self.cluster_count {
+            return Err(Chunk::Clus.corrupt());
+        }
+        self.head[l.slot.start + id as usize] = label as i32;
+        let mut record = l.record(self.head, label as usize);
+        record.cursor += 1;
+        l.set_record(self.head, label as usize, record);
+        self.next_id = id + 1;
+        Ok(())
+    }
+
+    fn triangle(&mut self, _corners: [u32; 3]) -> Result<(), Error> {
+        Ok(())
+    }
+}
+
+/// Second traversal: decodes each vertex's coefficients into its slot.
+struct CoefficientSink<'f, 'w> {
+    head: &'w mut [i32],
+    coef: &'w mut [i32],
+    layout: &'w Layout,
+    decoder: RangeDecoder<'f>,
+    models: CoefficientModels,
+    cluster_count: u32,
+    next_id: u32,
+    predicted: [u64; FLAG_WORDS],
+}
+
+/// The cluster whose slots hold slot `slot`: the last with its first slot
+/// at or before it (empty clusters share their successor's first slot).
+fn cluster_of_slot(head: &[i32], l: &Layout, clusters: u32, slot: i32) -> u32 {
+    let first = |c: u32| l.record(head, c as usize).first_slot as i32;
+    let (mut lo, mut hi) = (0u32, clusters);
+    // Invariant: first(lo) <= slot, and every c >= hi has first(c) > slot.
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if first(mid) <= slot {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+impl<'f, 'w> ConnectivitySink for CoefficientSink<'f, 'w> {
+    fn vertex(&mut self, prediction: Prediction) -> Result<(), Error> {
+        let l = self.layout;
+        let id = self.next_id;
+        if id as usize >= l.slot.len() {
+            return Err(Chunk::Coef.corrupt());
+        }
+        check_prediction(prediction, id)?;
+        let head = &mut *self.head;
+        let k = self.cluster_count;
+        let slot_of = |head: &[i32], x: u32| head[l.slot.start + x as usize];
+        let own = slot_of(head, id);
+        let c = cluster_of_slot(head, l, k, own);
+        let mut record = l.record(head, c as usize);
+        let (n, first, pm, base) = (
+            record.basis_size as usize,
+            record.first_slot as i32,
+            record.slots as usize,
+            record.coefs as usize,
+        );
+        let last = record.cursor;
+        let refs = References::resolve(
+            prediction,
+            c,
+            |x| cluster_of_slot(head, l, k, slot_of(head, x)),
+            if last > 0 { Some(last - 1) } else { None },
+        );
+        let coef = &mut *self.coef;
+        let mut values = [0i32; MAX_BASIS as usize];
+        let predicted = &self.predicted;
+        {
+            let coef = &*coef;
+            let ok = code_coefficients(
+                &mut self.decoder,
+                &mut self.models,
+                refs,
+                |k| predicted[k / 64] >> (k % 64) & 1 != 0,
+                |x, k| {
+                    let j = (slot_of(head, x) - first) as usize;
+                    half(coef[base + (k / 2) * pm + j], k)
+                },
+                &mut values[..n],
+            );
+            if !ok {
+                return Err(Chunk::Coef.corrupt());
+            }
+        }
+        let j = (own - first) as usize;
+        for p in 0..(n + 1) / 2 {
+            let high = if 2 * p + 1 < n { values[2 * p + 1] } else { 0 };
+            coef[base + p * pm + j] = pair(values[2 * p], high);
+        }
+        record.cursor = id + 1;
+        l.set_record(head, c as usize, record);
+        self.next_id = id + 1;
+        Ok(())
+    }
+
+    fn triangle(&mut self, _corners: [u32; 3]) -> Result<(), Error> {
+        Ok(())
+    }
+}
