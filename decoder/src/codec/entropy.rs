@@ -64,6 +64,10 @@ impl BitModel {
 /// One direction of range coding: the encoder writes the given bit, the
 /// decoder returns the decoded one and ignores the argument.
 pub trait BitCoder {
+    /// True for the decoder, which ignores the values it is given: a shared
+    /// coding function may skip computing them (so that their cost does not
+    /// depend on what the optimiser can prove).
+    const DECODES: bool = false;
     /// Codes one bit with an adaptive model, which is updated.
     fn bit(&mut self, model: &mut BitModel, bit: u32) -> u32;
     /// Codes `value` in `0..n` with equal probabilities, `1 <= n <= 65536`.
@@ -266,6 +270,8 @@ impl<'a> RangeDecoder<'a> {
 }
 
 impl<'a> BitCoder for RangeDecoder<'a> {
+    const DECODES: bool = true;
+
     fn bit(&mut self, model: &mut BitModel, _bit: u32) -> u32 {
         let bound = (self.range >> PROB_BITS) * model.p0();
         let bit = if self.code < bound {

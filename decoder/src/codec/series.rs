@@ -127,7 +127,11 @@ pub fn code_series<C: BitCoder>(
             let at = (3 * f + axis) * stride;
             let pred = predictor.predict(history, f);
             // When encoding, `values` holds value * step; recover the value.
-            let value = i64::from(values[at]) / step;
+            let value = if C::DECODES {
+                0
+            } else {
+                i64::from(values[at]) / step
+            };
             let residual = value - pred;
             let r = model.code(c, residual.clamp(i32::MIN as i64, i32::MAX as i64) as i32);
             let value = pred.wrapping_add(i64::from(r));
