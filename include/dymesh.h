@@ -15,8 +15,28 @@
 #include <stdint.h>
 
 /**
- * Number of chunks in a format-1 file (the length of `dymesh_info::chunk_tags`
- * and `dymesh_info::chunk_sizes`).
+ * The library's major version (`dymesh_version() >> 16`).
+ */
+#define DYMESH_VERSION_MAJOR 0
+
+/**
+ * The library's minor version (`(dymesh_version() >> 8) & 0xff`).
+ */
+#define DYMESH_VERSION_MINOR 1
+
+/**
+ * The library's patch version (`dymesh_version() & 0xff`).
+ */
+#define DYMESH_VERSION_PATCH 0
+
+/**
+ * The .dym format version this library decodes (`dymesh_format_version()`).
+ */
+#define DYMESH_FORMAT_VERSION 2
+
+/**
+ * Number of chunks in a file (the length of `dymesh_info::chunk_tags` and
+ * `dymesh_info::chunk_sizes`).
  */
 #define DYMESH_CHUNK_COUNT 6
 
@@ -51,7 +71,8 @@ enum dymesh_result
    */
   DYMESH_BAD_MAGIC = 1,
   /**
-   * The file is of a newer format version than this library decodes.
+   * The file's format version is not the one this library decodes
+   * (`DYMESH_FORMAT_VERSION`): an older or a newer one.
    */
   DYMESH_UNSUPPORTED_VERSION = 2,
   /**
@@ -232,7 +253,9 @@ extern "C" {
 #endif // __cplusplus
 
 /**
- * The library's version as `major << 16 | minor << 8 | patch`.
+ * The library's version as `major << 16 | minor << 8 | patch`: the
+ * `DYMESH_VERSION_*` values of the library linked, which may differ from
+ * those of the header compiled against.
  */
 uint32_t dymesh_version(void);
 
@@ -242,8 +265,9 @@ uint32_t dymesh_version(void);
 const char *dymesh_version_string(void);
 
 /**
- * The newest .dym format version this library decodes (it decodes every
- * version from 1 up to it).
+ * The .dym format version this library decodes (`DYMESH_FORMAT_VERSION`
+ * of the library linked); files of any other version, older or newer, are
+ * refused with `DYMESH_UNSUPPORTED_VERSION`.
  */
 uint32_t dymesh_format_version(void);
 

@@ -16,15 +16,29 @@
 //! the boundary: one would be reported as `DYMESH_PANIC`.
 #![warn(missing_docs)]
 
-use core::ffi::c_char;
 use core::mem::{align_of, size_of};
 use core::panic::AssertUnwindSafe;
 use core::{ptr, slice};
 use dymesh_decoder::codec::format::CHUNK_COUNT;
 use dymesh_decoder::{Decoder, Error, Info, FORMAT_VERSION};
+// `std::os::raw::c_char` rather than `core::ffi::c_char` (Rust 1.64): the
+// crate builds with its declared rust-version, 1.63.
+use std::os::raw::c_char;
 
-/// Number of chunks in a format-1 file (the length of `dymesh_info::chunk_tags`
-/// and `dymesh_info::chunk_sizes`).
+/// The library's major version (`dymesh_version() >> 16`).
+pub const DYMESH_VERSION_MAJOR: u32 = 0;
+
+/// The library's minor version (`(dymesh_version() >> 8) & 0xff`).
+pub const DYMESH_VERSION_MINOR: u32 = 1;
+
+/// The library's patch version (`dymesh_version() & 0xff`).
+pub const DYMESH_VERSION_PATCH: u32 = 0;
+
+/// The .dym format version this library decodes (`dymesh_format_version()`).
+pub const DYMESH_FORMAT_VERSION: u32 = 2;
+
+/// Number of chunks in a file (the length of `dymesh_info::chunk_tags` and
+/// `dymesh_info::chunk_sizes`).
 pub const DYMESH_CHUNK_COUNT: usize = 6;
 
 /// Largest value `dymesh_decoder_size()` returns on any target: a buffer of
@@ -48,7 +62,8 @@ pub enum DymeshResult {
     DymeshOk = 0,
     /// The first bytes are not the dymesh magic ("DYMS").
     DymeshBadMagic = 1,
-    /// The file is of a newer format version than this library decodes.
+    /// The file's format version is not the one this library decodes
+    /// (`DYMESH_FORMAT_VERSION`): an older or a newer one.
     DymeshUnsupportedVersion = 2,
     /// The data ends before a structure it declares.
     DymeshTruncated = 3,
@@ -263,6 +278,26 @@ pub struct DymeshDecoder {
 const HANDLE_MAGIC: u64 = 0x0164_6873_656d_7964;
 
 const _: () = assert!(CHUNK_COUNT == DYMESH_CHUNK_COUNT);
+const _: () = assert!(FORMAT_VERSION as u32 == DYMESH_FORMAT_VERSION);
+// The version macros are literals (cbindgen writes them to the header);
+// these make a version bump that forgets them a compile error.
+const _: () = assert!(parse_u32(env!("CARGO_PKG_VERSION_MAJOR")) == DYMESH_VERSION_MAJOR);
+const _: () = assert!(parse_u32(env!("CARGO_PKG_VERSION_MINOR")) == DYMESH_VERSION_MINOR);
+const _: () = assert!(parse_u32(env!("CARGO_PKG_VERSION_PATCH")) == DYMESH_VERSION_PATCH);
+
+/// A decimal number (a version component) at compile time.
+// Used by the assertions above only, which rustc 1.63 does not count as a use.
+#[allow(dead_code)]
+const fn parse_u32(s: &str) -> u32 {
+    let b = s.as_bytes();
+    let mut n = 0u32;
+    let mut i = 0;
+    while i < b.len() {
+        n = n * 10 + (b[i] - b'0') as u32;
+        i += 1;
+    }
+    n
+}
 const _: () = assert!(size_of::<DymeshDecoder>() <= DYMESH_DECODER_MAX_SIZE);
 const _: () = assert!(align_of::<DymeshDecoder>() <= DYMESH_DECODER_MAX_ALIGN);
 
@@ -313,13 +348,12 @@ unsafe fn handle<'a>(decoder: *const DymeshDecoder) -> Result<&'a DymeshDecoder,
     Ok(&*decoder)
 }
 
-/// The library's version as `major << 16 | minor << 8 | patch`.
+/// The library's version as `major << 16 | minor << 8 | patch`: the
+/// `DYMESH_VERSION_*` values of the library linked, which may differ from
+/// those of the header compiled against.
 #[no_mangle]
 pub extern "C" fn dymesh_version() -> u32 {
-    let p = |s: &str| s.parse::<u32>().unwrap_or(0);
-    (p(env!("CARGO_PKG_VERSION_MAJOR")) << 16)
-        | (p(env!("CARGO_PKG_VERSION_MINOR")) << 8)
-        | p(env!("CARGO_PKG_VERSION_PATCH"))
+    (DYMESH_VERSION_MAJOR << 16) | (DYMESH_VERSION_MINOR << 8) | DYMESH_VERSION_PATCH
 }
 
 /// The library's version as a static NUL-terminated string ("0.1.0").
@@ -328,8 +362,9 @@ pub extern "C" fn dymesh_version_string() -> *const c_char {
     concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr() as *const c_char
 }
 
-/// The newest .dym format version this library decodes (it decodes every
-/// version from 1 up to it).
+/// The .dym format version this library decodes (`DYMESH_FORMAT_VERSION`
+/// of the library linked); files of any other version, older or newer, are
+/// refused with `DYMESH_UNSUPPORTED_VERSION`.
 #[no_mangle]
 pub extern "C" fn dymesh_format_version() -> u32 {
     u32::from(FORMAT_VERSION)

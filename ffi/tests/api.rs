@@ -12,7 +12,7 @@ use DymeshResult::*;
 
 /// Handle storage aligned to 8 bytes.
 fn handle_mem() -> Vec<u64> {
-    vec![0u64; dymesh_decoder_size().div_ceil(8)]
+    vec![0u64; (dymesh_decoder_size() + 7) / 8]
 }
 
 fn info() -> DymeshInfo {
@@ -89,6 +89,33 @@ fn versions_and_sizes() {
     assert!(dymesh_decoder_size() <= DYMESH_DECODER_MAX_SIZE);
     assert!(dymesh_decoder_align() <= DYMESH_DECODER_MAX_ALIGN);
     assert!(dymesh_decoder_align().is_power_of_two());
+}
+
+/// The header's version macros are the crates' versions, and the header
+/// defines them.
+#[test]
+fn version_macros_match_the_crates() {
+    let num = |s: &str| s.parse::<u32>().unwrap();
+    assert_eq!(DYMESH_VERSION_MAJOR, num(env!("CARGO_PKG_VERSION_MAJOR")));
+    assert_eq!(DYMESH_VERSION_MINOR, num(env!("CARGO_PKG_VERSION_MINOR")));
+    assert_eq!(DYMESH_VERSION_PATCH, num(env!("CARGO_PKG_VERSION_PATCH")));
+    assert_eq!(
+        DYMESH_FORMAT_VERSION,
+        u32::from(dymesh_decoder::FORMAT_VERSION)
+    );
+    let packed = DYMESH_VERSION_MAJOR << 16 | DYMESH_VERSION_MINOR << 8 | DYMESH_VERSION_PATCH;
+    assert_eq!(dymesh_version(), packed);
+    assert_eq!(dymesh_format_version(), DYMESH_FORMAT_VERSION);
+    let header = include_str!("../../include/dymesh.h");
+    for (name, value) in [
+        ("DYMESH_VERSION_MAJOR", DYMESH_VERSION_MAJOR),
+        ("DYMESH_VERSION_MINOR", DYMESH_VERSION_MINOR),
+        ("DYMESH_VERSION_PATCH", DYMESH_VERSION_PATCH),
+        ("DYMESH_FORMAT_VERSION", DYMESH_FORMAT_VERSION),
+    ] {
+        let line = format!("#define {name} {value}\n");
+        assert!(header.contains(&line), "include/dymesh.h lacks {line:?}");
+    }
 }
 
 #[test]

@@ -81,6 +81,13 @@ int main(int argc, char **argv) {
   }
   target = argv[1];
   if (dymesh_format_version() != 2) fail("format", "library", "not format 2");
+  /* The header's macros are the library's own values. */
+  if (dymesh_format_version() != DYMESH_FORMAT_VERSION)
+    fail("format", "header", "DYMESH_FORMAT_VERSION differs from the library's");
+  if (dymesh_version() !=
+      (((uint32_t)DYMESH_VERSION_MAJOR << 16) | ((uint32_t)DYMESH_VERSION_MINOR << 8) |
+       (uint32_t)DYMESH_VERSION_PATCH))
+    fail("version", "header", "DYMESH_VERSION_* differ from the library's");
   snprintf(path, sizeof path, "%s/manifest.txt", argv[2]);
   manifest = fopen(path, "r");
   if (!manifest) fail("manifest", path, "cannot open");

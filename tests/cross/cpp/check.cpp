@@ -78,6 +78,14 @@ int main(int argc, char **argv) {
     return 2;
   }
   target = argv[1];
+  // The header's macros are the library's own values, and usable in
+  // constant expressions.
+  static_assert(DYMESH_FORMAT_VERSION == 2, "the header is of format 2");
+  constexpr uint32_t header_version =
+      (DYMESH_VERSION_MAJOR << 16) | (DYMESH_VERSION_MINOR << 8) | DYMESH_VERSION_PATCH;
+  if (dymesh_version() != header_version) fail("DYMESH_VERSION_* differ from the library's");
+  if (dymesh_format_version() != DYMESH_FORMAT_VERSION)
+    fail("DYMESH_FORMAT_VERSION differs from the library's");
   const std::string dir = argv[2];
   std::ifstream manifest(dir + "/manifest.txt");
   if (!manifest) fail("cannot open " + dir + "/manifest.txt");
