@@ -3,7 +3,7 @@
 //! never a panic, an out-of-bounds access or an endless loop.
 
 use dymesh::reseal;
-use dymesh_decoder::container::{FIXED_HEADER_BYTES, HEADER_BYTES};
+use dymesh_decoder::codec::format::{FIXED_HEADER_BYTES, HEADER_BYTES};
 use dymesh_decoder::{Decoder, Error, Info};
 use dymesh_encoder::codec::{self, Options};
 use dymesh_encoder::synth::{generate, SynthParams};
@@ -133,4 +133,69 @@ fn a_header_claiming_2_pow_31_vertices_is_refused_from_the_header() {
     b[8..12].copy_from_slice(&(1u32 << 31).to_le_bytes());
     reseal(&mut b);
     assert_eq!(Info::parse(&b), Err(Error::InvalidHeader));
+}
+
+/// A basis step of 2^31 or more over an all-zero column (no encoder writes
+/// one: steps are 16-bit) passed the 16-bit check as a negative `i32`, and
+/// the width stored beside it came back as nearly 2^32: with overflow checks
+/// a panic when the rows were packed, without them garbage widths. Every
+/// step above 32767 is now `Corrupt { BASI }`, like 32768 always was.
+#[test]
+fn basis_steps_beyond_16_bits_are_corrupt() {
+    use dymesh_decoder::codec::format::{tag, Chunk};
+    use dymesh_decoder::codec::packing::packed_words;
+    use dymesh_decoder::codec::series::{code_series, Series, SeriesModels, TemporalPredictor};
+    use dymesh_encoder::entropy::RangeEncoder;
+    let bytes = sample_file();
+    let info = Info::parse(&bytes).unwrap();
+    let sizes: Vec<u32> = {
+        let mut work = vec![0i32; info.work_words()];
+        let dec = Decoder::new(&bytes, &mut work).unwrap();
+        (0..info.cluster_count)
+            .map(|c| dec.cluster(c).unwrap().basis_size())
+            .collect()
+    };
+    assert!(sizes.iter().any(|&n| n > 0));
+    let frames = info.frame_count as usize;
+    let body = |c: Chunk| {
+        let e = info.chunks[c.index()];
+        bytes[e.offset as usize..][..e.length as usize].to_vec()
+    };
+    for step in [1u32 << 31, u32::MAX, 32768] {
+        // Every column zero with this step: one bit per column and row.
+        let mut basi = RangeEncoder::new();
+        let mut models = SeriesModels::default();
+        let mut history = vec![0i32; frames];
+        let mut words = 0;
+        for &n in &sizes {
+            for k in 0..n as usize {
+                let series = Series {
+                    values: &mut vec![0i32; 3 * frames],
+                    stride: 1,
+                    frames,
+                };
+                let zero = (step, TemporalPredictor::Zero);
+                code_series(&mut basi, &mut models, k, zero, series, &mut history);
+            }
+            words += packed_words(3 * frames, n as usize) as u32;
+        }
+        let mut bodies = Chunk::ALL.map(body);
+        bodies[Chunk::Basi.index()] = basi.finish();
+        let mut header = info;
+        header.basis_words = words;
+        header
+            .set_chunks(bodies.each_ref().map(Vec::as_slice))
+            .unwrap();
+        let mut file = vec![0u8; HEADER_BYTES];
+        header.write_into(&mut file).unwrap();
+        file.extend(bodies.concat());
+        let r = std::panic::catch_unwind(|| decode_everything(&file));
+        assert_eq!(
+            r.unwrap_or_else(|_| panic!("step {step}: decoder panicked")),
+            Err(Error::Corrupt {
+                chunk: tag(b"BASI")
+            }),
+            "step {step}"
+        );
+    }
 }
