@@ -71,7 +71,8 @@ use std::collections::BinaryHeap;
 use nalgebra::{Matrix4, SymmetricEigen};
 use rayon::prelude::*;
 
-use super::{Adjacency, ClusterInput, Points};
+use super::adjacency::Adjacency;
+use super::input::{ClusterInput, Points};
 
 /// Largest `V x 3F` for which the FAMC cost uses the trajectories (exact)
 /// rather than the PCA features.

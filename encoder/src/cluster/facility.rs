@@ -29,8 +29,10 @@
 
 use rayon::prelude::*;
 
+use super::distance::lp_dist;
+use super::input::Points;
 use super::kmeans::{initial_centres, used_dims};
-use super::{lp_dist, Points, SplitMix64};
+use super::rng::SplitMix64;
 
 /// Largest number of clients whose costs are evaluated.
 pub const MAX_CLIENTS: usize = 8192;

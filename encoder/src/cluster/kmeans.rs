@@ -21,7 +21,8 @@
 
 use rayon::prelude::*;
 
-use super::{lp_pow, Points};
+use super::distance::lp_pow;
+use super::input::Points;
 
 /// Iteration cap.
 pub const MAX_ITERATIONS: usize = 50;

@@ -9,7 +9,8 @@
 //! over its component; [`super::cluster`] then merges clusters down to `K`
 //! ([`super::merge_to_count`]) if that made more than `K`.
 
-use super::{Adjacency, SplitMix64};
+use super::adjacency::Adjacency;
+use super::rng::SplitMix64;
 
 /// Random-growth labels.
 pub fn random(adj: &Adjacency, k: usize, seed: u64) -> Vec<u32> {

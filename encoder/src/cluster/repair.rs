@@ -2,7 +2,8 @@
 //! "drowned" into the surrounding cluster; large separated parts are kept
 //! (the codec joins them by virtual bridges).
 
-use super::{relabel_contiguous, Adjacency};
+use super::adjacency::Adjacency;
+use super::labels::relabel_contiguous;
 
 /// The repair on its own.
 ///
