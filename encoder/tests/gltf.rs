@@ -7,8 +7,10 @@
 //! sets it to the chicken encoded with `--kg 0.1`); without it, a 40-frame
 //! excerpt of chicken is encoded here (when ../shared/data is present).
 
-use dymesh_encoder::export::{self, Container, ExportOptions, Form, Interpolation};
-use dymesh_encoder::import_gltf::{self, ImportOptions};
+use dymesh_encoder::io::gltf_export::{
+    self as export, Container, ExportOptions, Form, Interpolation,
+};
+use dymesh_encoder::io::gltf_import::{self, ImportOptions};
 use dymesh_encoder::{codec, io, metrics, synth, Animation};
 use std::path::{Path, PathBuf};
 
@@ -253,7 +255,7 @@ fn import_of_export_gives_the_decoded_frames() {
             ..ExportOptions::default()
         };
         let glb = export::export(&dym, &o).unwrap().bytes;
-        let back = import_gltf::read_slice(&glb, &ImportOptions::default()).unwrap();
+        let back = gltf_import::read_slice(&glb, &ImportOptions::default()).unwrap();
         assert_eq!(back.frame_count, anim.frame_count, "{form:?}");
         assert_eq!(back.triangles, decoded.triangles);
         let tol = 1e-5 * diagonal(&decoded.positions);
@@ -268,7 +270,7 @@ fn import_of_export_gives_the_decoded_frames() {
             fps: Some(48.0),
             animation: None,
         };
-        let fine = import_gltf::read_slice(&glb, &o2).unwrap();
+        let fine = gltf_import::read_slice(&glb, &o2).unwrap();
         assert_eq!(fine.frame_count, 2 * anim.frame_count - 1);
     }
 }
@@ -463,7 +465,7 @@ fn skinned_gltf_encodes_and_decodes() {
     );
 
     // At 10 fps: 11 frames, and the codec round trip stays close.
-    let fine = import_gltf::read(
+    let fine = gltf_import::read(
         &path,
         &ImportOptions {
             fps: Some(10.0),

@@ -6,9 +6,10 @@ use dymesh_decoder::container::CHUNK_TAGS;
 use dymesh_decoder::{Decoder, Info};
 use dymesh_encoder::cluster::Method;
 use dymesh_encoder::codec::{self, ClusterCount, EncodeError, Options, Target};
+use dymesh_encoder::io::gltf_import;
 use dymesh_encoder::io::{self, InputError};
 use dymesh_encoder::metrics::{bpfv, sted, ErrorAccumulator, StedParams};
-use dymesh_encoder::{import_gltf, plot, synth};
+use dymesh_encoder::{plot, synth};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::json;
@@ -408,17 +409,8 @@ fn load(
     fps: Option<f64>,
     animation: Option<usize>,
 ) -> Result<dymesh_encoder::Animation, Failure> {
-    if let [single] = inputs {
-        let ext = single
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(|e| e.to_ascii_lowercase());
-        if matches!(ext.as_deref(), Some("gltf" | "glb")) {
-            let opts = import_gltf::ImportOptions { fps, animation };
-            return Ok(import_gltf::read(single, &opts)?);
-        }
-    }
-    Ok(io::load_animation(inputs)?)
+    let gltf = gltf_import::ImportOptions { fps, animation };
+    Ok(io::load_animation_with(inputs, &gltf)?)
 }
 
 /// Splits `--batch` inputs into animations: an .obj followed by a .pc2 or
@@ -962,8 +954,8 @@ fn demo(a: DemoArgs) -> Result<(), Failure> {
 }
 
 fn export(a: ExportArgs) -> Result<(), Failure> {
-    use dymesh_encoder::export::{
-        self, Container, ExportError, ExportOptions, Form, Interpolation,
+    use dymesh_encoder::io::gltf_export::{
+        self as export, Container, ExportError, ExportOptions, Form, Interpolation,
     };
     let start = Instant::now();
     let bytes = read_dym(&a.input)?;

@@ -11,9 +11,9 @@
 //! header. A file exactly `12 V` bytes longer than the header says is read as
 //! such a file, and its leading rest frame is skipped.
 
-use super::{
-    check_finite, check_positions_len, invalid_input, write_atomic, InputError, PointCache,
-};
+use super::cache::{check_finite, PointCache};
+use super::error::InputError;
+use super::file::{check_positions_len, invalid_input, read_file, write_atomic};
 use std::io;
 use std::path::Path;
 
@@ -85,7 +85,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PointCache, InputError> {
 
 /// Reads and validates an MDD file.
 pub fn read(path: &Path) -> Result<PointCache, InputError> {
-    let bytes = super::read_file(path)?;
+    let bytes = read_file(path)?;
     parse(&bytes, path)
 }
 

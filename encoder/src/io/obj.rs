@@ -30,7 +30,8 @@
 //! each direction). Meshes without any face are refused too (an animation needs
 //! triangles), and so are files with a NUL byte (binary data, not an OBJ).
 
-use super::{invalid_input, write_atomic, InputError};
+use super::error::InputError;
+use super::file::{invalid_input, read_file, write_atomic};
 use std::fmt::Write as _;
 use std::io;
 use std::path::Path;
@@ -57,7 +58,7 @@ impl ObjMesh {
 
 /// Reads and validates an OBJ file.
 pub fn read(path: &Path) -> Result<ObjMesh, InputError> {
-    let bytes = super::read_file(path)?;
+    let bytes = read_file(path)?;
     parse(&bytes, path)
 }
 

@@ -5,9 +5,9 @@
 //! count), then `samples x points x 3` float32 positions, sample-major.
 //! The file length must be exactly `32 + 12 x points x samples`.
 
-use super::{
-    check_finite, check_positions_len, invalid_input, write_atomic, InputError, PointCache,
-};
+use super::cache::{check_finite, PointCache};
+use super::error::InputError;
+use super::file::{check_positions_len, invalid_input, read_file, write_atomic};
 use std::io;
 use std::path::Path;
 
@@ -114,7 +114,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PointCache, InputError> {
 
 /// Reads and validates a PC2 file.
 pub fn read(path: &Path) -> Result<PointCache, InputError> {
-    let bytes = super::read_file(path)?;
+    let bytes = read_file(path)?;
     parse(&bytes, path)
 }
 

@@ -8,7 +8,9 @@
 //! the result (and which error is reported, the one of the earliest frame)
 //! does not depend on the thread count.
 
-use super::{check_positions_len, invalid_input, obj, FrameDifference, InputError};
+use super::error::{FrameDifference, InputError};
+use super::file::{check_positions_len, has_extension, invalid_input, read_file};
+use super::obj;
 use crate::Animation;
 use rayon::prelude::*;
 use std::cmp::Ordering;
@@ -48,7 +50,7 @@ pub fn frame_files(dir: &Path) -> Result<Vec<PathBuf>, InputError> {
     let mut unnumbered: Vec<PathBuf> = Vec::new();
     for entry in entries {
         let path = entry.map_err(|e| InputError::io(dir, e))?.path();
-        if !super::has_extension(&path, "obj") || !path.is_file() {
+        if !has_extension(&path, "obj") || !path.is_file() {
             continue;
         }
         match frame_number(&path) {
@@ -136,7 +138,7 @@ pub fn read(dir: &Path) -> Result<Animation, InputError> {
         .zip(rest.par_iter())
         .enumerate()
         .map(|(i, (chunk, path))| {
-            let bytes = super::read_file(path)?;
+            let bytes = read_file(path)?;
             // Triangles equal to the validated first frame's cannot contain
             // duplicates, so that check is skipped.
             let mesh = obj::parse_with(&bytes, path, false)?;
@@ -243,7 +245,7 @@ mod tests {
         assert_eq!(anim.positions, positions);
         assert_eq!((anim.vertex_count, anim.frame_count), (4, 3));
         // Also through load_animation.
-        assert_eq!(super::super::load_animation(&[out]).unwrap(), anim);
+        assert_eq!(crate::io::load_animation(&[out]).unwrap(), anim);
         assert!(write(dir.path(), 4, 3, &positions[1..], &TRIS).is_err());
     }
 

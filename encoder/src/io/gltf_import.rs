@@ -12,7 +12,8 @@
 //! `sum_j weight_j * global(joint_j) * inverse_bind_j * position`, with the
 //! morph targets applied first; an unskinned mesh moves with its node.
 
-use crate::io::InputError;
+use super::error::InputError;
+use super::file::read_file;
 use crate::Animation;
 use gltf::animation::{Interpolation, Property};
 use std::path::Path;
@@ -42,14 +43,14 @@ fn bad(path: &Path, message: impl Into<String>) -> InputError {
 /// Reads a glTF or GLB file (with its external buffers) into an animation.
 ///
 /// ```no_run
-/// use dymesh_encoder::{codec, import_gltf};
-/// let opts = import_gltf::ImportOptions { fps: Some(30.0), animation: None };
-/// let anim = import_gltf::read("walk.glb".as_ref(), &opts).unwrap();
+/// use dymesh_encoder::{codec, io::gltf_import};
+/// let opts = gltf_import::ImportOptions { fps: Some(30.0), animation: None };
+/// let anim = gltf_import::read("walk.glb".as_ref(), &opts).unwrap();
 /// let dym = codec::encode(&anim, &codec::Options::default()).unwrap();
 /// std::fs::write("walk.dym", &dym.bytes).unwrap();
 /// ```
 pub fn read(path: &Path, opts: &ImportOptions) -> Result<Animation, InputError> {
-    let bytes = crate::io::read_file(path)?;
+    let bytes = read_file(path)?;
     let base = path.parent();
     let gltf =
         gltf::Gltf::from_slice(&bytes).map_err(|e| bad(path, format!("not a valid glTF: {e}")))?;

@@ -27,7 +27,9 @@
 //! Vertex order and triangles are as decoded. The output is a binary `.glb`
 //! or a `.gltf` with the buffer embedded as a `data:` URI.
 
-use dymesh_decoder::{geometry::reconstruct, Decoder, Error as DecodeError, Info};
+use dymesh_decoder::decoder::grid_to_f32;
+use dymesh_decoder::geometry::reconstruct;
+use dymesh_decoder::{Decoder, Error as DecodeError, Info};
 use serde_json::{json, Value};
 use std::fmt;
 
@@ -270,7 +272,7 @@ impl PcaModel {
     /// The decoder's `f32` position of vertex `v` in frame `f`.
     pub fn position(&self, f: usize, v: usize) -> [f32; 3] {
         let g = self.grid[f * self.info.vertex_count as usize + v];
-        dymesh_decoder::decoder::grid_to_f32(&self.info, g)
+        grid_to_f32(&self.info, g)
     }
 }
 
@@ -302,7 +304,7 @@ impl PcaSource for PcaModel {
 /// Exports a .dym file as glTF.
 ///
 /// ```
-/// use dymesh_encoder::{codec, export, synth};
+/// use dymesh_encoder::{codec, io::gltf_export as export, synth};
 /// let anim = synth::generate(&synth::SynthParams::with_size(200, 8));
 /// let dym = codec::encode(&anim, &codec::Options::default()).unwrap().bytes;
 /// let glb = export::export(&dym, &export::ExportOptions::default()).unwrap();

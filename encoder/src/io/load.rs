@@ -1,0 +1,322 @@
+//! The animation that command-line style inputs describe: which reader
+//! each combination of files goes to.
+
+use super::error::InputError;
+use super::file::{has_extension, read_file};
+use super::gltf_import::{self, ImportOptions};
+use super::{mdd, obj, pc2, sequence};
+use crate::Animation;
+use std::io;
+use std::path::{Path, PathBuf};
+
+const USAGE: &str = "expected one of: a directory of OBJ frames; mesh.obj; \
+                     mesh.obj plus a .pc2 or .mdd point cache; an animated .gltf or .glb";
+
+/// Reads the animation the command-line `inputs` describe:
+///
+/// - one directory: an OBJ frame sequence ([`sequence::read`]);
+/// - one `.obj` file: a one-frame animation;
+/// - an `.obj` file and a point cache, in either order: the mesh's triangles
+///   and the cache's positions (the OBJ's own positions are not used). The
+///   cache is read as PC2 if it starts with the PC2 signature or has the
+///   extension `.pc2`, as MDD if its extension is `.mdd` (extensions are
+///   case-insensitive).
+///
+/// - one `.gltf` or `.glb` file: its first animation at its own frame rate
+///   ([`gltf_import::read`]).
+///
+/// Anything else is an [`InputError::Usage`].
+pub fn load_animation(inputs: &[PathBuf]) -> Result<Animation, InputError> {
+    load_animation_with(inputs, &ImportOptions::default())
+}
+
+/// [`load_animation`], sampling a glTF input as `gltf` says (frame rate,
+/// which animation).
+pub fn load_animation_with(
+    inputs: &[PathBuf],
+    gltf: &ImportOptions,
+) -> Result<Animation, InputError> {
+    match inputs {
+        [] => Err(InputError::Usage {
+            message: format!("no input given; {USAGE}"),
+        }),
+        [single] => {
+            if single.is_dir() {
+                sequence::read(single)
+            } else if has_extension(single, "gltf") || has_extension(single, "glb") {
+                gltf_import::read(single, gltf)
+            } else if has_extension(single, "obj") {
+                let mesh = obj::read(single)?;
+                Ok(Animation {
+                    vertex_count: mesh.vertex_count(),
+                    frame_count: 1,
+                    positions: mesh.positions,
+                    triangles: mesh.triangles,
+                })
+            } else if !single.exists() {
+                Err(InputError::io(
+                    single,
+                    io::Error::new(io::ErrorKind::NotFound, "no such file or directory"),
+                ))
+            } else {
+                Err(InputError::Usage {
+                    message: format!(
+                        "{}: not a directory or an .obj file; {USAGE}",
+                        single.display()
+                    ),
+                })
+            }
+        }
+        [a, b] => {
+            let (mesh_path, cache_path) = match (has_extension(a, "obj"), has_extension(b, "obj")) {
+                (true, false) => (a, b),
+                (false, true) => (b, a),
+                _ => {
+                    return Err(InputError::Usage {
+                        message: format!(
+                            "{} {}: with two inputs, exactly one must be an .obj mesh \
+                             and the other a .pc2 or .mdd cache; {USAGE}",
+                            a.display(),
+                            b.display()
+                        ),
+                    })
+                }
+            };
+            load_mesh_and_cache(mesh_path, cache_path)
+        }
+        _ => Err(InputError::Usage {
+            message: format!("{} inputs given; {USAGE}", inputs.len()),
+        }),
+    }
+}
+
+fn load_mesh_and_cache(mesh_path: &Path, cache_path: &Path) -> Result<Animation, InputError> {
+    let is_pc2_ext = has_extension(cache_path, "pc2");
+    let is_mdd_ext = has_extension(cache_path, "mdd");
+    if cache_path.is_dir() {
+        return Err(InputError::Usage {
+            message: format!(
+                "{}: is a directory, expected a .pc2 or .mdd cache; {USAGE}",
+                cache_path.display()
+            ),
+        });
+    }
+    let mesh = obj::read(mesh_path)?;
+    let bytes = read_file(cache_path)?;
+    let cache = if bytes.starts_with(pc2::MAGIC) || is_pc2_ext {
+        pc2::parse(&bytes, cache_path)?
+    } else if is_mdd_ext {
+        mdd::parse(&bytes, cache_path)?
+    } else {
+        return Err(InputError::Usage {
+            message: format!(
+                "{}: unknown point cache format (expected a .pc2 or .mdd file); {USAGE}",
+                cache_path.display()
+            ),
+        });
+    };
+    if cache.vertex_count != mesh.vertex_count() {
+        return Err(InputError::VertexCountMismatch {
+            path: cache_path.to_path_buf(),
+            mesh_path: mesh_path.to_path_buf(),
+            cache_vertices: cache.vertex_count,
+            mesh_vertices: mesh.vertex_count(),
+        });
+    }
+    Ok(Animation {
+        vertex_count: cache.vertex_count,
+        frame_count: cache.frame_count,
+        positions: cache.positions,
+        triangles: mesh.triangles,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+    use std::fs;
+
+    fn shared_data() -> Option<PathBuf> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data");
+        if dir.join("chicken.obj").exists() && dir.join("chicken.pc2").exists() {
+            Some(dir)
+        } else {
+            None
+        }
+    }
+
+    const TRI_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+
+    #[test]
+    fn chicken_obj_plus_pc2() {
+        let Some(dir) = shared_data() else {
+            println!("skipped: ../shared/data not found");
+            return;
+        };
+        let obj_path = dir.join("chicken.obj");
+        let anim = load_animation(&[obj_path.clone(), dir.join("chicken.pc2")]).unwrap();
+        assert_eq!(anim.vertex_count, 3030);
+        assert_eq!(anim.frame_count, 400);
+        assert_eq!(anim.triangles.len(), 5664);
+        assert_eq!(anim.positions.len(), 3030 * 400 * 3);
+        let mesh = obj::read(&obj_path).unwrap();
+        // Exact equality, bit for bit.
+        let a: Vec<u32> = mesh.positions.iter().map(|x| x.to_bits()).collect();
+        let b: Vec<u32> = anim.frame(0).iter().map(|x| x.to_bits()).collect();
+        assert_eq!(a, b);
+        assert_eq!(mesh.triangles, anim.triangles);
+        // Either order of the two inputs.
+        let swapped = load_animation(&[dir.join("chicken.pc2"), obj_path]).unwrap();
+        assert_eq!(swapped, anim);
+    }
+
+    #[test]
+    fn horse_obj_alone_is_one_frame() {
+        let Some(dir) = shared_data() else {
+            println!("skipped: ../shared/data not found");
+            return;
+        };
+        let anim = load_animation(&[dir.join("horse-gallop.obj")]).unwrap();
+        assert_eq!(anim.vertex_count, 8431);
+        assert_eq!(anim.frame_count, 1);
+        assert_eq!(anim.triangles.len(), 16843);
+    }
+
+    #[test]
+    fn single_obj_is_one_frame() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("tri.OBJ");
+        fs::write(&p, TRI_OBJ).unwrap();
+        let anim = load_animation(&[p]).unwrap();
+        assert_eq!(anim.frame_count, 1);
+        assert_eq!(anim.vertex_count, 3);
+        assert_eq!(anim.triangles, vec![[0, 1, 2]]);
+    }
+
+    #[test]
+    fn obj_plus_mdd_and_sniffed_pc2() {
+        let dir = tempfile::tempdir().unwrap();
+        let mesh = dir.path().join("m.obj");
+        fs::write(&mesh, TRI_OBJ).unwrap();
+        let pos: Vec<f32> = (0..18).map(|i| i as f32 * 0.5).collect();
+        let mdd_path = dir.path().join("a.MDD");
+        mdd::write(&mdd_path, 3, 2, &pos).unwrap();
+        let anim = load_animation(&[mesh.clone(), mdd_path]).unwrap();
+        assert_eq!(anim.frame_count, 2);
+        assert_eq!(anim.positions, pos);
+        // A PC2 file with an unusual extension is recognised by its signature.
+        let cache = dir.path().join("a.cache");
+        pc2::write(&cache, 3, 2, &pos).unwrap();
+        let anim = load_animation(&[mesh.clone(), cache]).unwrap();
+        assert_eq!(anim.positions, pos);
+        // An unknown format with an unknown extension is a usage error.
+        let junk = dir.path().join("a.bin");
+        fs::write(&junk, b"hello").unwrap();
+        let err = load_animation(&[mesh, junk]).unwrap_err();
+        assert!(matches!(err, InputError::Usage { .. }), "{err}");
+        assert!(err.to_string().contains("a.bin"), "{err}");
+    }
+
+    #[test]
+    fn usage_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let mesh = dir.path().join("m.obj");
+        fs::write(&mesh, TRI_OBJ).unwrap();
+        let txt = dir.path().join("notes.txt");
+        fs::write(&txt, "x").unwrap();
+        for inputs in [
+            vec![],
+            vec![txt.clone()],
+            vec![mesh.clone(), mesh.clone()],
+            vec![txt.clone(), txt.clone()],
+            vec![mesh.clone(), txt.clone(), txt.clone()],
+            vec![mesh.clone(), dir.path().to_path_buf()],
+        ] {
+            let err = load_animation(&inputs).unwrap_err();
+            assert!(matches!(err, InputError::Usage { .. }), "{err}");
+            assert!(err.to_string().contains("expected"), "{err}");
+        }
+    }
+
+    #[test]
+    fn missing_file_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let mesh = dir.path().join("m.obj");
+        fs::write(&mesh, TRI_OBJ).unwrap();
+        let cache = dir.path().join("c.pc2");
+        pc2::write(&cache, 3, 1, &[0.0; 9]).unwrap();
+        for inputs in [
+            vec![dir.path().join("nope.obj")],
+            vec![dir.path().join("nope.xyz")],
+            vec![mesh.clone(), dir.path().join("nope.pc2")],
+            vec![cache.clone(), dir.path().join("nope.obj")],
+        ] {
+            let err = load_animation(&inputs).unwrap_err();
+            assert!(matches!(err, InputError::Io { .. }), "{err}");
+            assert!(err.to_string().contains("nope."), "{err}");
+            assert!(err.source().is_some());
+        }
+    }
+
+    #[test]
+    fn cache_vertex_count_must_match_mesh() {
+        let dir = tempfile::tempdir().unwrap();
+        let mesh = dir.path().join("m.obj");
+        fs::write(&mesh, TRI_OBJ).unwrap();
+        let cache = dir.path().join("c.pc2");
+        pc2::write(&cache, 4, 1, &[0.0; 12]).unwrap();
+        let err = load_animation(&[mesh, cache]).unwrap_err();
+        match &err {
+            InputError::VertexCountMismatch {
+                cache_vertices,
+                mesh_vertices,
+                ..
+            } => assert_eq!((*cache_vertices, *mesh_vertices), (4, 3)),
+            other => panic!("{other}"),
+        }
+        let msg = err.to_string();
+        assert!(msg.contains("c.pc2") && msg.contains("m.obj"), "{msg}");
+    }
+
+    /// Mutated and truncated valid files: every reader returns, never panics.
+    #[test]
+    fn no_panic_on_corrupt_input() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let pos: Vec<f32> = (0..4 * 3 * 3).map(|i| i as f32 * 0.1).collect();
+        let samples: [(&str, Vec<u8>); 3] = [
+            ("a.pc2", pc2::to_bytes(4, 3, &pos).unwrap()),
+            ("a.mdd", mdd::to_bytes(4, 3, &pos).unwrap()),
+            (
+                "a.obj",
+                b"v 0 0 0\nv 1 0 0 # c\nv 0 1 0\nv 1 1 0\nf 1/1 2//2 3/3/3\nf -1 -2 -3 4\n"
+                    .to_vec(),
+            ),
+        ];
+        let alphabet = b"vf/-#\n\r 0123456789.eE+naif\xff\x00";
+        for (name, good) in &samples {
+            let path = Path::new(name);
+            for _ in 0..3000 {
+                let mut b = good.clone();
+                for _ in 0..(next() % 4 + 1) {
+                    let r = next() as usize;
+                    let i = r % (b.len() + 1);
+                    match (r >> 32) % 3 {
+                        0 if i < b.len() => b[i] = alphabet[(r >> 40) % alphabet.len()],
+                        1 => b.insert(i, alphabet[(r >> 40) % alphabet.len()]),
+                        _ => b.truncate(i),
+                    }
+                }
+                let _ = pc2::parse(&b, path);
+                let _ = mdd::parse(&b, path);
+                let _ = obj::parse(&b, path);
+            }
+        }
+    }
+}
