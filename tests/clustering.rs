@@ -4,11 +4,12 @@
 //! decodes, with the input's triangles and vertex order, within the target.
 
 use dymesh::canonical_triangles;
+use dymesh_cli::synth::{generate, SynthParams};
 use dymesh_encoder::cluster::Method;
-use dymesh_encoder::codec::{decode_all, ClusterCount, Options, Prepared, Target};
 use dymesh_encoder::metrics::kg_error;
-use dymesh_encoder::synth::{generate, SynthParams};
-use dymesh_encoder::{codec, Animation};
+use dymesh_encoder::model::Model;
+use dymesh_encoder::Animation;
+use dymesh_encoder::{decode_all, encode, ClusterCount, Options, Prepared, Target};
 
 fn anim() -> Animation {
     // A tube and a cube: two mesh components moving differently.
@@ -40,8 +41,7 @@ fn every_method_at_several_counts_decodes_exactly() {
                 refine_rounds: 1,
                 ..Options::default()
             };
-            let e =
-                codec::encode(&a, &opts).unwrap_or_else(|err| panic!("{method:?} K={k}: {err}"));
+            let e = encode(&a, &opts).unwrap_or_else(|err| panic!("{method:?} K={k}: {err}"));
             assert!(e.basis_sizes.len() <= k && !e.basis_sizes.is_empty());
             assert_eq!(e.cluster_sizes.iter().sum::<usize>(), a.vertex_count);
             check(&a, &e.bytes, 0.1);
@@ -52,7 +52,7 @@ fn every_method_at_several_counts_decodes_exactly() {
 #[test]
 fn auto_count_is_no_larger_than_one_cluster() {
     let a = anim();
-    let one = codec::encode(
+    let one = encode(
         &a,
         &Options {
             clusters: ClusterCount::Fixed(1),
@@ -60,7 +60,7 @@ fn auto_count_is_no_larger_than_one_cluster() {
         },
     )
     .unwrap();
-    let auto = codec::encode(&a, &Options::default()).unwrap();
+    let auto = encode(&a, &Options::default()).unwrap();
     assert!(
         auto.bytes.len() <= one.bytes.len(),
         "auto {} > one {}",
@@ -74,7 +74,9 @@ fn auto_count_is_no_larger_than_one_cluster() {
 fn encode_with_labels(a: &Animation, labels: Vec<u32>) -> Vec<u8> {
     let opts = Options::default();
     let prep = Prepared::new(a, &opts).unwrap();
-    let e = prep.model(labels).encode(Target::Kg(0.2), None).unwrap();
+    let e = Model::new(&prep, labels)
+        .encode(Target::Kg(0.2), None)
+        .unwrap();
     e.bytes
 }
 
@@ -117,7 +119,7 @@ fn reordered_clustered_files_decode() {
         reorder: true,
         ..Options::default()
     };
-    let e = codec::encode(&a, &opts).unwrap();
+    let e = encode(&a, &opts).unwrap();
     let d = decode_all(&e.bytes).unwrap();
     assert!(!d.info.keeps_order());
     assert_eq!(d.triangles.len(), a.triangles.len());

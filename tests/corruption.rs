@@ -239,8 +239,8 @@ fn every_resealed_bit_flip_is_an_error_or_a_decode_within_bounds() {
 #[test]
 fn cluster_basis_sizes_overflowing_32_bits_are_corrupt() {
     use dymesh_decoder::connectivity::ConnectivityCounts;
-    use dymesh_encoder::container::{write, Header};
-    use dymesh_encoder::entropy::{RangeEncoder, UIntModel};
+    use dymesh_encoder::bitstream::container::{write, Header};
+    use dymesh_encoder::bitstream::range::{RangeEncoder, UIntModel};
     // F = 2^16 frames (3F = 196608 rows), 65 clusters: 64 of 1024 basis
     // vectors and one of 1, so that 3F x sum N_c = 3F x (2^16 + 1) wraps
     // modulo 2^32 to 3F x basis_total with basis_total = 1.

@@ -3,10 +3,10 @@
 //! never a panic, an out-of-bounds access or an endless loop.
 
 use dymesh::reseal;
+use dymesh_cli::synth::{generate, SynthParams};
 use dymesh_decoder::container::{FIXED_HEADER_BYTES, HEADER_BYTES};
 use dymesh_decoder::{Decoder, Error, Info};
-use dymesh_encoder::codec::{self, Options};
-use dymesh_encoder::synth::{generate, SynthParams};
+use dymesh_encoder::{encode, Options};
 
 fn sample_file() -> Vec<u8> {
     let anim = generate(&SynthParams {
@@ -14,7 +14,7 @@ fn sample_file() -> Vec<u8> {
         along: 5,
         frames: 8,
     });
-    codec::encode(&anim, &Options::default()).unwrap().bytes
+    encode(&anim, &Options::default()).unwrap().bytes
 }
 
 /// Decodes everything a player would: info, setup, triangles, every frame.

@@ -1,15 +1,15 @@
 //! Encode -> decode round trips through the public APIs of both crates.
 
 use dymesh::{canonical_triangles, corpus_dir};
+use dymesh_cli::synth::{generate, SynthParams};
 use dymesh_decoder::{Decoder, Info};
-use dymesh_encoder::codec::{self, decode_all, ClusterCount, Options, Target};
 use dymesh_encoder::metrics::kg_error;
-use dymesh_encoder::synth::{generate, SynthParams};
+use dymesh_encoder::{decode_all, encode, ClusterCount, Decoded, Options, Target};
 use dymesh_encoder::{io, Animation};
 
 fn check_round_trip(anim: &Animation, opts: &Options) -> Vec<u8> {
-    let encoded = codec::encode(anim, opts).expect("encode");
-    let codec::Decoded {
+    let encoded = encode(anim, opts).expect("encode");
+    let Decoded {
         info,
         triangles: tris,
         positions,
@@ -85,7 +85,7 @@ fn procedural_error_bound_and_fixed_basis() {
             ..Options::default()
         },
     );
-    let enc = codec::encode(
+    let enc = encode(
         &anim,
         &Options {
             basis_size: Some(5),
@@ -127,7 +127,7 @@ fn frames_decode_independently_and_repeatably() {
         along: 12,
         frames: 25,
     });
-    let bytes = codec::encode(&anim, &Options::default()).unwrap().bytes;
+    let bytes = encode(&anim, &Options::default()).unwrap().bytes;
     let info = Info::parse(&bytes).unwrap();
     let mut work = vec![0i32; info.work_words()];
     let dec = Decoder::new(&bytes, &mut work).unwrap();
@@ -160,7 +160,7 @@ fn decodes_with_a_fixed_static_buffer() {
         along: 10,
         frames: 12,
     });
-    let bytes = codec::encode(&anim, &Options::default()).unwrap().bytes;
+    let bytes = encode(&anim, &Options::default()).unwrap().bytes;
     let info = Info::parse(&bytes).unwrap();
     assert!(info.work_words() <= WORDS, "{} words", info.work_words());
     let mut work = WORK.lock().unwrap();
@@ -216,7 +216,7 @@ fn horse_gallop_round_trip() {
 fn chicken_meets_the_thesis_size_at_kg_0_1() {
     let Some(dir) = corpus_dir() else { return };
     let anim = io::load_animation(&[dir.join("chicken.obj"), dir.join("chicken.pc2")]).unwrap();
-    let e = codec::encode(
+    let e = encode(
         &anim,
         &Options {
             target: Target::Kg(0.1),
@@ -245,7 +245,7 @@ fn encoding_is_deterministic_across_thread_counts() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| codec::encode(&anim, &Options::default()).unwrap().bytes)
+        pool.install(|| encode(&anim, &Options::default()).unwrap().bytes)
     };
     assert_eq!(run(1), run(2));
     assert_eq!(run(1), run(3));
@@ -262,7 +262,7 @@ fn accessors_reconstruct_what_decode_frame_gives() {
         clusters: ClusterCount::Fixed(3),
         ..Options::default()
     };
-    let bytes = codec::encode(&anim, &opts).unwrap().bytes;
+    let bytes = encode(&anim, &opts).unwrap().bytes;
     let info = Info::parse(&bytes).unwrap();
     let mut work = vec![0i32; info.work_words()];
     let dec = Decoder::new(&bytes, &mut work).unwrap();

@@ -18,7 +18,7 @@ if [ ! -x /usr/bin/chromium ]; then
 fi
 npm ci --no-audit --no-fund --loglevel=error
 
-cargo build --release -q -p dymesh-encoder --bin dymesh
+cargo build --release -q -p dymesh-cli --bin dymesh
 dymesh="$CARGO_TARGET_DIR/release/dymesh"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
@@ -36,6 +36,6 @@ fi
 node validate.mjs "$work/$name.glb" "$work/$name.gltf" "$work/$name-frames.glb"
 
 # The exported frames against the decoder (and the validator again, from Rust).
-DYMESH_CHICKEN_DYM="$work/$name.dym" cargo test --release -q -p dymesh-encoder --test gltf -- chicken_export_matches_decode
+DYMESH_CHICKEN_DYM="$work/$name.dym" cargo test --release -q -p dymesh --test gltf -- chicken_export_matches_decode
 
 DYMESH_VIEWER_SHOTS="${DYMESH_VIEWER_SHOTS:-$work/shots}" node --test-reporter=spec test.mjs "$work/$name.glb"

@@ -6,10 +6,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use dymesh_bench::{corpus_files, data_dir};
+use dymesh_cli::synth::{generate, SynthParams};
 use dymesh_decoder::{Decoder, Info};
-use dymesh_encoder::codec::{self, ClusterCount, Options};
 use dymesh_encoder::io;
-use dymesh_encoder::synth::{generate, SynthParams};
+use dymesh_encoder::{encode, ClusterCount, Options};
 use std::hint::black_box;
 
 fn bench_bytes(c: &mut Criterion, name: &str, bytes: &[u8]) {
@@ -66,7 +66,7 @@ fn corpus(c: &mut Criterion) {
             clusters: ClusterCount::Fixed(1),
             ..Options::default()
         };
-        let bytes = codec::encode(&anim, &opts).expect("encodes").bytes;
+        let bytes = encode(&anim, &opts).expect("encodes").bytes;
         bench_bytes(c, &format!("{name}_kg0.1_k1"), &bytes);
     }
 }
@@ -77,7 +77,7 @@ fn procedural(c: &mut Criterion) {
         clusters: ClusterCount::Fixed(1),
         ..Options::default()
     };
-    let bytes = codec::encode(&anim, &opts).expect("encodes").bytes;
+    let bytes = encode(&anim, &opts).expect("encodes").bytes;
     bench_bytes(c, "synth_5k_x200_kg0.1_k1", &bytes);
 }
 

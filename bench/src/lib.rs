@@ -343,8 +343,8 @@ pub fn reset_peak_rss() -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dymesh_cli::synth::{generate, SynthParams};
     use dymesh_encoder::metrics::kg_error;
-    use dymesh_encoder::synth::{generate, SynthParams};
 
     #[test]
     fn peers_are_lossless_on_the_grid() {

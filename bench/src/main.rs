@@ -9,10 +9,10 @@ use dymesh_bench::{
     best_of, corpus_files, data_dir, log_log_slope, meshopt_encode, peak_rss_bytes, peer_decode,
     reset_peak_rss, zstd_encode, PeerData, Quantised, Scratch,
 };
-use dymesh_encoder::bench::bench_file;
-use dymesh_encoder::codec::{self, ClusterCount, Options, Target};
+use dymesh_cli::bench::bench_file;
+use dymesh_cli::synth::{generate, SynthParams};
 use dymesh_encoder::metrics::{bpfv, kg_error};
-use dymesh_encoder::synth::{generate, SynthParams};
+use dymesh_encoder::{decode_all, encode, encode_timed, ClusterCount, Options, Target};
 use dymesh_encoder::{io, Animation};
 use serde::Serialize;
 use serde_json::json;
@@ -154,7 +154,7 @@ fn peers(flags: &Flags) -> ExitCode {
             ..Options::default()
         };
         let t = Instant::now();
-        let (enc, stages) = match codec::encode_timed(&anim, &opts) {
+        let (enc, stages) = match encode_timed(&anim, &opts) {
             Ok(e) => e,
             Err(e) => {
                 eprintln!("{name}: encode: {e}");
@@ -171,7 +171,7 @@ fn peers(flags: &Flags) -> ExitCode {
                 return ExitCode::FAILURE;
             }
         }
-        let decoded = codec::decode_all(&enc.bytes).expect("own output decodes");
+        let decoded = decode_all(&enc.bytes).expect("own output decodes");
         let dymesh_kg = kg_error(&anim, &decoded.positions);
         drop(decoded);
         let report = bench_file(&enc.bytes, flags.repeats).expect("own output decodes");
@@ -193,7 +193,7 @@ fn peers(flags: &Flags) -> ExitCode {
         let (dy_bytes, dy_speed) = (dy.bytes as f64, dy.decode_mvf_per_s);
         rows.push(dy);
         // VmHWM so far: the encoder's peak plus what the process held before.
-        let peak = dymesh_encoder::bench::peak_memory_bytes();
+        let peak = dymesh_cli::bench::peak_memory_bytes();
         extra.push(json!({
             "sequence": name,
             "dymesh_bench": report,
@@ -419,7 +419,7 @@ fn scaling(flags: &Flags) -> ExitCode {
                 ..Options::default()
             };
             let t = Instant::now();
-            let enc = match codec::encode(&anim, &opts) {
+            let enc = match encode(&anim, &opts) {
                 Ok(e) => e,
                 Err(e) => {
                     eprintln!("encode failed: {e}");

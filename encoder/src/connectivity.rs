@@ -17,7 +17,7 @@ use dymesh_decoder::connectivity::{
     SYMBOL_R, SYMBOL_S,
 };
 
-use crate::entropy::RangeEncoder;
+use crate::bitstream::range::RangeEncoder;
 
 /// The coded connectivity and what the rest of the encoder needs from it.
 #[derive(Debug, Clone)]

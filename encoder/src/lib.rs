@@ -1,27 +1,59 @@
-//! `dymesh-encoder`: reads animations, compresses them into the dymesh format
-//! and measures the result. The `dymesh` command-line tool is built on it.
+//! `dymesh-encoder`: reads animations, compresses them into the dymesh
+//! format and measures the result. The `dymesh` command-line tool (crate
+//! `dymesh-cli`) is built on it.
 //!
 //! ```no_run
-//! use dymesh_encoder::{codec, io};
+//! use dymesh_encoder::{decode_all, encode, io, Options};
 //! let anim = io::load_animation(&["mesh.obj".into(), "anim.pc2".into()]).unwrap();
-//! let encoded = codec::encode(&anim, &codec::Options::default()).unwrap();
+//! let encoded = encode(&anim, &Options::default()).unwrap();
 //! std::fs::write("out.dym", &encoded.bytes).unwrap();
+//! let decoded = decode_all(&encoded.bytes).unwrap();
+//! assert_eq!(decoded.positions.len(), anim.positions.len());
 //! ```
+//!
+//! The modules follow the pipeline (ARCHITECTURE.md's data flow):
+//!
+//! | stage | module | takes | gives |
+//! |---|---|---|---|
+//! | input | [`io`] | OBJ / PC2 / MDD / OBJ sequence / glTF files | an [`Animation`] |
+//! | what is asked | [`options`], [`error`] | | [`Options`]; [`EncodeError`] |
+//! | preparation | [`prepare`] | animation, options | [`Prepared`]: coded [`connectivity`] and permutation, grid, trajectories, global PCA ([`pca`]) |
+//! | clustering | [`cluster`] | trajectories, features, triangles | a label per vertex |
+//! | model | [`model`] | prepared animation, labels | per-cluster PCAs; candidate files |
+//! | refinement | [`refine`] | a model, sizes, step | new labels |
+//! | rate control | [`ratecontrol`] | any [`ratecontrol::RateModel`] | the smallest candidate meeting the target |
+//! | quantisation | [`quantize`] | a cluster's PCA | integer basis, mean, coefficients |
+//! | bytes | [`bitstream`] | quantised clusters, traversal | chunks and the .dym container |
+//! | driver | [`encode()`] | animation, options | [`Encoded`] |
+//! | measuring | [`decode`], [`metrics`] | a .dym file / decoded frames | f32 frames; KG, STED, ... |
+//! | timing | [`timing`] | | [`StageTimes`] |
+//!
+//! Output formats (decoded point caches, OBJ frames, glTF export) are in
+//! [`io`] too.
 
 pub mod animation;
-pub mod bench;
+pub mod bitstream;
 pub mod cluster;
-pub mod codec;
 pub mod connectivity;
-pub mod container;
-pub mod entropy;
-pub mod geometry;
+pub mod decode;
+pub mod encode;
+pub mod error;
 pub mod io;
 pub mod metrics;
+pub mod model;
+pub mod options;
 pub mod pca;
-pub mod permutation;
-pub mod plot;
+pub mod prepare;
+pub mod quantize;
 pub mod ratecontrol;
-pub mod synth;
+pub mod refine;
+pub mod timing;
 
 pub use animation::Animation;
+pub use decode::{decode_all, Decoded};
+pub use encode::{encode, encode_timed};
+pub use error::{AnimationError, EncodeError};
+pub use model::Encoded;
+pub use options::{ClusterCount, OptionError, Options, Target};
+pub use prepare::Prepared;
+pub use timing::StageTimes;

@@ -1,8 +1,11 @@
 //! Error measures between an animation and a decoded one (thesis 2.6): KG
-//! error, MSE, maximum error and STED, and bits per frame and vertex.
+//! error, MSE, maximum error, STED and the error per frame, and bits per
+//! frame and vertex. Takes the original [`Animation`] and decoded `f32`
+//! positions (or a file, decoded with [`crate::decode`]); never calls back
+//! into the encoding pipeline.
 
 use crate::animation::Animation;
-use crate::codec::decode_all;
+use crate::decode::decode_all;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -132,6 +135,45 @@ pub fn kg_error(original: &Animation, decoded: &[f32]) -> f64 {
 /// Bits per frame and vertex of a file of `bytes` bytes.
 pub fn bpfv(bytes: usize, vertices: usize, frames: usize) -> f64 {
     8.0 * bytes as f64 / (vertices * frames).max(1) as f64
+}
+
+/// Per frame: RMS and largest vertex distance between the original and the
+/// decoded positions (same vertex order), in percent of the original's
+/// bounding-box diagonal.
+pub fn frame_errors_percent(original: &Animation, decoded: &[f32]) -> (Vec<f64>, Vec<f64>) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in original.positions.chunks_exact(3) {
+        for k in 0..3 {
+            lo[k] = lo[k].min(f64::from(p[k]));
+            hi[k] = hi[k].max(f64::from(p[k]));
+        }
+    }
+    let diag = (0..3)
+        .map(|k| (hi[k] - lo[k]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+        .max(1e-300);
+    let v = original.vertex_count;
+    (0..original.frame_count)
+        .map(|f| {
+            let (mut sq, mut max) = (0f64, 0f64);
+            for i in 0..v {
+                let j = (f * v + i) * 3;
+                let d: f64 = (0..3)
+                    .map(|k| {
+                        (f64::from(original.positions[j + k]) - f64::from(decoded[j + k])).powi(2)
+                    })
+                    .sum();
+                sq += d;
+                max = max.max(d.sqrt());
+            }
+            (
+                100.0 * (sq / v.max(1) as f64).sqrt() / diag,
+                100.0 * max / diag,
+            )
+        })
+        .unzip()
 }
 
 /// STED parameters (Vasa & Skala 2011; thesis 2.6.3).

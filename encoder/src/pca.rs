@@ -327,7 +327,7 @@ mod tests {
     /// PCAs were solved on a 0 x 0 matrix, and nalgebra panicked.
     #[test]
     fn still_animation_with_two_clusters_encodes() {
-        use crate::codec::{encode, ClusterCount, Options};
+        use crate::{encode, ClusterCount, Options};
         let anim = crate::Animation {
             vertex_count: 6,
             frame_count: 5,

@@ -13,7 +13,7 @@
 #![no_main]
 
 use dymesh_encoder::cluster::Method;
-use dymesh_encoder::codec::{self, ClusterCount, EncodeError, Options, Target};
+use dymesh_encoder::{decode_all, encode, ClusterCount, EncodeError, Options, Target};
 use dymesh_encoder::metrics::kg_error;
 use dymesh_encoder::Animation;
 use dymesh_fuzz::Cursor;
@@ -160,7 +160,7 @@ fuzz_target!(|data: &[u8]| {
         grid_bits: 8 + c.below(17) as u32,
         ..Options::default()
     };
-    let encoded = match codec::encode(&anim, &opts) {
+    let encoded = match encode(&anim, &opts) {
         Ok(e) => e,
         Err(EncodeError::Internal(m)) => panic!("internal encoder error: {m}"),
         Err(_) => return,
@@ -170,7 +170,7 @@ fuzz_target!(|data: &[u8]| {
         "encoder reports KG {} over its target {kg}",
         encoded.kg
     );
-    let decoded = codec::decode_all(&encoded.bytes).expect("the encoder's output decodes");
+    let decoded = decode_all(&encoded.bytes).expect("the encoder's output decodes");
     assert_eq!(decoded.info.vertex_count as usize, v);
     assert_eq!(decoded.info.frame_count as usize, frames);
     assert_eq!(decoded.info.keeps_order(), !opts.reorder);

@@ -12,7 +12,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 if [ -z "${DYMESH_BIN:-}" ]; then
-  cargo build --release -p dymesh-encoder --bin dymesh
+  cargo build --release -p dymesh-cli --bin dymesh
   DYMESH_BIN=target/release/dymesh
 fi
 rm -f tests/vectors/*.dym

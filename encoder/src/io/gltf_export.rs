@@ -304,10 +304,17 @@ impl PcaSource for PcaModel {
 /// Exports a .dym file as glTF.
 ///
 /// ```
-/// use dymesh_encoder::{codec, io::gltf_export as export, synth};
-/// let anim = synth::generate(&synth::SynthParams::with_size(200, 8));
-/// let dym = codec::encode(&anim, &codec::Options::default()).unwrap().bytes;
-/// let glb = export::export(&dym, &export::ExportOptions::default()).unwrap();
+/// use dymesh_encoder::io::gltf_export::{export, ExportOptions};
+/// use dymesh_encoder::{encode, Animation, Options};
+/// // A tetrahedron whose apex rises over 8 frames.
+/// let mut positions = vec![];
+/// for f in 0..8 {
+///     positions.extend([0., 0., 0., 1., 0., 0., 0., 1., 0., 0., 0., 1. + f as f32 / 8.]);
+/// }
+/// let triangles = vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
+/// let anim = Animation { vertex_count: 4, frame_count: 8, positions, triangles };
+/// let dym = encode(&anim, &Options::default()).unwrap().bytes;
+/// let glb = export(&dym, &ExportOptions::default()).unwrap();
 /// assert_eq!(&glb.bytes[..4], b"glTF");
 /// ```
 pub fn export(dym: &[u8], opts: &ExportOptions) -> Result<Exported, ExportError> {

@@ -43,10 +43,10 @@ fn bad(path: &Path, message: impl Into<String>) -> InputError {
 /// Reads a glTF or GLB file (with its external buffers) into an animation.
 ///
 /// ```no_run
-/// use dymesh_encoder::{codec, io::gltf_import};
+/// use dymesh_encoder::{encode, io::gltf_import, Options};
 /// let opts = gltf_import::ImportOptions { fps: Some(30.0), animation: None };
 /// let anim = gltf_import::read("walk.glb".as_ref(), &opts).unwrap();
-/// let dym = codec::encode(&anim, &codec::Options::default()).unwrap();
+/// let dym = encode(&anim, &Options::default()).unwrap();
 /// std::fs::write("walk.dym", &dym.bytes).unwrap();
 /// ```
 pub fn read(path: &Path, opts: &ImportOptions) -> Result<Animation, InputError> {

@@ -39,7 +39,7 @@ impl Fixture {
     fn new() -> Fixture {
         let dir = tempfile::tempdir().unwrap();
         let root = dir.path().to_path_buf();
-        let anim = dymesh_encoder::synth::generate(&dymesh_encoder::synth::SynthParams {
+        let anim = dymesh_cli::synth::generate(&dymesh_cli::synth::SynthParams {
             around: 8,
             along: 8,
             frames: 10,
@@ -451,7 +451,7 @@ fn thread_count_does_not_change_the_output() {
 #[test]
 fn thread_count_does_not_change_a_larger_output() {
     let dir = tempfile::tempdir().unwrap();
-    let anim = dymesh_encoder::synth::generate(&dymesh_encoder::synth::SynthParams {
+    let anim = dymesh_cli::synth::generate(&dymesh_cli::synth::SynthParams {
         around: 16,
         along: 48,
         frames: 60,

@@ -4,7 +4,7 @@
 //! second component), so every part of the codec is exercised without input
 //! files.
 
-use crate::animation::Animation;
+use dymesh_encoder::Animation;
 
 /// Shape of the generated animation.
 #[derive(Debug, Clone, Copy)]

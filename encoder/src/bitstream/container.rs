@@ -1,5 +1,5 @@
-//! Writes the .dym container (layout in FORMAT.md, read by
-//! [`dymesh_decoder::Info::parse`]).
+//! Writes the .dym container: header, chunk table and chunks (layout in
+//! FORMAT.md; read by the decoder's [`Info::parse`](dymesh_decoder::Info::parse)).
 
 use dymesh_decoder::connectivity::ConnectivityCounts;
 use dymesh_decoder::container::{

@@ -1,6 +1,6 @@
-//! The encoding side of the decoder's range coder. The models and
-//! binarisations are the decoder's own ([`dymesh_decoder::entropy`]); only
-//! the byte output lives here.
+//! The encoding side of the decoder's range coder, and a cost counter that
+//! prices coding choices without output. The models and binarisations are
+//! the decoder's own (re-exported here); only the byte output lives here.
 
 use dymesh_decoder::entropy::PROB_BITS;
 pub use dymesh_decoder::entropy::{

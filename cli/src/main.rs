@@ -2,14 +2,16 @@
 //! compressed dynamic meshes.
 
 use clap::{Args, Parser, Subcommand};
+use dymesh_cli::{plot, synth};
 use dymesh_decoder::container::CHUNK_TAGS;
 use dymesh_decoder::{Decoder, Info};
 use dymesh_encoder::cluster::Method;
-use dymesh_encoder::codec::{self, ClusterCount, EncodeError, Options, Target};
 use dymesh_encoder::io::gltf_import;
 use dymesh_encoder::io::{self, InputError};
-use dymesh_encoder::metrics::{bpfv, sted, ErrorAccumulator, StedParams};
-use dymesh_encoder::{plot, synth};
+use dymesh_encoder::metrics::{bpfv, frame_errors_percent, sted, ErrorAccumulator, StedParams};
+use dymesh_encoder::{
+    decode_all, encode_timed, ClusterCount, Decoded, EncodeError, OptionError, Options, Target,
+};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::json;
@@ -349,8 +351,30 @@ impl From<EncodeError> for Failure {
     fn from(e: EncodeError) -> Self {
         match e {
             EncodeError::Internal(_) => Failure::Other(e.to_string()),
+            EncodeError::Option(o) => {
+                Failure::BadInput(format!("invalid option: {}", flag_message(o)))
+            }
+            EncodeError::Unreachable { .. } => {
+                Failure::BadInput(format!("{e} (try a larger --grid-bits or --basis)"))
+            }
             _ => Failure::BadInput(e.to_string()),
         }
+    }
+}
+
+/// An option error in the words of the command line.
+fn flag_message(e: OptionError) -> String {
+    match e {
+        OptionError::Kg(_) => "--kg must be a positive number".into(),
+        OptionError::ErrorBound(_) => "--error must be a positive number".into(),
+        OptionError::NoClusters => "--clusters must be at least 1".into(),
+        OptionError::TooManyClusters { max, .. } => format!("--clusters must be at most {max}"),
+        OptionError::DistanceNorm(_) => "--distance-norm must be a number >= 1".into(),
+        OptionError::GridBits(_) => format!(
+            "--grid-bits must be between {} and {}",
+            Options::GRID_BITS.start(),
+            Options::GRID_BITS.end()
+        ),
     }
 }
 
@@ -358,7 +382,7 @@ impl From<EncodeError> for Failure {
 /// naming the input files it came from.
 fn about_inputs(inputs: &[PathBuf], e: EncodeError) -> Failure {
     match e {
-        EncodeError::Connectivity(_) | EncodeError::InvalidAnimation(_) => {
+        EncodeError::Connectivity(_) | EncodeError::Animation(_) => {
             let names: Vec<String> = inputs.iter().map(|p| p.display().to_string()).collect();
             Failure::BadInput(format!("{}: {e}", names.join(" + ")))
         }
@@ -466,7 +490,7 @@ fn encode_one(
         anim.vertex_count, anim.frame_count
     ));
     let (encoded, stages) =
-        codec::encode_timed(&anim, &a.rate.options()).map_err(|e| about_inputs(inputs, e))?;
+        encode_timed(&anim, &a.rate.options()).map_err(|e| about_inputs(inputs, e))?;
     let written = Instant::now();
     io::write_atomic(output, &encoded.bytes).map_err(|e| write_failed(output, e))?;
     let write_seconds = written.elapsed().as_secs_f64();
@@ -476,7 +500,7 @@ fn encode_one(
     let sted_value = if a.rate.reorder {
         None
     } else {
-        let decoded = codec::decode_all(&encoded.bytes)
+        let decoded = decode_all(&encoded.bytes)
             .map_err(|e| Failure::Other(format!("decoding own output: {e}")))?;
         Some(sted(&anim, &decoded.positions, StedParams::default()))
     };
@@ -511,7 +535,7 @@ fn encode_one(
         },
         "candidates_built": stages.files_built,
         "candidates_decoded": stages.files_decoded,
-        "peak_memory_bytes": dymesh_encoder::bench::peak_memory_bytes(),
+        "peak_memory_bytes": dymesh_cli::bench::peak_memory_bytes(),
     });
     let text = format!(
             "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, STED {}, {} cluster(s), basis {:?}, {:.2} s",
@@ -626,11 +650,11 @@ fn decode(a: DecodeArgs) -> Result<(), Failure> {
     }
     let bytes = read_dym(&a.input)?;
     let stage = Stage::new(&format!("{}: decoding", a.input.display()));
-    let codec::Decoded {
+    let Decoded {
         info,
         triangles,
         positions,
-    } = codec::decode_all(&bytes).map_err(|e| bad_file(&a.input, e))?;
+    } = decode_all(&bytes).map_err(|e| bad_file(&a.input, e))?;
     stage.set("writing");
     let v = info.vertex_count as usize;
     let frames = info.frame_count as usize;
@@ -768,11 +792,11 @@ fn eval(a: EvalArgs) -> Result<(), Failure> {
     let anim = io::load_animation(originals)?;
     stage.set(&format!("decoding {}", dym.display()));
     let bytes = read_dym(dym)?;
-    let codec::Decoded {
+    let Decoded {
         info,
         positions: decoded,
         ..
-    } = codec::decode_all(&bytes).map_err(|e| bad_file(dym, e))?;
+    } = decode_all(&bytes).map_err(|e| bad_file(dym, e))?;
     if info.vertex_count as usize != anim.vertex_count
         || info.frame_count as usize != anim.frame_count
     {
@@ -811,8 +835,8 @@ fn eval(a: EvalArgs) -> Result<(), Failure> {
                 clusters: a.sweep_clusters,
                 ..Options::default()
             };
-            let enc = codec::encode(&anim, &opts)?;
-            let dec = codec::decode_all(&enc.bytes)
+            let enc = dymesh_encoder::encode(&anim, &opts)?;
+            let dec = decode_all(&enc.bytes)
                 .map_err(|e| Failure::Other(format!("decoding own output: {e}")))?;
             let r = ErrorAccumulator::new(&anim).compare(&dec.positions);
             points.push(plot::RdPoint {
@@ -890,7 +914,7 @@ fn eval(a: EvalArgs) -> Result<(), Failure> {
 
 fn bench(a: BenchArgs) -> Result<(), Failure> {
     let bytes = read_dym(&a.input)?;
-    let report = dymesh_encoder::bench::bench_file(&bytes, a.repeats.max(1))
+    let report = dymesh_cli::bench::bench_file(&bytes, a.repeats.max(1))
         .map_err(|e| bad_file(&a.input, e))?;
     if a.json {
         println!(
@@ -898,7 +922,7 @@ fn bench(a: BenchArgs) -> Result<(), Failure> {
             serde_json::to_string(&report).map_err(|e| Failure::Other(e.to_string()))?
         );
     } else {
-        print!("{}", dymesh_encoder::bench::render_text(&report));
+        print!("{}", dymesh_cli::bench::render_text(&report));
     }
     Ok(())
 }
@@ -907,11 +931,11 @@ fn demo(a: DemoArgs) -> Result<(), Failure> {
     let anim = synth::generate(&synth::SynthParams::with_size(a.vertices, a.frames));
     let start = Instant::now();
     let stage = Stage::new("encoding the demo");
-    let encoded = codec::encode(&anim, &a.rate.options())?;
+    let encoded = dymesh_encoder::encode(&anim, &a.rate.options())?;
     stage.done(None);
     let encode_s = start.elapsed().as_secs_f64();
     let start = Instant::now();
-    let decoded = codec::decode_all(&encoded.bytes)
+    let decoded = decode_all(&encoded.bytes)
         .map_err(|e| Failure::Other(format!("decoding the demo: {e}")))?
         .positions;
     let decode_s = start.elapsed().as_secs_f64();
@@ -1003,40 +1027,4 @@ fn export(a: ExportArgs) -> Result<(), Failure> {
         );
     }
     Ok(())
-}
-
-/// Per frame: RMS and largest vertex distance between the original and the
-/// decoded positions, in percent of the original's bounding-box diagonal.
-fn frame_errors_percent(anim: &dymesh_encoder::Animation, decoded: &[f32]) -> (Vec<f64>, Vec<f64>) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in anim.positions.chunks_exact(3) {
-        for k in 0..3 {
-            lo[k] = lo[k].min(f64::from(p[k]));
-            hi[k] = hi[k].max(f64::from(p[k]));
-        }
-    }
-    let diag = (0..3)
-        .map(|k| (hi[k] - lo[k]).powi(2))
-        .sum::<f64>()
-        .sqrt()
-        .max(1e-300);
-    let v = anim.vertex_count;
-    (0..anim.frame_count)
-        .map(|f| {
-            let (mut sq, mut max) = (0f64, 0f64);
-            for i in 0..v {
-                let j = (f * v + i) * 3;
-                let d: f64 = (0..3)
-                    .map(|k| (f64::from(anim.positions[j + k]) - f64::from(decoded[j + k])).powi(2))
-                    .sum();
-                sq += d;
-                max = max.max(d.sqrt());
-            }
-            (
-                100.0 * (sq / v.max(1) as f64).sqrt() / diag,
-                100.0 * max / diag,
-            )
-        })
-        .unzip()
 }

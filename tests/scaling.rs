@@ -2,8 +2,8 @@
 //! `V x F` at a fixed basis size). Prints a table; run with
 //! `cargo test --release -p dymesh-encoder --test scaling -- --ignored --nocapture`.
 
-use dymesh_encoder::codec::{self, ClusterCount, Options};
-use dymesh_encoder::synth::{generate, SynthParams};
+use dymesh_cli::synth::{generate, SynthParams};
+use dymesh_encoder::{encode_timed, ClusterCount, Options};
 use std::time::Instant;
 
 #[test]
@@ -20,7 +20,7 @@ fn encode_time_against_size() {
                 ..Options::default()
             };
             let t = Instant::now();
-            let (e, st) = codec::encode_timed(&anim, &opts).unwrap();
+            let (e, st) = encode_timed(&anim, &opts).unwrap();
             println!(
                 "{} {} {:?} | {} {:.4} {:?} | {:.2} {:.2} {:.2} {:.2} {:.2}",
                 anim.vertex_count,

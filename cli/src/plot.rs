@@ -39,7 +39,7 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 /// (e.g. the evaluated file) is drawn as a separate red point.
 ///
 /// ```
-/// use dymesh_encoder::plot::{rd_svg, RdPoint};
+/// use dymesh_cli::plot::{rd_svg, RdPoint};
 /// let p = |kg: f64, bpfv: f64| RdPoint { label: format!("kg {kg}"), bpfv, kg_percent: kg, sted: kg / 20.0 };
 /// let path = std::env::temp_dir().join("dymesh-doc-rd.svg");
 /// rd_svg(&path, "RD", &[p(0.05, 1.0), p(0.1, 0.6), p(0.2, 0.4)], None).unwrap();

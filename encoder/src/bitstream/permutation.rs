@@ -1,8 +1,8 @@
-//! Codes the permutation from traversal order to the input's vertex order
-//! with the decoder's rank coding ([`dymesh_decoder::permutation`]); both
-//! modes are tried and the smaller kept.
+//! The PERM chunk: the permutation from traversal order to the input's
+//! vertex order, with the decoder's own rank coding; both modes are tried
+//! and the smaller kept.
 
-use crate::entropy::{BitCoder, RangeEncoder};
+use super::range::{BitCoder, RangeEncoder};
 use dymesh_decoder::permutation::{code_rank, Fenwick, PermutationModels};
 
 /// The PERM chunk for `order[id] = input index`.
@@ -39,6 +39,7 @@ fn encode_mode(order: &[u32], mode: u32) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dymesh_decoder::permutation::decode;
 
     #[test]
     fn round_trips_both_modes() {
@@ -53,7 +54,7 @@ mod tests {
                 let bytes = encode_mode(&order, mode);
                 let mut perm = vec![0i32; n];
                 let mut scratch = vec![0i32; n + 1];
-                dymesh_decoder::permutation::decode(&bytes, &mut perm, &mut scratch).unwrap();
+                decode(&bytes, &mut perm, &mut scratch).unwrap();
                 assert!(perm.iter().zip(&order).all(|(a, &b)| *a as u32 == b));
             }
         }

@@ -7,11 +7,12 @@
 //! sets it to the chicken encoded with `--kg 0.1`); without it, a 40-frame
 //! excerpt of chicken is encoded here (when ../shared/data is present).
 
+use dymesh_cli::synth;
 use dymesh_encoder::io::gltf_export::{
     self as export, Container, ExportOptions, Form, Interpolation,
 };
 use dymesh_encoder::io::gltf_import::{self, ImportOptions};
-use dymesh_encoder::{codec, io, metrics, synth, Animation};
+use dymesh_encoder::{decode_all, encode, io, metrics, Animation, ClusterCount, Options, Target};
 use std::path::{Path, PathBuf};
 
 /// Frames of a glTF as the morph sum gives them at each keyframe, in f64,
@@ -85,7 +86,7 @@ fn diagonal(positions: &[f32]) -> f64 {
 /// Largest distance of the glTF's keyframes from the decoder's output, as a
 /// fraction of the decoded animation's bounding-box diagonal.
 fn max_relative_error(dym: &[u8], gltf_bytes: &[u8]) -> f64 {
-    let decoded = codec::decode_all(dym).unwrap();
+    let decoded = decode_all(dym).unwrap();
     let v = decoded.info.vertex_count as usize;
     let (frames, tris) = morph_frames(gltf_bytes);
     assert_eq!(frames.len(), decoded.info.frame_count as usize);
@@ -169,11 +170,11 @@ fn check_file(dym: &[u8], name: &str) {
 fn synthetic_export_is_exact_and_valid() {
     let anim = synth::generate(&synth::SynthParams::with_size(600, 24));
     for clusters in [1, 4] {
-        let o = codec::Options {
-            clusters: codec::ClusterCount::Fixed(clusters),
-            ..codec::Options::default()
+        let o = Options {
+            clusters: ClusterCount::Fixed(clusters),
+            ..Options::default()
         };
-        let dym = codec::encode(&anim, &o).unwrap().bytes;
+        let dym = encode(&anim, &o).unwrap().bytes;
         check_file(&dym, &format!("synth{clusters}"));
     }
 }
@@ -191,7 +192,7 @@ fn conformance_vectors_export() {
         };
         for form in [Form::Pca, Form::Frames] {
             let out = export::export(&dym, &opts(form, Container::Glb)).unwrap();
-            if codec::decode_all(&dym).unwrap().info.frame_count > 1 {
+            if decode_all(&dym).unwrap().info.frame_count > 1 {
                 let err = max_relative_error(&dym, &out.bytes);
                 assert!(err <= 1e-5, "{name} {form:?}: {err:e}");
             }
@@ -227,23 +228,21 @@ fn chicken_export_matches_decode() {
         println!("skipped: ../shared/data not found");
         return;
     };
-    let o = codec::Options {
-        target: codec::Target::Kg(0.1),
-        clusters: codec::ClusterCount::Fixed(6),
+    let o = Options {
+        target: Target::Kg(0.1),
+        clusters: ClusterCount::Fixed(6),
         refine_rounds: 1,
-        ..codec::Options::default()
+        ..Options::default()
     };
-    let dym = codec::encode(&anim, &o).unwrap().bytes;
+    let dym = encode(&anim, &o).unwrap().bytes;
     check_file(&dym, "chicken-excerpt");
 }
 
 #[test]
 fn import_of_export_gives_the_decoded_frames() {
     let anim = synth::generate(&synth::SynthParams::with_size(400, 12));
-    let dym = codec::encode(&anim, &codec::Options::default())
-        .unwrap()
-        .bytes;
-    let decoded = codec::decode_all(&dym).unwrap();
+    let dym = encode(&anim, &Options::default()).unwrap().bytes;
+    let decoded = decode_all(&dym).unwrap();
     for (form, interpolation) in [
         (Form::Pca, Interpolation::Linear),
         (Form::Frames, Interpolation::Step),
@@ -474,8 +473,8 @@ fn skinned_gltf_encodes_and_decodes() {
     )
     .unwrap();
     assert_eq!(fine.frame_count, 11);
-    let dym = codec::encode(&fine, &codec::Options::default()).unwrap();
-    let decoded = codec::decode_all(&dym.bytes).unwrap();
+    let dym = encode(&fine, &Options::default()).unwrap();
+    let decoded = decode_all(&dym.bytes).unwrap();
     // The decoder gives the triangles in its traversal order.
     let canon = |t: &[[u32; 3]]| {
         let mut v: Vec<[u32; 3]> = t

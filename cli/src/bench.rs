@@ -204,8 +204,8 @@ pub fn render_text(r: &BenchReport) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::codec::{encode, ClusterCount, Options};
     use crate::synth::{generate, SynthParams};
+    use dymesh_encoder::{encode, ClusterCount, Options};
 
     #[test]
     fn bench_small_synthetic_file() {

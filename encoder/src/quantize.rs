@@ -1,16 +1,12 @@
-//! Quantisation of a cluster's PCA (basis, mean, coefficients) and the
-//! coding of the CLUS, BASI, MEAN and COEF streams, with the decoder's own
-//! models, predictors and reconstruction.
+//! Quantisation of a cluster's PCA: takes a [`Pca`] and the cluster's
+//! trajectories with [`QuantParams`], gives a [`QuantCluster`] holding the
+//! integers the decoder will hold (fixed-point basis with its steps and time
+//! predictors, mean, coefficients), ready for [`crate::bitstream`].
 
-use crate::entropy::{BitCoder, BitModel, RangeEncoder, UIntModel};
 use crate::pca::Pca;
-use dymesh_decoder::basis::{
-    code_series, packed_words, value_width, Series, SeriesModels, TemporalPredictor,
-    MAX_BASIS_VALUE,
-};
-use dymesh_decoder::connectivity::Prediction;
-use dymesh_decoder::decoder::{code_label, label_reference, MAX_SHIFT};
-use dymesh_decoder::geometry::{code_coefficients, CoefficientModels, References, MAX_COEF};
+use dymesh_decoder::basis::{packed_words, value_width, TemporalPredictor, MAX_BASIS_VALUE};
+use dymesh_decoder::decoder::MAX_SHIFT;
+use dymesh_decoder::geometry::MAX_COEF;
 use nalgebra::DMatrix;
 
 /// How one cluster is quantised.
@@ -215,156 +211,6 @@ fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
         }
     }
     best.1
-}
-
-/// The CLUS stream's cluster records (basis size, shift per cluster); the
-/// labels follow during [`code_vertices`].
-pub fn code_cluster_records(
-    enc: &mut RangeEncoder,
-    clusters: &[QuantCluster],
-) -> (UIntModel, UIntModel) {
-    let mut sizes = UIntModel::new();
-    let mut shifts = UIntModel::new();
-    for c in clusters {
-        sizes.code(enc, c.n as u32);
-        shifts.code(enc, c.shift);
-    }
-    (sizes, shifts)
-}
-
-/// The BASI and MEAN streams.
-pub fn code_bases(clusters: &[QuantCluster], frames: usize) -> (Vec<u8>, Vec<u8>) {
-    let mut basi = RangeEncoder::new();
-    let mut mean = RangeEncoder::new();
-    let mut bmodels = SeriesModels::default();
-    let mut mmodels = SeriesModels::default();
-    let mut history = vec![0i32; frames];
-    for c in clusters {
-        let mut m = c.mean.clone();
-        let series = Series {
-            values: &mut m,
-            stride: 1,
-            frames,
-        };
-        let ok = code_series(
-            &mut mean,
-            &mut mmodels,
-            0,
-            (c.mean_step, c.mean_predictor),
-            series,
-            &mut history,
-        );
-        debug_assert!(ok.is_some() && m == c.mean);
-        let mut b = c.basis.clone();
-        for k in 0..c.n {
-            let series = Series {
-                values: &mut b[k..],
-                stride: c.n,
-                frames,
-            };
-            let ok = code_series(
-                &mut basi,
-                &mut bmodels,
-                k,
-                (c.basis_steps[k], c.basis_predictors[k]),
-                series,
-                &mut history,
-            );
-            debug_assert_eq!(ok, Some(c.basis_steps[k]));
-        }
-        debug_assert!(b == c.basis);
-    }
-    (basi.finish(), mean.finish())
-}
-
-/// The connectivity traversal with the clustering: what the coefficient
-/// stream is laid along.
-#[derive(Clone, Copy)]
-pub struct Traversal<'a> {
-    /// `order[id]`: input vertex of traversal id.
-    pub order: &'a [u32],
-    /// The connectivity's prediction of each traversal id.
-    pub predictions: &'a [Prediction],
-    /// `labels[v]`: cluster of input vertex `v`.
-    pub labels: &'a [u32],
-    /// Number of clusters.
-    pub cluster_count: u32,
-}
-
-/// Codes the labels (into the CLUS stream `clus`) and the coefficients (the
-/// returned COEF stream) of every vertex in traversal order, exactly as the
-/// decoder's setup reads them; `coef_of(v)` is input vertex `v`'s
-/// coefficient vector, `predicted[k]` whether component `k` is predicted.
-pub fn code_vertices<'a>(
-    clus: &mut RangeEncoder,
-    t: Traversal<'_>,
-    predicted: &[bool],
-    coef_of: impl Fn(usize) -> &'a [i32],
-) -> Vec<u8> {
-    let Traversal {
-        order,
-        predictions,
-        labels,
-        cluster_count,
-    } = t;
-    let mut coef = RangeEncoder::new();
-    let mut models = CoefficientModels::default();
-    let mut same_label = BitModel::new();
-    for &p in predicted {
-        coef.bit(&mut models.predicted, p as u32);
-    }
-    let mut last_in_cluster: Vec<Option<u32>> = vec![None; cluster_count as usize];
-    let label_of = |id: u32| labels[order[id as usize] as usize];
-    for (id, (&row, &prediction)) in order.iter().zip(predictions).enumerate() {
-        let label = labels[row as usize];
-        let reference = label_reference(prediction).map(label_of);
-        code_label(clus, &mut same_label, label, reference, cluster_count);
-        let refs =
-            References::resolve(prediction, label, label_of, last_in_cluster[label as usize]);
-        let mut values = coef_of(row as usize).to_vec();
-        let ok = code_coefficients(
-            &mut coef,
-            &mut models,
-            refs,
-            |k| predicted[k],
-            |x, k| coef_of(order[x as usize] as usize)[k],
-            &mut values,
-        );
-        debug_assert!(ok);
-        last_in_cluster[label as usize] = Some(id as u32);
-    }
-    coef.finish()
-}
-
-/// Chooses, per component index, whether predicting along the traversal
-/// beats coding the coefficient as is (sum of log magnitudes of residuals).
-pub fn choose_predicted<'a>(
-    t: Traversal<'_>,
-    max_basis: usize,
-    coef_of: &dyn Fn(usize) -> &'a [i32],
-) -> Vec<bool> {
-    let Traversal {
-        order,
-        predictions,
-        labels,
-        cluster_count,
-    } = t;
-    let mut with = vec![0.0f64; max_basis];
-    let mut without = vec![0.0f64; max_basis];
-    let mut last_in_cluster: Vec<Option<u32>> = vec![None; cluster_count as usize];
-    let label_of = |id: u32| labels[order[id as usize] as usize];
-    for (id, (&row, &prediction)) in order.iter().zip(predictions).enumerate() {
-        let label = labels[row as usize];
-        let refs =
-            References::resolve(prediction, label, label_of, last_in_cluster[label as usize]);
-        for (k, &c) in coef_of(row as usize).iter().enumerate() {
-            let pred = refs.predict(k, |x, k| coef_of(order[x as usize] as usize)[k]);
-            with[k] += (1.0 + (c as i64 - pred).unsigned_abs() as f64).log2();
-            without[k] += (1.0 + f64::from(c.unsigned_abs())).log2();
-        }
-        last_in_cluster[label as usize] = Some(id as u32);
-    }
-    with.iter().zip(&without).map(|(w, wo)| w <= wo).collect()
 }
 
 #[cfg(test)]

@@ -1,0 +1,39 @@
+//! The CLUS chunk: the cluster records (basis size and shift per cluster),
+//! then every vertex's label in traversal order, each coded against the
+//! label of the vertex its connectivity prediction names.
+
+use super::coefficients::Traversal;
+use super::range::{BitModel, RangeEncoder, UIntModel};
+use crate::quantize::QuantCluster;
+use dymesh_decoder::decoder::{code_label, label_reference};
+
+/// The CLUS chunk: the records of `clusters`, then the label of every
+/// vertex along `t`, exactly as the decoder's setup reads them.
+pub fn chunk(clusters: &[QuantCluster], t: Traversal<'_>) -> Vec<u8> {
+    let mut enc = RangeEncoder::new();
+    let mut sizes = UIntModel::new();
+    let mut shifts = UIntModel::new();
+    for c in clusters {
+        sizes.code(&mut enc, c.n as u32);
+        shifts.code(&mut enc, c.shift);
+    }
+    let Traversal {
+        order,
+        predictions,
+        labels,
+        cluster_count,
+    } = t;
+    let mut same_label = BitModel::new();
+    let label_of = |id: u32| labels[order[id as usize] as usize];
+    for (&row, &prediction) in order.iter().zip(predictions) {
+        let reference = label_reference(prediction).map(label_of);
+        code_label(
+            &mut enc,
+            &mut same_label,
+            labels[row as usize],
+            reference,
+            cluster_count,
+        );
+    }
+    enc.finish()
+}

@@ -1,0 +1,424 @@
+//! One clustering with each cluster's PCA: takes the [`Prepared`] animation
+//! and a label per vertex, gives a [`Model`] that the rate control
+//! ([`RateModel`]) builds into candidate files (quantisation, then every
+//! chunk of [`crate::bitstream`]) and measures by decoding them; and the
+//! [`Encoded`] file chosen.
+
+use crate::bitstream::coefficients::{self, choose_predicted, Traversal};
+use crate::bitstream::container::{self, Header};
+use crate::bitstream::{bases, clusters};
+use crate::error::EncodeError;
+use crate::options::Target;
+use crate::pca::Pca;
+use crate::prepare::Prepared;
+use crate::quantize::{quantize, QuantCluster, QuantParams};
+use crate::ratecontrol::{self, Candidate, Effort, Hint, RateModel};
+use crate::timing::Stage;
+use dymesh_decoder::container::CHUNK_COUNT;
+use rayon::prelude::*;
+
+/// Most basis vectors a cluster's PCA keeps (far beyond what any useful
+/// KG target needs: one cluster of chicken needs 76 at KG 0.1 %).
+const CLUSTER_MAX_BASIS: usize = 256;
+
+/// One encoded file with what went into it.
+#[derive(Debug, Clone)]
+pub struct Encoded {
+    /// The .dym bytes.
+    pub bytes: Vec<u8>,
+    /// Basis size per cluster.
+    pub basis_sizes: Vec<usize>,
+    /// Vertices per cluster.
+    pub cluster_sizes: Vec<usize>,
+    /// Cluster of each input vertex.
+    pub labels: Vec<u32>,
+    /// Coefficient step (grid units) used.
+    pub coef_step: f64,
+    /// KG error (percent) of the decoded file, measured by decoding it.
+    pub kg: f64,
+}
+
+/// A clustering with each cluster's PCA: built into files many times by the
+/// rate control.
+pub struct Model<'p> {
+    prep: &'p Prepared<'p>,
+    /// Cluster of each input vertex.
+    labels: Vec<u32>,
+    /// Input vertices of each cluster.
+    members: Vec<Vec<u32>>,
+    /// Trajectories (grid units) of each cluster's members, row-major.
+    rows: Vec<Vec<f64>>,
+    pcas: Vec<Pca>,
+    /// Total squared deviation of each cluster's trajectories from its mean.
+    energies: Vec<f64>,
+}
+
+impl<'p> Model<'p> {
+    /// The model of a clustering (`labels[v]` in `0..K`, contiguous): every
+    /// cluster's PCA, solved in the global subspace.
+    pub fn new(prep: &'p Prepared<'p>, labels: Vec<u32>) -> Model<'p> {
+        prep.clock.timed(Stage::ClusterPca, || {
+            let k = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(1);
+            let dim = 3 * prep.anim.frame_count;
+            let mut members: Vec<Vec<u32>> = vec![Vec::new(); k];
+            for (v, &l) in labels.iter().enumerate() {
+                members[l as usize].push(v as u32);
+            }
+            let fitted: Vec<(Vec<f64>, Pca)> = if k == 1 {
+                vec![(prep.trajectories.clone(), prep.global.clone())]
+            } else {
+                members
+                    .par_iter()
+                    .map(|m| {
+                        let r = prep.subspace_rank();
+                        let mut rows = Vec::with_capacity(m.len() * dim);
+                        let mut coords = Vec::with_capacity(m.len() * r);
+                        for &v in m {
+                            let v = v as usize;
+                            rows.extend_from_slice(&prep.trajectories[v * dim..(v + 1) * dim]);
+                            coords.extend_from_slice(&prep.coords[v * r..(v + 1) * r]);
+                        }
+                        // The energy the left-out components may carry: this
+                        // cluster's share (by vertex count) of `tail_energy`.
+                        let tail =
+                            prep.tail_energy * m.len() as f64 / prep.anim.vertex_count as f64;
+                        let pca = Pca::fit_in_subspace(
+                            &rows,
+                            dim,
+                            &coords,
+                            &prep.frame,
+                            CLUSTER_MAX_BASIS,
+                            tail,
+                            prep.min_basis,
+                        );
+                        (rows, pca)
+                    })
+                    .collect()
+            };
+            let (rows, pcas): (Vec<Vec<f64>>, Vec<Pca>) = fitted.into_iter().unzip();
+            let energies = rows
+                .par_iter()
+                .zip(&pcas)
+                .map(|(r, p)| {
+                    r.chunks_exact(dim)
+                        .map(|t| {
+                            t.iter()
+                                .zip(&p.mean)
+                                .map(|(x, m)| (x - m) * (x - m))
+                                .sum::<f64>()
+                        })
+                        .sum()
+                })
+                .collect();
+            Model {
+                prep,
+                labels,
+                members,
+                rows,
+                pcas,
+                energies,
+            }
+        })
+    }
+
+    fn frames(&self) -> usize {
+        self.prep.anim.frame_count
+    }
+
+    /// The preparation this model was made from.
+    pub(crate) fn prepared(&self) -> &'p Prepared<'p> {
+        self.prep
+    }
+
+    /// Cluster of each input vertex.
+    pub fn labels(&self) -> &[u32] {
+        &self.labels
+    }
+
+    /// Every cluster's PCA.
+    pub(crate) fn pcas(&self) -> &[Pca] {
+        &self.pcas
+    }
+
+    /// Vertices per cluster.
+    pub fn cluster_sizes(&self) -> Vec<usize> {
+        self.members.iter().map(Vec::len).collect()
+    }
+
+    /// Per cluster, the smallest basis size whose PCA error (thesis eq. 3.6:
+    /// mean absolute trajectory error over the average edge length) is at
+    /// most `bound`.
+    pub fn sizes_for_bound(&self, bound: f64) -> Vec<usize> {
+        let dim = 3 * self.frames();
+        let scale = self.prep.grid.step as f64 / self.prep.average_edge.max(1e-30);
+        self.pcas
+            .iter()
+            .zip(&self.rows)
+            .map(|(pca, rows)| {
+                let mut residual: Vec<f64> = rows
+                    .chunks_exact(dim)
+                    .flat_map(|t| t.iter().zip(&pca.mean).map(|(x, m)| x - m))
+                    .collect();
+                let mean_abs = |r: &[f64]| {
+                    r.iter().map(|x| x.abs()).sum::<f64>() / r.len().max(1) as f64 * scale
+                };
+                if mean_abs(&residual) <= bound {
+                    return 0;
+                }
+                for (n, b) in pca.basis.iter().enumerate() {
+                    residual.par_chunks_mut(dim).for_each(|r| {
+                        let c: f64 = r.iter().zip(b).map(|(x, d)| x * d).sum();
+                        for (x, d) in r.iter_mut().zip(b) {
+                            *x -= c * d;
+                        }
+                    });
+                    if mean_abs(&residual) <= bound {
+                        return n + 1;
+                    }
+                }
+                pca.basis.len()
+            })
+            .collect()
+    }
+
+    /// Parameters for the given basis sizes and one coefficient step.
+    fn params(&self, sizes: &[usize], step: f64) -> Vec<QuantParams> {
+        sizes
+            .iter()
+            .map(|&n| QuantParams {
+                basis_size: n,
+                coef_step: step,
+                basis_factor: 1.0,
+                mean_factor: 1.0,
+            })
+            .collect()
+    }
+
+    /// Quantises every cluster with `params[c]` and writes the file.
+    fn write(&self, params: &[QuantParams]) -> Vec<u8> {
+        let prep = self.prep;
+        let frames = self.frames();
+        let clusters: Vec<QuantCluster> = self
+            .pcas
+            .par_iter()
+            .zip(&self.rows)
+            .zip(params)
+            .map(|((pca, rows), p)| quantize(pca, rows, frames, p))
+            .collect();
+        let v = prep.anim.vertex_count;
+        // Coefficients per input vertex.
+        let mut local = vec![0usize; v];
+        for m in &self.members {
+            for (i, &vert) in m.iter().enumerate() {
+                local[vert as usize] = i;
+            }
+        }
+        let coef_of = |vert: usize| {
+            let c = &clusters[self.labels[vert] as usize];
+            &c.coefs[local[vert] * c.n..(local[vert] + 1) * c.n]
+        };
+        let max_basis = clusters.iter().map(|c| c.n).max().unwrap_or(0);
+        let k = clusters.len() as u32;
+        let traversal = Traversal {
+            order: &prep.conn.order,
+            predictions: &prep.conn.predictions,
+            labels: &self.labels,
+            cluster_count: k,
+        };
+        let predicted = choose_predicted(traversal, max_basis, &coef_of);
+        let clus = clusters::chunk(&clusters, traversal);
+        let coef = coefficients::chunk(traversal, &predicted, coef_of);
+        let (basi, mean) = bases::chunks(&clusters, frames);
+        let header = Header {
+            vertex_count: v as u32,
+            triangle_count: prep.anim.triangles.len() as u32,
+            frame_count: frames as u32,
+            cluster_count: k,
+            basis_total: clusters.iter().map(|c| c.n as u32).sum(),
+            coefficient_count: clusters.iter().map(|c| c.coefs.len() as u32).sum(),
+            max_basis: max_basis as u32,
+            basis_words: clusters
+                .iter()
+                .map(|c| c.packed_basis_words(frames) as u32)
+                .sum(),
+            connectivity: prep.conn.counts,
+            grid_origin: prep.grid.origin,
+            grid_step: prep.grid.step,
+            keeps_order: prep.keeps_order,
+        };
+        let chunks: [Vec<u8>; CHUNK_COUNT] = [
+            prep.conn.bytes.clone(),
+            prep.perm_chunk.clone(),
+            clus,
+            basi,
+            mean,
+            coef,
+        ];
+        container::write(&header, &chunks)
+    }
+
+    /// The file of a candidate, with what went into it.
+    pub fn encoded(&self, c: Candidate) -> Encoded {
+        Encoded {
+            bytes: c.bytes,
+            basis_sizes: c.sizes,
+            cluster_sizes: self.cluster_sizes(),
+            labels: self.labels.clone(),
+            coef_step: c.step,
+            kg: c.kg,
+        }
+    }
+
+    /// The file for a PCA error bound (thesis eq. 3.6): per cluster the
+    /// basis size the bound implies (or `basis_size`), and quantisation
+    /// noise matched to the PCA error.
+    pub fn bound_candidate(
+        &self,
+        bound: f64,
+        basis_size: Option<usize>,
+    ) -> Result<Candidate, EncodeError> {
+        let sizes = match basis_size {
+            Some(n) => vec![n; self.cluster_count()],
+            None => self.sizes_for_bound(bound),
+        };
+        let sizes: Vec<usize> = sizes
+            .iter()
+            .zip(&self.pcas)
+            .map(|(&n, p)| n.min(p.basis.len()))
+            .collect();
+        let kg_pca = self.truncation_kg(&sizes).max(1e-4);
+        let step = self.step_for_quantization_kg(&sizes, kg_pca);
+        let bytes = self.build(&sizes, step);
+        let kg = self.measure(&bytes)?;
+        Ok(Candidate {
+            sizes,
+            step,
+            bytes,
+            kg,
+        })
+    }
+
+    /// Encodes at `target` with this clustering (a full rate search for a
+    /// KG target).
+    pub fn encode(
+        &self,
+        target: Target,
+        basis_size: Option<usize>,
+    ) -> Result<Encoded, EncodeError> {
+        let candidate = match target {
+            Target::ErrorBound(bound) => self.bound_candidate(bound, basis_size)?,
+            Target::Kg(kg) => {
+                ratecontrol::search(self, kg, basis_size, Effort::Full, Hint::default())?
+                    .ok_or(EncodeError::Unreachable { kg })?
+                    .candidate
+            }
+        };
+        Ok(self.encoded(candidate))
+    }
+}
+
+impl RateModel for Model<'_> {
+    type Error = EncodeError;
+
+    fn cluster_count(&self) -> usize {
+        self.members.len()
+    }
+
+    fn max_sizes(&self) -> Vec<usize> {
+        self.pcas.iter().map(|p| p.basis.len()).collect()
+    }
+
+    /// Truncation levels, from coarse to fine: level `i` keeps, in every
+    /// cluster, the components whose eigenvalue per coded value (the
+    /// component's energy over the `V_c + 3F` values it costs) is at least
+    /// the `i`-th largest such value. With one cluster, level `i` is basis
+    /// size `i + 1`. The same threshold in every cluster spends the error
+    /// where it buys the most.
+    fn levels(&self) -> Vec<f64> {
+        let dim = 3.0 * self.frames() as f64;
+        let mut all: Vec<f64> = self
+            .pcas
+            .iter()
+            .zip(&self.members)
+            .flat_map(|(p, m)| {
+                let cost = m.len() as f64 + dim;
+                p.eigenvalues.iter().map(move |l| l / cost)
+            })
+            .collect();
+        all.sort_by(|a, b| b.total_cmp(a));
+        all
+    }
+
+    /// Basis size per cluster at truncation threshold `threshold` (see
+    /// [`RateModel::levels`]).
+    fn sizes_at(&self, threshold: f64) -> Vec<usize> {
+        let dim = 3.0 * self.frames() as f64;
+        self.pcas
+            .iter()
+            .zip(&self.members)
+            .map(|(p, m)| {
+                let cost = m.len() as f64 + dim;
+                p.eigenvalues
+                    .iter()
+                    .take_while(|&&l| l / cost >= threshold)
+                    .count()
+            })
+            .collect()
+    }
+
+    /// The KG error (percent) that PCA truncation alone causes with
+    /// `sizes[c]` basis vectors in cluster `c` (before quantisation).
+    fn truncation_kg(&self, sizes: &[usize]) -> f64 {
+        let residual: f64 = self
+            .pcas
+            .iter()
+            .zip(&self.energies)
+            .zip(sizes)
+            .map(|((p, &e), &n)| p.residual_energy(n, e))
+            .sum();
+        let step = self.prep.grid.step as f64;
+        100.0 * (residual * step * step).sqrt() / self.prep.errors.kg_denominator()
+    }
+
+    /// The coefficient step that gives a quantisation KG error of about `kg`
+    /// percent with basis sizes `sizes` (uniform quantisation noise model).
+    fn step_for_quantization_kg(&self, sizes: &[usize], kg: f64) -> f64 {
+        let dim = 3.0 * self.frames() as f64;
+        let v = self.prep.anim.vertex_count as f64;
+        let step = self.prep.grid.step as f64;
+        let allowed = kg / 100.0 * self.prep.errors.kg_denominator() / step; // grid units
+        let terms: f64 = self
+            .members
+            .iter()
+            .zip(sizes)
+            .map(|(m, &n)| m.len() as f64 * n as f64 + dim * n as f64 + dim)
+            .sum();
+        let grid_noise = v * dim / 12.0;
+        ((allowed * allowed - grid_noise).max(allowed * allowed * 0.05) * 12.0 / terms.max(1.0))
+            .sqrt()
+    }
+
+    fn build(&self, sizes: &[usize], step: f64) -> Vec<u8> {
+        self.prep
+            .clock
+            .timed(Stage::Coding, || self.write(&self.params(sizes, step)))
+    }
+
+    /// Decodes `bytes` with the decoder and measures its KG error (percent)
+    /// against the input.
+    fn measure(&self, bytes: &[u8]) -> Result<f64, EncodeError> {
+        let prep = self.prep;
+        let order = if prep.keeps_order {
+            None
+        } else {
+            Some(&prep.conn.order[..])
+        };
+        prep.clock.timed(Stage::Decoding, || {
+            let report = prep
+                .errors
+                .measure(bytes, order)
+                .map_err(EncodeError::Internal)?;
+            Ok(report.kg_percent)
+        })
+    }
+}

@@ -1,0 +1,152 @@
+//! What the encoder is asked for: [`Options`] with its rate [`Target`] and
+//! [`ClusterCount`], the defaults, and the check of their ranges
+//! ([`OptionError`]).
+
+use crate::cluster::Method;
+use dymesh_decoder::container::limits::MAX_CLUSTERS;
+use std::fmt;
+use std::ops::RangeInclusive;
+
+/// What the encoder aims for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    /// The smallest file whose KG error (percent) is at most this.
+    Kg(f64),
+    /// The PCA error bound of thesis eq. 3.6 (mean absolute trajectory error
+    /// in units of the average edge length); quantisation matched to it.
+    ErrorBound(f64),
+}
+
+/// How many clusters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ClusterCount {
+    /// Find the count that gives the smallest file (a descent over the count).
+    Auto,
+    /// Exactly this many before repair (repair may leave fewer).
+    Fixed(usize),
+}
+
+/// Encoder options.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Rate target.
+    pub target: Target,
+    /// Number of clusters.
+    pub clusters: ClusterCount,
+    /// Clustering method.
+    pub method: Method,
+    /// L_p norm of the trajectory distance (eq. 3.1); `None`: the method's own.
+    pub distance_norm: Option<f64>,
+    /// Connected parts of a cluster with at most this many vertices are
+    /// drowned into the surrounding cluster.
+    pub small_part: usize,
+    /// Seed of the random clustering.
+    pub seed: u64,
+    /// Rounds of k-subspace refinement after clustering (0: none).
+    pub refine_rounds: usize,
+    /// Fixed basis size instead of the one the target implies.
+    pub basis_size: Option<usize>,
+    /// Drop the permutation back to the input order.
+    pub reorder: bool,
+    /// Bits of the quantisation grid over the largest extent of the animation.
+    pub grid_bits: u32,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            target: Target::Kg(0.1),
+            clusters: ClusterCount::Auto,
+            method: Method::KMeansL1,
+            distance_norm: None,
+            small_part: 10,
+            seed: 1,
+            refine_rounds: 4,
+            basis_size: None,
+            reorder: false,
+            grid_bits: 20,
+        }
+    }
+}
+
+impl Options {
+    /// The grid sizes the format and the f32 output support.
+    pub const GRID_BITS: RangeInclusive<u32> = 8..=24;
+
+    /// Checks that every option is in its range.
+    pub fn check(&self) -> Result<(), OptionError> {
+        match self.target {
+            Target::Kg(p) if !(p > 0.0 && p.is_finite()) => return Err(OptionError::Kg(p)),
+            Target::ErrorBound(d) if !(d > 0.0 && d.is_finite()) => {
+                return Err(OptionError::ErrorBound(d))
+            }
+            _ => {}
+        }
+        match self.clusters {
+            ClusterCount::Fixed(0) => return Err(OptionError::NoClusters),
+            ClusterCount::Fixed(n) if n > MAX_CLUSTERS as usize => {
+                return Err(OptionError::TooManyClusters {
+                    count: n,
+                    max: MAX_CLUSTERS as usize,
+                })
+            }
+            _ => {}
+        }
+        match self.distance_norm {
+            Some(p) if !(p >= 1.0 && p.is_finite()) => return Err(OptionError::DistanceNorm(p)),
+            _ => {}
+        }
+        if !Self::GRID_BITS.contains(&self.grid_bits) {
+            return Err(OptionError::GridBits(self.grid_bits));
+        }
+        Ok(())
+    }
+}
+
+/// Which option is out of range, with the value given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OptionError {
+    /// The KG target is not a positive number.
+    Kg(f64),
+    /// The PCA error bound is not a positive number.
+    ErrorBound(f64),
+    /// A fixed cluster count of 0.
+    NoClusters,
+    /// A fixed cluster count above the format's limit.
+    TooManyClusters {
+        /// The count asked for.
+        count: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// A distance norm that is not a number of at least 1.
+    DistanceNorm(f64),
+    /// Grid bits outside [`Options::GRID_BITS`](Options::GRID_BITS).
+    GridBits(u32),
+}
+
+impl fmt::Display for OptionError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            OptionError::Kg(p) => write!(f, "the KG target must be a positive number, not {p}"),
+            OptionError::ErrorBound(d) => {
+                write!(f, "the PCA error bound must be a positive number, not {d}")
+            }
+            OptionError::NoClusters => f.write_str("the cluster count must be at least 1"),
+            OptionError::TooManyClusters { count, max } => {
+                write!(f, "the cluster count must be at most {max}, not {count}")
+            }
+            OptionError::DistanceNorm(p) => {
+                write!(f, "the distance norm must be a number >= 1, not {p}")
+            }
+            OptionError::GridBits(b) => write!(
+                f,
+                "the grid must have between {} and {} bits, not {b}",
+                Options::GRID_BITS.start(),
+                Options::GRID_BITS.end()
+            ),
+        }
+    }
+}
+
+impl std::error::Error for OptionError {}

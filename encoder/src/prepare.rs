@@ -1,0 +1,325 @@
+//! Everything about an animation that depends neither on the clustering nor
+//! on the rate parameters, computed once: takes an [`Animation`] and the
+//! [`Options`], validates both, and gives a [`Prepared`] holding the coded
+//! connectivity and permutation, the quantisation [`Grid`], every vertex's
+//! trajectory in grid units, the global PCA and the global subspace in which
+//! clustering and the cluster PCAs work.
+
+use crate::animation::Animation;
+use crate::bitstream::permutation;
+use crate::connectivity::{self, EncodedConnectivity};
+use crate::error::{AnimationError, EncodeError};
+use crate::metrics::ErrorAccumulator;
+use crate::options::{Options, Target};
+use crate::pca::Pca;
+use crate::timing::{Clock, Stage, StageTimes};
+use dymesh_decoder::container::limits::{MAX_BASIS, MAX_FRAMES, MAX_VERTICES};
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+
+/// Clusters' PCAs are solved in the subspace of the global components that
+/// leaves a truncation KG error (percent) of at most this.
+const SUBSPACE_KG: f64 = 0.002;
+/// A cluster PCA computes its leading components until those left out
+/// (all clusters' together) would cause a truncation KG error of at most
+/// this fraction of a `--kg` target.
+const TAIL_KG: f64 = 0.05;
+
+/// The quantisation grid: position = origin + step * grid value.
+#[derive(Debug, Clone, Copy)]
+pub struct Grid {
+    /// Origin (the animation's bounding-box minimum).
+    pub origin: [f32; 3],
+    /// Step.
+    pub step: f32,
+}
+
+impl Grid {
+    /// A grid of `2^bits` steps over the largest extent of the animation.
+    pub fn fit(anim: &Animation, bits: u32) -> Grid {
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for p in anim.positions.chunks_exact(3) {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0f32, f32::max);
+        let step = if extent > 0.0 {
+            extent / ((1u64 << bits) - 1) as f32
+        } else {
+            1.0
+        };
+        Grid { origin: lo, step }
+    }
+}
+
+/// Everything about an animation that depends neither on the clustering
+/// nor on the rate parameters: computed once.
+pub struct Prepared<'a> {
+    pub(crate) clock: Clock,
+    pub(crate) anim: &'a Animation,
+    pub(crate) conn: EncodedConnectivity,
+    pub(crate) grid: Grid,
+    pub(crate) perm_chunk: Vec<u8>,
+    pub(crate) errors: ErrorAccumulator<'a>,
+    pub(crate) keeps_order: bool,
+    /// Trajectories of all vertices in grid units, row-major V x 3F.
+    pub(crate) trajectories: Vec<f64>,
+    /// PCA of all trajectories (the one-cluster model and the clustering features).
+    pub(crate) global: Pca,
+    /// Coordinates of every trajectory on the leading `rank` global
+    /// components, row-major V x rank: the clustering features, and the
+    /// subspace in which each cluster's PCA is solved.
+    pub(crate) coords: Vec<f64>,
+    /// Those components as the columns of a `3F x rank` matrix.
+    pub(crate) frame: DMatrix<f64>,
+    /// Average edge length (world units), for eq. 3.6.
+    pub average_edge: f64,
+    /// Squared error (grid units) that the cluster PCAs may leave out
+    /// altogether: components beyond it are never computed (0: all are).
+    pub(crate) tail_energy: f64,
+    /// Fewest components a cluster PCA computes (a fixed `--basis`).
+    pub(crate) min_basis: usize,
+}
+
+impl<'a> Prepared<'a> {
+    /// Checks the options, validates the animation, codes the connectivity
+    /// and computes the global PCA.
+    pub fn new(anim: &'a Animation, opts: &Options) -> Result<Prepared<'a>, EncodeError> {
+        opts.check()?;
+        validate(anim)?;
+        let clock = Clock::default();
+        let keeps_order = !opts.reorder;
+        let (conn, perm_chunk) = clock.timed(Stage::Connectivity, || {
+            let conn = connectivity::encode(anim.vertex_count, &anim.triangles)?;
+            let perm_chunk = if keeps_order {
+                permutation::encode(&conn.order)
+            } else {
+                Vec::new()
+            };
+            Ok::<_, EncodeError>((conn, perm_chunk))
+        })?;
+        let grid = Grid::fit(anim, opts.grid_bits);
+        // Finite coordinates can still span more than f32 holds (-3e38 to
+        // 3e38: an infinite step) or so little that the step underflows.
+        if !grid.step.is_normal() {
+            return Err(AnimationError::GridRange {
+                bits: opts.grid_bits,
+                step: grid.step,
+            }
+            .into());
+        }
+        let step = grid.step as f64;
+        let errors = ErrorAccumulator::new(anim);
+        // Energy (grid units) of a truncation KG error of `kg` percent.
+        let energy_of = |kg: f64| {
+            let e = kg / 100.0 * errors.kg_denominator() / step;
+            if e.is_finite() {
+                e * e
+            } else {
+                0.0
+            }
+        };
+        // For a KG target, components whose energy together gives a
+        // truncation error of TAIL_KG times the target are too small for
+        // the rate control to ever keep; the error bound target keeps all.
+        let tail_energy = match opts.target {
+            Target::Kg(kg) => energy_of(TAIL_KG * kg),
+            Target::ErrorBound(_) => 0.0,
+        };
+        let min_basis = opts.basis_size.unwrap_or(0);
+        let dim = 3 * anim.frame_count;
+        let (trajectories, global, frame, coords, average_edge) =
+            clock.timed(Stage::GlobalPca, || {
+                let trajectories = trajectories(anim, &grid);
+                // The global PCA serves as the one-cluster model and gives the
+                // subspace below: it needs the components down to the smaller of
+                // both tails (with a margin for rounding).
+                let global_tail = tail_energy.min(0.5 * energy_of(SUBSPACE_KG));
+                let max_basis = MAX_BASIS as usize;
+                let global =
+                    Pca::fit_leading(&trajectories, dim, max_basis, global_tail, min_basis);
+                let kg_of = |residual: f64| {
+                    100.0 * (residual.max(0.0) * step * step).sqrt() / errors.kg_denominator()
+                };
+                let frame = subspace(&trajectories, dim, &global, kg_of);
+                let coords = coordinates(&trajectories, dim, &global, &frame);
+                let average_edge = average_edge_length(anim);
+                (trajectories, global, frame, coords, average_edge)
+            });
+        Ok(Prepared {
+            clock,
+            anim,
+            errors,
+            coords,
+            frame,
+            conn,
+            grid,
+            perm_chunk,
+            keeps_order,
+            trajectories,
+            global,
+            average_edge,
+            tail_energy,
+            min_basis,
+        })
+    }
+
+    /// Where the encodings with this preparation spent their time so far.
+    pub fn stage_times(&self) -> StageTimes {
+        self.clock.times()
+    }
+
+    /// What the clustering methods see: trajectories and their coordinates
+    /// on the leading `dim` global principal components.
+    pub fn cluster_features(&self, dim: usize) -> Vec<f64> {
+        let r = self.frame.ncols();
+        let d = dim.min(r);
+        self.coords
+            .chunks_exact(r.max(1))
+            .flat_map(|row| row[..d].iter().copied())
+            .collect()
+    }
+
+    /// How many global components span the subspace.
+    pub(crate) fn subspace_rank(&self) -> usize {
+        self.frame.ncols()
+    }
+}
+
+/// Trajectories of all vertices in grid units, row-major V x 3F.
+fn trajectories(anim: &Animation, grid: &Grid) -> Vec<f64> {
+    let v = anim.vertex_count;
+    let frames = anim.frame_count;
+    let dim = 3 * frames;
+    let mut trajectories = vec![0.0; v * dim];
+    let (origin, step) = (grid.origin.map(f64::from), grid.step as f64);
+    trajectories
+        .par_chunks_mut(dim)
+        .enumerate()
+        .for_each(|(vert, row)| {
+            for f in 0..frames {
+                for a in 0..3 {
+                    row[3 * f + a] =
+                        (anim.positions[(f * v + vert) * 3 + a] as f64 - origin[a]) / step;
+                }
+            }
+        });
+    trajectories
+}
+
+/// The subspace that keeps all but a negligible part of the motion
+/// (truncation KG error below SUBSPACE_KG; `kg_of` gives the KG error of a
+/// residual energy): its global components as the columns of a `3F x rank`
+/// matrix.
+fn subspace(
+    trajectories: &[f64],
+    dim: usize,
+    global: &Pca,
+    kg_of: impl Fn(f64) -> f64,
+) -> DMatrix<f64> {
+    let total: f64 = trajectories
+        .chunks_exact(dim)
+        .map(|t| {
+            t.iter()
+                .zip(&global.mean)
+                .map(|(x, m)| (x - m) * (x - m))
+                .sum::<f64>()
+        })
+        .sum();
+    let mut rank = global.basis.len();
+    let mut kept = 0.0;
+    for (k, l) in global.eigenvalues.iter().enumerate() {
+        kept += l;
+        if kg_of(total - kept) <= SUBSPACE_KG {
+            rank = k + 1;
+            break;
+        }
+    }
+    DMatrix::from_fn(dim, rank, |j, k| global.basis[k][j])
+}
+
+/// Coordinates of every trajectory in the subspace `frame`, row-major V x
+/// rank: the centred trajectories times the frame, as one matrix product per
+/// block of vertices (blocks in parallel; each block's product does not
+/// depend on the thread count).
+fn coordinates(trajectories: &[f64], dim: usize, global: &Pca, frame: &DMatrix<f64>) -> Vec<f64> {
+    let rank = frame.ncols();
+    let mut coords = vec![0.0; trajectories.len() / dim.max(1) * rank];
+    const BLOCK: usize = 256;
+    if rank > 0 {
+        coords
+            .par_chunks_mut(BLOCK * rank)
+            .zip(trajectories.par_chunks(BLOCK * dim))
+            .for_each(|(o, t)| {
+                let rows = t.len() / dim;
+                let centred = DMatrix::from_fn(rows, dim, |i, j| t[i * dim + j] - global.mean[j]);
+                let product = centred * frame;
+                for i in 0..rows {
+                    for k in 0..rank {
+                        o[i * rank + k] = product[(i, k)];
+                    }
+                }
+            });
+    }
+    coords
+}
+
+fn validate(anim: &Animation) -> Result<(), AnimationError> {
+    if anim.vertex_count == 0 {
+        return Err(AnimationError::NoVertices);
+    }
+    if anim.frame_count == 0 {
+        return Err(AnimationError::NoFrames);
+    }
+    if anim.triangles.is_empty() {
+        return Err(AnimationError::NoTriangles);
+    }
+    let expected = anim.vertex_count * anim.frame_count * 3;
+    if anim.positions.len() != expected {
+        return Err(AnimationError::PositionCount {
+            expected,
+            actual: anim.positions.len(),
+        });
+    }
+    if let Some(i) = anim.positions.iter().position(|x| !x.is_finite()) {
+        return Err(AnimationError::NonFinite {
+            frame: i / 3 / anim.vertex_count,
+            vertex: i / 3 % anim.vertex_count,
+        });
+    }
+    if anim.vertex_count > MAX_VERTICES as usize || anim.frame_count > MAX_FRAMES as usize {
+        return Err(AnimationError::TooLarge {
+            vertices: anim.vertex_count,
+            frames: anim.frame_count,
+        });
+    }
+    Ok(())
+}
+
+/// Average edge length over all frames (world units).
+pub fn average_edge_length(anim: &Animation) -> f64 {
+    let edges = anim.edges();
+    let total: f64 = (0..anim.frame_count)
+        .into_par_iter()
+        .map(|f| {
+            edges
+                .iter()
+                .map(|&(a, b)| {
+                    let p = anim.position(f, a as usize);
+                    let q = anim.position(f, b as usize);
+                    (0..3)
+                        .map(|i| ((p[i] - q[i]) as f64).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
+                })
+                .sum::<f64>()
+        })
+        .collect::<Vec<f64>>()
+        // In frame order, whatever the thread count.
+        .iter()
+        .sum();
+    total / (edges.len() * anim.frame_count).max(1) as f64
+}
