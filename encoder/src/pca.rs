@@ -26,7 +26,7 @@ impl Pca {
     }
 
     /// [`Pca::fit`] computing only the leading components when that is
-    /// cheaper (see [`leading_eigen`]): enough that the energy of the ones
+    /// cheaper (see `leading_eigen`): enough that the energy of the ones
     /// left out is at most `tail`, and at least `min_basis`. When that takes
     /// more than an eighth of the Gram matrix's order in Lanczos steps, or
     /// with `tail <= 0`, it computes all, as [`Pca::fit`].
@@ -85,7 +85,7 @@ impl Pca {
     /// within the subspace.
     ///
     /// With `tail > 0`, only the leading components are computed (see
-    /// [`leading_eigen`]): enough that the energy of the ones left out is at
+    /// `leading_eigen`): enough that the energy of the ones left out is at
     /// most `tail`, and at least `min_basis`; `tail <= 0` computes all.
     pub fn fit_in_subspace(
         rows: &[f64],

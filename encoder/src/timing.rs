@@ -1,5 +1,5 @@
 //! Where an encoding spends its time: [`StageTimes`], and the clock behind
-//! it that times each stage through one [`Clock::timed`] call.
+//! it that times each stage through one `Clock::timed` call.
 
 use serde::Serialize;
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -8,7 +8,7 @@ use std::path::Path;
 pub struct PointCache {
     pub vertex_count: usize,
     pub frame_count: usize,
-    /// Frame-major, like [`Animation::positions`].
+    /// Frame-major, like [`Animation::positions`](crate::Animation::positions).
     pub positions: Vec<f32>,
 }
 

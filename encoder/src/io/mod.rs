@@ -1,6 +1,6 @@
 //! Every input and output file format of the encoder.
 //!
-//! Inputs are read into an [`Animation`]:
+//! Inputs are read into an [`Animation`](crate::Animation):
 //!
 //! | command-line inputs       | reader                                    |
 //! |---------------------------|-------------------------------------------|

@@ -163,7 +163,7 @@ pub fn read(dir: &Path) -> Result<Animation, InputError> {
     })
 }
 
-/// The name [`write`] gives frame `frame` of `frame_count`:
+/// The name [`write()`] gives frame `frame` of `frame_count`:
 /// `frame_0000.obj`, with more digits if needed so that names also sort
 /// alphabetically.
 pub fn frame_file_name(frame: usize, frame_count: usize) -> String {

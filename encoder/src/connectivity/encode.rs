@@ -1,0 +1,175 @@
+//! The CONN chunk of a mesh: the corner table (`mesh`), the
+//! traversal (`traversal`), then the check that the decoder, run on
+//! the bytes just written with the scratch sizes the header will declare,
+//! gives back the input's triangles; its vertex order and predictions are
+//! what the rest of the encoder uses.
+
+use super::error::ConnectivityError;
+use super::mesh::CornerTable;
+use super::traversal::{traverse, Stats};
+use dymesh_decoder::connectivity::{
+    decode, scratch_words, walk_budget, ConnectivityCounts, ConnectivitySink, Prediction,
+};
+use dymesh_decoder::Error as DecodeError;
+
+/// The coded connectivity and what the rest of the encoder needs from it.
+#[derive(Debug, Clone)]
+pub struct EncodedConnectivity {
+    /// The CONN chunk.
+    pub bytes: Vec<u8>,
+    /// The counts to store in the file header.
+    pub counts: ConnectivityCounts,
+    /// `order[id]` = input vertex index of decoded vertex id.
+    pub order: Vec<u32>,
+    /// `predictions[id]`, exactly as the decoder reports them.
+    pub predictions: Vec<Prediction>,
+}
+
+/// Encodes the connectivity of `triangles` over `vertex_count` vertices.
+pub fn encode(
+    vertex_count: usize,
+    triangles: &[[u32; 3]],
+) -> Result<EncodedConnectivity, ConnectivityError> {
+    encode_with_stats(vertex_count, triangles).map(|(e, _)| e)
+}
+
+/// [`encode`], and the symbols it coded.
+pub(super) fn encode_with_stats(
+    vertex_count: usize,
+    triangles: &[[u32; 3]],
+) -> Result<(EncodedConnectivity, Stats), ConnectivityError> {
+    let too_large = || ConnectivityError::TooLarge {
+        vertices: vertex_count,
+        triangles: triangles.len(),
+    };
+    let mesh = CornerTable::new(vertex_count, triangles)?;
+    let mut counts = ConnectivityCounts {
+        vertex_count: vertex_count as u32,
+        triangle_count: triangles.len() as u32,
+        virtual_vertex_count: mesh.virtual_vertices,
+        virtual_triangle_count: mesh.virtual_triangles as u32,
+        border_elements: 0,
+        stack_depth: 0,
+    }
+    .with_worst_case_scratch();
+    counts.validate().map_err(|_| too_large())?;
+    let traversed = traverse(&mesh)?;
+    if traversed.stats.walked > walk_budget(&counts) {
+        return Err(ConnectivityError::TooComplex);
+    }
+    let predictions = check_decoding(&traversed.bytes, &mut counts, &traversed.order, triangles)?
+        .ok_or_else(too_large)?;
+    Ok((
+        EncodedConnectivity {
+            bytes: traversed.bytes,
+            counts,
+            order: traversed.order,
+            predictions,
+        },
+        traversed.stats,
+    ))
+}
+
+/// Decodes `bytes` with the decoder: once with the worst-case scratch of
+/// `counts`, which tells the border and stack sizes to declare (set in
+/// `counts`), then with those sizes, checking that the triangles come back
+/// (through `order`) as `triangles`. Gives the decoder's vertex predictions;
+/// `None` if the scratch sizes overflow.
+fn check_decoding(
+    bytes: &[u8],
+    counts: &mut ConnectivityCounts,
+    order: &[u32],
+    triangles: &[[u32; 3]],
+) -> Result<Option<Vec<Prediction>>, ConnectivityError> {
+    let internal = |reason: String| ConnectivityError::Internal { reason };
+    let Some(words) = scratch_words(counts) else {
+        return Ok(None);
+    };
+    let mut scratch = vec![0i32; words];
+    let usage = decode(bytes, counts, &mut scratch, &mut NullSink)
+        .map_err(|e| internal(format!("own stream does not decode: {}", e)))?;
+    counts.border_elements = usage.border_elements;
+    counts.stack_depth = usage.stack_depth;
+    let Some(words) = scratch_words(counts) else {
+        return Ok(None);
+    };
+    scratch.truncate(words);
+    let mut sink = CollectSink {
+        predictions: Vec::with_capacity(order.len()),
+        triangles: Vec::with_capacity(triangles.len()),
+    };
+    decode(bytes, counts, &mut scratch, &mut sink).map_err(|e| {
+        internal(format!(
+            "own stream does not decode with its declared scratch: {}",
+            e
+        ))
+    })?;
+    if sink.predictions.len() != counts.vertex_count as usize
+        || order.len() != counts.vertex_count as usize
+    {
+        return Err(internal("vertex count differs".into()));
+    }
+    let mapped: Vec<[u32; 3]> = sink
+        .triangles
+        .iter()
+        .map(|t| {
+            [
+                order[t[0] as usize],
+                order[t[1] as usize],
+                order[t[2] as usize],
+            ]
+        })
+        .collect();
+    if canonical(&mapped) != canonical(triangles) {
+        return Err(internal("decoded triangles differ from the input".into()));
+    }
+    Ok(Some(sink.predictions))
+}
+
+/// Triangles as a sorted list of corner cycles rotated to start at their
+/// smallest index.
+pub(super) fn canonical(triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
+    let mut v: Vec<[u32; 3]> = triangles
+        .iter()
+        .map(|&[a, b, c]| {
+            if a <= b && a <= c {
+                [a, b, c]
+            } else if b <= a && b <= c {
+                [b, c, a]
+            } else {
+                [c, a, b]
+            }
+        })
+        .collect();
+    v.sort_unstable();
+    v
+}
+
+struct NullSink;
+
+impl ConnectivitySink for NullSink {
+    fn vertex(&mut self, _prediction: Prediction) -> Result<(), DecodeError> {
+        Ok(())
+    }
+
+    fn triangle(&mut self, _corners: [u32; 3]) -> Result<(), DecodeError> {
+        Ok(())
+    }
+}
+
+struct CollectSink {
+    predictions: Vec<Prediction>,
+    triangles: Vec<[u32; 3]>,
+}
+
+impl ConnectivitySink for CollectSink {
+    fn vertex(&mut self, prediction: Prediction) -> Result<(), DecodeError> {
+        self.predictions.push(prediction);
+        Ok(())
+    }
+
+    fn triangle(&mut self, corners: [u32; 3]) -> Result<(), DecodeError> {
+        self.triangles.push(corners);
+        Ok(())
+    }
+}
