@@ -1,0 +1,259 @@
+//! `dymesh encode`: read, encode, write and measure one animation, or
+//! several in parallel (`--batch`).
+
+use crate::args::RateArgs;
+use crate::failure::{about_inputs, write_failed, Failure};
+use crate::progress::{quiet, report, Stage};
+use clap::Args;
+use dymesh_cli::bench::peak_memory_bytes;
+use dymesh_encoder::io::{self, gltf_import};
+use dymesh_encoder::metrics::{bpfv, sted, StedParams};
+use dymesh_encoder::{decode_all, encode_timed, Animation};
+use indicatif::MultiProgress;
+use rayon::prelude::*;
+use serde_json::json;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Args)]
+pub struct EncodeArgs {
+    /// Input files: MESH.obj with ANIM.pc2 or ANIM.mdd, one directory of OBJ frames, or an animated .gltf/.glb.
+    /// With --batch: several animations, each an .obj followed by its .pc2/.mdd, a directory, a .gltf/.glb or a lone .obj.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Output .dym file (with --batch: a directory, one NAME.dym per animation).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Encode several animations in parallel (see INPUTS), one progress line each.
+    #[arg(long)]
+    batch: bool,
+    /// Sampling rate of a glTF input (default: the file's own keyframe rate).
+    #[arg(long)]
+    fps: Option<f64>,
+    /// Which animation of a glTF input to sample (default 0).
+    #[arg(long)]
+    animation: Option<usize>,
+    #[command(flatten)]
+    rate: RateArgs,
+    /// Threads to encode with (default: one per core); the output is the same for every count.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    threads: Option<u32>,
+    /// Print a JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Reads an animation; glTF inputs honour `--fps` and `--animation`.
+fn load(
+    inputs: &[PathBuf],
+    fps: Option<f64>,
+    animation: Option<usize>,
+) -> Result<Animation, Failure> {
+    let gltf = gltf_import::ImportOptions { fps, animation };
+    Ok(io::load_animation_with(inputs, &gltf)?)
+}
+
+/// Splits `--batch` inputs into animations: an .obj followed by a .pc2 or
+/// .mdd is one; a directory, a .gltf/.glb or a lone .obj is one.
+fn batch_groups(inputs: &[PathBuf]) -> Vec<Vec<PathBuf>> {
+    let ext = |p: &Path| {
+        p.extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .unwrap_or_default()
+    };
+    let mut groups = vec![];
+    let mut i = 0;
+    while i < inputs.len() {
+        let here = &inputs[i];
+        let next = inputs.get(i + 1);
+        if ext(here) == "obj" && next.is_some_and(|n| matches!(ext(n).as_str(), "pc2" | "mdd")) {
+            groups.push(vec![here.clone(), next.unwrap().clone()]);
+            i += 2;
+        } else {
+            groups.push(vec![here.clone()]);
+            i += 1;
+        }
+    }
+    groups
+}
+
+/// The output name of a batch animation: its first input's stem.
+fn batch_name(group: &[PathBuf]) -> String {
+    let p = &group[0];
+    let stem = if p.is_dir() {
+        p.file_name()
+    } else {
+        p.file_stem()
+    };
+    stem.map_or("animation".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// One encode: read, encode, write, measure. Returns the JSON report and the text line.
+fn encode_one(
+    inputs: &[PathBuf],
+    output: &Path,
+    a: &EncodeArgs,
+    multi: Option<&MultiProgress>,
+) -> Result<(serde_json::Value, String), Failure> {
+    let start = Instant::now();
+    let name = output.display().to_string();
+    let stage = Stage::on(multi, &format!("{name}: reading"));
+    let anim = load(inputs, a.fps, a.animation)?;
+    let loaded = start.elapsed().as_secs_f64();
+    stage.set(&format!(
+        "{name}: encoding {} vertices x {} frames",
+        anim.vertex_count, anim.frame_count
+    ));
+    let (encoded, stages) =
+        encode_timed(&anim, &a.rate.options()).map_err(|e| about_inputs(inputs, e))?;
+    let written = Instant::now();
+    io::write_atomic(output, &encoded.bytes).map_err(|e| write_failed(output, e))?;
+    let write_seconds = written.elapsed().as_secs_f64();
+    let seconds = start.elapsed().as_secs_f64();
+    // STED of the result (thesis 2.6.3): it sees cracks at cluster borders that KG misses.
+    stage.set(&format!("{name}: measuring STED"));
+    let sted_value = if a.rate.reorder {
+        None
+    } else {
+        let decoded = decode_all(&encoded.bytes)
+            .map_err(|e| Failure::Other(format!("decoding own output: {e}")))?;
+        Some(sted(&anim, &decoded.positions, StedParams::default()))
+    };
+    let rate = bpfv(encoded.bytes.len(), anim.vertex_count, anim.frame_count);
+    let value = json!({
+        "command": "encode",
+        "output": output,
+        "vertices": anim.vertex_count,
+        "triangles": anim.triangles.len(),
+        "frames": anim.frame_count,
+        "bytes": encoded.bytes.len(),
+        "bpfv": rate,
+        "kg_percent": encoded.kg,
+        "sted": sted_value,
+        "clusters": encoded.basis_sizes.len(),
+        "basis_sizes": encoded.basis_sizes,
+        "cluster_sizes": encoded.cluster_sizes,
+        "coef_step_grid": encoded.coef_step,
+        "read_seconds": loaded,
+        "seconds": seconds,
+        "threads": rayon::current_num_threads(),
+        "stage_seconds": {
+            "read": loaded,
+            "connectivity": stages.connectivity,
+            "global_pca": stages.global_pca,
+            "clustering": stages.clustering,
+            "cluster_pca": stages.cluster_pca,
+            "rate_search": stages.rate_search,
+            "entropy_coding": stages.entropy_coding,
+            "decoding": stages.decoding,
+            "write": write_seconds,
+        },
+        "candidates_built": stages.files_built,
+        "candidates_decoded": stages.files_decoded,
+        "peak_memory_bytes": peak_memory_bytes(),
+    });
+    let text = format!(
+            "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, STED {}, {} cluster(s), basis {:?}, {:.2} s",
+            output.display(),
+            anim.vertex_count,
+            anim.triangles.len(),
+            anim.frame_count,
+            encoded.bytes.len(),
+            rate,
+            encoded.kg,
+            sted_value.map_or("-".to_string(), |s| format!("{s:.5}")),
+            encoded.basis_sizes.len(),
+            encoded.basis_sizes,
+            seconds
+        );
+    stage.done(multi.map(|_| {
+        format!(
+            "{name}: {} bytes, {:.4} bpfv, {seconds:.1} s",
+            encoded.bytes.len(),
+            rate
+        )
+    }));
+    Ok((value, text))
+}
+
+pub fn run(a: EncodeArgs) -> Result<(), Failure> {
+    // A pool of our own (not rayon's global one), so that the count holds
+    // for everything the encoder runs in parallel.
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = a.threads {
+        pool = pool.num_threads(n as usize);
+    }
+    let pool = pool
+        .build()
+        .map_err(|e| Failure::Other(format!("cannot start threads: {e}")))?;
+    pool.install(|| encode_in_pool(a))
+}
+
+fn encode_in_pool(a: EncodeArgs) -> Result<(), Failure> {
+    if !a.batch {
+        let (value, text) = encode_one(&a.inputs, &a.output, &a, None)?;
+        if a.json {
+            println!("{value}");
+        } else {
+            report!("{text}");
+        }
+        return Ok(());
+    }
+    let groups = batch_groups(&a.inputs);
+    let mut names: Vec<String> = groups.iter().map(|g| batch_name(g)).collect();
+    // Same names (a/walk.obj, b/walk.obj): numbered.
+    let original = names.clone();
+    for (i, n) in names.iter_mut().enumerate() {
+        if original.iter().filter(|&o| o == n).count() > 1 {
+            *n = format!("{n}-{}", i + 1);
+        }
+    }
+    std::fs::create_dir_all(&a.output).map_err(|e| write_failed(&a.output, e))?;
+    let multi = MultiProgress::new();
+    let multi_ref = if quiet() || !std::io::stderr().is_terminal() {
+        None
+    } else {
+        Some(&multi)
+    };
+    let start = Instant::now();
+    let results: Vec<Result<(serde_json::Value, String), Failure>> = groups
+        .par_iter()
+        .zip(&names)
+        .map(|(g, n)| encode_one(g, &a.output.join(format!("{n}.dym")), &a, multi_ref))
+        .collect();
+    let mut values = vec![];
+    let mut failures = vec![];
+    for (r, g) in results.into_iter().zip(&groups) {
+        match r {
+            Ok((v, text)) => {
+                if !a.json {
+                    report!("{text}");
+                }
+                values.push(v);
+            }
+            Err(f) => {
+                let inputs: Vec<String> = g.iter().map(|p| p.display().to_string()).collect();
+                eprintln!("dymesh: error: {}: {f}", inputs.join(" "));
+                failures.push(json!({"inputs": g, "error": f.to_string()}));
+            }
+        }
+    }
+    if a.json {
+        println!(
+            "{}",
+            json!({"command": "encode_batch", "output": a.output, "results": values,
+                   "failures": failures, "seconds": start.elapsed().as_secs_f64()})
+        );
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::BadInput(format!(
+            "{} of {} animations failed",
+            failures.len(),
+            groups.len()
+        )))
+    }
+}

@@ -1,0 +1,83 @@
+//! `dymesh export`: a .dym file as a glTF 2.0 asset that plays it with
+//! morph targets.
+
+use crate::failure::{bad_file, read_dym, write_failed, Failure};
+use crate::progress::report;
+use clap::Args;
+use dymesh_encoder::io;
+use dymesh_encoder::io::gltf_export::{
+    self as export, Container, ExportError, ExportOptions, Form, Interpolation,
+};
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args)]
+pub struct ExportArgs {
+    /// The .dym file.
+    input: PathBuf,
+    /// Output: .glb (binary) or .gltf (JSON with the buffer embedded).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// One morph target per frame instead of the PCA form (3 (N_c + 1) sparse targets per cluster).
+    #[arg(long)]
+    frames: bool,
+    /// Frames per second of the animation.
+    #[arg(long, default_value = "30")]
+    fps: f32,
+    /// Hold each frame (STEP) instead of blending linearly between frames.
+    #[arg(long)]
+    step: bool,
+    /// Print a JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: ExportArgs) -> Result<(), Failure> {
+    let start = Instant::now();
+    let bytes = read_dym(&a.input)?;
+    let opts = ExportOptions {
+        form: if a.frames { Form::Frames } else { Form::Pca },
+        fps: a.fps,
+        interpolation: if a.step {
+            Interpolation::Step
+        } else {
+            Interpolation::Linear
+        },
+        container: Container::for_path(&a.output),
+        name: a
+            .input
+            .file_stem()
+            .map_or("dymesh".into(), |s| s.to_string_lossy().into_owned()),
+    };
+    let out = export::export(&bytes, &opts).map_err(|e| match e {
+        ExportError::Decode(d) => bad_file(&a.input, d),
+        ExportError::Options(m) => Failure::BadInput(m),
+        ExportError::Model(m) => Failure::Other(m),
+    })?;
+    io::write_atomic(&a.output, &out.bytes).map_err(|e| write_failed(&a.output, e))?;
+    let seconds = start.elapsed().as_secs_f64();
+    let form = if a.frames { "frames" } else { "pca" };
+    if a.json {
+        println!(
+            "{}",
+            json!({"command": "export", "input": a.input, "output": a.output, "form": form,
+                   "container": if opts.container == Container::Glb { "glb" } else { "gltf" },
+                   "vertices": out.vertices, "triangles": out.triangles, "frames": out.frames,
+                   "morph_targets": out.targets, "bytes": out.bytes.len(), "fps": a.fps,
+                   "seconds": seconds})
+        );
+    } else {
+        report!(
+            "{} -> {}: {} vertices, {} triangles, {} frames, {} morph targets ({form}), {} bytes ({seconds:.2} s)",
+            a.input.display(),
+            a.output.display(),
+            out.vertices,
+            out.triangles,
+            out.frames,
+            out.targets,
+            out.bytes.len()
+        );
+    }
+    Ok(())
+}

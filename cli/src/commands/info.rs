@@ -1,0 +1,114 @@
+//! `dymesh info`: a file's header, chunk sizes, basis sizes and decoder
+//! memory.
+
+use crate::failure::{bad_file, read_dym, Failure};
+use crate::progress::report;
+use clap::Args;
+use dymesh_decoder::container::CHUNK_TAGS;
+use dymesh_decoder::{Decoder, Info};
+use dymesh_encoder::metrics::bpfv;
+use serde_json::json;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct InfoArgs {
+    /// The .dym file.
+    input: PathBuf,
+    /// Print a JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+fn tag_name(tag: u32) -> String {
+    String::from_utf8_lossy(&tag.to_le_bytes()).into_owned()
+}
+
+pub fn run(a: InfoArgs) -> Result<(), Failure> {
+    let bytes = read_dym(&a.input)?;
+    let info = Info::parse(&bytes).map_err(|e| bad_file(&a.input, e))?;
+    let mut work = vec![0i32; info.work_words()];
+    let dec = Decoder::new(&bytes, &mut work).map_err(|e| bad_file(&a.input, e))?;
+    let basis: Vec<u32> = (0..info.cluster_count)
+        .map(|c| dec.cluster_basis_size(c))
+        .collect();
+    let cluster_sizes: Vec<u32> = (0..info.cluster_count)
+        .map(|c| dec.cluster_vertex_count(c))
+        .collect();
+    let chunks: Vec<(String, u32)> = info
+        .chunks
+        .iter()
+        .map(|c| (tag_name(c.tag), c.length))
+        .collect();
+    let names = [
+        "connectivity",
+        "permutation",
+        "cluster_table",
+        "basis",
+        "means",
+        "coefficients",
+    ];
+    let memory = info.work_bytes();
+    if a.json {
+        let chunk_map: serde_json::Map<String, serde_json::Value> = names
+            .iter()
+            .zip(&chunks)
+            .map(|(n, (_, l))| (n.to_string(), json!(l)))
+            .collect();
+        println!(
+            "{}",
+            json!({
+                "command": "info",
+                "input": a.input,
+                "format_version": info.version,
+                "bytes": bytes.len(),
+                "vertices": info.vertex_count,
+                "triangles": info.triangle_count,
+                "frames": info.frame_count,
+                "clusters": info.cluster_count,
+                "keeps_order": info.keeps_order(),
+                "basis_sizes": basis,
+                "cluster_sizes": cluster_sizes,
+                "coefficients": info.coefficient_count,
+                "grid_origin": info.grid_origin,
+                "grid_step": info.grid_step,
+                "bpfv": bpfv(bytes.len(), info.vertex_count as usize, info.frame_count as usize),
+                "chunk_bytes": chunk_map,
+                "decoder_memory_bytes": memory,
+            })
+        );
+    } else {
+        report!(
+            "{}: dymesh format {}, {} bytes ({:.4} bpfv)",
+            a.input.display(),
+            info.version,
+            bytes.len(),
+            bpfv(
+                bytes.len(),
+                info.vertex_count as usize,
+                info.frame_count as usize
+            )
+        );
+        report!(
+            "  {} vertices, {} triangles, {} frames, {} cluster(s), basis sizes {:?}, vertices per cluster {:?}",
+            info.vertex_count, info.triangle_count, info.frame_count, info.cluster_count, basis, cluster_sizes
+        );
+        report!(
+            "  vertex order: {}",
+            if info.keeps_order() {
+                "input order (permutation stored)"
+            } else {
+                "traversal order (--reorder)"
+            }
+        );
+        report!(
+            "  grid: origin {:?}, step {:e}",
+            info.grid_origin,
+            info.grid_step
+        );
+        for ((n, (t, l)), _) in names.iter().zip(&chunks).zip(CHUNK_TAGS) {
+            report!("  {t} {n:<13} {l:>10} bytes");
+        }
+        report!("  decoder memory: {memory} bytes");
+    }
+    Ok(())
+}
