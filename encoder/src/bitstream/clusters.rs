@@ -17,22 +17,15 @@ pub fn chunk(clusters: &[QuantCluster], t: Traversal<'_>) -> Vec<u8> {
         sizes.code(&mut enc, c.n as u32);
         shifts.code(&mut enc, c.shift);
     }
-    let Traversal {
-        order,
-        predictions,
-        labels,
-        cluster_count,
-    } = t;
     let mut same_label = BitModel::new();
-    let label_of = |id: u32| labels[order[id as usize] as usize];
-    for (&row, &prediction) in order.iter().zip(predictions) {
-        let reference = label_reference(prediction).map(label_of);
+    for (&row, &prediction) in t.order.iter().zip(t.predictions) {
+        let reference = label_reference(prediction).map(|id| t.label_of(id));
         code_label(
             &mut enc,
             &mut same_label,
-            labels[row as usize],
+            t.labels[row as usize],
             reference,
-            cluster_count,
+            t.cluster_count,
         );
     }
     enc.finish()

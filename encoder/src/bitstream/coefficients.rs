@@ -20,6 +20,29 @@ pub struct Traversal<'a> {
     pub cluster_count: u32,
 }
 
+impl Traversal<'_> {
+    /// Cluster of the vertex with traversal id `id`.
+    pub fn label_of(&self, id: u32) -> u32 {
+        self.labels[self.order[id as usize] as usize]
+    }
+
+    /// Visits every vertex in traversal order with its input index and the
+    /// references its coefficients are predicted from (as the decoder
+    /// resolves them).
+    fn for_each_vertex(&self, mut visit: impl FnMut(usize, References)) {
+        let mut last_in_cluster: Vec<Option<u32>> = vec![None; self.cluster_count as usize];
+        for (id, (&row, &prediction)) in self.order.iter().zip(self.predictions).enumerate() {
+            let label = self.labels[row as usize];
+            let last = last_in_cluster[label as usize];
+            visit(
+                row as usize,
+                References::resolve(prediction, label, |x| self.label_of(x), last),
+            );
+            last_in_cluster[label as usize] = Some(id as u32);
+        }
+    }
+}
+
 /// The COEF chunk: the coefficients of every vertex along `t`, exactly as
 /// the decoder's setup reads them; `coef_of(v)` is input vertex `v`'s
 /// coefficient vector, `predicted[k]` whether component `k` is predicted
@@ -29,35 +52,23 @@ pub fn chunk<'a>(
     predicted: &[bool],
     coef_of: impl Fn(usize) -> &'a [i32],
 ) -> Vec<u8> {
-    let Traversal {
-        order,
-        predictions,
-        labels,
-        cluster_count,
-    } = t;
     let mut coef = RangeEncoder::new();
     let mut models = CoefficientModels::default();
     for &p in predicted {
         coef.bit(&mut models.predicted, p as u32);
     }
-    let mut last_in_cluster: Vec<Option<u32>> = vec![None; cluster_count as usize];
-    let label_of = |id: u32| labels[order[id as usize] as usize];
-    for (id, (&row, &prediction)) in order.iter().zip(predictions).enumerate() {
-        let label = labels[row as usize];
-        let refs =
-            References::resolve(prediction, label, label_of, last_in_cluster[label as usize]);
-        let mut values = coef_of(row as usize).to_vec();
+    t.for_each_vertex(|row, refs| {
+        let mut values = coef_of(row).to_vec();
         let ok = code_coefficients(
             &mut coef,
             &mut models,
             refs,
             |k| predicted[k],
-            |x, k| coef_of(order[x as usize] as usize)[k],
+            |x, k| coef_of(t.order[x as usize] as usize)[k],
             &mut values,
         );
         debug_assert!(ok);
-        last_in_cluster[label as usize] = Some(id as u32);
-    }
+    });
     coef.finish()
 }
 
@@ -68,26 +79,14 @@ pub fn choose_predicted<'a>(
     max_basis: usize,
     coef_of: &dyn Fn(usize) -> &'a [i32],
 ) -> Vec<bool> {
-    let Traversal {
-        order,
-        predictions,
-        labels,
-        cluster_count,
-    } = t;
     let mut with = vec![0.0f64; max_basis];
     let mut without = vec![0.0f64; max_basis];
-    let mut last_in_cluster: Vec<Option<u32>> = vec![None; cluster_count as usize];
-    let label_of = |id: u32| labels[order[id as usize] as usize];
-    for (id, (&row, &prediction)) in order.iter().zip(predictions).enumerate() {
-        let label = labels[row as usize];
-        let refs =
-            References::resolve(prediction, label, label_of, last_in_cluster[label as usize]);
-        for (k, &c) in coef_of(row as usize).iter().enumerate() {
-            let pred = refs.predict(k, |x, k| coef_of(order[x as usize] as usize)[k]);
+    t.for_each_vertex(|row, refs| {
+        for (k, &c) in coef_of(row).iter().enumerate() {
+            let pred = refs.predict(k, |x, k| coef_of(t.order[x as usize] as usize)[k]);
             with[k] += (1.0 + (c as i64 - pred).unsigned_abs() as f64).log2();
             without[k] += (1.0 + f64::from(c.unsigned_abs())).log2();
         }
-        last_in_cluster[label as usize] = Some(id as u32);
-    }
+    });
     with.iter().zip(&without).map(|(w, wo)| w <= wo).collect()
 }
