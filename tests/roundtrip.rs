@@ -2,6 +2,7 @@
 
 use dymesh::{canonical_triangles, corpus_dir};
 use dymesh_cli::synth::{generate, SynthParams};
+use dymesh_decoder::geometry::reconstruct;
 use dymesh_decoder::{Decoder, Info};
 use dymesh_encoder::metrics::kg_error;
 use dymesh_encoder::{decode_all, encode, ClusterCount, Decoded, Options, Target};
@@ -276,7 +277,7 @@ fn accessors_reconstruct_what_decode_frame_gives() {
             for (axis, &g) in frame[v as usize].iter().enumerate() {
                 let row = 3 * f + axis as u32;
                 let basis: Vec<i32> = (0..n as u32).map(|k| dec.basis_value(c, row, k)).collect();
-                let expect = dymesh_decoder::geometry::reconstruct(
+                let expect = reconstruct(
                     dec.cluster_mean(c)[row as usize],
                     coef,
                     &basis,

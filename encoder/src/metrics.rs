@@ -6,6 +6,7 @@
 
 use crate::animation::Animation;
 use crate::decode::decode_all;
+use dymesh_decoder::Error as DecodeError;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -43,11 +44,7 @@ impl<'a> ErrorAccumulator<'a> {
 
     /// Decodes `bytes` and compares. For a file without the permutation
     /// (`--reorder`), `order[id]` names the input vertex of decoded vertex `id`.
-    pub fn measure(
-        &self,
-        bytes: &[u8],
-        order: Option<&[u32]>,
-    ) -> Result<ErrorReport, dymesh_decoder::Error> {
+    pub fn measure(&self, bytes: &[u8], order: Option<&[u32]>) -> Result<ErrorReport, DecodeError> {
         let decoded = decode_all(bytes)?.positions;
         Ok(match order {
             None => self.compare(&decoded),

@@ -13,9 +13,9 @@
 #![no_main]
 
 use dymesh_encoder::cluster::Method;
-use dymesh_encoder::{decode_all, encode, ClusterCount, EncodeError, Options, Target};
 use dymesh_encoder::metrics::kg_error;
 use dymesh_encoder::Animation;
+use dymesh_encoder::{decode_all, encode, ClusterCount, EncodeError, Options, Target};
 use dymesh_fuzz::Cursor;
 use libfuzzer_sys::fuzz_target;
 

@@ -2,7 +2,9 @@
 //! (with the bounds a careful caller applies), resealing a mutated file's
 //! CRCs so that the fuzzer gets past them, and a byte cursor.
 
-use dymesh_decoder::container::{CHUNK_COUNT, CHUNK_TAGS, FIXED_HEADER_BYTES, HEADER_BYTES, MAGIC};
+use dymesh_decoder::container::{
+    CHUNK_COUNT, CHUNK_TAGS, FIXED_HEADER_BYTES, FLAG_KEEPS_ORDER, HEADER_BYTES, MAGIC,
+};
 use dymesh_decoder::crc::crc32;
 use dymesh_decoder::decoder::grid_to_f32;
 use dymesh_decoder::{Decoder, Error, Info, FORMAT_VERSION};
@@ -86,7 +88,10 @@ pub fn decode_everything(bytes: &[u8]) -> Result<Option<Decoded>, Error> {
     let mut seen = vec![false; v];
     dec.for_each_vertex(|out, c, values| {
         assert!(c < info.cluster_count && values.len() == dec.cluster_basis_size(c) as usize);
-        assert!(!std::mem::replace(&mut seen[out as usize], true), "vertex {out} twice");
+        assert!(
+            !std::mem::replace(&mut seen[out as usize], true),
+            "vertex {out} twice"
+        );
     });
     assert!(seen.iter().all(|&s| s));
     let mut frames = Vec::new();
@@ -135,7 +140,7 @@ pub fn reseal(data: &[u8]) -> Vec<u8> {
     }
     b[..4].copy_from_slice(&MAGIC);
     b[4] = FORMAT_VERSION;
-    b[5] &= dymesh_decoder::container::FLAG_KEEPS_ORDER;
+    b[5] &= FLAG_KEEPS_ORDER;
     b[6..8].copy_from_slice(&(CHUNK_COUNT as u16).to_le_bytes());
     let mut remaining = b.len() - HEADER_BYTES;
     let mut offset = HEADER_BYTES;
