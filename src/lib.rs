@@ -24,19 +24,7 @@ pub fn corpus_dir() -> Option<PathBuf> {
     None
 }
 
-/// Triangles as a sorted list of corner cycles, each rotated so that its
-/// smallest index comes first (orientation kept).
-pub fn canonical_triangles(tris: &[[u32; 3]]) -> Vec<[u32; 3]> {
-    let mut out: Vec<[u32; 3]> = tris
-        .iter()
-        .map(|t| {
-            let r = (0..3).min_by_key(|&i| t[i]).unwrap_or(0);
-            [t[r], t[(r + 1) % 3], t[(r + 2) % 3]]
-        })
-        .collect();
-    out.sort_unstable();
-    out
-}
+pub use dymesh_encoder::animation::canonical_triangles;
 
 /// Recomputes every chunk CRC and the header CRC of a .dym file whose bodies
 /// were edited, so that the chunk decoders (not the CRC checks) see the edit.

@@ -52,14 +52,7 @@ impl Quantised {
     /// Quantises `anim` (rounding to the nearest grid value).
     pub fn new(anim: &Animation, bits: u32) -> Quantised {
         let bits = bits.clamp(1, 16);
-        let mut lo = [f32::INFINITY; 3];
-        let mut hi = [f32::NEG_INFINITY; 3];
-        for p in anim.positions.chunks_exact(3) {
-            for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
+        let (lo, hi) = anim.bounding_box();
         let levels = ((1u32 << bits) - 1) as f64;
         let mut step = [1f32; 3];
         for a in 0..3 {

@@ -39,8 +39,42 @@ impl Animation {
         edges
     }
 
+    /// The smallest and largest coordinate on each axis over all frames.
+    pub fn bounding_box(&self) -> ([f32; 3], [f32; 3]) {
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for p in self.positions.chunks_exact(3) {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        (lo, hi)
+    }
+
     /// One frame's positions as a flat `[x, y, z, ...]` slice.
     pub fn frame(&self, f: usize) -> &[f32] {
         &self.positions[f * self.vertex_count * 3..(f + 1) * self.vertex_count * 3]
     }
+}
+
+/// The rotation of triangle `t` that starts with its smallest index
+/// (orientation kept): equal for two triangles that are the same.
+pub fn canonical_rotation(t: [u32; 3]) -> [u32; 3] {
+    let [a, b, c] = t;
+    if a <= b && a <= c {
+        [a, b, c]
+    } else if b <= a && b <= c {
+        [b, c, a]
+    } else {
+        [c, a, b]
+    }
+}
+
+/// Triangles as a sorted list of [`canonical_rotation`]s: equal for two
+/// lists of the same oriented triangles in any order.
+pub fn canonical_triangles(triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
+    let mut v: Vec<[u32; 3]> = triangles.iter().map(|&t| canonical_rotation(t)).collect();
+    v.sort_unstable();
+    v
 }

@@ -138,16 +138,9 @@ pub fn bpfv(bytes: usize, vertices: usize, frames: usize) -> f64 {
 /// decoded positions (same vertex order), in percent of the original's
 /// bounding-box diagonal.
 pub fn frame_errors_percent(original: &Animation, decoded: &[f32]) -> (Vec<f64>, Vec<f64>) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in original.positions.chunks_exact(3) {
-        for k in 0..3 {
-            lo[k] = lo[k].min(f64::from(p[k]));
-            hi[k] = hi[k].max(f64::from(p[k]));
-        }
-    }
+    let (lo, hi) = original.bounding_box();
     let diag = (0..3)
-        .map(|k| (hi[k] - lo[k]).powi(2))
+        .map(|k| (f64::from(hi[k]) - f64::from(lo[k])).powi(2))
         .sum::<f64>()
         .sqrt()
         .max(1e-300);

@@ -37,14 +37,7 @@ pub struct Grid {
 impl Grid {
     /// A grid of `2^bits` steps over the largest extent of the animation.
     pub fn fit(anim: &Animation, bits: u32) -> Grid {
-        let mut lo = [f32::INFINITY; 3];
-        let mut hi = [f32::NEG_INFINITY; 3];
-        for p in anim.positions.chunks_exact(3) {
-            for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
+        let (lo, hi) = anim.bounding_box();
         let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0f32, f32::max);
         let step = if extent > 0.0 {
             extent / ((1u64 << bits) - 1) as f32

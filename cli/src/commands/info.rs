@@ -19,6 +19,9 @@ pub struct InfoArgs {
     json: bool,
 }
 
+/// A chunk tag as its four characters. The decoder's error messages name
+/// tags the same way (its `error.rs`); until it exports that helper, this is
+/// the tool's one copy.
 fn tag_name(tag: u32) -> String {
     String::from_utf8_lossy(&tag.to_le_bytes()).into_owned()
 }

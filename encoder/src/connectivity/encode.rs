@@ -7,6 +7,7 @@
 use super::error::ConnectivityError;
 use super::mesh::CornerTable;
 use super::traversal::{traverse, Stats};
+use crate::animation::canonical_triangles;
 use dymesh_decoder::connectivity::{
     decode, scratch_words, walk_budget, ConnectivityCounts, ConnectivitySink, Prediction,
 };
@@ -120,29 +121,10 @@ fn check_decoding(
             ]
         })
         .collect();
-    if canonical(&mapped) != canonical(triangles) {
+    if canonical_triangles(&mapped) != canonical_triangles(triangles) {
         return Err(internal("decoded triangles differ from the input".into()));
     }
     Ok(Some(sink.predictions))
-}
-
-/// Triangles as a sorted list of corner cycles rotated to start at their
-/// smallest index.
-pub(super) fn canonical(triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
-    let mut v: Vec<[u32; 3]> = triangles
-        .iter()
-        .map(|&[a, b, c]| {
-            if a <= b && a <= c {
-                [a, b, c]
-            } else if b <= a && b <= c {
-                [b, c, a]
-            } else {
-                [c, a, b]
-            }
-        })
-        .collect();
-    v.sort_unstable();
-    v
 }
 
 struct NullSink;

@@ -2,9 +2,10 @@
 //! connectivity encoder; the mesh builders are shared with
 //! `decoder_hostile_tests`.
 
-use super::encode::{canonical, encode, encode_with_stats, EncodedConnectivity};
+use super::encode::{encode, encode_with_stats, EncodedConnectivity};
 use super::traversal::Stats;
 use super::ConnectivityError;
+use crate::animation::canonical_triangles as canonical;
 use dymesh_decoder::connectivity::{
     decode, scratch_words, walk_budget, ConnectivityCounts, ConnectivitySink, Prediction,
     MAX_VERTICES,

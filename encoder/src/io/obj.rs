@@ -32,6 +32,7 @@
 
 use super::error::InputError;
 use super::file::{invalid_input, read_file, write_atomic};
+use crate::animation::canonical_rotation;
 use std::fmt::Write as _;
 use std::io;
 use std::path::Path;
@@ -294,18 +295,6 @@ fn check_no_duplicates(
                 triangle: triangles.get(later).copied().unwrap_or_default(),
             })
         }
-    }
-}
-
-/// The rotation of `t` starting with its smallest index (orientation kept).
-fn canonical_rotation(t: [u32; 3]) -> [u32; 3] {
-    let [a, b, c] = t;
-    if a <= b && a <= c {
-        [a, b, c]
-    } else if b <= a && b <= c {
-        [b, c, a]
-    } else {
-        [c, a, b]
     }
 }
 
