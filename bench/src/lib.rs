@@ -320,13 +320,8 @@ pub fn log_log_slope(points: &[(f64, f64)]) -> Option<f64> {
 }
 
 /// Peak resident memory of this process since the last [`reset_peak_rss`]
-/// (Linux `VmHWM`), bytes.
-pub fn peak_rss_bytes() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
+/// (Linux `VmHWM`), bytes: the figure `dymesh encode --json` reports.
+pub use dymesh_cli::bench::peak_memory_bytes as peak_rss_bytes;
 
 /// Resets the peak resident memory (`VmHWM`) to the current one (Linux).
 pub fn reset_peak_rss() -> bool {
