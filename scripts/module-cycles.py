@@ -3,9 +3,11 @@
 
     python3 scripts/module-cycles.py [CRATE_SRC_DIR ...]   (default: every crate's src/)
 
-A module is a source file (`foo.rs` or `foo/mod.rs`; inline `mod x { }` blocks
-belong to their file, and `#[cfg(test)]` blocks are left out: tests are not
-part of the data flow). Module A *uses* module B when A's code names a path
+Each crate root (`lib.rs`, `main.rs`, `bin/*.rs`) is checked on its own, over
+the module files it declares (`mod x;`, followed recursively). A module is a
+source file (`foo.rs` or `foo/mod.rs`; inline `mod x { }` blocks belong to
+their file, and `#[cfg(test)]` items are left out: tests are not part of the
+data flow). Module A *uses* module B when A's code names a path
 into B: `crate::b::...`, `super::...`, `self::...`, a child declared with
 `mod b;` and then named as `b::...`, or a re-export `pub use b::...`. A path
 is resolved to the longest prefix that is a module file; an item re-exported
@@ -25,20 +27,32 @@ import sys
 ROOTS = ["decoder/src", "encoder/src", "ffi/src", "cli/src", "bench/src", "web/src"]
 
 
-def module_files(src):
-    """{module path tuple: file} for every .rs file reachable under src."""
-    mods = {}
-    for dirpath, _, files in os.walk(src):
-        for f in files:
-            if not f.endswith(".rs"):
-                continue
-            rel = os.path.relpath(os.path.join(dirpath, f), src)
-            parts = rel[:-3].split(os.sep)
-            if parts[-1] in ("mod", "lib", "main"):
-                parts = parts[:-1]
-            if parts and parts[0] == "bin":
-                continue  # binaries are crates of their own
-            mods[tuple(parts)] = os.path.join(dirpath, f)
+def crate_roots(src):
+    """The crate root files in a src directory: lib.rs, main.rs, bin/*.rs."""
+    roots = [os.path.join(src, f) for f in ("lib.rs", "main.rs")]
+    bin_dir = os.path.join(src, "bin")
+    if os.path.isdir(bin_dir):
+        roots += sorted(os.path.join(bin_dir, f) for f in os.listdir(bin_dir) if f.endswith(".rs"))
+    return [r for r in roots if os.path.isfile(r)]
+
+
+def module_files(root):
+    """{module path tuple: file} for the modules a crate root declares with
+    `mod name;`, followed recursively (test-only modules are left out)."""
+    mods = {(): root}
+    todo = [((), root)]
+    while todo:
+        path, f = todo.pop()
+        code = strip(open(f, encoding="utf-8").read())
+        name = os.path.basename(f)
+        is_dir_owner = path == () or name == "mod.rs"
+        base = os.path.dirname(f) if is_dir_owner else f[:-3]
+        for child in re.findall(r"\bmod\s+([a-z_][a-z0-9_]*)\s*;", code):
+            for cand in (os.path.join(base, child + ".rs"), os.path.join(base, child, "mod.rs")):
+                if os.path.isfile(cand):
+                    mods[path + (child,)] = cand
+                    todo.append((path + (child,), cand))
+                    break
     return mods
 
 
@@ -269,7 +283,7 @@ def self_test():
         for rel, text in files.items():
             os.makedirs(os.path.dirname(os.path.join(d, rel)), exist_ok=True)
             open(os.path.join(d, rel), "w").write(text)
-        return cycles(edges_of(module_files(d)))
+        return cycles(edges_of(module_files(os.path.join(d, "lib.rs"))))
 
     bad = crate({
         "lib.rs": "mod a;\nmod b;\npub use a::Thing;\n",
@@ -301,20 +315,21 @@ def main():
     for src in roots:
         if not os.path.isdir(src):
             continue
-        mods = module_files(src)
-        edges = edges_of(mods)
-        found = cycles(edges)
-        n_edges = sum(len(e) for e in edges.values())
-        rel = os.path.relpath(src, repo)
-        print(f"{rel}: {len(mods)} modules, {n_edges} imports, {len(found)} cycles")
-        for comp in found:
-            bad += 1
-            members = sorted(comp)
-            print("  cycle: " + ", ".join(name(m) for m in members))
-            for a in members:
-                for b in sorted(edges[a]):
-                    if b in comp:
-                        print(f"    {name(a)} -> {name(b)}")
+        for root in crate_roots(src):
+            mods = module_files(root)
+            edges = edges_of(mods)
+            found = cycles(edges)
+            n_edges = sum(len(e) for e in edges.values())
+            rel = os.path.relpath(root, repo)
+            print(f"{rel}: {len(mods)} modules, {n_edges} imports, {len(found)} cycles")
+            for comp in found:
+                bad += 1
+                members = sorted(comp)
+                print("  cycle: " + ", ".join(name(m) for m in members))
+                for a in members:
+                    for b in sorted(edges[a]):
+                        if b in comp:
+                            print(f"    {name(a)} -> {name(b)}")
     sys.exit(1 if bad else 0)
 
 

@@ -52,14 +52,7 @@ impl Quantised {
     /// Quantises `anim` (rounding to the nearest grid value).
     pub fn new(anim: &Animation, bits: u32) -> Quantised {
         let bits = bits.clamp(1, 16);
-        let mut lo = [f32::INFINITY; 3];
-        let mut hi = [f32::NEG_INFINITY; 3];
-        for p in anim.positions.chunks_exact(3) {
-            for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
+        let (lo, hi) = anim.bounding_box();
         let levels = ((1u32 << bits) - 1) as f64;
         let mut step = [1f32; 3];
         for a in 0..3 {
@@ -327,13 +320,8 @@ pub fn log_log_slope(points: &[(f64, f64)]) -> Option<f64> {
 }
 
 /// Peak resident memory of this process since the last [`reset_peak_rss`]
-/// (Linux `VmHWM`), bytes.
-pub fn peak_rss_bytes() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
+/// (Linux `VmHWM`), bytes: the figure `dymesh encode --json` reports.
+pub use dymesh_cli::bench::peak_memory_bytes as peak_rss_bytes;
 
 /// Resets the peak resident memory (`VmHWM`) to the current one (Linux).
 pub fn reset_peak_rss() -> bool {
@@ -343,8 +331,8 @@ pub fn reset_peak_rss() -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dymesh_cli::synth::{generate, SynthParams};
     use dymesh_encoder::metrics::kg_error;
-    use dymesh_encoder::synth::{generate, SynthParams};
 
     #[test]
     fn peers_are_lossless_on_the_grid() {

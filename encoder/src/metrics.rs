@@ -1,8 +1,12 @@
 //! Error measures between an animation and a decoded one (thesis 2.6): KG
-//! error, MSE, maximum error and STED, and bits per frame and vertex.
+//! error, MSE, maximum error, STED and the error per frame, and bits per
+//! frame and vertex. Takes the original [`Animation`] and decoded `f32`
+//! positions (or a file, decoded with [`crate::decode`]); never calls back
+//! into the encoding pipeline.
 
 use crate::animation::Animation;
-use crate::codec::decode_all;
+use crate::decode::decode_all;
+use dymesh_decoder::Error as DecodeError;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -40,11 +44,7 @@ impl<'a> ErrorAccumulator<'a> {
 
     /// Decodes `bytes` and compares. For a file without the permutation
     /// (`--reorder`), `order[id]` names the input vertex of decoded vertex `id`.
-    pub fn measure(
-        &self,
-        bytes: &[u8],
-        order: Option<&[u32]>,
-    ) -> Result<ErrorReport, dymesh_decoder::Error> {
+    pub fn measure(&self, bytes: &[u8], order: Option<&[u32]>) -> Result<ErrorReport, DecodeError> {
         let decoded = decode_all(bytes)?.positions;
         Ok(match order {
             None => self.compare(&decoded),
@@ -132,6 +132,38 @@ pub fn kg_error(original: &Animation, decoded: &[f32]) -> f64 {
 /// Bits per frame and vertex of a file of `bytes` bytes.
 pub fn bpfv(bytes: usize, vertices: usize, frames: usize) -> f64 {
     8.0 * bytes as f64 / (vertices * frames).max(1) as f64
+}
+
+/// Per frame: RMS and largest vertex distance between the original and the
+/// decoded positions (same vertex order), in percent of the original's
+/// bounding-box diagonal.
+pub fn frame_errors_percent(original: &Animation, decoded: &[f32]) -> (Vec<f64>, Vec<f64>) {
+    let (lo, hi) = original.bounding_box();
+    let diag = (0..3)
+        .map(|k| (f64::from(hi[k]) - f64::from(lo[k])).powi(2))
+        .sum::<f64>()
+        .sqrt()
+        .max(1e-300);
+    let v = original.vertex_count;
+    (0..original.frame_count)
+        .map(|f| {
+            let (mut sq, mut max) = (0f64, 0f64);
+            for i in 0..v {
+                let j = (f * v + i) * 3;
+                let d: f64 = (0..3)
+                    .map(|k| {
+                        (f64::from(original.positions[j + k]) - f64::from(decoded[j + k])).powi(2)
+                    })
+                    .sum();
+                sq += d;
+                max = max.max(d.sqrt());
+            }
+            (
+                100.0 * (sq / v.max(1) as f64).sqrt() / diag,
+                100.0 * max / diag,
+            )
+        })
+        .unzip()
 }
 
 /// STED parameters (Vasa & Skala 2011; thesis 2.6.3).

@@ -30,7 +30,9 @@
 //! each direction). Meshes without any face are refused too (an animation needs
 //! triangles), and so are files with a NUL byte (binary data, not an OBJ).
 
-use super::{invalid_input, write_atomic, InputError};
+use super::error::InputError;
+use super::file::{invalid_input, read_file, write_atomic};
+use crate::animation::canonical_rotation;
 use std::fmt::Write as _;
 use std::io;
 use std::path::Path;
@@ -57,7 +59,7 @@ impl ObjMesh {
 
 /// Reads and validates an OBJ file.
 pub fn read(path: &Path) -> Result<ObjMesh, InputError> {
-    let bytes = super::read_file(path)?;
+    let bytes = read_file(path)?;
     parse(&bytes, path)
 }
 
@@ -293,18 +295,6 @@ fn check_no_duplicates(
                 triangle: triangles.get(later).copied().unwrap_or_default(),
             })
         }
-    }
-}
-
-/// The rotation of `t` starting with its smallest index (orientation kept).
-fn canonical_rotation(t: [u32; 3]) -> [u32; 3] {
-    let [a, b, c] = t;
-    if a <= b && a <= c {
-        [a, b, c]
-    } else if b <= a && b <= c {
-        [b, c, a]
-    } else {
-        [c, a, b]
     }
 }
 

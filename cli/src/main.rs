@@ -1,0 +1,70 @@
+//! The `dymesh` command-line tool: encode, decode, inspect and evaluate
+//! compressed dynamic meshes. Each command is a module of [`commands`];
+//! what they share is in `args` (rate options), `failure` (errors and exit
+//! statuses) and `progress` (`--quiet`, spinners).
+
+mod args;
+mod commands;
+mod failure;
+mod progress;
+
+use clap::{Parser, Subcommand};
+use failure::Failure;
+use std::process::ExitCode;
+use std::sync::atomic::Ordering;
+
+#[derive(Parser)]
+#[command(
+    name = "dymesh",
+    version,
+    about = "Compress dynamic triangle meshes (clustered PCA, bit-exact decoding)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+    /// No progress bars and no text report (errors, and JSON with --json, are still printed).
+    #[arg(short, long, global = true)]
+    quiet: bool,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Compress an animation: `MESH.obj ANIM.pc2`, `MESH.obj ANIM.mdd` or a directory of OBJ frames.
+    Encode(commands::encode::EncodeArgs),
+    /// Decompress to a PC2 point cache (`-o out.pc2`) or OBJ frames (`-o dir/`).
+    Decode(commands::decode::DecodeArgs),
+    /// Show a file's header, chunk sizes, basis sizes and decoder memory.
+    Info(commands::info::InfoArgs),
+    /// Compare a file with the original animation: bytes, bpfv, KG error, STED, max error.
+    Eval(commands::eval::EvalArgs),
+    /// Generate a procedural animation, encode, decode and report (no files needed).
+    Demo(commands::demo::DemoArgs),
+    /// Write a glTF 2.0 file (.glb or .gltf) that plays the animation with morph targets.
+    Export(commands::export::ExportArgs),
+    /// Measure decoding: setup time, all-frame throughput, one-frame latency, decoder memory.
+    Bench(commands::bench::BenchArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    progress::QUIET.store(cli.quiet, Ordering::Relaxed);
+    let result = match cli.command {
+        Command::Encode(a) => commands::encode::run(a),
+        Command::Decode(a) => commands::decode::run(a),
+        Command::Info(a) => commands::info::run(a),
+        Command::Eval(a) => commands::eval::run(a),
+        Command::Demo(a) => commands::demo::run(a),
+        Command::Export(a) => commands::export::run(a),
+        Command::Bench(a) => commands::bench::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("dymesh: error: {f}");
+            ExitCode::from(match f {
+                Failure::BadInput(_) => 2,
+                Failure::Other(_) => 1,
+            })
+        }
+    }
+}

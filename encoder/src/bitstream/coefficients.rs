@@ -1,0 +1,92 @@
+//! The COEF chunk: every vertex's coefficients in traversal order,
+//! predicted along the traversal (thesis eq. 2.44) with the decoder's own
+//! predictor and models.
+
+use super::range::{BitCoder, RangeEncoder};
+use dymesh_decoder::codec::coefficients::{code_coefficients, CoefficientModels, References};
+use dymesh_decoder::codec::connectivity::Prediction;
+
+/// The connectivity traversal with the clustering: what the coefficient
+/// stream is laid along.
+#[derive(Clone, Copy)]
+pub struct Traversal<'a> {
+    /// `order[id]`: input vertex of traversal id.
+    pub order: &'a [u32],
+    /// The connectivity's prediction of each traversal id.
+    pub predictions: &'a [Prediction],
+    /// `labels[v]`: cluster of input vertex `v`.
+    pub labels: &'a [u32],
+    /// Number of clusters.
+    pub cluster_count: u32,
+}
+
+impl Traversal<'_> {
+    /// Cluster of the vertex with traversal id `id`.
+    pub fn label_of(&self, id: u32) -> u32 {
+        self.labels[self.order[id as usize] as usize]
+    }
+
+    /// Visits every vertex in traversal order with its input index and the
+    /// references its coefficients are predicted from (as the decoder
+    /// resolves them).
+    fn for_each_vertex(&self, mut visit: impl FnMut(usize, References)) {
+        let mut last_in_cluster: Vec<Option<u32>> = vec![None; self.cluster_count as usize];
+        for (id, (&row, &prediction)) in self.order.iter().zip(self.predictions).enumerate() {
+            let label = self.labels[row as usize];
+            let last = last_in_cluster[label as usize];
+            visit(
+                row as usize,
+                References::resolve(prediction, label, |x| self.label_of(x), last),
+            );
+            last_in_cluster[label as usize] = Some(id as u32);
+        }
+    }
+}
+
+/// The COEF chunk: the coefficients of every vertex along `t`, exactly as
+/// the decoder's setup reads them; `coef_of(v)` is input vertex `v`'s
+/// coefficient vector, `predicted[k]` whether component `k` is predicted
+/// (see [`choose_predicted`]).
+pub fn chunk<'a>(
+    t: Traversal<'_>,
+    predicted: &[bool],
+    coef_of: impl Fn(usize) -> &'a [i32],
+) -> Vec<u8> {
+    let mut coef = RangeEncoder::new();
+    let mut models = CoefficientModels::default();
+    for &p in predicted {
+        coef.bit(&mut models.predicted, p as u32);
+    }
+    t.for_each_vertex(|row, refs| {
+        let mut values = coef_of(row).to_vec();
+        let ok = code_coefficients(
+            &mut coef,
+            &mut models,
+            refs,
+            |k| predicted[k],
+            |x, k| coef_of(t.order[x as usize] as usize)[k],
+            &mut values,
+        );
+        debug_assert!(ok);
+    });
+    coef.finish()
+}
+
+/// Chooses, per component index, whether predicting along the traversal
+/// beats coding the coefficient as is (sum of log magnitudes of residuals).
+pub fn choose_predicted<'a>(
+    t: Traversal<'_>,
+    max_basis: usize,
+    coef_of: &dyn Fn(usize) -> &'a [i32],
+) -> Vec<bool> {
+    let mut with = vec![0.0f64; max_basis];
+    let mut without = vec![0.0f64; max_basis];
+    t.for_each_vertex(|row, refs| {
+        for (k, &c) in coef_of(row).iter().enumerate() {
+            let pred = refs.predict(k, |x, k| coef_of(t.order[x as usize] as usize)[k]);
+            with[k] += (1.0 + (c as i64 - pred).unsigned_abs() as f64).log2();
+            without[k] += (1.0 + f64::from(c.unsigned_abs())).log2();
+        }
+    });
+    with.iter().zip(&without).map(|(w, wo)| w <= wo).collect()
+}
