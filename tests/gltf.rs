@@ -214,6 +214,7 @@ fn chicken_excerpt() -> Option<Animation> {
         frame_count: keep.len(),
         positions,
         triangles: full.triangles,
+        ..Default::default()
     })
 }
 

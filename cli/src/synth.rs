@@ -111,6 +111,7 @@ pub fn generate(p: &SynthParams) -> Animation {
         frame_count: p.frames,
         positions,
         triangles,
+        ..Default::default()
     }
 }
 

@@ -49,7 +49,7 @@ pub mod ratecontrol;
 pub mod refine;
 pub mod timing;
 
-pub use animation::Animation;
+pub use animation::{Animation, FrameRate, Group, TimeBase};
 pub use decode::{decode_all, Decoded};
 pub use encode::{encode, encode_timed};
 pub use error::{AnimationError, EncodeError};

@@ -333,6 +333,7 @@ mod tests {
             frame_count: 5,
             positions: vec![1.0; 6 * 5 * 3],
             triangles: vec![[0, 1, 2], [3, 4, 5]],
+            ..Default::default()
         };
         let opts = Options {
             clusters: ClusterCount::Fixed(2),

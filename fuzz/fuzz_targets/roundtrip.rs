@@ -144,6 +144,7 @@ fuzz_target!(|data: &[u8]| {
         frame_count: frames,
         positions,
         triangles,
+        ..Default::default()
     };
     let kg = [0.05, 0.1, 0.5, 1.0, 3.0][c.below(5)];
     let opts = Options {

@@ -312,7 +312,7 @@ impl PcaSource for PcaModel {
 ///     positions.extend([0., 0., 0., 1., 0., 0., 0., 1., 0., 0., 0., 1. + f as f32 / 8.]);
 /// }
 /// let triangles = vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
-/// let anim = Animation { vertex_count: 4, frame_count: 8, positions, triangles };
+/// let anim = Animation { vertex_count: 4, frame_count: 8, positions, triangles, ..Default::default() };
 /// let dym = encode(&anim, &Options::default()).unwrap().bytes;
 /// let glb = export(&dym, &ExportOptions::default()).unwrap();
 /// assert_eq!(&glb.bytes[..4], b"glTF");

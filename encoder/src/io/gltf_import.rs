@@ -602,6 +602,7 @@ fn sample(
         frame_count,
         positions,
         triangles,
+        ..Default::default()
     })
 }
 

@@ -52,6 +52,7 @@ pub fn load_animation_with(
                     frame_count: 1,
                     positions: mesh.positions,
                     triangles: mesh.triangles,
+                    ..Default::default()
                 })
             } else if !single.exists() {
                 Err(InputError::io(
@@ -128,6 +129,7 @@ fn load_mesh_and_cache(mesh_path: &Path, cache_path: &Path) -> Result<Animation,
         frame_count: cache.frame_count,
         positions: cache.positions,
         triangles: mesh.triangles,
+        ..Default::default()
     })
 }
 

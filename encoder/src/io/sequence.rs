@@ -160,6 +160,7 @@ pub fn read(dir: &Path) -> Result<Animation, InputError> {
         frame_count: files.len(),
         positions,
         triangles: first.triangles,
+        ..Default::default()
     })
 }
 
