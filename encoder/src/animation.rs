@@ -178,6 +178,7 @@ mod tests {
         assert_eq!(FrameRate::from_fps(0.0), None);
         assert_eq!(FrameRate::from_fps(f64::NAN), None);
         assert_eq!(FrameRate::from_fps(1e-9), None);
-        assert!((FrameRate::from_fps(59.94).unwrap().fps() - 60000.0 / 1001.0).abs() < 1e-9);
+        // A rounded NTSC rate is taken as written.
+        assert_eq!(FrameRate::from_fps(59.94), r(2997, 50));
     }
 }
