@@ -32,13 +32,13 @@
 /**
  * The .dym format version this library decodes (`dymesh_format_version()`).
  */
-#define DYMESH_FORMAT_VERSION 2
+#define DYMESH_FORMAT_VERSION 3
 
 /**
- * Number of chunks in a file (the length of `dymesh_info::chunk_tags` and
- * `dymesh_info::chunk_sizes`).
+ * Number of chunks a file may have (the length of `dymesh_info::chunk_tags`
+ * and `dymesh_info::chunk_sizes`; a chunk the file does not store has size 0).
  */
-#define DYMESH_CHUNK_COUNT 6
+#define DYMESH_CHUNK_COUNT 8
 
 /**
  * Largest value `dymesh_decoder_size()` returns on any target: a buffer of
@@ -133,7 +133,8 @@ enum dymesh_result
    */
   DYMESH_MISALIGNED = 103,
   /**
-   * An index argument other than a frame (a cluster) is out of range.
+   * An index argument other than a frame (a cluster, a group) is out of
+   * range.
    */
   DYMESH_OUT_OF_RANGE = 104,
   /**
@@ -171,15 +172,16 @@ typedef struct dymesh_info {
    */
   uint32_t version;
   /**
-   * Header flags (bit 0: keeps the input's vertex order).
+   * Header flags (bit 0: keeps the input's vertex order; bits 1 to 3:
+   * the file has the mesh, group and time blocks).
    */
   uint32_t flags;
   /**
-   * Vertices per frame.
+   * Vertices per frame: the input's vertex count (output vertices).
    */
   uint32_t vertex_count;
   /**
-   * Triangles.
+   * Triangles (all of them, coded and side triangles).
    */
   uint32_t triangle_count;
   /**
@@ -195,7 +197,7 @@ typedef struct dymesh_info {
    */
   uint32_t basis_total;
   /**
-   * Sum over vertices of their cluster's basis size.
+   * Sum over geometry vertices of their cluster's basis size.
    */
   uint32_t coefficient_count;
   /**
@@ -217,6 +219,43 @@ typedef struct dymesh_info {
    */
   uint32_t virtual_triangle_count;
   /**
+   * Vertices the connectivity codes: the output vertices welded where
+   * their trajectories are identical, cut into one per fan of triangles.
+   */
+  uint32_t coded_vertex_count;
+  /**
+   * Vertices whose positions are coded: coded vertices less the aliases.
+   */
+  uint32_t geometry_vertex_count;
+  /**
+   * Coded vertices sharing an earlier one's geometry (the further fans of
+   * a non-manifold vertex).
+   */
+  uint32_t alias_count;
+  /**
+   * Triangles coded beside the connectivity (two equal corners once
+   * welded).
+   */
+  uint32_t side_triangle_count;
+  /**
+   * Groups (1 for a file without a group table:
+   * `dymesh_decoder_group`).
+   */
+  uint32_t group_count;
+  /**
+   * 1 if the file has a time base (frame rate and start time), else 0.
+   */
+  uint32_t has_time;
+  /**
+   * Frame rate as the exact fraction `frame_rate_numerator /
+   * frame_rate_denominator` frames per second; 0 / 0 if unknown.
+   */
+  uint32_t frame_rate_numerator;
+  /**
+   * See `frame_rate_numerator`.
+   */
+  uint32_t frame_rate_denominator;
+  /**
    * Quantisation grid origin: position = grid_origin + grid_step * grid
    * value, per axis.
    */
@@ -225,6 +264,12 @@ typedef struct dymesh_info {
    * Quantisation grid step.
    */
   float grid_step;
+  /**
+   * Time of frame 0 in seconds (0 if the file has no time base); frame
+   * `f` is at `start_time + f * frame_rate_denominator /
+   * frame_rate_numerator`.
+   */
+  double start_time;
   /**
    * `int32_t` words of working memory `dymesh_decoder_init` needs.
    */
@@ -239,14 +284,50 @@ typedef struct dymesh_info {
   uint64_t file_size;
   /**
    * Each chunk's four-character tag as a little-endian `uint32_t`, in
-   * file order ("CONN", "PERM", "CLUS", "BASI", "MEAN", "COEF").
+   * file order ("CONN", "VMAP", "TRIS", "GRUP", "CLUS", "BASI", "MEAN",
+   * "COEF").
    */
   uint32_t chunk_tags[DYMESH_CHUNK_COUNT];
   /**
-   * Each chunk's length in bytes, in the same order.
+   * Each chunk's length in bytes, in the same order (0 for a chunk the
+   * file does not store).
    */
   uint32_t chunk_sizes[DYMESH_CHUNK_COUNT];
 } dymesh_info;
+
+/**
+ * One group of a file (`dymesh_decoder_group`): a named part (a glTF
+ * primitive, an OBJ object) with its ranges of output vertices and of
+ * triangles (`dymesh_decoder_triangles` writes group `g`'s triangles at
+ * triangles `first_triangle .. first_triangle + triangle_count`).
+ */
+typedef struct dymesh_group {
+  /**
+   * The name's UTF-8 bytes, inside the file's bytes (not NUL-terminated:
+   * `name_len` bytes; valid while the file is). Never NULL.
+   */
+  const char *name;
+  /**
+   * Bytes of the name (0 for an unnamed group).
+   */
+  size_t name_len;
+  /**
+   * First output vertex of the group.
+   */
+  uint32_t first_vertex;
+  /**
+   * Its output vertices (0 in a reordered file).
+   */
+  uint32_t vertex_count;
+  /**
+   * First triangle of the group.
+   */
+  uint32_t first_triangle;
+  /**
+   * Its triangles.
+   */
+  uint32_t triangle_count;
+} dymesh_group;
 
 #ifdef __cplusplus
 extern "C" {
@@ -325,7 +406,8 @@ size_t dymesh_decoder_align(void);
 
 /**
  * Starts a decoder: checks the header and every chunk's CRC, decodes the
- * permutation, cluster table, bases, means and coefficients into `work`,
+ * vertex map, group table, cluster table, bases, means and coefficients
+ * into `work`,
  * and builds the handle in `mem`. On success `*out_decoder` is `mem` as a
  * handle; on failure it is NULL and `mem` is marked uninitialised.
  *
@@ -396,9 +478,28 @@ dymesh_result dymesh_decoder_cluster_basis_size(const struct dymesh_decoder *dec
                                                 uint32_t *out_size);
 
 /**
+ * Writes group `group` of the decoder's file into `*out_group`: its name
+ * (a pointer into the file's bytes and a length) and its vertex and
+ * triangle ranges. A file without a group table is one unnamed group of
+ * every vertex and triangle.
+ *
+ * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
+ * `DYMESH_OUT_OF_RANGE` if `group` is not below `dymesh_info::group_count`.
+ *
+ * # Safety
+ * `decoder` must be NULL or a handle from `dymesh_decoder_init`;
+ * `out_group` must be NULL or point to a writable `dymesh_group`.
+ */
+dymesh_result dymesh_decoder_group(const struct dymesh_decoder *decoder,
+                                   uint32_t group,
+                                   struct dymesh_group *out_group);
+
+/**
  * Writes the triangles into `out` as `3 * triangle_count` vertex indices
- * (three per triangle, counter-clockwise): indices into the input's vertex
- * order, or into the traversal order if the file was reordered.
+ * (three per triangle, in the input's corner order rotated to start at the
+ * smallest index): indices into the input's vertex order, or into the
+ * decoder's order if the file was reordered; grouped (see
+ * `dymesh_decoder_group`).
  * `out_len` is the number of `uint32_t` values `out` holds.
  *
  * Needs exclusive use of the handle (it uses the working memory's

@@ -10,7 +10,9 @@
 //! docs/robustness.md), each named after its finding.
 
 use dymesh::reseal;
-use dymesh_decoder::codec::format::{tag, Chunk, HEADER_BYTES};
+use dymesh_decoder::codec::format::{
+    header_bytes, table_offset, tag, Chunk, FLAG_GROUPS, FLAG_MESH,
+};
 use dymesh_decoder::{Decoder, Error, Info};
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -103,23 +105,43 @@ fn checked(bytes: &[u8], what: &dyn Fn() -> String) -> Result<bool, Error> {
         .unwrap_or_else(|_| panic!("decoder panicked on {}", what()))
 }
 
-/// The bit positions to flip in a file of `len` bytes: all of them, or every
-/// header bit plus a fixed sample of `SAMPLE` positions (a deterministic
-/// xorshift sequence, the same on every run).
-fn flip_positions(len: usize) -> Vec<usize> {
+/// The bit positions to flip in a file: all of them, or every header bit
+/// plus a fixed sample of `SAMPLE` positions (a deterministic xorshift
+/// sequence, the same on every run).
+fn flip_positions(file: &[u8]) -> Vec<usize> {
+    let (len, head) = (file.len(), header_len(file));
     let bits = len * 8;
     if len <= ALL_BITS_UP_TO {
         return (0..bits).collect();
     }
-    let mut out: Vec<usize> = (0..HEADER_BYTES * 8).collect();
+    let mut out: Vec<usize> = (0..head * 8).collect();
     let mut x = 0x9E37_79B9_7F4A_7C15u64;
     for _ in 0..SAMPLE {
         x ^= x << 13;
         x ^= x >> 7;
         x ^= x << 17;
-        out.push(HEADER_BYTES * 8 + (x % (bits - HEADER_BYTES * 8) as u64) as usize);
+        out.push(head * 8 + (x % (bits - head * 8) as u64) as usize);
     }
     out
+}
+
+/// The header's length as its flags, group count and chunk count say
+/// (without checking them).
+fn header_len(file: &[u8]) -> usize {
+    let flags = file[5];
+    let groups = if flags & FLAG_GROUPS != 0 {
+        let at = table_offset(flags) - 4 - if flags & 8 != 0 { 16 } else { 0 };
+        file.get(at..at + 4)
+            .map_or(0, |b| u32::from_le_bytes(b.try_into().unwrap()))
+    } else {
+        0
+    };
+    let count = Chunk::ALL
+        .iter()
+        .filter(|c| c.is_present(flags, groups))
+        .count();
+    let _ = FLAG_MESH;
+    header_bytes(flags, count)
 }
 
 /// The error a flip of byte `at` must give, by the region it lies in.
@@ -132,7 +154,15 @@ fn expected_error(file: &[u8], at: usize, flipped: &[u8]) -> Error {
             version: flipped[4],
         };
     }
-    if at < HEADER_BYTES {
+    if at == 5 && flipped[5] & !0x0f != 0 {
+        return Error::InvalidHeader;
+    }
+    if at < header_len(file) {
+        // A flip of the flags moves the table: the header is longer than
+        // the file, or its CRC covers other bytes.
+        if at == 5 && header_len(flipped) > file.len() {
+            return Error::Truncated;
+        }
         return Error::ChecksumMismatch {
             chunk: tag(b"HEAD"),
         };
@@ -181,7 +211,7 @@ fn every_bit_flip_is_reported_as_the_error_of_its_region() {
     let total: usize = vectors()
         .par_iter()
         .map(|(name, bytes)| {
-            let positions = flip_positions(bytes.len());
+            let positions = flip_positions(bytes);
             positions.par_iter().for_each(|&bit| {
                 let mut b = bytes.clone();
                 b[bit / 8] ^= 1 << (bit % 8);
@@ -200,7 +230,7 @@ fn every_resealed_bit_flip_is_an_error_or_a_decode_within_bounds() {
     let outcomes: Vec<[usize; 3]> = vectors()
         .par_iter()
         .map(|(name, bytes)| {
-            flip_positions(bytes.len())
+            flip_positions(bytes)
                 .par_iter()
                 .map(|&bit| {
                     let mut b = bytes.clone();
@@ -272,6 +302,8 @@ fn cluster_basis_sizes_overflowing_32_bits_are_corrupt() {
     };
     let chunks = [
         empty.clone(),
+        Vec::new(),
+        Vec::new(),
         Vec::new(),
         clus.finish(),
         empty.clone(),

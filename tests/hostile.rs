@@ -4,7 +4,7 @@
 
 use dymesh::reseal;
 use dymesh_cli::synth::{generate, SynthParams};
-use dymesh_decoder::codec::format::{FIXED_HEADER_BYTES, HEADER_BYTES};
+use dymesh_decoder::codec::format::{table_offset, FIXED_HEADER_BYTES};
 use dymesh_decoder::{Decoder, Error, Info};
 use dymesh_encoder::{encode, Options};
 
@@ -15,6 +15,89 @@ fn sample_file() -> Vec<u8> {
         frames: 8,
     });
     encode(&anim, &Options::default()).unwrap().bytes
+}
+
+/// A small animation with every part of format 3's mesh coding: two fans
+/// at one vertex (an alias), welded copies (extra members), a degenerate
+/// and a duplicate triangle (side triangles, a cut edge), an unused vertex,
+/// two named groups and a time base.
+fn mesh_sample_file() -> Vec<u8> {
+    use dymesh_encoder::{FrameRate, Group, TimeBase};
+    // Two square pyramids (apex 0 shared: a bow-tie), vertex 9 a copy of
+    // vertex 1, vertex 10 unused.
+    let base = [
+        [0.0f32, 0.0, 0.0],
+        [1.0, 1.0, 1.0],
+        [-1.0, 1.0, 1.0],
+        [-1.0, -1.0, 1.0],
+        [1.0, -1.0, 1.0],
+        [1.0, 1.0, -1.0],
+        [-1.0, 1.0, -1.0],
+        [-1.0, -1.0, -1.0],
+        [1.0, -1.0, -1.0],
+        [1.0, 1.0, 1.0],
+        [0.0, 0.0, 3.0],
+    ];
+    let frames = 6;
+    let mut positions = vec![];
+    for f in 0..frames {
+        let s = 1.0 + 0.1 * f as f32;
+        for p in base {
+            positions.extend([p[0] * s, p[1], p[2] + 0.05 * f as f32]);
+        }
+    }
+    let triangles = vec![
+        [0, 9, 2],
+        [0, 2, 3],
+        [0, 3, 4],
+        [0, 4, 1],
+        [1, 2, 3],
+        [1, 3, 4],
+        [0, 6, 5],
+        [0, 7, 6],
+        [0, 8, 7],
+        [0, 5, 8],
+        [5, 6, 7],
+        [5, 7, 8],
+        [3, 3, 4],
+        [0, 6, 5],
+    ];
+    let anim = dymesh_encoder::Animation {
+        vertex_count: base.len(),
+        frame_count: frames,
+        positions,
+        triangles,
+        groups: vec![
+            Group {
+                name: "upper".into(),
+                vertices: 0..5,
+                triangles: 0..6,
+            },
+            Group {
+                name: "lower".into(),
+                vertices: 5..11,
+                triangles: 6..14,
+            },
+        ],
+        time: Some(TimeBase {
+            rate: FrameRate {
+                numerator: 24,
+                denominator: 1,
+            },
+            start: 0.5,
+        }),
+    };
+    let bytes = encode(&anim, &Options::default()).unwrap().bytes;
+    let info = Info::parse(&bytes).unwrap();
+    assert!(info.alias_count > 0 && info.side_triangle_count > 0);
+    assert!(info.extra_member_count() > 0 && info.named_groups == 2);
+    assert_eq!(info.frame_rate(), Some((24, 1)));
+    bytes
+}
+
+/// Both samples.
+fn samples() -> [Vec<u8>; 2] {
+    [sample_file(), mesh_sample_file()]
 }
 
 /// Decodes everything a player would: info, setup, triangles, every frame.
@@ -50,13 +133,20 @@ impl Rng {
 }
 
 #[test]
-fn the_sample_decodes() {
-    decode_everything(&sample_file()).unwrap();
+fn the_samples_decode() {
+    for s in samples() {
+        decode_everything(&s).unwrap();
+    }
 }
 
 #[test]
 fn every_truncation_is_an_error() {
-    let bytes = sample_file();
+    for bytes in samples() {
+        every_truncation_is_an_error_of(bytes);
+    }
+}
+
+fn every_truncation_is_an_error_of(bytes: Vec<u8>) {
     for cut in 0..bytes.len() {
         assert!(
             decode_everything(&bytes[..cut]).is_err(),
@@ -70,7 +160,12 @@ fn every_truncation_is_an_error() {
 
 #[test]
 fn every_bit_flip_is_detected() {
-    let bytes = sample_file();
+    for bytes in samples() {
+        every_bit_flip_is_detected_in(bytes);
+    }
+}
+
+fn every_bit_flip_is_detected_in(bytes: Vec<u8>) {
     for bit in 0..bytes.len() * 8 {
         let mut b = bytes.clone();
         b[bit / 8] ^= 1 << (bit % 8);
@@ -83,14 +178,20 @@ fn every_bit_flip_is_detected() {
 
 #[test]
 fn random_chunk_bodies_behind_valid_crcs_never_panic() {
-    let bytes = sample_file();
+    for bytes in samples() {
+        random_chunk_bodies_of(bytes);
+    }
+}
+
+fn random_chunk_bodies_of(bytes: Vec<u8>) {
+    let head = Info::parse(&bytes).unwrap().header_bytes();
     let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
     let mut outcomes = [0usize; 2];
     for round in 0..4000 {
         let mut b = bytes.clone();
         let edits = 1 + rng.below(4);
         for _ in 0..edits {
-            let at = HEADER_BYTES + rng.below(b.len() - HEADER_BYTES);
+            let at = head + rng.below(b.len() - head);
             match rng.below(3) {
                 0 => b[at] ^= 1 << rng.below(8),
                 1 => b[at] = rng.next() as u8,
@@ -110,14 +211,22 @@ fn random_chunk_bodies_behind_valid_crcs_never_panic() {
 
 #[test]
 fn random_header_fields_never_panic() {
-    let bytes = sample_file();
+    for bytes in samples() {
+        random_header_fields_of(bytes);
+    }
+}
+
+fn random_header_fields_of(bytes: Vec<u8>) {
     let mut rng = Rng(12345);
     for round in 0..4000 {
         let mut b = bytes.clone();
-        let at = 5 + rng.below(FIXED_HEADER_BYTES - 5);
+        // The fixed fields and the blocks (the mesh counts, the group
+        // count, the time base).
+        let fields = table_offset(bytes[5]).max(FIXED_HEADER_BYTES);
+        let at = 5 + rng.below(fields - 5);
         b[at] = rng.next() as u8;
         if rng.below(2) == 0 {
-            let at = 5 + rng.below(FIXED_HEADER_BYTES - 5);
+            let at = 5 + rng.below(fields - 5);
             b[at] ^= 1 << rng.below(8);
         }
         reseal(&mut b);
@@ -186,7 +295,7 @@ fn basis_steps_beyond_16_bits_are_corrupt() {
         header
             .set_chunks(bodies.each_ref().map(Vec::as_slice))
             .unwrap();
-        let mut file = vec![0u8; HEADER_BYTES];
+        let mut file = vec![0u8; header.header_bytes()];
         header.write_into(&mut file).unwrap();
         file.extend(bodies.concat());
         let r = std::panic::catch_unwind(|| decode_everything(&file));

@@ -2,6 +2,7 @@
 
 use dymesh::{canonical_triangles, corpus_dir};
 use dymesh_cli::synth::{generate, SynthParams};
+use dymesh_decoder::codec::format::Chunk;
 use dymesh_decoder::{Decoder, Info};
 use dymesh_encoder::metrics::kg_error;
 use dymesh_encoder::{decode_all, encode, ClusterCount, Decoded, Options, Target};
@@ -13,6 +14,7 @@ fn check_round_trip(anim: &Animation, opts: &Options) -> Vec<u8> {
         info,
         triangles: tris,
         positions,
+        ..
     } = decode_all(&encoded.bytes).expect("decode");
     assert_eq!(info.vertex_count as usize, anim.vertex_count);
     assert_eq!(info.frame_count as usize, anim.frame_count);
@@ -116,8 +118,8 @@ fn reordered_files_are_smaller_and_decode() {
     );
     let info_kept = Info::parse(&kept).unwrap();
     let info_re = Info::parse(&reordered).unwrap();
-    assert!(info_kept.chunks[1].length > 0);
-    assert_eq!(info_re.chunks[1].length, 0);
+    assert!(info_kept.chunks[Chunk::Vmap.index()].length > 0);
+    assert_eq!(info_re.chunks[Chunk::Vmap.index()].length, 0);
 }
 
 #[test]

@@ -3,14 +3,17 @@
 //! PCA model of each cluster.
 
 use crate::codec::connectivity::{self, ConnectivitySink, Prediction};
+use crate::codec::entropy::RangeDecoder;
 use crate::codec::format::limits::MAX_BASIS;
 use crate::codec::format::{Chunk, Header};
 use crate::codec::packing::unpack;
+use crate::codec::triangles::{canonical, MemberCursor, TriangleModels};
 use crate::kernel::{self, half, pair, Block, Rows, LANES, MAX_PAIRS};
-use crate::layout::{ClusterRecord, Layout};
-use crate::setup::Setup;
+use crate::layout::{regions, ClusterRecord, Layout, GROUP_WORDS};
+use crate::setup::{cluster_of_slot, slot_value, Setup};
 use crate::{Error, Info};
 use core::fmt;
+use core::ops::Range;
 
 /// A decoder set up over a file and the caller's working memory: gives the
 /// triangles and decodes any frame on its own.
@@ -69,32 +72,88 @@ impl<'a> Decoder<'a> {
         })
     }
 
-    /// Calls `f(output_index, cluster, coefficients)` for every vertex, cluster
-    /// by cluster; `coefficients` has the cluster's basis size of values.
+    /// Calls `f(output_index, cluster, coefficients)` for every output
+    /// vertex: the geometry vertices cluster by cluster, then the output
+    /// vertices that repeat one (welded members), each with its geometry
+    /// vertex's cluster and coefficients; `coefficients` has the cluster's
+    /// basis size of values.
     pub fn for_each_vertex(&self, mut f: impl FnMut(u32, u32, &[i32])) {
         let l = &self.layout;
         let mut values = [0i32; MAX_BASIS as usize];
-        for c in 0..self.info.cluster_count {
+        let coefficients = |slot: usize, values: &mut [i32; MAX_BASIS as usize]| {
+            let c = cluster_of_slot(self.work, l, self.info.cluster_count, slot as i32);
             let r = l.record(self.work, c as usize);
             let n = r.basis_size as usize;
-            let first = r.first_slot as usize;
-            let pm = r.slots as usize;
+            let j = slot - r.first_slot as usize;
             let coef = &self.work[l.coef.start + r.coefs as usize..];
+            for (k, v) in values[..n].iter_mut().enumerate() {
+                *v = half(coef[(k / 2) * r.slots as usize + j], k);
+            }
+            (c, n)
+        };
+        for c in 0..self.info.cluster_count {
+            let r = l.record(self.work, c as usize);
             for j in 0..r.vertices as usize {
-                for (k, v) in values[..n].iter_mut().enumerate() {
-                    *v = half(coef[(k / 2) * pm + j], k);
-                }
-                let out = self.work[l.output.start + first + j] as u32;
+                let slot = r.first_slot as usize + j;
+                let (_, n) = coefficients(slot, &mut values);
+                let out = self.work[l.output.start + slot] as u32;
                 f(out, c, &values[..n]);
             }
         }
+        for pair in self.work[l.duplicates.clone()].chunks_exact(2) {
+            let (c, n) = coefficients(pair[1] as usize, &mut values);
+            f(pair[0] as u32, c, &values[..n]);
+        }
     }
 
-    /// Writes the triangles, as input vertex indices (or traversal order if
-    /// the file was reordered), into `out`, which needs
-    /// `Info::triangle_count` entries.
+    /// Group `group` of the file (`group < Info::group_count()`), or `None`:
+    /// its name (from the file, empty for a file without a group table),
+    /// its output vertices and its triangles, which [`Decoder::triangles`]
+    /// writes to `out[group.triangles()]`.
+    pub fn group(&self, group: u32) -> Option<Group<'_>> {
+        let info = &self.info;
+        if group >= info.group_count() {
+            return None;
+        }
+        if info.named_groups == 0 {
+            return Some(Group {
+                name: "",
+                vertices: 0..info.vertex_count,
+                triangles: 0..info.triangle_count,
+            });
+        }
+        let table = &self.work[self.layout.groups.clone()];
+        let w = &table[group as usize * GROUP_WORDS..][..GROUP_WORDS];
+        // The next group's start, or the end for the last group.
+        let next = (group as usize + 1) * GROUP_WORDS;
+        let end = |k: usize, last: u32| table.get(next + k).map_or(last, |&n| n as u32);
+        let chunk = info.chunk(self.file, Chunk::Grup).unwrap_or(&[]);
+        let name = chunk
+            .get(w[0] as usize..w[0] as usize + w[1] as usize)
+            .and_then(|b| core::str::from_utf8(b).ok())
+            .unwrap_or("");
+        let first_vertex = w[2] as u32;
+        // A reordered file's groups have empty vertex ranges.
+        let last_vertex = if first_vertex == 0 && end(2, 0) == 0 && !info.keeps_order() {
+            0
+        } else {
+            end(2, info.vertex_count)
+        };
+        Some(Group {
+            name,
+            vertices: first_vertex..last_vertex,
+            triangles: w[3] as u32..end(3, info.triangle_count),
+        })
+    }
+
+    /// Writes the triangles, as output vertex indices (the input's, or
+    /// the decoder's own order if the file was reordered), into `out`,
+    /// which needs `Info::triangle_count` entries: grouped (group `g`'s are
+    /// `out[group(g).triangles()]`), each with its input corner cycle
+    /// rotated to start at its smallest index.
     pub fn triangles(&mut self, out: &mut [[u32; 3]]) -> Result<(), Error> {
-        let needed = self.info.triangle_count as usize;
+        let info = &self.info;
+        let needed = info.triangle_count as usize;
         if out.len() < needed {
             return Err(Error::OutputTooSmall {
                 needed,
@@ -102,21 +161,76 @@ impl<'a> Decoder<'a> {
             });
         }
         let l = &self.layout;
-        let (head, rest) = self.work.split_at_mut(l.border.start);
+        let [output, slot, border, duplicates, cursors, groups] = regions(
+            self.work,
+            [
+                &l.output,
+                &l.slot,
+                &l.border,
+                &l.duplicates,
+                &l.member_cursors,
+                &l.groups,
+            ],
+        );
+        cursors.fill(0);
+        for g in groups.chunks_exact_mut(GROUP_WORDS) {
+            g[4] = 0;
+        }
+        let tris = info.chunk(self.file, Chunk::Tris)?;
+        let group_count = info.group_count();
+        let codes_members = info.extra_member_count() > 0;
         let mut sink = TriangleSink {
-            slot: &head[l.slot.clone()],
-            output: &head[l.output.clone()],
+            slot,
+            output,
+            duplicates,
+            cursors,
+            groups,
+            triangle_count: info.triangle_count,
+            group_count,
+            codes_members,
+            stream: if tris_codes_anything(info) {
+                Some(RangeDecoder::new(tris))
+            } else if tris.is_empty() {
+                None
+            } else {
+                return Err(Chunk::Tris.corrupt());
+            },
+            models: TriangleModels::default(),
+            previous_group: None,
             out,
             next: 0,
         };
         connectivity::decode(
-            self.info.chunk(self.file, Chunk::Conn)?,
-            &self.info.connectivity,
-            &mut rest[..l.border.len()],
+            info.chunk(self.file, Chunk::Conn)?,
+            &info.connectivity,
+            border,
             &mut sink,
         )?;
-        if sink.next != needed {
+        if sink.next != info.connectivity.triangle_count as usize {
             return Err(Chunk::Conn.corrupt());
+        }
+        for _ in 0..info.side_triangle_count {
+            let t = match sink.stream.as_mut() {
+                Some(rd) => sink.models.side(rd, info.vertex_count, [0; 3]),
+                None => None,
+            };
+            let t = t.ok_or(Chunk::Tris.corrupt())?;
+            sink.emit(t)?;
+        }
+        let complete = match &sink.stream {
+            Some(rd) => rd.finish(),
+            None => true,
+        };
+        let groups_full = sink
+            .groups
+            .chunks_exact(GROUP_WORDS)
+            .enumerate()
+            .all(|(g, w)| {
+                let count = sink.group_range(g as u32).map_or(0, |r| r.end - r.start);
+                w[4] as u32 == count
+            });
+        if !complete || !groups_full || sink.next != needed {
+            return Err(Chunk::Tris.corrupt());
         }
         Ok(())
     }
@@ -135,6 +249,7 @@ impl<'a> Decoder<'a> {
         self.reconstruct(frame as usize, components as usize, |block, slots| {
             kernel::scatter(out, slots, &block.grid())
         });
+        self.copy_duplicates(out);
         Ok(())
     }
 
@@ -162,7 +277,21 @@ impl<'a> Decoder<'a> {
         self.reconstruct(frame as usize, components as usize, |block, slots| {
             block.write_f32(out, slots, grid)
         });
+        self.copy_duplicates(out);
         Ok(())
+    }
+
+    /// Gives every output vertex that repeats a geometry vertex (a welded
+    /// member) that vertex's position, once the kernel has written the
+    /// geometry vertices: a plain copy per extra member.
+    #[inline]
+    fn copy_duplicates<T: Copy>(&self, out: &mut [[T; 3]]) {
+        let l = &self.layout;
+        let output = &self.work[l.output.clone()];
+        for pair in self.work[l.duplicates.clone()].chunks_exact(2) {
+            let src = output[pair[1] as usize] as usize;
+            out[pair[0] as usize] = out[src];
+        }
     }
 
     /// Checks a frame request; returns the vertex count.
@@ -303,27 +432,165 @@ impl<'d> fmt::Debug for Cluster<'d> {
     }
 }
 
-/// Writes triangles in output vertex indices.
-struct TriangleSink<'a> {
+/// One group of a file ([`Decoder::group`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Group<'d> {
+    name: &'d str,
+    vertices: Range<u32>,
+    triangles: Range<u32>,
+}
+
+impl<'d> Group<'d> {
+    /// Its name as the input named it (UTF-8, from the file; may be empty).
+    pub fn name(&self) -> &'d str {
+        self.name
+    }
+
+    /// Its output vertices (empty in a reordered file).
+    pub fn vertices(&self) -> Range<u32> {
+        self.vertices.clone()
+    }
+
+    /// Its triangles: where [`Decoder::triangles`] writes them.
+    pub fn triangles(&self) -> Range<u32> {
+        self.triangles.clone()
+    }
+}
+
+/// The run of slot `slot`'s extra members in `duplicates` ((output index,
+/// slot) pairs sorted by slot): its first entry and its length (0 for a
+/// geometry vertex of one member). A binary search: the triangles are not
+/// on the per-frame path.
+fn extra_members(duplicates: &[i32], slot: i32) -> (usize, usize) {
+    let n = duplicates.len() / 2;
+    let first_at_least = |s: i32| {
+        let (mut lo, mut hi) = (0, n);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if duplicates[2 * mid + 1] < s {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
+    let first = first_at_least(slot);
+    (first, first_at_least(slot + 1) - first)
+}
+
+/// True if the file's TRIS chunk is a coded stream.
+fn tris_codes_anything(info: &Header) -> bool {
+    crate::codec::triangles::is_coded(
+        info.side_triangle_count,
+        info.named_groups,
+        info.triangle_count,
+        info.extra_member_count(),
+        info.connectivity.triangle_count,
+    )
+}
+
+/// Decodes the TRIS stream along the connectivity and writes the triangles
+/// in output vertex indices, group by group.
+struct TriangleSink<'a, 'f> {
     slot: &'a [i32],
     output: &'a [i32],
+    /// (output index, slot) per extra member, sorted by slot.
+    duplicates: &'a [i32],
+    /// Per run of a slot's extra members, at its first: members named,
+    /// last named.
+    cursors: &'a mut [i32],
+    /// The group table's words (empty without one).
+    groups: &'a mut [i32],
+    triangle_count: u32,
+    group_count: u32,
+    codes_members: bool,
+    stream: Option<RangeDecoder<'f>>,
+    models: TriangleModels,
+    previous_group: Option<u32>,
     out: &'a mut [[u32; 3]],
     next: usize,
 }
 
-impl<'a> ConnectivitySink for TriangleSink<'a> {
+impl<'a, 'f> TriangleSink<'a, 'f> {
+    /// The triangles of group `g` (all of them without a group table).
+    fn group_range(&self, g: u32) -> Option<Range<u32>> {
+        if self.groups.is_empty() {
+            return Some(0..self.triangle_count);
+        }
+        let w = self.groups.get(g as usize * GROUP_WORDS..)?;
+        let end = self
+            .groups
+            .get((g as usize + 1) * GROUP_WORDS + 3)
+            .map_or(self.triangle_count, |&e| e as u32);
+        Some(w[3] as u32..end)
+    }
+
+    /// Decodes the next triangle's group and writes `t` (output indices)
+    /// in its group's next place, canonically rotated.
+    fn emit(&mut self, t: [u32; 3]) -> Result<(), Error> {
+        let corrupt = Chunk::Tris.corrupt();
+        let group = match self.stream.as_mut() {
+            Some(rd) if self.group_count > 1 => {
+                self.models
+                    .group(rd, self.group_count, self.previous_group, 0)
+            }
+            _ => 0,
+        };
+        self.previous_group = Some(group);
+        let range = self.group_range(group).ok_or(corrupt)?;
+        let at = if self.groups.is_empty() {
+            self.next as u32
+        } else {
+            let cursor = &mut self.groups[group as usize * GROUP_WORDS + 4];
+            let at = range.start + *cursor as u32;
+            *cursor += 1;
+            at
+        };
+        if at >= range.end {
+            return Err(corrupt);
+        }
+        *self.out.get_mut(at as usize).ok_or(corrupt)? = canonical(t);
+        self.next += 1;
+        Ok(())
+    }
+}
+
+impl<'a, 'f> ConnectivitySink for TriangleSink<'a, 'f> {
     fn vertex(&mut self, _prediction: Prediction) -> Result<(), Error> {
         Ok(())
     }
 
     fn triangle(&mut self, corners: [u32; 3]) -> Result<(), Error> {
+        // Each corner's member first, then (in `emit`) the group.
         let corrupt = Chunk::Conn.corrupt();
-        let slot = self.out.get_mut(self.next).ok_or(corrupt)?;
-        for (s, &c) in slot.iter_mut().zip(&corners) {
-            let at = *self.slot.get(c as usize).ok_or(corrupt)?;
-            *s = *self.output.get(at as usize).ok_or(corrupt)? as u32;
+        let mut t = [0u32; 3];
+        for (o, &c) in t.iter_mut().zip(&corners) {
+            let s = slot_value(*self.slot.get(c as usize).ok_or(corrupt)?);
+            let primary = *self.output.get(s as usize).ok_or(corrupt)? as u32;
+            let (first, extra) = if self.codes_members {
+                extra_members(self.duplicates, s)
+            } else {
+                (0, 0)
+            };
+            *o = if extra > 0 {
+                let mut cursor = MemberCursor {
+                    named: self.cursors[2 * first] as u32,
+                    last: self.cursors[2 * first + 1] as u32,
+                };
+                let rd = self.stream.as_mut().ok_or(Chunk::Tris.corrupt())?;
+                let k = self.models.member(rd, extra as u32 + 1, &mut cursor, 0) as usize;
+                self.cursors[2 * first] = cursor.named as i32;
+                self.cursors[2 * first + 1] = cursor.last as i32;
+                if k == 0 {
+                    primary
+                } else {
+                    self.duplicates[2 * (first + k - 1)] as u32
+                }
+            } else {
+                primary
+            };
         }
-        self.next += 1;
-        Ok(())
+        self.emit(t)
     }
 }

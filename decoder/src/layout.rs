@@ -3,8 +3,10 @@
 //!
 //! After setup the memory holds the cluster records, each basis component's
 //! place in its cluster's bit-packed rows, the means, the bases, the
-//! coefficients as 16-bit pairs grouped by cluster, per vertex its slot and
-//! per slot its output index. Nothing of size O(T) is kept: the connectivity
+//! coefficients as 16-bit pairs grouped by cluster, per coded vertex its
+//! slot and per slot its output index; with welded vertices, the member
+//! lists and the duplicates a frame copies; with a group table, where each
+//! group is. Nothing of size O(T) is kept: the connectivity
 //! decoder needs only the border and the loop stack, whose sizes the header
 //! declares. The layout depends on the header's counts alone ([`Sizes`]), so
 //! the caller can be told its size before decoding anything.
@@ -14,21 +16,34 @@ use core::ops::Range;
 
 /// The header's counts that the layout depends on.
 pub(crate) struct Sizes {
-    /// Vertices.
+    /// Output vertices (V).
     pub vertices: usize,
+    /// Coded vertices (C).
+    pub coded: usize,
+    /// Geometry vertices (G = C - aliases).
+    pub geometry: usize,
+    /// Output vertices beyond each geometry vertex's first member (E = V - G).
+    pub extras: usize,
+    /// Entries of the group table.
+    pub groups: usize,
     /// Clusters.
     pub clusters: usize,
     /// Frames.
     pub frames: usize,
     /// Basis components of all clusters (`basis_total`).
     pub components: usize,
-    /// Coefficients of all vertices (`coefficient_count`).
+    /// Coefficients of all geometry vertices (`coefficient_count`).
     pub coefficients: usize,
     /// Words of the bit-packed bases (`basis_words`).
     pub basis_words: usize,
     /// Words of the connectivity decoder's border and stack.
     pub scratch_words: usize,
 }
+
+/// Words per group in [`Layout::groups`]: its name's offset in the GRUP
+/// chunk, the name's length, its first vertex, its first triangle and the
+/// triangle cursor of [`crate::Decoder::triangles`].
+pub(crate) const GROUP_WORDS: usize = 5;
 
 /// The working-memory layout (ranges of `i32` words).
 #[derive(Debug, Clone)]
@@ -37,9 +52,11 @@ pub(crate) struct Layout {
     pub clusters: Range<usize>,
     /// Per basis component: its place in the packed rows ([`Component`]).
     pub components: Range<usize>,
-    /// Per slot: the output index of the vertex in it.
+    /// Per slot: the output index of the geometry vertex in it (its first
+    /// member).
     pub output: Range<usize>,
-    /// Per vertex id (traversal order): its slot.
+    /// Per coded vertex (traversal order): its slot, bitwise negated for
+    /// an alias.
     pub slot: Range<usize>,
     /// Mean trajectories, `3F` words per cluster.
     pub means: Range<usize>,
@@ -47,20 +64,50 @@ pub(crate) struct Layout {
     pub basis: Range<usize>,
     /// The connectivity decoder's border and stack.
     pub border: Range<usize>,
+    /// Per extra member (E of them; empty without): its output index and
+    /// the slot whose position it repeats (2 words each), sorted by slot and,
+    /// within a slot, in member order: a slot's extra members are one run.
+    pub duplicates: Range<usize>,
+    /// Per extra member, 2 words: at the first of each run, the run's
+    /// cursor while the triangles are decoded (members named so far, last
+    /// one named).
+    pub member_cursors: Range<usize>,
+    /// Per group table entry: [`GROUP_WORDS`] words.
+    pub groups: Range<usize>,
     /// Coefficients as 16-bit pairs, cluster by cluster (and, during setup,
     /// the temporaries).
     pub coef: Range<usize>,
+    /// The setup's temporaries, inside `coef`.
+    pub temp: Temporaries,
     /// Words in all.
     pub total: usize,
+}
+
+/// Where the setup's temporaries live in the coefficient region (word
+/// offsets from its start), before any coefficient is written.
+#[derive(Debug, Clone)]
+pub(crate) struct Temporaries {
+    /// Every geometry vertex's members (output indices) in geometry order,
+    /// first member first (V words).
+    pub members: Range<usize>,
+    /// Per geometry vertex: its label, then its slot (G words).
+    pub geometry: Range<usize>,
+    /// Per geometry vertex: where its members start in `members`, and the
+    /// end (G + 1 words).
+    pub member_starts: Range<usize>,
+    /// The Fenwick tree (V + 1 words), later per output index its geometry
+    /// vertex (V words), and during the series one column and its history
+    /// (4F words).
+    pub scratch: Range<usize>,
 }
 
 impl Layout {
     /// Where each array lives, or `None` if the sizes overflow. The
     /// coefficients share their region with the setup's temporaries
-    /// (permutation, Fenwick tree, one basis column), which are dead before
-    /// the first coefficient is written.
+    /// ([`Temporaries`]), which are dead before the first coefficient is
+    /// written.
     pub fn new(s: &Sizes) -> Option<Layout> {
-        let (v, k, frames) = (s.vertices, s.clusters, s.frames);
+        let (k, frames) = (s.clusters, s.frames);
         let rows = frames.checked_mul(3)?;
         let mut at = 0usize;
         let mut take = |n: usize| -> Option<Range<usize>> {
@@ -70,14 +117,17 @@ impl Layout {
         };
         let clusters = take(k.checked_mul(ClusterRecord::WORDS)?)?;
         let components = take(s.components.checked_mul(Component::WORDS)?)?;
-        let slots = v.checked_add(k.checked_mul(LANES - 1)?)?;
+        let slots = s.geometry.checked_add(k.checked_mul(LANES - 1)?)?;
         let output = take(slots)?;
-        let slot = take(v)?;
+        let slot = take(s.coded)?;
         let means = take(rows.checked_mul(k)?)?;
         let basis = take(s.basis_words)?;
         let border = take(s.scratch_words)?;
+        let duplicates = take(s.extras.checked_mul(2)?)?;
+        let member_cursors = take(s.extras.checked_mul(2)?)?;
+        let groups = take(s.groups.checked_mul(GROUP_WORDS)?)?;
         // Coefficient words: sum over clusters of ceil(n / 2) * (m rounded up
-        // to LANES) <= (coefficients + (LANES - 1) * basis_total + V
+        // to LANES) <= (coefficients + (LANES - 1) * basis_total + G
         // + (LANES - 1) * K) / 2.
         let coef_bound = s
             .coefficients
@@ -85,10 +135,16 @@ impl Layout {
             .checked_add(slots)?
             / 2
             + 1;
-        // Setup temporaries: permutation (V) then the Fenwick tree (V + 1)
-        // or one basis column (3F) with its history (F).
-        let temporaries = v.checked_add((v + 1).max(rows.checked_add(frames)?))?;
-        let coef = take(coef_bound.max(temporaries))?;
+        let t = Self::temporaries_of(s)?;
+        let coef = take(coef_bound.max(t.scratch.end))?;
+        let o = coef.start;
+        let shift = |r: Range<usize>| o + r.start..o + r.end;
+        let temp = Temporaries {
+            members: shift(t.members),
+            geometry: shift(t.geometry),
+            member_starts: shift(t.member_starts),
+            scratch: shift(t.scratch),
+        };
         Some(Layout {
             clusters,
             components,
@@ -97,8 +153,27 @@ impl Layout {
             means,
             basis,
             border,
+            duplicates,
+            member_cursors,
+            groups,
             coef,
+            temp,
             total: at,
+        })
+    }
+
+    /// The setup's temporaries for these sizes (offsets in the coefficient
+    /// region): V + 2G + 1 + max(V + 1, 4F) words.
+    fn temporaries_of(s: &Sizes) -> Option<Temporaries> {
+        let first = s.vertices;
+        let geometry = first.checked_add(s.geometry)?;
+        let starts = geometry.checked_add(s.geometry)?.checked_add(1)?;
+        let scratch = s.vertices.checked_add(1)?.max(s.frames.checked_mul(4)?);
+        Some(Temporaries {
+            members: 0..first,
+            geometry: first..geometry,
+            member_starts: geometry..starts,
+            scratch: starts..starts.checked_add(scratch)?,
         })
     }
 
@@ -123,6 +198,25 @@ impl Layout {
     pub fn set_component(&self, work: &mut [i32], k: usize, c: Component) {
         c.write(&mut work[self.components.start + k * Component::WORDS..]);
     }
+}
+
+/// The words of `ranges` (sorted, not overlapping) as separate mutable
+/// slices of `work`.
+pub(crate) fn regions<'w, const N: usize>(
+    work: &'w mut [i32],
+    ranges: [&Range<usize>; N],
+) -> [&'w mut [i32]; N] {
+    let mut rest: &'w mut [i32] = work;
+    let mut at = 0;
+    core::array::from_fn(|i| {
+        let r = ranges[i];
+        let taken = core::mem::take(&mut rest);
+        let (_, tail) = taken.split_at_mut(r.start - at);
+        let (mine, tail) = tail.split_at_mut(r.end - r.start);
+        rest = tail;
+        at = r.end;
+        mine
+    })
 }
 
 /// What the decoder keeps of one cluster, stored as [`ClusterRecord::WORDS`]

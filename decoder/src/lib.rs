@@ -51,5 +51,5 @@ pub use codec::format::limits;
 // The validated header is what a caller reads before decoding.
 pub use codec::format::Header as Info;
 pub use codec::format::FORMAT_VERSION;
-pub use decoder::{Cluster, Decoder};
+pub use decoder::{Cluster, Decoder, Group};
 pub use error::Error;

@@ -26,6 +26,11 @@ impl<'a> Reader<'a> {
         Ok(out)
     }
 
+    /// Bytes not read yet.
+    pub fn remaining(&self) -> usize {
+        self.data.len() - self.pos
+    }
+
     /// One byte.
     pub fn u8(&mut self) -> Result<u8, Error> {
         Ok(self.bytes(1)?[0])

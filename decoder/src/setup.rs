@@ -1,13 +1,14 @@
 //! Setup: one pass over the chunks into the caller's working memory, one
-//! function per step, in the order the data depends on: the permutation,
-//! the cluster table, the means, the bases (two passes: the packed rows need
-//! every column's width first), the labels (a first connectivity
-//! traversal), the slots, and the coefficients (a second traversal). Each
-//! step checks its chunk's stream to its end.
+//! function per step, in the order the data depends on: the vertex map, the
+//! group table, the cluster table, the means, the bases (two passes: the
+//! packed rows need every column's width first), the labels (a first
+//! connectivity traversal), the slots, and the coefficients (a second
+//! traversal). Each step checks its chunk to its end. The TRIS chunk is
+//! decoded with the triangles ([`crate::Decoder::triangles`]).
 //!
-//! The permutation, the Fenwick tree and one basis column live in the
-//! coefficient region until the coefficients are decoded (see
-//! [`Layout::new`]).
+//! The first members, each geometry vertex's label, the member lists'
+//! starts, the Fenwick tree and one basis column live in the coefficient
+//! region until the coefficients are decoded ([`crate::layout::Temporaries`]).
 
 use crate::codec::clusters::{code_label, label_reference, ClusterModels, MAX_SHIFT};
 use crate::codec::coefficients::{code_coefficients, CoefficientModels, References};
@@ -15,11 +16,12 @@ use crate::codec::connectivity::{self, ConnectivitySink, Prediction};
 use crate::codec::entropy::{BitCoder, BitModel, RangeDecoder};
 use crate::codec::format::limits::MAX_BASIS;
 use crate::codec::format::{Chunk, Header};
+use crate::codec::groups;
 use crate::codec::packing::{pack, packed_words, value_width};
-use crate::codec::permutation;
 use crate::codec::series::{code_series, Series, SeriesModels, TemporalPredictor, MAX_BASIS_VALUE};
+use crate::codec::vertex_map::{self, VertexMapCounts, VertexMapOut};
 use crate::kernel::{half, pair, LANES};
-use crate::layout::{ClusterRecord, Component, Layout};
+use crate::layout::{regions, ClusterRecord, Component, Layout, GROUP_WORDS};
 use crate::Error;
 
 /// Words of the per-component "predicted" flags (shared by all clusters).
@@ -37,7 +39,8 @@ pub(crate) struct Setup<'a> {
 impl<'a> Setup<'a> {
     /// Decodes every chunk into the working memory.
     pub fn run(mut self) -> Result<(), Error> {
-        self.permutation()?;
+        self.vertex_map()?;
+        self.groups()?;
         let (mut clus, mut models) = self.cluster_table()?;
         self.means()?;
         self.basis_widths()?;
@@ -51,22 +54,65 @@ impl<'a> Setup<'a> {
         self.coefficients()
     }
 
-    /// PERM: traversal id -> input index, into the first V words of the
-    /// temporaries, with the Fenwick tree after them.
-    fn permutation(&mut self) -> Result<(), Error> {
-        let v = self.header.vertex_count as usize;
-        let chunk = self.header.chunk(self.file, Chunk::Perm)?;
-        let (perm, rest) = self.work[self.layout.coef.clone()].split_at_mut(v);
-        if self.header.keeps_order() {
-            permutation::decode(chunk, perm, &mut rest[..v + 1])
-        } else if !chunk.is_empty() {
-            Err(Chunk::Perm.corrupt())
-        } else {
-            for (i, p) in perm.iter_mut().enumerate() {
-                *p = i as i32;
-            }
-            Ok(())
+    /// VMAP: per coded vertex its geometry vertex (in the slot array for
+    /// now), every geometry vertex's members, and the duplicates.
+    fn vertex_map(&mut self) -> Result<(), Error> {
+        let (h, l) = (self.header, self.layout);
+        let counts = VertexMapCounts {
+            vertices: h.vertex_count,
+            coded: h.connectivity.vertex_count,
+            aliases: h.alias_count,
+            keeps_order: h.keeps_order(),
+        };
+        let chunk = h.chunk(self.file, Chunk::Vmap)?;
+        let t = &l.temp;
+        let [geometry, duplicates, members, starts, fenwick] = regions(
+            self.work,
+            [
+                &l.slot,
+                &l.duplicates,
+                &t.members,
+                &t.member_starts,
+                &t.scratch,
+            ],
+        );
+        let extras = counts.extras() > 0;
+        vertex_map::decode(
+            chunk,
+            &counts,
+            VertexMapOut {
+                geometry,
+                members,
+                starts: if extras { starts } else { &mut [] },
+                duplicates,
+                fenwick,
+            },
+        )
+    }
+
+    /// GRUP: checks the group table and keeps where each group is.
+    fn groups(&mut self) -> Result<(), Error> {
+        let (h, l) = (self.header, self.layout);
+        if h.named_groups == 0 {
+            return Ok(());
         }
+        let chunk = h.chunk(self.file, Chunk::Grup)?;
+        let table = &mut self.work[l.groups.clone()];
+        groups::parse(
+            chunk,
+            h.named_groups,
+            h.vertex_count,
+            h.triangle_count,
+            h.keeps_order(),
+            |g, e| {
+                let w = &mut table[g as usize * GROUP_WORDS..][..GROUP_WORDS];
+                w[0] = e.name_at as i32;
+                w[1] = e.name_len as i32;
+                w[2] = e.first_vertex as i32;
+                w[3] = e.first_triangle as i32;
+                w[4] = 0;
+            },
+        )
     }
 
     /// CLUS, first part: each cluster's basis size and shift into its
@@ -105,14 +151,14 @@ impl<'a> Setup<'a> {
         Ok((clus, models))
     }
 
-    /// The memory before the coefficient region, and in the temporaries,
-    /// after the permutation, one series' history (F words) and one basis
-    /// column (3F words).
+    /// The memory before the coefficient region, and in the temporaries'
+    /// scratch, one series' history (F words) and one basis column (3F
+    /// words).
     fn column_scratch(&mut self) -> (&mut [i32], &mut [i32], &mut [i32]) {
         let frames = self.header.frame_count as usize;
-        let v = self.header.vertex_count as usize;
         let (head, temp) = self.work.split_at_mut(self.layout.coef.start);
-        let (history, column) = temp[v..].split_at_mut(frames);
+        let at = self.layout.temp.scratch.start - self.layout.coef.start;
+        let (history, column) = temp[at..].split_at_mut(frames);
         (head, history, &mut column[..3 * frames])
     }
 
@@ -209,27 +255,31 @@ impl<'a> Setup<'a> {
         Ok(())
     }
 
-    /// CLUS, second part: the first traversal decodes each vertex's label
-    /// (kept in the slot array for now) and counts each cluster's vertices.
+    /// CLUS, second part: the first traversal decodes each geometry
+    /// vertex's label (kept in the temporaries) and counts each cluster's
+    /// geometry vertices; aliases have none of their own.
     fn labels(&mut self, clus: &mut RangeDecoder<'a>, same: &mut BitModel) -> Result<(), Error> {
         let (h, l) = (self.header, self.layout);
         let conn = h.chunk(self.file, Chunk::Conn)?;
-        let (head, rest) = self.work.split_at_mut(l.border.start);
+        let [records, geometry, border, labels] = regions(
+            self.work,
+            [&l.clusters, &l.slot, &l.border, &l.temp.geometry],
+        );
         let mut sink = LabelSink {
-            head,
+            records,
             layout: l,
+            geometry,
+            labels,
             clus,
             same,
             cluster_count: h.cluster_count,
             next_id: 0,
+            next_geometry: 0,
         };
-        connectivity::decode(
-            conn,
-            &h.connectivity,
-            &mut rest[..l.border.len()],
-            &mut sink,
-        )?;
-        if sink.next_id != h.vertex_count {
+        connectivity::decode(conn, &h.connectivity, border, &mut sink)?;
+        if sink.next_id != h.connectivity.vertex_count
+            || sink.next_geometry != h.geometry_vertex_count()
+        {
             return Err(Chunk::Conn.corrupt());
         }
         Ok(())
@@ -267,37 +317,80 @@ impl<'a> Setup<'a> {
         Ok(())
     }
 
-    /// Each slot's output index and each vertex's slot. Within a cluster,
-    /// slots follow the output order, so that a block of consecutive
-    /// vertices is written with plain stores. The temporaries hold perm[id]
-    /// (V words) and, after it, a per-output array: first its label, then
-    /// its slot. They are dead afterwards.
+    /// Each slot's output index and each coded vertex's slot (negated for
+    /// an alias). Within a cluster, slots follow the output order of the
+    /// geometry vertices' first members, so that a block of consecutive
+    /// vertices is written with plain stores. Then, with extra members,
+    /// each slot's member list and each duplicate's slot. The temporaries
+    /// (first members or member starts, labels that become slots, and per
+    /// output index its geometry vertex) are dead afterwards.
     fn output_order(&mut self) {
         let (h, l) = (self.header, self.layout);
         let v = h.vertex_count as usize;
-        let (head, temp) = self.work.split_at_mut(l.coef.start);
-        let (perm, by_output) = temp.split_at_mut(v);
+        let extras = h.extra_member_count() > 0;
+        let t = &l.temp;
+        let [records, output, slot, duplicates, members, labels, starts, by_output] = regions(
+            self.work,
+            [
+                &l.clusters,
+                &l.output,
+                &l.slot,
+                &l.duplicates,
+                &t.members,
+                &t.geometry,
+                &t.member_starts,
+                &t.scratch,
+            ],
+        );
+        let geometry_count = labels.len();
+        let first_of = |g: usize| {
+            if extras {
+                members[starts[g] as usize]
+            } else {
+                members[g]
+            }
+        };
         let by_output = &mut by_output[..v];
-        for id in 0..v {
-            by_output[perm[id] as usize] = head[l.slot.start + id];
+        by_output.fill(-1);
+        for g in 0..geometry_count {
+            by_output[first_of(g) as usize] = g as i32;
         }
-        for (o, entry) in by_output.iter_mut().enumerate() {
-            let c = *entry as usize;
-            let mut record = l.record(head, c);
+        for (o, &g) in by_output.iter().enumerate() {
+            if g < 0 {
+                continue;
+            }
+            let c = labels[g as usize] as usize;
+            let mut record = l.record(records, c);
             let s = record.first_slot + record.cursor;
             record.cursor += 1;
-            l.set_record(head, c, record);
-            head[l.output.start + s as usize] = o as i32;
-            *entry = s as i32;
+            l.set_record(records, c, record);
+            output[s as usize] = o as i32;
+            labels[g as usize] = s as i32;
         }
-        for id in 0..v {
-            head[l.slot.start + id] = by_output[perm[id] as usize];
+        // Coded vertices in order: the first of each geometry vertex is its
+        // primary, the others aliases.
+        let mut next = 0i32;
+        for x in slot.iter_mut() {
+            let g = *x;
+            let s = labels[g as usize];
+            *x = if g == next {
+                next += 1;
+                s
+            } else {
+                !s
+            };
+        }
+        for pair in duplicates.chunks_exact_mut(2) {
+            pair[1] = labels[pair[1] as usize];
         }
         for c in 0..h.cluster_count as usize {
-            let mut record = l.record(head, c);
+            let mut record = l.record(records, c);
             record.cursor = 0;
-            l.set_record(head, c, record);
+            l.set_record(records, c, record);
         }
+        // The temporaries are dead: sort the duplicates by slot in them.
+        let [duplicates, coef] = regions(self.work, [&l.duplicates, &l.coef]);
+        sort_pairs_by_slot(duplicates, coef);
         // Odd components' high halves and padding slots must read as zero.
         self.work[l.coef.clone()].fill(0);
     }
@@ -324,10 +417,51 @@ impl<'a> Setup<'a> {
             sink.predicted[comp / 64] |= u64::from(bit) << (comp % 64);
         }
         connectivity::decode(conn, &h.connectivity, border, &mut sink)?;
-        if sink.next_id != h.vertex_count || !sink.decoder.finish() {
+        if sink.next_id != h.connectivity.vertex_count || !sink.decoder.finish() {
             return Err(Chunk::Coef.corrupt());
         }
         Ok(())
+    }
+}
+
+/// Sorts `pairs` (output index, slot) by slot, keeping the order of pairs
+/// of one slot (a stable bottom-up merge sort, `buffer` at least as long as
+/// `pairs`): every slot's extra members become one run, in member order.
+fn sort_pairs_by_slot(pairs: &mut [i32], buffer: &mut [i32]) {
+    let n = pairs.len() / 2;
+    let buffer = &mut buffer[..pairs.len()];
+    let mut width = 1;
+    let mut in_buffer = false;
+    while width < n {
+        let (src, dst): (&[i32], &mut [i32]) = if in_buffer {
+            (&*buffer, &mut *pairs)
+        } else {
+            (&*pairs, &mut *buffer)
+        };
+        let mut lo = 0;
+        while lo < n {
+            let mid = (lo + width).min(n);
+            let hi = (lo + 2 * width).min(n);
+            let (mut a, mut b, mut k) = (lo, mid, lo);
+            while k < hi {
+                let take_a = b >= hi || (a < mid && src[2 * a + 1] <= src[2 * b + 1]);
+                let from = if take_a { a } else { b };
+                dst[2 * k] = src[2 * from];
+                dst[2 * k + 1] = src[2 * from + 1];
+                if take_a {
+                    a += 1;
+                } else {
+                    b += 1;
+                }
+                k += 1;
+            }
+            lo = hi;
+        }
+        in_buffer = !in_buffer;
+        width *= 2;
+    }
+    if in_buffer {
+        pairs.copy_from_slice(buffer);
     }
 }
 
@@ -395,36 +529,48 @@ fn check_prediction(prediction: Prediction, id: u32) -> Result<(), Error> {
     }
 }
 
-/// First traversal: decodes each vertex's cluster label (stored in the slot
-/// array) and counts the vertices of each cluster (in its record's cursor).
+/// First traversal: decodes each geometry vertex's cluster label (in the
+/// temporaries) and counts the geometry vertices of each cluster (in its
+/// record's cursor).
 struct LabelSink<'f, 'w, 'm> {
-    head: &'w mut [i32],
+    records: &'w mut [i32],
     layout: &'w Layout,
+    /// Per coded vertex its geometry vertex.
+    geometry: &'w [i32],
+    /// Per geometry vertex its label.
+    labels: &'w mut [i32],
     clus: &'m mut RangeDecoder<'f>,
     same: &'m mut BitModel,
     cluster_count: u32,
     next_id: u32,
+    next_geometry: u32,
 }
 
 impl<'f, 'w, 'm> ConnectivitySink for LabelSink<'f, 'w, 'm> {
     fn vertex(&mut self, prediction: Prediction) -> Result<(), Error> {
         let l = self.layout;
         let id = self.next_id;
-        if id as usize >= l.slot.len() {
-            return Err(Chunk::Conn.corrupt());
-        }
+        let corrupt = Chunk::Conn.corrupt();
+        let g = *self.geometry.get(id as usize).ok_or(corrupt)?;
         check_prediction(prediction, id)?;
+        self.next_id = id + 1;
+        if g as u32 != self.next_geometry {
+            // An alias: the geometry vertex has its label already.
+            return Ok(());
+        }
+        let labels = &*self.labels;
+        let geometry = self.geometry;
         let reference =
-            label_reference(prediction).map(|r| self.head[l.slot.start + r as usize] as u32);
+            label_reference(prediction).map(|r| labels[geometry[r as usize] as usize] as u32);
         let label = code_label(self.clus, self.same, 0, reference, self.cluster_count);
         if label >= self.cluster_count {
             return Err(Chunk::Clus.corrupt());
         }
-        self.head[l.slot.start + id as usize] = label as i32;
-        let mut record = l.record(self.head, label as usize);
+        self.labels[g as usize] = label as i32;
+        let mut record = l.record(self.records, label as usize);
         record.cursor += 1;
-        l.set_record(self.head, label as usize, record);
-        self.next_id = id + 1;
+        l.set_record(self.records, label as usize, record);
+        self.next_geometry += 1;
         Ok(())
     }
 
@@ -445,9 +591,19 @@ struct CoefficientSink<'f, 'w> {
     predicted: [u64; FLAG_WORDS],
 }
 
+/// The slot of a coded vertex from its slot word (an alias's is negated).
+#[inline(always)]
+pub(crate) fn slot_value(word: i32) -> i32 {
+    if word < 0 {
+        !word
+    } else {
+        word
+    }
+}
+
 /// The cluster whose slots hold slot `slot`: the last with its first slot
 /// at or before it (empty clusters share their successor's first slot).
-fn cluster_of_slot(head: &[i32], l: &Layout, clusters: u32, slot: i32) -> u32 {
+pub(crate) fn cluster_of_slot(head: &[i32], l: &Layout, clusters: u32, slot: i32) -> u32 {
     let first = |c: u32| l.record(head, c as usize).first_slot as i32;
     let (mut lo, mut hi) = (0u32, clusters);
     // Invariant: first(lo) <= slot, and every c >= hi has first(c) > slot.
@@ -472,8 +628,13 @@ impl<'f, 'w> ConnectivitySink for CoefficientSink<'f, 'w> {
         check_prediction(prediction, id)?;
         let head = &mut *self.head;
         let k = self.cluster_count;
-        let slot_of = |head: &[i32], x: u32| head[l.slot.start + x as usize];
-        let own = slot_of(head, id);
+        let own = head[l.slot.start + id as usize];
+        if own < 0 {
+            // An alias: its geometry vertex's coefficients are decoded.
+            self.next_id = id + 1;
+            return Ok(());
+        }
+        let slot_of = |head: &[i32], x: u32| slot_value(head[l.slot.start + x as usize]);
         let c = cluster_of_slot(head, l, k, own);
         let mut record = l.record(head, c as usize);
         let (n, first, pm, base) = (

@@ -137,17 +137,12 @@ impl Animation {
     }
 }
 
-/// The rotation of triangle `t` that starts with its smallest index
-/// (orientation kept): equal for two triangles that are the same.
+/// The rotation of triangle `t` that is smallest (lexicographically; it
+/// starts with its smallest index, orientation kept): equal for two
+/// triangles that are the same, and the form the decoder outputs every
+/// triangle in (the format's one definition).
 pub fn canonical_rotation(t: [u32; 3]) -> [u32; 3] {
-    let [a, b, c] = t;
-    if a <= b && a <= c {
-        [a, b, c]
-    } else if b <= a && b <= c {
-        [b, c, a]
-    } else {
-        [c, a, b]
-    }
+    dymesh_decoder::codec::triangles::canonical(t)
 }
 
 /// Triangles as a sorted list of [`canonical_rotation`]s: equal for two

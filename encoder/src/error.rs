@@ -57,6 +57,14 @@ pub enum AnimationError {
         /// Frames.
         frames: usize,
     },
+    /// The groups are not consecutive vertex and triangle ranges that
+    /// cover the animation, in order.
+    Groups {
+        /// What is wrong.
+        reason: String,
+    },
+    /// The time base has a zero rate or a non-finite start.
+    TimeBase,
     /// The coordinates span more than f32 holds, or so little that the grid
     /// step underflows.
     GridRange {
@@ -102,6 +110,10 @@ impl fmt::Display for AnimationError {
                 "too many vertices or frames for the format's limits (FORMAT.md): \
                  {vertices} x {frames}, at most {MAX_VERTICES} x {MAX_FRAMES}"
             ),
+            AnimationError::Groups { reason } => write!(f, "bad groups: {reason}"),
+            AnimationError::TimeBase => {
+                f.write_str("bad time base (a frame rate of 0 or a non-finite start)")
+            }
             AnimationError::GridRange { bits, step } => write!(
                 f,
                 "the coordinates span too large or too small a range for a \

@@ -17,7 +17,8 @@
 //! |---|---|---|---|
 //! | input | [`io`] | OBJ / PC2 / MDD / OBJ sequence / glTF files | an [`Animation`] |
 //! | what is asked | [`options`], [`error`] | | [`Options`]; [`EncodeError`] |
-//! | preparation | [`prepare`] | animation, options | [`Prepared`]: coded [`connectivity`] and permutation, grid, trajectories, global PCA ([`pca`]) |
+//! | mesh | [`weld`], [`mesh`] | any triangle mesh, its groups | welded classes, the mesh cut into a manifold ([`connectivity`]), the vertex map, triangle side data and groups |
+//! | preparation | [`prepare`] | animation, options | [`Prepared`]: the coded mesh, grid, geometry trajectories, global PCA ([`pca`]) |
 //! | clustering | [`cluster`] | trajectories, features, triangles | a label per vertex |
 //! | model | [`model`] | prepared animation, labels | per-cluster PCAs; candidate files |
 //! | refinement | [`refine`] | a model, sizes, step | new labels |
@@ -39,6 +40,7 @@ pub mod decode;
 pub mod encode;
 pub mod error;
 pub mod io;
+pub mod mesh;
 pub mod metrics;
 pub mod model;
 pub mod options;
@@ -48,6 +50,7 @@ pub mod quantize;
 pub mod ratecontrol;
 pub mod refine;
 pub mod timing;
+pub mod weld;
 
 pub use animation::{Animation, FrameRate, Group, TimeBase};
 pub use decode::{decode_all, Decoded};

@@ -14,7 +14,7 @@ use crate::prepare::Prepared;
 use crate::quantize::{quantize, QuantCluster, QuantParams};
 use crate::ratecontrol::{self, Candidate, Effort, Hint, RateModel};
 use crate::timing::Stage;
-use dymesh_decoder::codec::format::{CHUNK_COUNT, FLAG_KEEPS_ORDER};
+use dymesh_decoder::codec::format::{TimeBase, CHUNK_COUNT, FLAG_KEEPS_ORDER};
 use rayon::prelude::*;
 
 /// Most basis vectors a cluster's PCA keeps (far beyond what any useful
@@ -28,10 +28,12 @@ pub struct Encoded {
     pub bytes: Vec<u8>,
     /// Basis size per cluster.
     pub basis_sizes: Vec<usize>,
-    /// Vertices per cluster.
+    /// Geometry vertices (welded input vertices) per cluster.
     pub cluster_sizes: Vec<usize>,
     /// Cluster of each input vertex.
     pub labels: Vec<u32>,
+    /// What welding and cutting did to the mesh.
+    pub mesh: crate::mesh::MeshStats,
     /// Coefficient step (grid units) used.
     pub coef_step: f64,
     /// KG error (percent) of the decoded file, measured by decoding it.
@@ -206,7 +208,7 @@ impl<'p> Model<'p> {
             .map(|((pca, rows), p)| quantize(pca, rows, frames, p))
             .collect();
         let v = prep.anim.vertex_count;
-        // Coefficients per input vertex.
+        // Coefficients per geometry vertex.
         let mut local = vec![0usize; v];
         for m in &self.members {
             for (i, &vert) in m.iter().enumerate() {
@@ -219,9 +221,11 @@ impl<'p> Model<'p> {
         };
         let max_basis = clusters.iter().map(|c| c.n).max().unwrap_or(0);
         let k = clusters.len() as u32;
+        let mesh = &prep.mesh;
         let traversal = Traversal {
-            order: &prep.conn.order,
-            predictions: &prep.conn.predictions,
+            order: &mesh.class_of_coded,
+            alias: &mesh.alias,
+            predictions: &mesh.conn.predictions,
             labels: &self.labels,
             cluster_count: k,
         };
@@ -230,8 +234,8 @@ impl<'p> Model<'p> {
         let coef = coefficients::chunk(traversal, &predicted, coef_of);
         let (basi, mean) = bases::chunks(&clusters, frames);
         let header = Header {
-            vertex_count: v as u32,
-            triangle_count: prep.anim.triangles.len() as u32,
+            vertex_count: prep.input.vertex_count as u32,
+            triangle_count: prep.input.triangles.len() as u32,
             frame_count: frames as u32,
             cluster_count: k,
             basis_total: clusters.iter().map(|c| c.n as u32).sum(),
@@ -241,7 +245,15 @@ impl<'p> Model<'p> {
                 .iter()
                 .map(|c| c.packed_basis_words(frames) as u32)
                 .sum(),
-            connectivity: prep.conn.counts,
+            connectivity: mesh.conn.counts,
+            alias_count: mesh.alias_count,
+            side_triangle_count: mesh.side_triangle_count,
+            named_groups: mesh.named_groups,
+            time: prep.input.time.map(|t| TimeBase {
+                rate_numerator: t.rate.numerator,
+                rate_denominator: t.rate.denominator,
+                start: t.start,
+            }),
             grid_origin: prep.grid.origin,
             grid_step: prep.grid.step,
             flags: if prep.keeps_order {
@@ -252,8 +264,10 @@ impl<'p> Model<'p> {
             ..Header::default()
         };
         let chunks: [Vec<u8>; CHUNK_COUNT] = [
-            prep.conn.bytes.clone(),
-            prep.perm_chunk.clone(),
+            mesh.conn.bytes.clone(),
+            mesh.vmap.clone(),
+            mesh.tris.clone(),
+            mesh.grup.clone(),
             clus,
             basi,
             mean,
@@ -264,11 +278,13 @@ impl<'p> Model<'p> {
 
     /// The file of a candidate, with what went into it.
     pub fn encoded(&self, c: Candidate) -> Encoded {
+        let class_of = &self.prep.mesh.weld.class_of;
         Encoded {
             bytes: c.bytes,
             basis_sizes: c.sizes,
             cluster_sizes: self.cluster_sizes(),
-            labels: self.labels.clone(),
+            labels: class_of.iter().map(|&k| self.labels[k as usize]).collect(),
+            mesh: self.prep.mesh.stats,
             coef_step: c.step,
             kg: c.kg,
         }
@@ -416,7 +432,7 @@ impl RateModel for Model<'_> {
         let order = if prep.keeps_order {
             None
         } else {
-            Some(&prep.conn.order[..])
+            Some(&prep.mesh.input_of_output[..])
         };
         prep.clock.timed(Stage::Decoding, || {
             let report = prep

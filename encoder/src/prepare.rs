@@ -1,21 +1,26 @@
 //! Everything about an animation that depends neither on the clustering nor
 //! on the rate parameters, computed once: takes an [`Animation`] and the
 //! [`Options`], validates both, and gives a [`Prepared`] holding the coded
-//! connectivity and permutation, the quantisation [`Grid`], every vertex's
-//! trajectory in grid units, the global PCA and the global subspace in which
-//! clustering and the cluster PCAs work.
+//! mesh ([`crate::mesh`]: welded, cut, its connectivity, vertex map,
+//! triangle side data and groups), the quantisation [`Grid`], every
+//! geometry vertex's trajectory in grid units, the global PCA and the
+//! global subspace in which clustering and the cluster PCAs work.
+//!
+//! From here on the pipeline sees the *geometry* animation: one vertex per
+//! welded class ([`CodedMesh::geometry`]); errors are measured against the
+//! input.
 
 use crate::animation::Animation;
-use crate::bitstream::permutation;
-use crate::connectivity::{self, EncodedConnectivity};
 use crate::error::{AnimationError, EncodeError};
+use crate::mesh::{self, CodedMesh};
 use crate::metrics::ErrorAccumulator;
 use crate::options::{Options, Target};
 use crate::pca::Pca;
 use crate::timing::{Clock, Stage, StageTimes};
-use dymesh_decoder::limits::{MAX_BASIS, MAX_FRAMES, MAX_VERTICES};
+use dymesh_decoder::limits::{MAX_BASIS, MAX_FRAMES, MAX_TRIANGLES, MAX_VERTICES};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
+use std::borrow::Cow;
 
 /// Clusters' PCAs are solved in the subspace of the global components that
 /// leaves a truncation KG error (percent) of at most this.
@@ -52,13 +57,17 @@ impl Grid {
 /// nor on the rate parameters: computed once.
 pub struct Prepared<'a> {
     pub(crate) clock: Clock,
-    pub(crate) anim: &'a Animation,
-    pub(crate) conn: EncodedConnectivity,
+    /// The input.
+    pub(crate) input: &'a Animation,
+    /// The geometry animation: one vertex per welded class.
+    pub(crate) anim: Cow<'a, Animation>,
+    /// The coded mesh and its chunks.
+    pub(crate) mesh: CodedMesh,
     pub(crate) grid: Grid,
-    pub(crate) perm_chunk: Vec<u8>,
+    /// Measures decoded files against the input.
     pub(crate) errors: ErrorAccumulator<'a>,
     pub(crate) keeps_order: bool,
-    /// Trajectories of all vertices in grid units, row-major V x 3F.
+    /// Trajectories of all geometry vertices in grid units, row-major G x 3F.
     pub(crate) trajectories: Vec<f64>,
     /// PCA of all trajectories (the one-cluster model and the clustering features).
     pub(crate) global: Pca,
@@ -85,16 +94,10 @@ impl<'a> Prepared<'a> {
         validate(anim)?;
         let clock = Clock::default();
         let keeps_order = !opts.reorder;
-        let (conn, perm_chunk) = clock.timed(Stage::Connectivity, || {
-            let conn = connectivity::encode(anim.vertex_count, &anim.triangles)?;
-            let perm_chunk = if keeps_order {
-                permutation::encode(&conn.order)
-            } else {
-                Vec::new()
-            };
-            Ok::<_, EncodeError>((conn, perm_chunk))
-        })?;
-        let grid = Grid::fit(anim, opts.grid_bits);
+        let input = anim;
+        let mesh = clock.timed(Stage::Connectivity, || mesh::code(input, keeps_order))?;
+        let anim = mesh.geometry(input);
+        let grid = Grid::fit(input, opts.grid_bits);
         // Finite coordinates can still span more than f32 holds (-3e38 to
         // 3e38: an infinite step) or so little that the step underflows.
         if !grid.step.is_normal() {
@@ -105,7 +108,7 @@ impl<'a> Prepared<'a> {
             .into());
         }
         let step = grid.step as f64;
-        let errors = ErrorAccumulator::new(anim);
+        let errors = ErrorAccumulator::new(input);
         // Energy (grid units) of a truncation KG error of `kg` percent.
         let energy_of = |kg: f64| {
             let e = kg / 100.0 * errors.kg_denominator() / step;
@@ -126,7 +129,7 @@ impl<'a> Prepared<'a> {
         let dim = 3 * anim.frame_count;
         let (trajectories, global, frame, coords, average_edge) =
             clock.timed(Stage::GlobalPca, || {
-                let trajectories = trajectories(anim, &grid);
+                let trajectories = trajectories(&anim, &grid);
                 // The global PCA serves as the one-cluster model and gives the
                 // subspace below: it needs the components down to the smaller of
                 // both tails (with a margin for rounding).
@@ -139,18 +142,18 @@ impl<'a> Prepared<'a> {
                 };
                 let frame = subspace(&trajectories, dim, &global, kg_of);
                 let coords = coordinates(&trajectories, dim, &global, &frame);
-                let average_edge = average_edge_length(anim);
+                let average_edge = average_edge_length(&anim);
                 (trajectories, global, frame, coords, average_edge)
             });
         Ok(Prepared {
             clock,
+            input,
             anim,
+            mesh,
             errors,
             coords,
             frame,
-            conn,
             grid,
-            perm_chunk,
             keeps_order,
             trajectories,
             global,
@@ -174,6 +177,11 @@ impl<'a> Prepared<'a> {
             .chunks_exact(r.max(1))
             .flat_map(|row| row[..d].iter().copied())
             .collect()
+    }
+
+    /// What welding and cutting did to the mesh.
+    pub fn mesh_stats(&self) -> mesh::MeshStats {
+        self.mesh.stats
     }
 
     /// How many global components span the subspace.
@@ -283,11 +291,21 @@ fn validate(anim: &Animation) -> Result<(), AnimationError> {
             vertex: i / 3 % anim.vertex_count,
         });
     }
-    if anim.vertex_count > MAX_VERTICES as usize || anim.frame_count > MAX_FRAMES as usize {
+    if anim.vertex_count > MAX_VERTICES as usize
+        || anim.frame_count > MAX_FRAMES as usize
+        || anim.triangles.len() > MAX_TRIANGLES as usize
+    {
         return Err(AnimationError::TooLarge {
             vertices: anim.vertex_count,
             frames: anim.frame_count,
         });
+    }
+    mesh::check_groups(anim)?;
+    if let Some(t) = anim.time {
+        let r = t.rate;
+        if r.numerator == 0 || r.denominator == 0 || !t.start.is_finite() {
+            return Err(AnimationError::TimeBase);
+        }
     }
     Ok(())
 }

@@ -47,6 +47,55 @@ struct Case {
     skip: Option<&'static str>,
 }
 
+/// A vector made from a fixture of `tests/fixtures/` (an OBJ and a PC2 of
+/// that name), encoded with `args`.
+struct FixtureCase {
+    name: &'static str,
+    fixture: &'static str,
+    args: &'static [&'static str],
+}
+
+/// The fixtures' oddities, one vector each: non-manifold vertices and
+/// edges, degenerate and duplicate triangles, flipped faces, unused
+/// vertices, welded seams and an unindexed mesh.
+const FIXTURE_CASES: &[FixtureCase] = &[
+    FixtureCase {
+        name: "bowtie.dym",
+        fixture: "bowtie",
+        args: &["--clusters", "2"],
+    },
+    FixtureCase {
+        name: "nonmanifold-edge.dym",
+        fixture: "nonmanifold-edge",
+        args: &["--clusters", "1", "--fps", "24"],
+    },
+    FixtureCase {
+        name: "degenerate-duplicate.dym",
+        fixture: "degenerate-duplicate",
+        args: &["--clusters", "1"],
+    },
+    FixtureCase {
+        name: "flipped.dym",
+        fixture: "flipped",
+        args: &["--clusters", "1", "--kg", "0.5"],
+    },
+    FixtureCase {
+        name: "unused-vertices.dym",
+        fixture: "unused-vertices",
+        args: &["--clusters", "2"],
+    },
+    FixtureCase {
+        name: "weld-seams.dym",
+        fixture: "weld-seams",
+        args: &["--clusters", "2", "--fps", "29.97002997002997"],
+    },
+    FixtureCase {
+        name: "weld-seams-reorder.dym",
+        fixture: "weld-seams",
+        args: &["--clusters", "1", "--reorder"],
+    },
+];
+
 /// Every conformance vector, in manifest order.
 const CASES: &[Case] = &[
     Case {
@@ -139,7 +188,42 @@ const CASES: &[Case] = &[
         args: &["--clusters", "5", "--reorder"],
         skip: None,
     },
+    // Named groups (OBJ `o` lines: the sheet and each cube) and a frame rate.
+    Case {
+        name: "parts-groups-24fps.dym",
+        shape: Shape::Parts { cubes: 3, sheet: 6 },
+        frames: 10,
+        args: &["--clusters", "2", "--fps", "24"],
+        skip: None,
+    },
+    Case {
+        name: "parts-groups-reorder.dym",
+        shape: Shape::Parts { cubes: 2, sheet: 5 },
+        frames: 6,
+        args: &["--clusters", "1", "--reorder"],
+        skip: None,
+    },
 ];
+
+/// The groups a case's OBJ names (`o` lines), as (name, first vertex,
+/// first triangle): the parts' sheet and cubes.
+fn groups_of(case: &Case) -> Vec<(String, usize, usize)> {
+    match case.shape {
+        Shape::Parts { cubes, sheet } if case.name.contains("groups") => {
+            let mut g = vec![("sheet \u{2014} waving".to_string(), 0, 0)];
+            let tris = 2 * (sheet - 1) * (sheet - 1);
+            for q in 0..cubes {
+                g.push((
+                    format!("cube {}", q + 1),
+                    sheet * sheet + 8 * q,
+                    tris + 12 * q,
+                ));
+            }
+            g
+        }
+        _ => Vec::new(),
+    }
+}
 
 fn tube_cube(around: usize, along: usize, frames: usize) -> Anim {
     let (m, n) = (around, along);
@@ -291,14 +375,32 @@ fn make(shape: Shape, frames: usize) -> Anim {
     }
 }
 
-/// Writes the first frame and the triangles as OBJ, all frames as PC2.
-fn write_inputs(a: &Anim, dir: &Path) -> (PathBuf, PathBuf) {
+/// Writes the first frame and the triangles as OBJ (with an `o` line
+/// before each group's vertices, `groups` as (name, first vertex, first
+/// triangle)), all frames as PC2.
+fn write_inputs(a: &Anim, groups: &[(String, usize, usize)], dir: &Path) -> (PathBuf, PathBuf) {
     let mut obj = String::from("# dymesh conformance vector input\n");
-    for p in a.positions[..a.vertices * 3].chunks(3) {
-        writeln!(obj, "v {} {} {}", p[0], p[1], p[2]).unwrap();
-    }
-    for t in &a.triangles {
-        writeln!(obj, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1).unwrap();
+    let mut ends: Vec<(usize, usize)> = groups.iter().skip(1).map(|g| (g.1, g.2)).collect();
+    ends.push((a.vertices, a.triangles.len()));
+    let sections: Vec<(String, (usize, usize), (usize, usize))> = if groups.is_empty() {
+        vec![(String::new(), (0, 0), (a.vertices, a.triangles.len()))]
+    } else {
+        groups
+            .iter()
+            .zip(ends)
+            .map(|(g, e)| (g.0.clone(), (g.1, g.2), e))
+            .collect()
+    };
+    for (name, (v0, t0), (v1, t1)) in sections {
+        if !groups.is_empty() {
+            writeln!(obj, "o {}", name).unwrap();
+        }
+        for p in a.positions[v0 * 3..v1 * 3].chunks(3) {
+            writeln!(obj, "v {} {} {}", p[0], p[1], p[2]).unwrap();
+        }
+        for t in &a.triangles[t0..t1] {
+            writeln!(obj, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1).unwrap();
+        }
     }
     let mut pc2 = b"POINTCACHE2\0".to_vec();
     pc2.extend(1i32.to_le_bytes());
@@ -313,6 +415,12 @@ fn write_inputs(a: &Anim, dir: &Path) -> (PathBuf, PathBuf) {
     std::fs::write(&o, obj).unwrap();
     std::fs::write(&p, pc2).unwrap();
     (o, p)
+}
+
+/// A vector to encode: its name and options.
+struct Job<'a> {
+    name: &'a str,
+    args: &'a [&'a str],
 }
 
 fn hex(d: impl AsRef<[u8]>) -> String {
@@ -334,6 +442,41 @@ fn describe(name: &str, bytes: &[u8]) -> String {
         info.cluster_count,
         u8::from(info.keeps_order())
     );
+    writeln!(
+        s,
+        "mesh {} {} {} {}",
+        info.connectivity.vertex_count,
+        info.geometry_vertex_count(),
+        info.side_triangle_count,
+        info.group_count()
+    )
+    .unwrap();
+    match info.time {
+        Some(t) => writeln!(
+            s,
+            "time {} {} {:016x}",
+            t.rate_numerator,
+            t.rate_denominator,
+            t.start.to_bits()
+        )
+        .unwrap(),
+        None => writeln!(s, "time none").unwrap(),
+    }
+    for g in 0..info.group_count() {
+        let group = d.group(g).unwrap();
+        let (v, t) = (group.vertices(), group.triangles());
+        let name = if group.name().is_empty() {
+            "-".to_string()
+        } else {
+            hex(group.name())
+        };
+        writeln!(
+            s,
+            "group {} {} {} {} {} {}",
+            g, v.start, v.end, t.start, t.end, name
+        )
+        .unwrap();
+    }
     let mut tri = vec![[0u32; 3]; info.triangle_count as usize];
     d.triangles(&mut tri).unwrap();
     let mut h = Sha256::new();
@@ -378,7 +521,10 @@ const MANIFEST_HEAD: &str = "\
 # dymesh conformance vectors: the SHA-256 of each vector's decoded output.
 # Made by: bash tests/vectors/make-vectors.sh (changes only with the format version).
 # vector NAME FILE_SHA256 VERTICES TRIANGLES FRAMES CLUSTERS KEEPS_ORDER
-# triangles SHA256   of the triangles as little-endian u32 triples, decoded order
+# mesh CODED_VERTICES GEOMETRY_VERTICES SIDE_TRIANGLES GROUPS   header counts
+# time NUM DEN START   frame rate NUM/DEN fps, frame 0 at START (f64 bits, 16 hex digits); or: time none
+# group G FIRST_VERTEX END_VERTEX FIRST_TRIANGLE END_TRIANGLE NAME   NAME as hex UTF-8 bytes, - if empty
+# triangles SHA256   of the triangles as little-endian u32 triples, in output order (grouped, each rotated to its smallest index)
 # frame F SHA256     of frame F's int32 grid positions, little-endian x,y,z per vertex
 # lod C F SHA256     the same for frame F decoded with C components per cluster
 # f32 F SHA256       of frame F's float positions, little-endian IEEE single x,y,z
@@ -402,13 +548,29 @@ fn main() {
         MANIFEST_HEAD,
         dymesh_decoder::FORMAT_VERSION
     );
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures");
+    let mut jobs: Vec<(&str, &[&str], PathBuf, PathBuf)> = Vec::new();
     for case in CASES {
         if let Some(why) = case.skip {
             println!("SKIP {}: {}", case.name, why);
             continue;
         }
         let anim = make(case.shape, case.frames);
-        let (obj, pc2) = write_inputs(&anim, &tmp);
+        let dir = tmp.join(case.name);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (obj, pc2) = write_inputs(&anim, &groups_of(case), &dir);
+        jobs.push((case.name, case.args, obj, pc2));
+    }
+    for case in FIXTURE_CASES {
+        jobs.push((
+            case.name,
+            case.args,
+            fixtures.join(format!("{}.obj", case.fixture)),
+            fixtures.join(format!("{}.pc2", case.fixture)),
+        ));
+    }
+    for (name, args, obj, pc2) in jobs {
+        let case = Job { name, args };
         let target = out.join(case.name);
         let status = Command::new(&bin)
             .arg("encode")
@@ -429,12 +591,13 @@ fn main() {
         }
         let bytes = std::fs::read(&target).unwrap();
         manifest.push_str(&describe(case.name, &bytes));
+        let info = Info::parse(&bytes).unwrap();
         println!(
             "{}: {} bytes, {} vertices, {} frames, options {:?}",
             case.name,
             bytes.len(),
-            anim.vertices,
-            anim.frames,
+            info.vertex_count,
+            info.frame_count,
             case.args
         );
     }

@@ -20,7 +20,7 @@ use core::mem::{align_of, size_of};
 use core::panic::AssertUnwindSafe;
 use core::{ptr, slice};
 use dymesh_decoder::codec::format::CHUNK_COUNT;
-use dymesh_decoder::{Decoder, Error, Info, FORMAT_VERSION};
+use dymesh_decoder::{Decoder, Error, Group, Info, FORMAT_VERSION};
 // `std::os::raw::c_char` rather than `core::ffi::c_char` (Rust 1.64): the
 // crate builds with its declared rust-version, 1.63.
 use std::os::raw::c_char;
@@ -35,11 +35,11 @@ pub const DYMESH_VERSION_MINOR: u32 = 1;
 pub const DYMESH_VERSION_PATCH: u32 = 0;
 
 /// The .dym format version this library decodes (`dymesh_format_version()`).
-pub const DYMESH_FORMAT_VERSION: u32 = 2;
+pub const DYMESH_FORMAT_VERSION: u32 = 3;
 
-/// Number of chunks in a file (the length of `dymesh_info::chunk_tags` and
-/// `dymesh_info::chunk_sizes`).
-pub const DYMESH_CHUNK_COUNT: usize = 6;
+/// Number of chunks a file may have (the length of `dymesh_info::chunk_tags`
+/// and `dymesh_info::chunk_sizes`; a chunk the file does not store has size 0).
+pub const DYMESH_CHUNK_COUNT: usize = 8;
 
 /// Largest value `dymesh_decoder_size()` returns on any target: a buffer of
 /// this many bytes always holds a decoder handle.
@@ -96,7 +96,8 @@ pub enum DymeshResult {
     /// A pointer is not aligned for its type (handle storage to
     /// `dymesh_decoder_align()`, `int32_t`/`uint32_t`/`float` arrays to 4).
     DymeshMisaligned = 103,
-    /// An index argument other than a frame (a cluster) is out of range.
+    /// An index argument other than a frame (a cluster, a group) is out of
+    /// range.
     DymeshOutOfRange = 104,
     /// The decoder reported an error this version of the C ABI does not
     /// know (a newer decoder crate); never returned by a consistent build.
@@ -192,11 +193,12 @@ impl From<Error> for DymeshResult {
 pub struct DymeshInfo {
     /// Format version of the file.
     pub version: u32,
-    /// Header flags (bit 0: keeps the input's vertex order).
+    /// Header flags (bit 0: keeps the input's vertex order; bits 1 to 3:
+    /// the file has the mesh, group and time blocks).
     pub flags: u32,
-    /// Vertices per frame.
+    /// Vertices per frame: the input's vertex count (output vertices).
     pub vertex_count: u32,
-    /// Triangles.
+    /// Triangles (all of them, coded and side triangles).
     pub triangle_count: u32,
     /// Frames.
     pub frame_count: u32,
@@ -204,7 +206,7 @@ pub struct DymeshInfo {
     pub cluster_count: u32,
     /// Sum of the clusters' basis sizes.
     pub basis_total: u32,
-    /// Sum over vertices of their cluster's basis size.
+    /// Sum over geometry vertices of their cluster's basis size.
     pub coefficient_count: u32,
     /// Largest basis size of a cluster: the most components a level of
     /// detail can use.
@@ -216,11 +218,36 @@ pub struct DymeshInfo {
     pub virtual_vertex_count: u32,
     /// Virtual triangles of the connectivity (one per boundary edge).
     pub virtual_triangle_count: u32,
+    /// Vertices the connectivity codes: the output vertices welded where
+    /// their trajectories are identical, cut into one per fan of triangles.
+    pub coded_vertex_count: u32,
+    /// Vertices whose positions are coded: coded vertices less the aliases.
+    pub geometry_vertex_count: u32,
+    /// Coded vertices sharing an earlier one's geometry (the further fans of
+    /// a non-manifold vertex).
+    pub alias_count: u32,
+    /// Triangles coded beside the connectivity (two equal corners once
+    /// welded).
+    pub side_triangle_count: u32,
+    /// Groups (1 for a file without a group table:
+    /// `dymesh_decoder_group`).
+    pub group_count: u32,
+    /// 1 if the file has a time base (frame rate and start time), else 0.
+    pub has_time: u32,
+    /// Frame rate as the exact fraction `frame_rate_numerator /
+    /// frame_rate_denominator` frames per second; 0 / 0 if unknown.
+    pub frame_rate_numerator: u32,
+    /// See `frame_rate_numerator`.
+    pub frame_rate_denominator: u32,
     /// Quantisation grid origin: position = grid_origin + grid_step * grid
     /// value, per axis.
     pub grid_origin: [f32; 3],
     /// Quantisation grid step.
     pub grid_step: f32,
+    /// Time of frame 0 in seconds (0 if the file has no time base); frame
+    /// `f` is at `start_time + f * frame_rate_denominator /
+    /// frame_rate_numerator`.
+    pub start_time: f64,
     /// `int32_t` words of working memory `dymesh_decoder_init` needs.
     pub work_words: u64,
     /// The same in bytes (`4 * work_words`).
@@ -228,9 +255,11 @@ pub struct DymeshInfo {
     /// Size of the whole file in bytes.
     pub file_size: u64,
     /// Each chunk's four-character tag as a little-endian `uint32_t`, in
-    /// file order ("CONN", "PERM", "CLUS", "BASI", "MEAN", "COEF").
+    /// file order ("CONN", "VMAP", "TRIS", "GRUP", "CLUS", "BASI", "MEAN",
+    /// "COEF").
     pub chunk_tags: [u32; DYMESH_CHUNK_COUNT],
-    /// Each chunk's length in bytes, in the same order.
+    /// Each chunk's length in bytes, in the same order (0 for a chunk the
+    /// file does not store).
     pub chunk_sizes: [u32; DYMESH_CHUNK_COUNT],
 }
 
@@ -243,6 +272,7 @@ impl From<&Info> for DymeshInfo {
             chunk_sizes[k] = c.length;
         }
         let work_words = i.work_words() as u64;
+        let rate = i.frame_rate().unwrap_or((0, 0));
         DymeshInfo {
             version: u32::from(i.version),
             flags: u32::from(i.flags),
@@ -256,13 +286,58 @@ impl From<&Info> for DymeshInfo {
             keeps_order: u32::from(i.keeps_order()),
             virtual_vertex_count: i.connectivity.virtual_vertex_count,
             virtual_triangle_count: i.connectivity.virtual_triangle_count,
+            coded_vertex_count: i.connectivity.vertex_count,
+            geometry_vertex_count: i.geometry_vertex_count(),
+            alias_count: i.alias_count,
+            side_triangle_count: i.side_triangle_count,
+            group_count: i.group_count(),
+            has_time: u32::from(i.time.is_some()),
+            frame_rate_numerator: rate.0,
+            frame_rate_denominator: rate.1,
             grid_origin: i.grid_origin,
             grid_step: i.grid_step,
+            start_time: i.start_time().unwrap_or(0.0),
             work_words,
             work_bytes: work_words.saturating_mul(4),
             file_size: i.file_size,
             chunk_tags,
             chunk_sizes,
+        }
+    }
+}
+
+/// One group of a file (`dymesh_decoder_group`): a named part (a glTF
+/// primitive, an OBJ object) with its ranges of output vertices and of
+/// triangles (`dymesh_decoder_triangles` writes group `g`'s triangles at
+/// triangles `first_triangle .. first_triangle + triangle_count`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DymeshGroup {
+    /// The name's UTF-8 bytes, inside the file's bytes (not NUL-terminated:
+    /// `name_len` bytes; valid while the file is). Never NULL.
+    pub name: *const c_char,
+    /// Bytes of the name (0 for an unnamed group).
+    pub name_len: usize,
+    /// First output vertex of the group.
+    pub first_vertex: u32,
+    /// Its output vertices (0 in a reordered file).
+    pub vertex_count: u32,
+    /// First triangle of the group.
+    pub first_triangle: u32,
+    /// Its triangles.
+    pub triangle_count: u32,
+}
+
+impl From<&Group<'_>> for DymeshGroup {
+    fn from(g: &Group<'_>) -> DymeshGroup {
+        let (v, t) = (g.vertices(), g.triangles());
+        DymeshGroup {
+            name: g.name().as_ptr() as *const c_char,
+            name_len: g.name().len(),
+            first_vertex: v.start,
+            vertex_count: v.end - v.start,
+            first_triangle: t.start,
+            triangle_count: t.end - t.start,
         }
     }
 }
@@ -462,7 +537,8 @@ pub extern "C" fn dymesh_decoder_align() -> usize {
 }
 
 /// Starts a decoder: checks the header and every chunk's CRC, decodes the
-/// permutation, cluster table, bases, means and coefficients into `work`,
+/// vertex map, group table, cluster table, bases, means and coefficients
+/// into `work`,
 /// and builds the handle in `mem`. On success `*out_decoder` is `mem` as a
 /// handle; on failure it is NULL and `mem` is marked uninitialised.
 ///
@@ -587,6 +663,35 @@ pub unsafe extern "C" fn dymesh_decoder_cluster_basis_size(
     })
 }
 
+/// Writes group `group` of the decoder's file into `*out_group`: its name
+/// (a pointer into the file's bytes and a length) and its vertex and
+/// triangle ranges. A file without a group table is one unnamed group of
+/// every vertex and triangle.
+///
+/// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
+/// `DYMESH_OUT_OF_RANGE` if `group` is not below `dymesh_info::group_count`.
+///
+/// # Safety
+/// `decoder` must be NULL or a handle from `dymesh_decoder_init`;
+/// `out_group` must be NULL or point to a writable `dymesh_group`.
+#[no_mangle]
+pub unsafe extern "C" fn dymesh_decoder_group(
+    decoder: *const DymeshDecoder,
+    group: u32,
+    out_group: *mut DymeshGroup,
+) -> DymeshResult {
+    guard(|| {
+        let h = handle(decoder)?;
+        check_ptr(out_group)?;
+        let g = h
+            .decoder
+            .group(group)
+            .ok_or(DymeshResult::DymeshOutOfRange)?;
+        ptr::write(out_group, DymeshGroup::from(&g));
+        Ok(())
+    })
+}
+
 /// `out_len` values at `out` as an array of triples (the last partial triple
 /// left out).
 ///
@@ -598,8 +703,10 @@ unsafe fn triples<'a, T>(out: *mut T, out_len: usize) -> Result<&'a mut [[T; 3]]
 }
 
 /// Writes the triangles into `out` as `3 * triangle_count` vertex indices
-/// (three per triangle, counter-clockwise): indices into the input's vertex
-/// order, or into the traversal order if the file was reordered.
+/// (three per triangle, in the input's corner order rotated to start at the
+/// smallest index): indices into the input's vertex order, or into the
+/// decoder's order if the file was reordered; grouped (see
+/// `dymesh_decoder_group`).
 /// `out_len` is the number of `uint32_t` values `out` holds.
 ///
 /// Needs exclusive use of the handle (it uses the working memory's

@@ -75,6 +75,49 @@ fn every_vector_matches_the_manifest_through_the_c_abi() {
                 count += 1;
                 continue;
             }
+            "mesh" => {
+                let got = format!(
+                    "{} {} {} {}",
+                    info.coded_vertex_count,
+                    info.geometry_vertex_count,
+                    info.side_triangle_count,
+                    info.group_count
+                );
+                assert_eq!(got, f[1..].join(" "), "{}: mesh counts", name);
+                continue;
+            }
+            "time" => {
+                let got = if info.has_time == 1 {
+                    format!(
+                        "{} {} {:016x}",
+                        info.frame_rate_numerator,
+                        info.frame_rate_denominator,
+                        info.start_time.to_bits()
+                    )
+                } else {
+                    "none".to_string()
+                };
+                assert_eq!(got, f[1..].join(" "), "{}: time base", name);
+                continue;
+            }
+            "group" => {
+                let mut g = std::mem::MaybeUninit::<DymeshGroup>::uninit();
+                let r = unsafe { dymesh_decoder_group(d, num(1), g.as_mut_ptr()) };
+                assert_eq!(r, DymeshResult::DymeshOk, "{}", name);
+                let g = unsafe { g.assume_init() };
+                let bytes = unsafe { std::slice::from_raw_parts(g.name as *const u8, g.name_len) };
+                let hex: String = bytes.iter().map(|b| format!("{:02x}", b)).collect();
+                let got = format!(
+                    "{} {} {} {} {}",
+                    g.first_vertex,
+                    g.first_vertex + g.vertex_count,
+                    g.first_triangle,
+                    g.first_triangle + g.triangle_count,
+                    if hex.is_empty() { "-".to_string() } else { hex }
+                );
+                assert_eq!(got, f[2..].join(" "), "{}: group {}", name, f[1]);
+                continue;
+            }
             "triangles" => {
                 let mut t = vec![0u32; 3 * info.triangle_count as usize];
                 let r = unsafe { dymesh_decoder_triangles(d, t.as_mut_ptr(), t.len()) };

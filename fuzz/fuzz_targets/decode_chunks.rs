@@ -9,7 +9,7 @@
 //! the rest).
 #![no_main]
 
-use dymesh_decoder::codec::format::HEADER_BYTES;
+use dymesh_decoder::Info;
 use dymesh_fuzz::{decode_everything, reseal, VECTORS};
 use libfuzzer_sys::fuzz_target;
 
@@ -21,7 +21,8 @@ fuzz_target!(|data: &[u8]| {
             return;
         };
         let vector = VECTORS[which as usize % VECTORS.len()];
-        let mut file = vector[..HEADER_BYTES].to_vec();
+        let head = Info::parse(vector).expect("a conformance vector").header_bytes();
+        let mut file = vector[..head].to_vec();
         file.extend_from_slice(bodies);
         reseal(&file)
     };

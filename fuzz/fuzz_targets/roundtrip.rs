@@ -178,9 +178,9 @@ fuzz_target!(|data: &[u8]| {
     assert!(decoded.info.cluster_count as usize <= 4);
     // Decoded id -> input vertex.
     let order: Vec<u32> = if opts.reorder {
-        dymesh_encoder::connectivity::encode(v, &anim.triangles)
-            .expect("the encoder coded this connectivity")
-            .order
+        dymesh_encoder::mesh::code(&anim, false)
+            .expect("the encoder coded this mesh")
+            .input_of_output
     } else {
         (0..v as u32).collect()
     };

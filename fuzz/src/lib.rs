@@ -3,9 +3,7 @@
 //! CRCs so that the fuzzer gets past them, and a byte cursor.
 
 use dymesh_decoder::codec::crc::crc32;
-use dymesh_decoder::codec::format::{
-    Chunk, CHUNK_COUNT, FIXED_HEADER_BYTES, FLAG_KEEPS_ORDER, HEADER_BYTES, MAGIC,
-};
+use dymesh_decoder::codec::format::{header_bytes, table_offset, Chunk, FLAG_GROUPS, MAGIC};
 use dymesh_decoder::{Decoder, Error, Info, FORMAT_VERSION};
 
 /// Most working-memory words a fuzz target hands the decoder: a caller
@@ -18,10 +16,17 @@ pub const MAX_WORK_WORDS: usize = 1 << 20;
 /// slow input (decoding frame by frame is linear in it anyway).
 pub const MAX_POSITIONS: usize = 1 << 16;
 
-/// The conformance vectors, the seeds of every decoding target.
-pub const VECTORS: [&[u8]; 9] = [
+/// The conformance vectors, the seeds of every decoding target (among them
+/// welded, cut, side-triangle, grouped and timed files).
+pub const VECTORS: [&[u8]; 18] = [
+    include_bytes!("../../tests/vectors/bowtie.dym"),
+    include_bytes!("../../tests/vectors/degenerate-duplicate.dym"),
+    include_bytes!("../../tests/vectors/flipped.dym"),
+    include_bytes!("../../tests/vectors/nonmanifold-edge.dym"),
     include_bytes!("../../tests/vectors/parts-clusters5.dym"),
     include_bytes!("../../tests/vectors/parts-coarse.dym"),
+    include_bytes!("../../tests/vectors/parts-groups-24fps.dym"),
+    include_bytes!("../../tests/vectors/parts-groups-reorder.dym"),
     include_bytes!("../../tests/vectors/parts-one-frame.dym"),
     include_bytes!("../../tests/vectors/torus-basis3.dym"),
     include_bytes!("../../tests/vectors/torus-clusters6-reorder.dym"),
@@ -29,6 +34,9 @@ pub const VECTORS: [&[u8]; 9] = [
     include_bytes!("../../tests/vectors/tube-cube-clusters4.dym"),
     include_bytes!("../../tests/vectors/tube-cube-keep.dym"),
     include_bytes!("../../tests/vectors/tube-cube-reorder.dym"),
+    include_bytes!("../../tests/vectors/unused-vertices.dym"),
+    include_bytes!("../../tests/vectors/weld-seams-reorder.dym"),
+    include_bytes!("../../tests/vectors/weld-seams.dym"),
 ];
 
 /// The frames worth decoding: all of them if they fit in
@@ -132,23 +140,44 @@ pub fn decode_everything(bytes: &[u8]) -> Result<Option<Decoded>, Error> {
 /// past it into the chunk bodies: the magic, version, chunk count and tags
 /// are set, unknown flag bits cleared, the chunk lengths made to add up to
 /// the bytes present (each kept if it fits, the last one taking the rest),
-/// and every chunk CRC and the header CRC recomputed. The counts are kept
-/// as they are. Inputs shorter than the header are returned unchanged.
+/// and every chunk CRC and the header CRC recomputed. The counts and the
+/// known flags (which place the blocks and say which chunks are stored) are
+/// kept as they are. Inputs shorter than the header are returned unchanged.
 pub fn reseal(data: &[u8]) -> Vec<u8> {
     let mut b = data.to_vec();
-    if b.len() < HEADER_BYTES {
+    if b.len() < 8 {
+        return b;
+    }
+    let flags = b[5] & 0x0f;
+    let table = table_offset(flags);
+    if b.len() < table {
+        return b;
+    }
+    let groups = if flags & FLAG_GROUPS != 0 {
+        let at = table - 4 - if flags & 8 != 0 { 16 } else { 0 };
+        u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+    } else {
+        0
+    };
+    let present: Vec<u32> = Chunk::ALL
+        .iter()
+        .filter(|c| c.is_present(flags, groups))
+        .map(|c| c.tag())
+        .collect();
+    let head = header_bytes(flags, present.len());
+    if b.len() < head {
         return b;
     }
     b[..4].copy_from_slice(&MAGIC);
     b[4] = FORMAT_VERSION;
-    b[5] &= FLAG_KEEPS_ORDER;
-    b[6..8].copy_from_slice(&(CHUNK_COUNT as u16).to_le_bytes());
-    let mut remaining = b.len() - HEADER_BYTES;
-    let mut offset = HEADER_BYTES;
-    for (i, tag) in Chunk::ALL.map(Chunk::tag).iter().enumerate() {
-        let e = FIXED_HEADER_BYTES + 12 * i;
+    b[5] = flags;
+    b[6..8].copy_from_slice(&(present.len() as u16).to_le_bytes());
+    let mut remaining = b.len() - head;
+    let mut offset = head;
+    for (i, tag) in present.iter().enumerate() {
+        let e = table + 12 * i;
         let declared = u32::from_le_bytes([b[e + 4], b[e + 5], b[e + 6], b[e + 7]]) as usize;
-        let len = if i + 1 == CHUNK_COUNT {
+        let len = if i + 1 == present.len() {
             remaining
         } else {
             declared.min(remaining)
@@ -160,8 +189,8 @@ pub fn reseal(data: &[u8]) -> Vec<u8> {
         offset += len;
         remaining -= len;
     }
-    let crc = crc32(&b[..HEADER_BYTES - 4]);
-    b[HEADER_BYTES - 4..HEADER_BYTES].copy_from_slice(&crc.to_le_bytes());
+    let crc = crc32(&b[..head - 4]);
+    b[head - 4..head].copy_from_slice(&crc.to_le_bytes());
     b
 }
 

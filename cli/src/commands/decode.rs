@@ -1,4 +1,8 @@
-//! `dymesh decode`: a .dym file to a PC2 point cache or OBJ frames.
+//! `dymesh decode`: a .dym file to a PC2 or MDD point cache or OBJ frames,
+//! and its mesh (frame 0, with its groups) as OBJ. The frame rate goes
+//! where the format can hold it: MDD frame times in seconds; PC2 counts in
+//! frames only (start frame = start time x fps, sample rate 1), so it
+//! cannot hold the rate itself.
 
 use crate::failure::{bad_file, read_dym, write_failed, Failure};
 use crate::progress::{report, Stage};
@@ -12,10 +16,10 @@ use std::time::Instant;
 pub struct DecodeArgs {
     /// The .dym file.
     input: PathBuf,
-    /// Output: a .pc2 file, or a directory (ending in `/` or existing) for OBJ frames.
+    /// Output: a .pc2 or .mdd file, or a directory (ending in `/` or existing) for OBJ frames.
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Also write the connectivity with frame 0 as an OBJ file.
+    /// Also write the connectivity with frame 0 as an OBJ file (one `o NAME` per group).
     #[arg(long)]
     mesh: Option<PathBuf>,
     /// Print a JSON object instead of text.
@@ -32,11 +36,14 @@ pub fn run(a: DecodeArgs) -> Result<(), Failure> {
     }
     let bytes = read_dym(&a.input)?;
     let stage = Stage::new(&format!("{}: decoding", a.input.display()));
+    let decoded = decode_all(&bytes).map_err(|e| bad_file(&a.input, e))?;
+    let time = decoded.time();
     let Decoded {
         info,
         triangles,
         positions,
-    } = decode_all(&bytes).map_err(|e| bad_file(&a.input, e))?;
+        groups,
+    } = decoded;
     stage.set("writing");
     let v = info.vertex_count as usize;
     let frames = info.frame_count as usize;
@@ -46,13 +53,22 @@ pub fn run(a: DecodeArgs) -> Result<(), Failure> {
         if is_dir {
             io::sequence::write(out, v, frames, &positions, &triangles)
                 .map_err(|e| write_failed(out, e))?;
+        } else if out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("mdd"))
+        {
+            io::mdd::write_timed(out, v, frames, &positions, time)
+                .map_err(|e| write_failed(out, e))?;
         } else {
-            io::pc2::write(out, v, frames, &positions).map_err(|e| write_failed(out, e))?;
+            let start_frame = time.map_or(0.0, |t| (t.start * t.rate.fps()) as f32);
+            io::pc2::write_from(out, v, frames, &positions, start_frame)
+                .map_err(|e| write_failed(out, e))?;
         }
         written.push(out.clone());
     }
     if let Some(mesh) = &a.mesh {
-        io::obj::write(mesh, &positions[..v * 3], &triangles).map_err(|e| write_failed(mesh, e))?;
+        io::obj::write_grouped(mesh, &positions[..v * 3], &triangles, &groups)
+            .map_err(|e| write_failed(mesh, e))?;
         written.push(mesh.clone());
     }
     stage.done(None);

@@ -135,6 +135,7 @@ fn encode_one(
         "clusters": encoded.basis_sizes.len(),
         "basis_sizes": encoded.basis_sizes,
         "cluster_sizes": encoded.cluster_sizes,
+        "mesh": encoded.mesh,
         "coef_step_grid": encoded.coef_step,
         "read_seconds": loaded,
         "seconds": seconds,
@@ -154,8 +155,17 @@ fn encode_one(
         "candidates_decoded": stages.files_decoded,
         "peak_memory_bytes": peak_memory_bytes(),
     });
+    let m = encoded.mesh;
+    let mesh_note = if m.welded != m.vertices || m.coded != m.welded || m.side_triangles > 0 {
+        format!(
+            " (welded to {}, cut into {} coded, {} side triangles)",
+            m.welded, m.coded, m.side_triangles
+        )
+    } else {
+        String::new()
+    };
     let text = format!(
-            "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, STED {}, {} cluster(s), basis {:?}, {:.2} s",
+            "{}: {} vertices{mesh_note}, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, STED {}, {} cluster(s), basis {:?}, {:.2} s",
             output.display(),
             anim.vertex_count,
             anim.triangles.len(),

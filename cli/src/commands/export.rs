@@ -22,9 +22,9 @@ pub struct ExportArgs {
     /// One morph target per frame instead of the PCA form (3 (N_c + 1) sparse targets per cluster).
     #[arg(long)]
     frames: bool,
-    /// Frames per second of the animation.
-    #[arg(long, default_value = "30")]
-    fps: f32,
+    /// Frames per second of the clip (default: the file's own rate; 30 for a file without one).
+    #[arg(long)]
+    fps: Option<f32>,
     /// Hold each frame (STEP) instead of blending linearly between frames.
     #[arg(long)]
     step: bool,
@@ -36,9 +36,10 @@ pub struct ExportArgs {
 pub fn run(a: ExportArgs) -> Result<(), Failure> {
     let start = Instant::now();
     let bytes = read_dym(&a.input)?;
+    let info = dymesh_decoder::Info::parse(&bytes).map_err(|e| bad_file(&a.input, e))?;
     let opts = ExportOptions {
         form: if a.frames { Form::Frames } else { Form::Pca },
-        fps: a.fps,
+        fps: 30.0,
         interpolation: if a.step {
             Interpolation::Step
         } else {
@@ -49,6 +50,17 @@ pub fn run(a: ExportArgs) -> Result<(), Failure> {
             .input
             .file_stem()
             .map_or("dymesh".into(), |s| s.to_string_lossy().into_owned()),
+        ..ExportOptions::default()
+    };
+    let opts = match opts.clone().with_time(&info, a.fps) {
+        Some(o) => o,
+        None => {
+            report!(
+                "{}: the file has no frame rate: exported at 30 fps (give --fps)",
+                a.input.display()
+            );
+            opts
+        }
     };
     let out = export::export(&bytes, &opts).map_err(|e| match e {
         ExportError::Decode(d) => bad_file(&a.input, d),
@@ -64,17 +76,20 @@ pub fn run(a: ExportArgs) -> Result<(), Failure> {
             json!({"command": "export", "input": a.input, "output": a.output, "form": form,
                    "container": if opts.container == Container::Glb { "glb" } else { "gltf" },
                    "vertices": out.vertices, "triangles": out.triangles, "frames": out.frames,
-                   "morph_targets": out.targets, "bytes": out.bytes.len(), "fps": a.fps,
-                   "seconds": seconds})
+                   "morph_targets": out.targets, "bytes": out.bytes.len(), "fps": opts.fps,
+                   "meshes": out.meshes, "duration_seconds": out.duration, "seconds": seconds})
         );
     } else {
         report!(
-            "{} -> {}: {} vertices, {} triangles, {} frames, {} morph targets ({form}), {} bytes ({seconds:.2} s)",
+            "{} -> {}: {} vertices, {} triangles in {} mesh(es), {} frames at {} fps ({:.4} s), {} morph targets ({form}), {} bytes ({seconds:.2} s)",
             a.input.display(),
             a.output.display(),
             out.vertices,
             out.triangles,
+            out.meshes,
             out.frames,
+            opts.fps,
+            out.duration,
             out.targets,
             out.bytes.len()
         );

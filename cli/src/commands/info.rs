@@ -1,5 +1,6 @@
-//! `dymesh info`: a file's header, chunk sizes, basis sizes and decoder
-//! memory.
+//! `dymesh info`: a file's header (vertices as output, welded and coded;
+//! triangles; groups; frame rate and duration), chunk sizes, basis sizes
+//! and decoder memory.
 
 use crate::failure::{bad_file, read_dym, Failure};
 use crate::progress::report;
@@ -40,13 +41,20 @@ pub fn run(a: InfoArgs) -> Result<(), Failure> {
         .collect();
     let names = [
         "connectivity",
-        "permutation",
+        "vertex_map",
+        "triangles",
+        "groups",
         "cluster_table",
         "basis",
         "means",
         "coefficients",
     ];
     let memory = info.work_bytes();
+    let groups: Vec<(String, std::ops::Range<u32>, std::ops::Range<u32>)> = (0..info.group_count())
+        .filter_map(|g| dec.group(g))
+        .map(|g| (g.name().to_string(), g.vertices(), g.triangles()))
+        .collect();
+    let fps = info.frame_rate().map(|(n, d)| f64::from(n) / f64::from(d));
     if a.json {
         let chunk_map: serde_json::Map<String, serde_json::Value> = names
             .iter()
@@ -61,8 +69,19 @@ pub fn run(a: InfoArgs) -> Result<(), Failure> {
                 "format_version": info.version,
                 "bytes": bytes.len(),
                 "vertices": info.vertex_count,
+                "geometry_vertices": info.geometry_vertex_count(),
+                "coded_vertices": info.connectivity.vertex_count,
+                "aliases": info.alias_count,
                 "triangles": info.triangle_count,
+                "side_triangles": info.side_triangle_count,
+                "groups": groups.iter().map(|(n, v, t)| json!({
+                    "name": n, "vertices": [v.start, v.end], "triangles": [t.start, t.end],
+                })).collect::<Vec<_>>(),
                 "frames": info.frame_count,
+                "frame_rate": info.frame_rate().map(|(n, d)| [n, d]),
+                "fps": fps,
+                "start_seconds": info.start_time(),
+                "duration_seconds": info.duration(),
                 "clusters": info.cluster_count,
                 "keeps_order": info.keeps_order(),
                 "basis_sizes": basis,
@@ -91,6 +110,37 @@ pub fn run(a: InfoArgs) -> Result<(), Failure> {
             "  {} vertices, {} triangles, {} frames, {} cluster(s), basis sizes {:?}, vertices per cluster {:?}",
             info.vertex_count, info.triangle_count, info.frame_count, info.cluster_count, basis, cluster_sizes
         );
+        if info.extra_member_count() > 0 || info.alias_count > 0 || info.side_triangle_count > 0 {
+            report!(
+                "  mesh: {} vertices welded to {} where their trajectories are identical, cut into {} coded vertices ({} aliases); {} coded triangles, {} side triangles",
+                info.vertex_count,
+                info.geometry_vertex_count(),
+                info.connectivity.vertex_count,
+                info.alias_count,
+                info.connectivity.triangle_count,
+                info.side_triangle_count
+            );
+        }
+        match (info.frame_rate(), fps) {
+            (Some((n, d)), Some(fps)) => report!(
+                "  time: {n}/{d} frames per second ({fps:.3} fps), frame 0 at {} s, {:.4} s long",
+                info.start_time().unwrap_or(0.0),
+                info.duration().unwrap_or(0.0)
+            ),
+            _ => report!("  time: no frame rate in the file"),
+        }
+        if info.named_groups > 0 {
+            report!("  {} group(s):", groups.len());
+            for (n, v, t) in &groups {
+                report!(
+                    "    {n:?}: vertices {}..{}, triangles {}..{}",
+                    v.start,
+                    v.end,
+                    t.start,
+                    t.end
+                );
+            }
+        }
         report!(
             "  vertex order: {}",
             if info.keeps_order() {

@@ -16,7 +16,7 @@ use crate::Error;
 
 /// The format version this decoder reads; files of any other version, older
 /// or newer, are refused with [`Error::UnsupportedVersion`].
-pub const FORMAT_VERSION: u8 = 2;
+pub const FORMAT_VERSION: u8 = 3;
 
 /// The four magic bytes at the start of every file.
 pub const MAGIC: [u8; 4] = *b"DYMS";
@@ -29,17 +29,25 @@ pub const fn tag(name: &[u8; 4]) -> u32 {
 /// The tag that [`Error::ChecksumMismatch`] names for the header's own CRC.
 pub const HEADER_TAG: u32 = tag(b"HEAD");
 
-/// Number of chunks in a file.
-pub const CHUNK_COUNT: usize = 6;
+/// Most chunks in a file: the six every file has, and TRIS and GRUP, which
+/// only files that need them carry ([`Chunk::is_present`]).
+pub const CHUNK_COUNT: usize = 8;
 
-/// The chunks of a file, in the order they are stored. Every file carries
-/// all six (PERM is empty when the file does not keep the input's order).
+/// The chunks of a file, in the order they are stored. CONN, VMAP, CLUS,
+/// BASI, MEAN and COEF are in every file; TRIS and GRUP only where the
+/// header says ([`Chunk::is_present`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Chunk {
     /// Connectivity (EdgeBreaker, section 9).
     Conn,
-    /// Permutation back to the input's vertex order (section 5).
-    Perm,
+    /// Vertex map: which coded vertices share geometry, and which output
+    /// vertices each geometry vertex stands for (section 5).
+    Vmap,
+    /// Triangle side data: group labels, corner members, side triangles
+    /// (section 5.2).
+    Tris,
+    /// Group table: names and ranges (section 5.3).
+    Grup,
     /// Cluster table and labels (section 6).
     Clus,
     /// PCA bases (section 7).
@@ -54,14 +62,16 @@ impl Chunk {
     /// Every chunk, in file order.
     pub const ALL: [Chunk; CHUNK_COUNT] = [
         Chunk::Conn,
-        Chunk::Perm,
+        Chunk::Vmap,
+        Chunk::Tris,
+        Chunk::Grup,
         Chunk::Clus,
         Chunk::Basi,
         Chunk::Mean,
         Chunk::Coef,
     ];
 
-    /// Its position in the chunk table.
+    /// Its position in [`Header::chunks`] (every chunk has one, present or not).
     pub const fn index(self) -> usize {
         self as usize
     }
@@ -70,7 +80,9 @@ impl Chunk {
     pub const fn name(self) -> &'static [u8; 4] {
         match self {
             Chunk::Conn => b"CONN",
-            Chunk::Perm => b"PERM",
+            Chunk::Vmap => b"VMAP",
+            Chunk::Tris => b"TRIS",
+            Chunk::Grup => b"GRUP",
             Chunk::Clus => b"CLUS",
             Chunk::Basi => b"BASI",
             Chunk::Mean => b"MEAN",
@@ -87,23 +99,68 @@ impl Chunk {
     pub const fn corrupt(self) -> Error {
         Error::Corrupt { chunk: self.tag() }
     }
+
+    /// Whether a file with these header `flags` and `named_groups` group
+    /// table entries stores this chunk: TRIS with [`FLAG_MESH`] or more than
+    /// one group, GRUP with [`FLAG_GROUPS`], the others always.
+    pub const fn is_present(self, flags: u8, named_groups: u32) -> bool {
+        match self {
+            Chunk::Tris => flags & FLAG_MESH != 0 || named_groups > 1,
+            Chunk::Grup => flags & FLAG_GROUPS != 0,
+            _ => true,
+        }
+    }
 }
 
-/// Bytes of the fixed header before the chunk table.
+/// Bytes of the fixed header before the optional blocks and the chunk table.
 pub const FIXED_HEADER_BYTES: usize = 72;
-/// Bytes of the whole header: fixed part, chunk table, header CRC.
-pub const HEADER_BYTES: usize = FIXED_HEADER_BYTES + CHUNK_COUNT * 12 + 4;
 
-/// Header flag: the file carries the permutation back to the input's vertex order.
+/// Header flag: the file carries the input's vertex order (VMAP codes
+/// output indices).
 pub const FLAG_KEEPS_ORDER: u8 = 1;
+/// Header flag: the mesh block (coded vertex, alias and side triangle
+/// counts) follows the fixed header, and the file has a TRIS chunk.
+pub const FLAG_MESH: u8 = 2;
+/// Header flag: the group block (the group table's length) follows, and
+/// the file has a GRUP chunk.
+pub const FLAG_GROUPS: u8 = 4;
+/// Header flag: the time block (frame rate and start time) follows.
+pub const FLAG_TIME: u8 = 8;
+const KNOWN_FLAGS: u8 = FLAG_KEEPS_ORDER | FLAG_MESH | FLAG_GROUPS | FLAG_TIME;
+
+/// Bytes of the optional header blocks that `flags` switch on.
+pub const fn block_bytes(flags: u8) -> usize {
+    let mut n = 0;
+    if flags & FLAG_MESH != 0 {
+        n += 12;
+    }
+    if flags & FLAG_GROUPS != 0 {
+        n += 4;
+    }
+    if flags & FLAG_TIME != 0 {
+        n += 16;
+    }
+    n
+}
+
+/// Offset of the chunk table in a file with these header flags.
+pub const fn table_offset(flags: u8) -> usize {
+    FIXED_HEADER_BYTES + block_bytes(flags)
+}
+
+/// Bytes of the whole header (fixed part, blocks, `chunk_count` table
+/// entries, header CRC) of a file with these flags.
+pub const fn header_bytes(flags: u8, chunk_count: usize) -> usize {
+    table_offset(flags) + 12 * chunk_count + 4
+}
 
 /// The connectivity's counts (FORMAT.md section 9.2): stored in the header,
 /// they size the connectivity decoder's scratch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ConnectivityCounts {
-    /// Real vertices, isolated ones included.
+    /// Real (coded) vertices, isolated ones included.
     pub vertex_count: u32,
-    /// Real triangles.
+    /// Real (coded) triangles.
     pub triangle_count: u32,
     /// Virtual vertices: one per boundary loop.
     pub virtual_vertex_count: u32,
@@ -172,6 +229,18 @@ pub fn scratch_words(counts: &ConnectivityCounts) -> Option<usize> {
     elements.checked_mul(4)?.checked_add(stack.checked_mul(2)?)
 }
 
+/// When the frames are (the header's time block): frame `f` is at
+/// `start + f * denominator / numerator` seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeBase {
+    /// Frames ...
+    pub rate_numerator: u32,
+    /// ... per this many seconds.
+    pub rate_denominator: u32,
+    /// Time of frame 0, in seconds.
+    pub start: f64,
+}
+
 /// Where one chunk lies in the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ChunkEntry {
@@ -189,18 +258,28 @@ pub struct ChunkEntry {
 /// of FORMAT.md section 1 and the chunk table, checked against the limits,
 /// and what follows from them (the file size, the working memory needed).
 ///
-/// This is the decoder's public `Info`. The encoder builds one from
-/// `Header::default()` and writes it with `write_into`.
+/// This is the decoder's public `Info`. Counts of three kinds of vertices
+/// appear: the *output* vertices ([`Header::vertex_count`]: the input's,
+/// what a frame holds), the *coded* vertices that the connectivity
+/// traverses (`connectivity.vertex_count`: the output vertices welded where
+/// their trajectories are identical, then cut into one per fan of
+/// triangles) and the *geometry* vertices whose positions are coded
+/// ([`Header::geometry_vertex_count`]: coded vertices less the aliases,
+/// extra fans of a welded vertex). For a manifold, indexed input all three
+/// are equal. The encoder builds one from `Header::default()` and writes it
+/// with `write_into`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Header {
     /// Format version of the file.
     pub version: u8,
     /// Header flags (bit 0: the file keeps the input's vertex order, see
-    /// `keeps_order`; the other bits are 0).
+    /// `keeps_order`; bits 1 to 3: the mesh, group and time blocks). The
+    /// encoder sets bit 0; [`Header::set_chunks`] derives the others from
+    /// the counts.
     pub flags: u8,
-    /// Vertices per frame.
+    /// Output vertices per frame: the input's vertex count.
     pub vertex_count: u32,
-    /// Triangles.
+    /// Output triangles: coded ones and side triangles.
     pub triangle_count: u32,
     /// Frames.
     pub frame_count: u32,
@@ -208,20 +287,34 @@ pub struct Header {
     pub cluster_count: u32,
     /// Sum of the clusters' basis sizes.
     pub basis_total: u32,
-    /// Sum over vertices of their cluster's basis size.
+    /// Sum over geometry vertices of their cluster's basis size.
     pub coefficient_count: u32,
     /// Largest basis size of a cluster.
     pub max_basis: u32,
     /// Words of the bit-packed bases in working memory (FORMAT.md section 7).
     pub basis_words: u32,
-    /// The connectivity chunk's counts (its vertex and triangle counts are
-    /// the two above).
+    /// The connectivity chunk's counts: its vertex count is the coded
+    /// vertices', its triangle count the coded triangles'
+    /// (`triangle_count - side_triangle_count`).
     pub connectivity: ConnectivityCounts,
+    /// Coded vertices that share an earlier coded vertex's geometry (the
+    /// second and later fans of a non-manifold vertex).
+    pub alias_count: u32,
+    /// Triangles coded in the TRIS chunk rather than by the connectivity:
+    /// those with two equal corners once vertices are welded.
+    pub side_triangle_count: u32,
+    /// Entries of the group table (GRUP chunk); 0 if the file has none
+    /// (then it is one unnamed group, see [`Header::group_count`]).
+    pub named_groups: u32,
+    /// When the frames are, if the file says.
+    pub time: Option<TimeBase>,
     /// Quantisation grid: position = origin + step * grid value, per axis.
     pub grid_origin: [f32; 3],
     /// Quantisation grid step.
     pub grid_step: f32,
-    /// The chunk table, in file order: CONN, PERM, CLUS, BASI, MEAN, COEF.
+    /// Every chunk's entry, by [`Chunk::index`]: CONN, VMAP, TRIS, GRUP,
+    /// CLUS, BASI, MEAN, COEF. A chunk the file does not store has length 0
+    /// and sits where it would be.
     pub chunks: [ChunkEntry; CHUNK_COUNT],
     /// Total file size the header declares.
     pub file_size: u64,
@@ -245,6 +338,10 @@ impl Default for Header {
             max_basis: 0,
             basis_words: 0,
             connectivity: ConnectivityCounts::default(),
+            alias_count: 0,
+            side_triangle_count: 0,
+            named_groups: 0,
+            time: None,
             grid_origin: [0.0; 3],
             grid_step: 0.0,
             chunks: [ChunkEntry::default(); CHUNK_COUNT],
@@ -319,7 +416,9 @@ impl<'a> HeaderBytes for Writer<'a> {
 
 impl Header {
     /// The header's fields after the magic, in file order: the one list that
-    /// both [`Header::parse`] and [`Header::write_into`] follow.
+    /// both [`Header::parse`] and [`Header::write_into`] follow. The blocks
+    /// and the table entries that the flags (read first) switch on are
+    /// read or written; a missing block leaves its fields as they are.
     fn fields(&mut self, chunk_count: &mut u16, io: &mut impl HeaderBytes) -> Result<(), Error> {
         io.byte(&mut self.version)?;
         io.byte(&mut self.flags)?;
@@ -345,12 +444,70 @@ impl Header {
             io.float(x)?;
         }
         io.float(&mut self.grid_step)?;
-        for e in &mut self.chunks {
-            io.word(&mut e.tag)?;
-            io.word(&mut e.length)?;
-            io.word(&mut e.crc)?;
+        if self.flags & FLAG_MESH != 0 {
+            io.word(&mut self.connectivity.vertex_count)?;
+            io.word(&mut self.alias_count)?;
+            io.word(&mut self.side_triangle_count)?;
+        }
+        if self.flags & FLAG_GROUPS != 0 {
+            io.word(&mut self.named_groups)?;
+        }
+        if self.flags & FLAG_TIME != 0 {
+            let mut t = self.time.unwrap_or(TimeBase {
+                rate_numerator: 0,
+                rate_denominator: 0,
+                start: 0.0,
+            });
+            let bits = t.start.to_bits();
+            let (mut lo, mut hi) = (bits as u32, (bits >> 32) as u32);
+            io.word(&mut t.rate_numerator)?;
+            io.word(&mut t.rate_denominator)?;
+            io.word(&mut lo)?;
+            io.word(&mut hi)?;
+            t.start = f64::from_bits(u64::from(hi) << 32 | u64::from(lo));
+            self.time = Some(t);
+        }
+        let (flags, groups) = (self.flags, self.named_groups);
+        for (e, chunk) in self.chunks.iter_mut().zip(Chunk::ALL) {
+            if chunk.is_present(flags, groups) {
+                io.word(&mut e.tag)?;
+                io.word(&mut e.length)?;
+                io.word(&mut e.crc)?;
+            }
         }
         Ok(())
+    }
+
+    /// The flags that describe this header's counts: [`FLAG_KEEPS_ORDER`]
+    /// as set, the block flags from what the blocks would hold.
+    fn derived_flags(&self) -> u8 {
+        let mut f = self.flags & FLAG_KEEPS_ORDER;
+        if self.connectivity.vertex_count != self.vertex_count
+            || self.alias_count != 0
+            || self.side_triangle_count != 0
+        {
+            f |= FLAG_MESH;
+        }
+        if self.named_groups != 0 {
+            f |= FLAG_GROUPS;
+        }
+        if self.time.is_some() {
+            f |= FLAG_TIME;
+        }
+        f
+    }
+
+    /// Chunks stored in the file (the table's length).
+    pub fn chunk_count(&self) -> usize {
+        Chunk::ALL
+            .iter()
+            .filter(|c| c.is_present(self.flags, self.named_groups))
+            .count()
+    }
+
+    /// Bytes of this file's header: fixed part, blocks, chunk table, CRC.
+    pub fn header_bytes(&self) -> usize {
+        header_bytes(self.flags, self.chunk_count())
     }
 
     /// Reads and validates the header of a .dym file: magic, version, header
@@ -368,31 +525,68 @@ impl Header {
         if bytes[..4] != MAGIC {
             return Err(Error::BadMagic);
         }
-        // Version 1 (before 16-bit bases and coefficients) is not read.
+        // Versions 1 and 2 are not read.
         let version = bytes[4];
         if version != FORMAT_VERSION {
             return Err(Error::UnsupportedVersion { version });
         }
-        if bytes.len() < HEADER_BYTES {
+        if bytes.len() < 8 {
             return Err(Error::Truncated);
         }
-        let stored_crc = Reader::new(&bytes[HEADER_BYTES - 4..HEADER_BYTES]).u32()?;
-        if crc32(&bytes[..HEADER_BYTES - 4]) != stored_crc {
-            return Err(Error::ChecksumMismatch { chunk: HEADER_TAG });
-        }
-        let mut h = Header::default();
-        let mut chunk_count = 0;
-        h.fields(
-            &mut chunk_count,
-            &mut Reader::new(&bytes[4..HEADER_BYTES - 4]),
-        )?;
-        h.connectivity.vertex_count = h.vertex_count;
-        h.connectivity.triangle_count = h.triangle_count;
-        if h.flags & !FLAG_KEEPS_ORDER != 0 || usize::from(chunk_count) != CHUNK_COUNT {
+        let flags = bytes[5];
+        if flags & !KNOWN_FLAGS != 0 {
             return Err(Error::InvalidHeader);
         }
-        let mut offset = HEADER_BYTES as u64;
+        // The table's length depends on the group count, read before it;
+        // the header's CRC covers it all, so read up to the table first.
+        let fixed = table_offset(flags);
+        if bytes.len() < fixed {
+            return Err(Error::Truncated);
+        }
+        let mut h = Header::default();
+        let mut chunk_count = 0u16;
+        {
+            // The fields before the table, from a copy whose table is absent.
+            let mut probe = Header::default();
+            let mut n = 0u16;
+            let mut r = Reader::new(&bytes[4..fixed]);
+            probe.fields_before_table(&mut n, &mut r)?;
+            let count = Chunk::ALL
+                .iter()
+                .filter(|c| c.is_present(flags, probe.named_groups))
+                .count();
+            let total = header_bytes(flags, count);
+            if bytes.len() < total {
+                return Err(Error::Truncated);
+            }
+            let stored_crc = Reader::new(&bytes[total - 4..total]).u32()?;
+            if crc32(&bytes[..total - 4]) != stored_crc {
+                return Err(Error::ChecksumMismatch { chunk: HEADER_TAG });
+            }
+            h.fields(&mut chunk_count, &mut Reader::new(&bytes[4..total - 4]))?;
+            if usize::from(chunk_count) != count {
+                return Err(Error::InvalidHeader);
+            }
+        }
+        if h.flags & FLAG_MESH == 0 {
+            h.connectivity.vertex_count = h.vertex_count;
+        }
+        h.connectivity.triangle_count = h
+            .triangle_count
+            .checked_sub(h.side_triangle_count)
+            .ok_or(Error::InvalidHeader)?;
+        let mut offset = h.header_bytes() as u64;
+        let (flags, groups) = (h.flags, h.named_groups);
         for (entry, chunk) in h.chunks.iter_mut().zip(Chunk::ALL) {
+            if !chunk.is_present(flags, groups) {
+                *entry = ChunkEntry {
+                    tag: chunk.tag(),
+                    offset: offset as u32,
+                    length: 0,
+                    crc: 0,
+                };
+                continue;
+            }
             if entry.tag != chunk.tag() {
                 return Err(Error::MissingChunk { chunk: chunk.tag() });
             }
@@ -413,21 +607,42 @@ impl Header {
         Ok(h)
     }
 
-    /// Writes the [`HEADER_BYTES`] bytes of the header (magic, fields, chunk
-    /// table, header CRC) to the start of `out`, without allocating; returns
-    /// how many bytes it wrote. The chunk bodies follow, in table order
-    /// ([`Header::set_chunks`] makes the table describe them).
+    /// [`Header::fields`] up to the chunk table (whose length depends on
+    /// them).
+    fn fields_before_table(
+        &mut self,
+        chunk_count: &mut u16,
+        io: &mut Reader<'_>,
+    ) -> Result<(), Error> {
+        self.version = io.u8()?;
+        self.flags = io.u8()?;
+        *chunk_count = io.u16()?;
+        io.bytes(FIXED_HEADER_BYTES - 8)?;
+        if self.flags & FLAG_MESH != 0 {
+            io.bytes(12)?;
+        }
+        if self.flags & FLAG_GROUPS != 0 {
+            self.named_groups = io.u32()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the [`Header::header_bytes`] bytes of the header (magic,
+    /// fields, chunk table, header CRC) to the start of `out`, without
+    /// allocating; returns how many bytes it wrote. The chunk bodies follow,
+    /// in table order ([`Header::set_chunks`] makes the table describe them
+    /// and sets the flags).
     #[doc(hidden)]
     pub fn write_into(&self, out: &mut [u8]) -> Result<usize, Error> {
+        let n = self.header_bytes();
         let given = out.len();
-        let out = out.get_mut(..HEADER_BYTES).ok_or(Error::OutputTooSmall {
-            needed: HEADER_BYTES,
-            given,
-        })?;
-        let (body, crc) = out.split_at_mut(HEADER_BYTES - 4);
+        let out = out
+            .get_mut(..n)
+            .ok_or(Error::OutputTooSmall { needed: n, given })?;
+        let (body, crc) = out.split_at_mut(n - 4);
         body[..4].copy_from_slice(&MAGIC);
         let mut fields = *self;
-        let mut chunk_count = CHUNK_COUNT as u16;
+        let mut chunk_count = self.chunk_count() as u16;
         fields.fields(
             &mut chunk_count,
             &mut Writer {
@@ -436,23 +651,36 @@ impl Header {
             },
         )?;
         crc.copy_from_slice(&crc32(body).to_le_bytes());
-        Ok(HEADER_BYTES)
+        Ok(n)
     }
 
-    /// Makes the chunk table and the file size describe `bodies` (in
-    /// [`Chunk::ALL`] order) stored back to back after the header: tags,
-    /// offsets, lengths and CRCs. Fails with [`Error::InvalidHeader`] if the
-    /// file would pass 4 GiB.
+    /// Sets the flags from the counts ([`FLAG_KEEPS_ORDER`] stays as set),
+    /// and makes the chunk table and the file size describe `bodies` (in
+    /// [`Chunk::ALL`] order, the absent chunks' empty) stored back to back
+    /// after the header: tags, offsets, lengths and CRCs. Fails with
+    /// [`Error::InvalidHeader`] if the file would pass 4 GiB or an absent
+    /// chunk has a body.
     #[doc(hidden)]
     pub fn set_chunks(&mut self, bodies: [&[u8]; CHUNK_COUNT]) -> Result<(), Error> {
-        let mut offset = HEADER_BYTES as u64;
+        self.flags = self.derived_flags();
+        self.connectivity.triangle_count =
+            self.triangle_count.saturating_sub(self.side_triangle_count);
+        if self.flags & FLAG_MESH == 0 {
+            self.connectivity.vertex_count = self.vertex_count;
+        }
+        let mut offset = self.header_bytes() as u64;
+        let (flags, groups) = (self.flags, self.named_groups);
         for ((entry, chunk), body) in self.chunks.iter_mut().zip(Chunk::ALL).zip(bodies) {
+            let present = chunk.is_present(flags, groups);
+            if !present && !body.is_empty() {
+                return Err(Error::InvalidHeader);
+            }
             let length = u32::try_from(body.len()).map_err(|_| Error::InvalidHeader)?;
             *entry = ChunkEntry {
                 tag: chunk.tag(),
                 offset: u32::try_from(offset).map_err(|_| Error::InvalidHeader)?,
                 length,
-                crc: crc32(body),
+                crc: if present { crc32(body) } else { 0 },
             };
             offset += u64::from(length);
         }
@@ -466,20 +694,32 @@ impl Header {
     /// The limits of FORMAT.md section 1 and the connectivity's own.
     fn validate(&self) -> Result<(), Error> {
         use limits::*;
+        let c = &self.connectivity;
+        let geometry = u64::from(c.vertex_count) - u64::from(self.alias_count.min(c.vertex_count));
+        let time_ok = match self.time {
+            None => true,
+            Some(t) => t.rate_numerator >= 1 && t.rate_denominator >= 1 && t.start.is_finite(),
+        };
         let ok = self.vertex_count >= 1
             && self.vertex_count <= MAX_VERTICES
             && self.triangle_count <= MAX_TRIANGLES
             && self.frame_count >= 1
             && self.frame_count <= MAX_FRAMES
+            && self.alias_count < c.vertex_count
+            && u64::from(self.alias_count) <= 3 * u64::from(c.triangle_count)
+            && geometry <= u64::from(self.vertex_count)
+            && self.side_triangle_count <= self.triangle_count
+            && (self.flags & FLAG_GROUPS == 0
+                || (self.named_groups >= 1 && self.named_groups <= MAX_GROUPS))
+            && time_ok
             && self.cluster_count >= 1
             && self.cluster_count <= MAX_CLUSTERS
-            && self.cluster_count <= self.vertex_count
+            && u64::from(self.cluster_count) <= geometry
             && self.max_basis <= MAX_BASIS
             && self.max_basis <= 3 * self.frame_count
             && u64::from(self.basis_total)
                 <= u64::from(self.max_basis) * u64::from(self.cluster_count)
-            && u64::from(self.coefficient_count)
-                <= u64::from(self.max_basis) * u64::from(self.vertex_count)
+            && u64::from(self.coefficient_count) <= u64::from(self.max_basis) * geometry
             && u64::from(self.basis_words)
                 <= u64::from(self.basis_total) * (u64::from(self.frame_count) * 3 / 2 + 1)
             && self.grid_step.is_finite()
@@ -498,6 +738,50 @@ impl Header {
     /// True if decoded vertices come back in the input's order.
     pub fn keeps_order(&self) -> bool {
         self.flags & FLAG_KEEPS_ORDER != 0
+    }
+
+    /// Geometry vertices: the coded vertices whose positions the file codes
+    /// (welded output vertices, each once).
+    pub fn geometry_vertex_count(&self) -> u32 {
+        self.connectivity.vertex_count - self.alias_count
+    }
+
+    /// Output vertices that repeat a geometry vertex's position (the
+    /// members of a welded vertex after its first).
+    pub fn extra_member_count(&self) -> u32 {
+        self.vertex_count - self.geometry_vertex_count()
+    }
+
+    /// Groups of the file: the group table's entries, or 1 (one unnamed
+    /// group of every vertex and triangle) for a file without one.
+    pub fn group_count(&self) -> u32 {
+        self.named_groups.max(1)
+    }
+
+    /// The frame rate as an exact fraction `(numerator, denominator)`
+    /// frames per second, or `None` if the file does not say (PC2 input,
+    /// an OBJ sequence without `--fps`).
+    pub fn frame_rate(&self) -> Option<(u32, u32)> {
+        self.time.map(|t| (t.rate_numerator, t.rate_denominator))
+    }
+
+    /// The time of frame 0 in seconds, if the file has a time base.
+    pub fn start_time(&self) -> Option<f64> {
+        self.time.map(|t| t.start)
+    }
+
+    /// The time of frame `frame` in seconds, `start + frame / rate`, if the
+    /// file has a time base.
+    pub fn frame_time(&self, frame: u32) -> Option<f64> {
+        self.time.map(|t| {
+            t.start + f64::from(frame) * f64::from(t.rate_denominator) / f64::from(t.rate_numerator)
+        })
+    }
+
+    /// The time from frame 0 to the last frame, `(F - 1) / rate` seconds,
+    /// if the file has a time base.
+    pub fn duration(&self) -> Option<f64> {
+        Some(self.frame_time(self.frame_count.saturating_sub(1))? - self.start_time()?)
     }
 
     /// Words (`i32`) of working memory [`crate::Decoder::new`] needs.
@@ -524,8 +808,14 @@ impl Header {
     /// Where the reference decoder keeps each array in the working memory,
     /// or `None` if the sizes overflow. Its total is a limit of the format.
     pub(crate) fn layout(&self) -> Option<Layout> {
+        let c = &self.connectivity;
+        let geometry = c.vertex_count.checked_sub(self.alias_count)?;
         Layout::new(&Sizes {
             vertices: self.vertex_count as usize,
+            coded: c.vertex_count as usize,
+            geometry: geometry as usize,
+            extras: self.vertex_count.checked_sub(geometry)? as usize,
+            groups: self.named_groups as usize,
             clusters: self.cluster_count as usize,
             frames: self.frame_count as usize,
             components: self.basis_total as usize,
@@ -535,7 +825,8 @@ impl Header {
         })
     }
 
-    /// The bytes of chunk `chunk` of `file`.
+    /// The bytes of chunk `chunk` of `file` (empty for a chunk the file
+    /// does not store).
     pub(crate) fn chunk<'a>(&self, file: &'a [u8], chunk: Chunk) -> Result<&'a [u8], Error> {
         let e = &self.chunks[chunk.index()];
         let start = e.offset as usize;
@@ -545,9 +836,12 @@ impl Header {
         file.get(start..end).ok_or(Error::Truncated)
     }
 
-    /// Checks every chunk's CRC-32 against the bytes of `file`.
+    /// Checks every stored chunk's CRC-32 against the bytes of `file`.
     pub fn check_chunks(&self, file: &[u8]) -> Result<(), Error> {
         for (e, chunk) in self.chunks.iter().zip(Chunk::ALL) {
+            if !chunk.is_present(self.flags, self.named_groups) {
+                continue;
+            }
             if crc32(self.chunk(file, chunk)?) != e.crc {
                 return Err(Error::ChecksumMismatch { chunk: e.tag });
             }
@@ -560,11 +854,8 @@ impl Header {
 mod tests {
     use super::*;
 
-    /// A header whose every field has its own non-trivial value, within the
-    /// limits, written and parsed back: one field list, both directions.
-    #[test]
-    fn header_round_trips_through_its_bytes() {
-        let mut h = Header {
+    fn sample() -> Header {
+        Header {
             flags: FLAG_KEEPS_ORDER,
             vertex_count: 70_001,
             triangle_count: 139_003,
@@ -585,41 +876,108 @@ mod tests {
             grid_origin: [-12.5, 0.375, 1.0e-3],
             grid_step: 3.0517578e-5,
             ..Header::default()
-        };
+        }
+    }
+
+    /// Writes `h` with chunk bodies of the given lengths (absent chunks
+    /// empty) and parses it back.
+    fn round_trip(mut h: Header, lengths: [usize; CHUNK_COUNT]) -> (Header, std::vec::Vec<u8>) {
         let bodies: [std::vec::Vec<u8>; CHUNK_COUNT] =
-            [7, 0, 19, 1, 300, 5].map(|n| (0..n).map(|i| (i * 31 + n) as u8).collect());
+            lengths.map(|n| (0..n).map(|i| (i * 31 + n) as u8).collect());
         h.set_chunks(bodies.each_ref().map(|b| b.as_slice()))
             .unwrap();
-        let mut file = std::vec![0u8; HEADER_BYTES];
-        assert_eq!(h.write_into(&mut file), Ok(HEADER_BYTES));
+        let mut file = std::vec![0u8; h.header_bytes()];
+        assert_eq!(h.write_into(&mut file), Ok(h.header_bytes()));
         for b in &bodies {
             file.extend_from_slice(b);
         }
         let parsed = Header::parse(&file).unwrap();
         assert_eq!(parsed, h);
         assert_eq!(parsed.file_size, file.len() as u64);
+        assert_eq!(parsed.check_chunks(&file), Ok(()));
+        (parsed, file)
+    }
+
+    /// A header whose every field has its own non-trivial value, within the
+    /// limits, written and parsed back: one field list, both directions.
+    /// Without welding, groups or time it has no block and six chunks, the
+    /// size of format 2's header.
+    #[test]
+    fn header_round_trips_through_its_bytes() {
+        let (parsed, file) = round_trip(sample(), [7, 0, 0, 0, 19, 1, 300, 5]);
+        assert_eq!(parsed.header_bytes(), 72 + 6 * 12 + 4);
+        assert_eq!(parsed.chunk_count(), 6);
         assert_eq!(
             parsed.chunks[Chunk::Mean.index()].offset,
-            HEADER_BYTES as u32 + 27
+            parsed.header_bytes() as u32 + 27
         );
-        assert_eq!(parsed.check_chunks(&file), Ok(()));
         // Byte for byte where FORMAT.md puts the fields.
         let word = |at: usize| u32::from_le_bytes(file[at..at + 4].try_into().unwrap());
-        assert_eq!(&file[..6], b"DYMS\x02\x01");
+        assert_eq!(&file[..8], b"DYMS\x03\x01\x06\x00");
         assert_eq!(
             [word(8), word(36), word(48), word(52)],
             [70_001, 29, 83, 98_765]
         );
         assert_eq!(word(68), 3.0517578e-5f32.to_bits());
         assert_eq!([word(72), word(76)], [Chunk::Conn.tag(), 7]);
+        assert_eq!(word(84), Chunk::Vmap.tag());
         // Too small a buffer is an error, not a panic.
+        let n = parsed.header_bytes();
         assert_eq!(
-            h.write_into(&mut [0u8; HEADER_BYTES - 1]),
+            parsed.write_into(&mut [0u8; 200][..n - 1]),
             Err(Error::OutputTooSmall {
-                needed: HEADER_BYTES,
-                given: HEADER_BYTES - 1
+                needed: n,
+                given: n - 1
             })
         );
+        // A chunk body for a chunk the header leaves out is refused.
+        let mut h = sample();
+        let mut bodies: [&[u8]; CHUNK_COUNT] = [&[]; CHUNK_COUNT];
+        bodies[Chunk::Grup.index()] = &[1];
+        assert_eq!(h.set_chunks(bodies), Err(Error::InvalidHeader));
+    }
+
+    /// Every block: the mesh counts, the group table's length, the time
+    /// base; eight chunks.
+    #[test]
+    fn blocks_round_trip() {
+        let mut h = sample();
+        h.connectivity.vertex_count = 60_017;
+        h.alias_count = 13;
+        h.side_triangle_count = 5;
+        h.named_groups = 3;
+        h.time = Some(TimeBase {
+            rate_numerator: 30_000,
+            rate_denominator: 1001,
+            start: -0.125,
+        });
+        let (parsed, file) = round_trip(h, [7, 3, 2, 9, 19, 1, 300, 5]);
+        assert_eq!(
+            parsed.flags,
+            FLAG_KEEPS_ORDER | FLAG_MESH | FLAG_GROUPS | FLAG_TIME
+        );
+        assert_eq!(parsed.header_bytes(), 72 + 12 + 4 + 16 + 8 * 12 + 4);
+        assert_eq!(parsed.connectivity.triangle_count, 139_003 - 5);
+        assert_eq!(parsed.geometry_vertex_count(), 60_004);
+        assert_eq!(parsed.extra_member_count(), 70_001 - 60_004);
+        assert_eq!(parsed.frame_rate(), Some((30_000, 1001)));
+        assert_eq!(parsed.start_time(), Some(-0.125));
+        assert_eq!(parsed.group_count(), 3);
+        let word = |at: usize| u32::from_le_bytes(file[at..at + 4].try_into().unwrap());
+        assert_eq!([word(72), word(76), word(80), word(84)], [60_017, 13, 5, 3]);
+        assert_eq!([word(88), word(92)], [30_000, 1001]);
+        // Unknown flags, a zero rate and aliases without geometry are refused.
+        for (at, value) in [(5usize, 0x1fu8), (88, 0)] {
+            let mut bad = file.clone();
+            bad[at] = value;
+            if at == 88 {
+                bad[89..92].fill(0);
+            }
+            let n = parsed.header_bytes();
+            let crc = crc32(&bad[..n - 4]);
+            bad[n - 4..n].copy_from_slice(&crc.to_le_bytes());
+            assert_eq!(Header::parse(&bad), Err(Error::InvalidHeader));
+        }
     }
 
     #[test]

@@ -6,9 +6,11 @@
 //!
 //! In the order of the file: [`format`] (header, chunks, limits), the range
 //! coder ([`entropy`]), then one module per chunk's coding: [`connectivity`]
-//! (CONN), [`permutation`] (PERM), [`clusters`] (CLUS), [`series`] (BASI and
-//! MEAN, with the bases' [`packing`]), [`coefficients`] (COEF); and
-//! [`reconstruction`], what a position is made of. [`crc`] checks chunks.
+//! (CONN), [`vertex_map`] (VMAP, with the output indices' ranks in
+//! [`permutation`]), [`triangles`] (TRIS), [`groups`] (GRUP), [`clusters`]
+//! (CLUS), [`series`] (BASI and MEAN, with the bases' [`packing`]),
+//! [`coefficients`] (COEF); and [`reconstruction`], what a position is made
+//! of. [`crc`] checks chunks.
 
 pub mod clusters;
 pub mod coefficients;
@@ -16,7 +18,10 @@ pub mod connectivity;
 pub mod crc;
 pub mod entropy;
 pub mod format;
+pub mod groups;
 pub mod packing;
 pub mod permutation;
 pub mod reconstruction;
 pub mod series;
+pub mod triangles;
+pub mod vertex_map;

@@ -1,15 +1,14 @@
-//! The permutation from traversal order back to the input's vertex order.
+//! Output indices coded as ranks among the indices not used yet (the VMAP
+//! chunk's order, FORMAT.md section 5.1): a Fenwick tree over the unused
+//! indices, and the rank coding.
 //!
-//! Vertex `id` (in traversal order) is stored as the rank of its input index
-//! among the input indices not used yet, so a permutation costs at most
-//! `log2(V!)` bits (mode 0, ranks coded uniformly). Mode 1 codes the rank's
-//! difference to the rank of the previous vertex's input index plus one with
-//! an adaptive model, which is far cheaper when the input order follows the
-//! surface. The encoder picks the smaller.
+//! An index is stored as its rank among the indices not used yet, so a
+//! permutation costs at most `log2(V!)` bits (mode 0, ranks coded
+//! uniformly). Mode 1 codes the rank's difference to the rank of the
+//! previous index plus one with an adaptive model, which is far cheaper
+//! when the input order follows the surface. The encoder picks the smaller.
 
-use crate::codec::entropy::{code_uniform, BitCoder, BitModel, RangeDecoder, SIntModel};
-use crate::codec::format::Chunk;
-use crate::Error;
+use crate::codec::entropy::{code_uniform, BitCoder, SIntModel};
 
 /// A Fenwick tree over `n` slots, each 1 (unused) or 0 (used), kept in
 /// `n + 1` words.
@@ -74,28 +73,13 @@ impl<'a> Fenwick<'a> {
     }
 }
 
-/// The adaptive models of the permutation stream.
-pub struct PermutationModels {
-    /// Mode 0 (uniform ranks) or 1 (predicted ranks).
-    pub mode: BitModel,
-    /// Rank differences in mode 1.
-    pub delta: SIntModel,
-}
-
-impl Default for PermutationModels {
-    fn default() -> Self {
-        PermutationModels {
-            mode: BitModel::new(),
-            delta: SIntModel::new(),
-        }
-    }
-}
-
-/// Codes the rank of one vertex among the `remaining` unused input indices;
-/// `predicted` is the rank the previous vertex's successor would have.
+/// Codes the rank of one output index among the `remaining` unused ones:
+/// uniformly in mode 0; in mode 1 as its difference, with the adaptive
+/// `delta` model, to `predicted` (the rank that the successor of the
+/// previous index would have).
 pub fn code_rank<C: BitCoder>(
     c: &mut C,
-    models: &mut PermutationModels,
+    delta: &mut SIntModel,
     mode: u32,
     rank: u32,
     predicted: u32,
@@ -104,38 +88,7 @@ pub fn code_rank<C: BitCoder>(
     if mode == 0 {
         code_uniform(c, rank, remaining)
     } else {
-        let d = models
-            .delta
-            .code(c, (rank as i64 - predicted as i64) as i32);
+        let d = delta.code(c, (rank as i64 - predicted as i64) as i32);
         (predicted as i64 + d as i64) as u32
-    }
-}
-
-/// Decodes the PERM chunk into `perm[id] = input index` for `n` vertices,
-/// with `fenwick` (at least `n + 1` words) as scratch.
-pub fn decode(chunk: &[u8], perm: &mut [i32], fenwick: &mut [i32]) -> Result<(), Error> {
-    let corrupt = Chunk::Perm.corrupt();
-    let n = perm.len();
-    let mut fen = Fenwick::new_full(fenwick, n).ok_or(Error::WorkTooSmall {
-        needed: n + 1,
-        given: 0,
-    })?;
-    let mut rd = RangeDecoder::new(chunk);
-    let mut models = PermutationModels::default();
-    let mode = rd.bit(&mut models.mode, 0);
-    let mut prev: usize = 0;
-    for (id, slot) in perm.iter_mut().enumerate() {
-        let remaining = (n - id) as u32;
-        let predicted = if id == 0 { 0 } else { fen.rank(prev) as u32 };
-        let rank = code_rank(&mut rd, &mut models, mode, 0, predicted, remaining);
-        let index = fen.select(rank as usize).ok_or(corrupt)?;
-        fen.remove(index);
-        *slot = index as i32;
-        prev = index;
-    }
-    if rd.finish() {
-        Ok(())
-    } else {
-        Err(corrupt)
     }
 }

@@ -8,7 +8,8 @@ use crate::quantize::QuantCluster;
 use dymesh_decoder::codec::clusters::{code_label, label_reference};
 
 /// The CLUS chunk: the records of `clusters`, then the label of every
-/// vertex along `t`, exactly as the decoder's setup reads them.
+/// geometry vertex along `t` (aliases have none), exactly as the decoder's
+/// setup reads them.
 pub fn chunk(clusters: &[QuantCluster], t: Traversal<'_>) -> Vec<u8> {
     let mut enc = RangeEncoder::new();
     let mut sizes = UIntModel::new();
@@ -18,7 +19,10 @@ pub fn chunk(clusters: &[QuantCluster], t: Traversal<'_>) -> Vec<u8> {
         shifts.code(&mut enc, c.shift);
     }
     let mut same_label = BitModel::new();
-    for (&row, &prediction) in t.order.iter().zip(t.predictions) {
+    for ((&row, &prediction), &alias) in t.order.iter().zip(t.predictions).zip(t.alias) {
+        if alias {
+            continue;
+        }
         let reference = label_reference(prediction).map(|id| t.label_of(id));
         code_label(
             &mut enc,

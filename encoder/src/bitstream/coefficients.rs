@@ -10,8 +10,12 @@ use dymesh_decoder::codec::connectivity::Prediction;
 /// stream is laid along.
 #[derive(Clone, Copy)]
 pub struct Traversal<'a> {
-    /// `order[id]`: input vertex of traversal id.
+    /// `order[id]`: geometry vertex (of the geometry animation) of
+    /// traversal id.
     pub order: &'a [u32],
+    /// `alias[id]`: the coded vertex shares an earlier one's geometry (it
+    /// has no label or coefficients of its own).
+    pub alias: &'a [bool],
     /// The connectivity's prediction of each traversal id.
     pub predictions: &'a [Prediction],
     /// `labels[v]`: cluster of input vertex `v`.
@@ -26,12 +30,15 @@ impl Traversal<'_> {
         self.labels[self.order[id as usize] as usize]
     }
 
-    /// Visits every vertex in traversal order with its input index and the
-    /// references its coefficients are predicted from (as the decoder
-    /// resolves them).
+    /// Visits every coded vertex but the aliases in traversal order with
+    /// its geometry vertex and the references its coefficients are
+    /// predicted from (as the decoder resolves them).
     fn for_each_vertex(&self, mut visit: impl FnMut(usize, References)) {
         let mut last_in_cluster: Vec<Option<u32>> = vec![None; self.cluster_count as usize];
         for (id, (&row, &prediction)) in self.order.iter().zip(self.predictions).enumerate() {
+            if self.alias[id] {
+                continue;
+            }
             let label = self.labels[row as usize];
             let last = last_in_cluster[label as usize];
             visit(

@@ -6,7 +6,9 @@
 //! |-------------------|-----------------------------------------|--------------------------------|
 //! | [`range`]         | (the range coder every chunk uses)      | bits, with the decoder's models |
 //! | (`crate::connectivity`) | CONN                              | the triangles                  |
-//! | [`permutation`]   | PERM                                    | the traversal order            |
+//! | [`vertex_map`]    | VMAP: aliases, members' output indices  | the coded mesh                 |
+//! | [`triangles`]     | TRIS: corner members, groups, side triangles | the coded mesh            |
+//! | [`groups`]        | GRUP: group names and ranges            | the animation's groups         |
 //! | [`clusters`]      | CLUS: cluster records, vertex labels    | quantised clusters, traversal  |
 //! | [`bases`]         | BASI, MEAN: bases and means along time  | quantised clusters             |
 //! | [`coefficients`]  | COEF: coefficients along the traversal  | quantised coefficients         |
@@ -16,5 +18,7 @@ pub mod bases;
 pub mod clusters;
 pub mod coefficients;
 pub mod container;
-pub mod permutation;
+pub mod groups;
 pub mod range;
+pub mod triangles;
+pub mod vertex_map;

@@ -1,13 +1,14 @@
-//! The CONN chunk of a mesh: the corner table (`mesh`), the
-//! traversal (`traversal`), then the check that the decoder, run on
-//! the bytes just written with the scratch sizes the header will declare,
-//! gives back the input's triangles; its vertex order and predictions are
-//! what the rest of the encoder uses.
+//! The CONN chunk of a mesh: the corner table (`mesh`, from a manifold
+//! triangle list or from a [`Cut`]), the traversal (`traversal`), then the
+//! check that the decoder, run on the bytes just written with the scratch
+//! sizes the header will declare, gives back the triangles, corner cycle for
+//! corner cycle; its vertex order and predictions are what the rest of the
+//! encoder uses.
 
+use super::cut::Cut;
 use super::error::ConnectivityError;
 use super::mesh::CornerTable;
 use super::traversal::{traverse, Stats};
-use crate::animation::canonical_triangles;
 use dymesh_decoder::codec::connectivity::{decode, walk_budget, ConnectivitySink, Prediction};
 use dymesh_decoder::codec::format::{scratch_words, ConnectivityCounts};
 use dymesh_decoder::Error as DecodeError;
@@ -19,13 +20,19 @@ pub struct EncodedConnectivity {
     pub bytes: Vec<u8>,
     /// The counts to store in the file header.
     pub counts: ConnectivityCounts,
-    /// `order[id]` = input vertex index of decoded vertex id.
+    /// `order[id]` = input (or cut) vertex index of decoded vertex id.
     pub order: Vec<u32>,
+    /// Per triangle in the order the decoder outputs them, its corners
+    /// (`3 t + k` for corner `k` of input triangle `t`) in the decoder's
+    /// corner order.
+    pub corners: Vec<[u32; 3]>,
     /// `predictions[id]`, exactly as the decoder reports them.
     pub predictions: Vec<Prediction>,
 }
 
-/// Encodes the connectivity of `triangles` over `vertex_count` vertices.
+/// Encodes the connectivity of `triangles` over `vertex_count` vertices,
+/// which must be manifold and consistently oriented (any mesh goes through
+/// [`super::cut::cut`] and [`encode_cut`]).
 pub fn encode(
     vertex_count: usize,
     triangles: &[[u32; 3]],
@@ -33,16 +40,39 @@ pub fn encode(
     encode_with_stats(vertex_count, triangles).map(|(e, _)| e)
 }
 
+/// Encodes the connectivity of a cut mesh, over its cut vertices.
+pub fn encode_cut(cut: &Cut) -> Result<EncodedConnectivity, ConnectivityError> {
+    let corners: Vec<u32> = cut.triangles.iter().flatten().copied().collect();
+    let mesh = CornerTable::from_pairing(cut.vertex_count(), corners, cut.opp.clone()).map_err(
+        |e| match e {
+            ConnectivityError::TooLarge { .. } => e,
+            other => ConnectivityError::Internal {
+                reason: format!("the cut mesh is not manifold: {other}"),
+            },
+        },
+    )?;
+    encode_table(&mesh, &cut.triangles).map(|(e, _)| e)
+}
+
 /// [`encode`], and the symbols it coded.
 pub(super) fn encode_with_stats(
     vertex_count: usize,
     triangles: &[[u32; 3]],
 ) -> Result<(EncodedConnectivity, Stats), ConnectivityError> {
+    let mesh = CornerTable::new(vertex_count, triangles)?;
+    encode_table(&mesh, triangles)
+}
+
+/// Traverses a corner table of `triangles` and checks the decoding.
+fn encode_table(
+    mesh: &CornerTable,
+    triangles: &[[u32; 3]],
+) -> Result<(EncodedConnectivity, Stats), ConnectivityError> {
+    let vertex_count = mesh.real_vertices;
     let too_large = || ConnectivityError::TooLarge {
         vertices: vertex_count,
         triangles: triangles.len(),
     };
-    let mesh = CornerTable::new(vertex_count, triangles)?;
     let mut counts = ConnectivityCounts {
         vertex_count: vertex_count as u32,
         triangle_count: triangles.len() as u32,
@@ -53,17 +83,23 @@ pub(super) fn encode_with_stats(
     }
     .with_worst_case_scratch();
     counts.validate().map_err(|_| too_large())?;
-    let traversed = traverse(&mesh)?;
+    let traversed = traverse(mesh)?;
     if traversed.stats.walked > walk_budget(&counts) {
         return Err(ConnectivityError::TooComplex);
     }
-    let predictions = check_decoding(&traversed.bytes, &mut counts, &traversed.order, triangles)?
+    let expected: Vec<[u32; 3]> = traversed
+        .corners
+        .iter()
+        .map(|t| t.map(|c| mesh.corners[c as usize]))
+        .collect();
+    let predictions = check_decoding(&traversed.bytes, &mut counts, &traversed.order, &expected)?
         .ok_or_else(too_large)?;
     Ok((
         EncodedConnectivity {
             bytes: traversed.bytes,
             counts,
             order: traversed.order,
+            corners: traversed.corners,
             predictions,
         },
         traversed.stats,
@@ -73,8 +109,8 @@ pub(super) fn encode_with_stats(
 /// Decodes `bytes` with the decoder: once with the worst-case scratch of
 /// `counts`, which tells the border and stack sizes to declare (set in
 /// `counts`), then with those sizes, checking that the triangles come back
-/// (through `order`) as `triangles`. Gives the decoder's vertex predictions;
-/// `None` if the scratch sizes overflow.
+/// (through `order`) as `triangles`, in order and corner for corner. Gives
+/// the decoder's vertex predictions; `None` if the scratch sizes overflow.
 fn check_decoding(
     bytes: &[u8],
     counts: &mut ConnectivityCounts,
@@ -120,7 +156,7 @@ fn check_decoding(
             ]
         })
         .collect();
-    if canonical_triangles(&mapped) != canonical_triangles(triangles) {
+    if mapped != triangles {
         return Err(internal("decoded triangles differ from the input".into()));
     }
     Ok(Some(sink.predictions))

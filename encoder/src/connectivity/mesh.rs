@@ -46,7 +46,8 @@ pub(super) struct CornerTable {
 }
 
 impl CornerTable {
-    /// Checks `triangles` over `vertex_count` vertices and closes their holes.
+    /// Checks `triangles` over `vertex_count` vertices (manifold, oriented)
+    /// and closes their holes.
     pub fn new(
         vertex_count: usize,
         triangles: &[[u32; 3]],
@@ -59,27 +60,45 @@ impl CornerTable {
             return Err(too_large);
         }
         check_indices(vertex_count, triangles)?;
-        let mut corners: Vec<u32> = triangles.iter().flatten().copied().collect();
-        let virtual_vertices = close_holes(vertex_count, &mut corners)?;
+        let corners: Vec<u32> = triangles.iter().flatten().copied().collect();
+        let opp = opposites(&corners)?;
+        Self::from_pairing(vertex_count, corners, opp)
+    }
+
+    /// The corner table of triangles (`corners`, three per triangle, over
+    /// `vertex_count` vertices) whose edge uses are paired by `opp` (the
+    /// corner across each corner's opposite edge, `NONE` on a boundary),
+    /// as [`super::cut::cut`] gives them: holes closed along the pairing,
+    /// every vertex checked to be one fan.
+    pub fn from_pairing(
+        vertex_count: usize,
+        mut corners: Vec<u32>,
+        real_opp: Vec<u32>,
+    ) -> Result<CornerTable, ConnectivityError> {
+        let triangles = corners.len() / 3;
+        let too_large = ConnectivityError::TooLarge {
+            vertices: vertex_count,
+            triangles,
+        };
+        if vertex_count > MAX_VERTICES as usize || triangles > MAX_TRIANGLES as usize {
+            return Err(too_large);
+        }
+        let (virtual_vertices, opp) = close_holes(vertex_count, &mut corners, real_opp)?;
         let t_all = corners.len() / 3;
-        let virtual_triangles = t_all - triangles.len();
+        let virtual_triangles = t_all - triangles;
         if virtual_triangles > 3 * MAX_TRIANGLES as usize {
             return Err(too_large);
         }
-        let opp: Vec<usize> = opposites(&corners)?
-            .into_iter()
-            .map(|o| if o == NONE { usize::MAX } else { o as usize })
-            .collect();
-        if opp.contains(&usize::MAX) {
+        if opp.contains(&NONE) {
             return Err(ConnectivityError::Internal {
                 reason: "a closed hole still has a boundary".into(),
             });
         }
         let table = CornerTable {
             corners,
-            opp,
+            opp: opp.into_iter().map(|o| o as usize).collect(),
             real_vertices: vertex_count,
-            real_triangles: triangles.len(),
+            real_triangles: triangles,
             virtual_vertices,
             virtual_triangles,
         };
@@ -159,13 +178,20 @@ fn check_indices(vertex_count: usize, triangles: &[[u32; 3]]) -> Result<(), Conn
 }
 
 /// Closes every boundary loop of the triangles in `corners` (over
-/// `vertex_count` vertices) with a virtual vertex and a fan of virtual
-/// triangles appended to `corners`; returns the number of virtual vertices.
-fn close_holes(vertex_count: usize, corners: &mut Vec<u32>) -> Result<u32, ConnectivityError> {
-    let opp = opposites(corners)?;
+/// `vertex_count` vertices, paired by `opp`) with a virtual vertex and a
+/// fan of virtual triangles appended to `corners`, in the order of each
+/// loop's first boundary corner; the virtual triangle of boundary edge
+/// `a -> b` is `(b, a, hole)`. Returns the number of virtual vertices and
+/// the pairing of all corners.
+fn close_holes(
+    vertex_count: usize,
+    corners: &mut Vec<u32>,
+    mut opp: Vec<u32>,
+) -> Result<(u32, Vec<u32>), ConnectivityError> {
+    let real = corners.len();
     // Boundary loops: at most one outgoing boundary edge per vertex.
     let mut out_edge = vec![NONE; vertex_count];
-    for c in 0..corners.len() {
+    for c in 0..real {
         if opp[c] == NONE {
             let a = corners[next(c)] as usize;
             if out_edge[a] != NONE {
@@ -174,19 +200,32 @@ fn close_holes(vertex_count: usize, corners: &mut Vec<u32>) -> Result<u32, Conne
             out_edge[a] = c as u32;
         }
     }
-    let mut closed = vec![false; corners.len()];
+    let mut closed = vec![false; real];
     let mut virtual_vertices = 0u32;
-    for start in 0..opp.len() {
+    for start in 0..real {
         if opp[start] != NONE || closed[start] {
             continue;
         }
         let hole = (vertex_count as u32) + virtual_vertices;
         virtual_vertices += 1;
+        let first = corners.len();
         let mut c = start;
         loop {
             closed[c] = true;
             let (a, b) = (corners[next(c)], corners[prev(c)]);
+            // (b, a, hole): its corner at the hole faces b -> a, the
+            // partner of the boundary edge a -> b; its corner at a faces
+            // hole -> b, the partner of the next virtual triangle's b -> hole.
+            let t = corners.len();
             corners.extend_from_slice(&[b, a, hole]);
+            opp.extend_from_slice(&[NONE, NONE, c as u32]);
+            opp[c] = (t + 2) as u32;
+            if t > first {
+                // The previous virtual triangle (a, ., hole) meets this one
+                // along a -> hole / hole -> a.
+                opp[t - 2] = t as u32;
+                opp[t] = (t - 2) as u32;
+            }
             let n = out_edge[b as usize];
             if n == NONE {
                 return Err(ConnectivityError::NonManifoldVertex { vertex: b });
@@ -199,8 +238,12 @@ fn close_holes(vertex_count: usize, corners: &mut Vec<u32>) -> Result<u32, Conne
                 return Err(ConnectivityError::NonManifoldVertex { vertex: b });
             }
         }
+        // The last virtual triangle meets the first.
+        let last = corners.len() - 3;
+        opp[last + 1] = first as u32;
+        opp[first] = (last + 1) as u32;
     }
-    Ok(virtual_vertices)
+    Ok((virtual_vertices, opp))
 }
 
 /// Opposite corners of a triangle list (`NONE` on boundary edges).

@@ -33,6 +33,9 @@ pub(super) struct Traversed {
     /// `order[id]`: input vertex first reached as the `id`-th (isolated
     /// vertices last, in input order).
     pub order: Vec<u32>,
+    /// Per real triangle in the order the decoder outputs them, its corners
+    /// in the order of the decoder's corner cycle.
+    pub corners: Vec<[u32; 3]>,
     /// What it coded.
     pub stats: Stats,
 }
@@ -114,6 +117,7 @@ pub(super) fn traverse(mesh: &CornerTable) -> Result<Traversed, ConnectivityErro
         tri_done: vec![false; mesh.corners.len() / 3],
         vertex_done: vec![false; mesh.all_vertices()],
         order: Vec::with_capacity(mesh.real_vertices),
+        corners: Vec::with_capacity(mesh.real_triangles),
         border: Border::new(mesh.corners.len()),
         stats: Stats::default(),
         gate: 0,
@@ -136,6 +140,7 @@ pub(super) fn traverse(mesh: &CornerTable) -> Result<Traversed, ConnectivityErro
     Ok(Traversed {
         bytes: t.enc.finish(),
         order: t.order,
+        corners: t.corners,
         stats: t.stats,
     })
 }
@@ -148,6 +153,7 @@ struct Traversal<'m> {
     tri_done: Vec<bool>,
     vertex_done: Vec<bool>,
     order: Vec<u32>,
+    corners: Vec<[u32; 3]>,
     border: Border,
     stats: Stats,
     /// The border element whose edge leads to the next triangle.
@@ -180,6 +186,7 @@ impl Traversal<'_> {
             .find(|&c| opp[prev(c)] < 3 * self.mesh.real_triangles)
             .unwrap_or(3 * start);
         let (c1, c2) = (next(c0), prev(c0));
+        self.corners.push([c0 as u32, c1 as u32, c2 as u32]);
         for c in [c0, c1, c2] {
             self.vertex_done[corners[c] as usize] = true;
             self.order.push(corners[c]);
@@ -205,6 +212,11 @@ impl Traversal<'_> {
             return Err(internal("gate leads to a coded triangle"));
         }
         self.tri_done[c / 3] = true;
+        if c / 3 < mesh.real_triangles {
+            // The decoder's (u, x, w): u -> w is the gate, x the tip.
+            self.corners
+                .push([prev(c) as u32, c as u32, next(c) as u32]);
+        }
         let x = corners[c];
         let left_done = self.tri_done[opp[next(c)] / 3];
         let right_done = self.tri_done[opp[prev(c)] / 3];

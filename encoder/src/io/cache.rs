@@ -1,6 +1,8 @@
-//! What the point-cache readers (PC2, MDD) give: positions and counts.
+//! What the point-cache readers (PC2, MDD) give: positions, counts and
+//! what the file says about time.
 
 use super::error::InputError;
+use crate::animation::{FrameRate, TimeBase};
 use std::path::Path;
 
 /// Positions of a point cache (PC2 or MDD) as read.
@@ -10,6 +12,61 @@ pub struct PointCache {
     pub frame_count: usize,
     /// Frame-major, like [`Animation::positions`](crate::Animation::positions).
     pub positions: Vec<f32>,
+    /// What the file says about time.
+    pub time: CacheTime,
+}
+
+/// What a point cache says about when its frames are.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum CacheTime {
+    /// Nothing.
+    #[default]
+    Unknown,
+    /// PC2: the first sample's frame number (the rate is not in the file).
+    StartFrame(f32),
+    /// MDD: each frame's time in seconds.
+    Times(Vec<f32>),
+}
+
+impl CacheTime {
+    /// The time base this says, with `fps` (frames per second, from the
+    /// user) where the file has no rate or to override it: PC2 frames start
+    /// at `start frame / fps`; MDD frames at their first time, at `fps` or,
+    /// without it, at the rate of their times if those are evenly spaced.
+    pub fn time_base(&self, fps: Option<f64>) -> Option<TimeBase> {
+        let given = fps.and_then(FrameRate::from_fps);
+        match self {
+            CacheTime::Unknown => given.map(|rate| TimeBase { rate, start: 0.0 }),
+            CacheTime::StartFrame(s) => given.map(|rate| TimeBase {
+                rate,
+                start: f64::from(*s) / rate.fps(),
+            }),
+            CacheTime::Times(t) => {
+                let start = f64::from(*t.first()?);
+                let rate = match given {
+                    Some(r) => r,
+                    None => FrameRate::from_fps(1.0 / even_step(t)?)?,
+                };
+                Some(TimeBase { rate, start })
+            }
+        }
+    }
+}
+
+/// The step of evenly spaced, increasing times (within a thousandth of
+/// it), or `None`.
+fn even_step(times: &[f32]) -> Option<f64> {
+    if times.len() < 2 {
+        return None;
+    }
+    let first = f64::from(times[0]);
+    let step = (f64::from(times[times.len() - 1]) - first) / (times.len() - 1) as f64;
+    let even = step > 0.0
+        && times
+            .iter()
+            .enumerate()
+            .all(|(i, &t)| (f64::from(t) - first - i as f64 * step).abs() <= 1e-3 * step);
+    even.then_some(step)
 }
 
 /// The first non-finite value of `positions` (flat, `vertex_count` x 3 per

@@ -75,19 +75,6 @@ pub enum InputError {
         index: i64,
         vertex_count: usize,
     },
-    /// A triangle that uses one vertex twice (0-based indices).
-    DegenerateFace {
-        path: PathBuf,
-        line: usize,
-        triangle: [u32; 3],
-    },
-    /// A triangle identical (same vertices, same orientation) to an earlier one.
-    DuplicateFace {
-        path: PathBuf,
-        line: usize,
-        first_line: usize,
-        triangle: [u32; 3],
-    },
     /// A mesh without any face.
     NoTriangles { path: PathBuf },
     /// The file does not start with the signature of its format.
@@ -208,29 +195,6 @@ impl fmt::Display for InputError {
                     )
                 }
             }
-            DegenerateFace {
-                path,
-                line,
-                triangle,
-            } => write!(
-                f,
-                "{}:{line}: degenerate triangle {} (a vertex is repeated); \
-                 the mesh must be manifold",
-                path.display(),
-                ObjTriangle(*triangle)
-            ),
-            DuplicateFace {
-                path,
-                line,
-                first_line,
-                triangle,
-            } => write!(
-                f,
-                "{}:{line}: triangle {} duplicates the face on line {first_line}; \
-                 the mesh must be manifold",
-                path.display(),
-                ObjTriangle(*triangle)
-            ),
             NoTriangles { path } => write!(
                 f,
                 "{}: the mesh has no faces (an animation needs triangles)",
@@ -337,8 +301,6 @@ impl InputError {
             | FaceTooFewVertices { path, .. }
             | FaceIndexZero { path, .. }
             | FaceIndexOutOfRange { path, .. }
-            | DegenerateFace { path, .. }
-            | DuplicateFace { path, .. }
             | NoTriangles { path }
             | BadMagic { path, .. }
             | BadHeader { path, .. }

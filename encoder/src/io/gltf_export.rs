@@ -24,8 +24,11 @@
 //! * [`Form::Frames`]: frame 0 as the base and one dense target per later
 //!   frame (its displacement from frame 0), one weight at 1 per keyframe.
 //!
-//! Vertex order and triangles are as decoded. The output is a binary `.glb`
-//! or a `.gltf` with the buffer embedded as a `data:` URI.
+//! Vertex order and triangles are as decoded, one glTF mesh (and node) per
+//! group with its name, all sharing the positions and the targets; the clip
+//! runs at the file's frame rate from its start time (duration `start +
+//! (F - 1) / fps`). The output is a binary `.glb` or a `.gltf` with the
+//! buffer embedded as a `data:` URI.
 
 use dymesh_decoder::codec::reconstruction::reconstruct;
 use dymesh_decoder::{Cluster, Decoder, Error as DecodeError, Info};
@@ -77,8 +80,11 @@ impl Container {
 pub struct ExportOptions {
     /// Morph-target form.
     pub form: Form,
-    /// Frames per second of the animation (keyframe `f` at `f / fps` s).
+    /// Frames per second of the animation (keyframe `f` at `start + f /
+    /// fps` s): the file's own rate where it has one ([`ExportOptions::for_file`]).
     pub fps: f32,
+    /// Time of the first keyframe, in seconds.
+    pub start: f32,
     /// Interpolation of the weights animation.
     pub interpolation: Interpolation,
     /// Output container.
@@ -92,10 +98,31 @@ impl Default for ExportOptions {
         ExportOptions {
             form: Form::Pca,
             fps: 30.0,
+            start: 0.0,
             interpolation: Interpolation::Linear,
             container: Container::Glb,
             name: "dymesh".into(),
         }
+    }
+}
+
+impl ExportOptions {
+    /// These options with the file's time base where it has one (its frame
+    /// rate and start) and `fps` is not given; `None` if the file has no
+    /// rate and none is given (the caller then chooses one).
+    pub fn with_time(mut self, info: &Info, fps: Option<f32>) -> Option<ExportOptions> {
+        match (fps, info.frame_rate()) {
+            (Some(f), _) => {
+                self.fps = f;
+                self.start = info.start_time().unwrap_or(0.0) as f32;
+            }
+            (None, Some((n, d))) => {
+                self.fps = (f64::from(n) / f64::from(d)) as f32;
+                self.start = info.start_time().unwrap_or(0.0) as f32;
+            }
+            (None, None) => return None,
+        }
+        Some(self)
     }
 }
 
@@ -110,6 +137,10 @@ pub struct Exported {
     pub vertices: usize,
     pub triangles: usize,
     pub frames: usize,
+    /// glTF meshes written: one per group.
+    pub meshes: usize,
+    /// The clip's duration in seconds (the last keyframe's time).
+    pub duration: f32,
 }
 
 /// Why an export failed.
@@ -169,6 +200,9 @@ pub trait PcaSource {
 pub struct PcaModel {
     info: Info,
     triangles: Vec<[u32; 3]>,
+    /// Per group (one for a file without a group table): its name and
+    /// triangle range.
+    groups: Vec<(String, std::ops::Range<u32>)>,
     /// Frame-major grid positions as the decoder outputs them.
     grid: Vec<[i32; 3]>,
     labels: Vec<u32>,
@@ -194,6 +228,10 @@ impl PcaModel {
         let mut grid = vec![[0i32; 3]; v * frames];
         let mut dec = Decoder::new(bytes, &mut work)?;
         dec.triangles(&mut triangles)?;
+        let groups = (0..info.group_count())
+            .filter_map(|g| dec.group(g))
+            .map(|g| (g.name().to_string(), g.triangles()))
+            .collect();
         for (f, out) in grid.chunks_exact_mut(v.max(1)).enumerate().take(frames) {
             dec.decode_frame(f as u32, out)?;
         }
@@ -223,6 +261,7 @@ impl PcaModel {
         let model = PcaModel {
             info,
             triangles,
+            groups,
             grid,
             labels,
             clusters,
@@ -339,36 +378,57 @@ pub fn export_model(model: &PcaModel, opts: &ExportOptions) -> Exported {
         Form::Frames => frame_targets(model, &mut b),
     };
     let base_acc = b.vec3_dense(&base, Some(ARRAY_BUFFER));
-    let index_acc = b.indices(model.triangles(), v);
-    let times: Vec<f32> = (0..frames).map(|f| f as f32 / opts.fps).collect();
+    let times: Vec<f32> = (0..frames)
+        .map(|f| opts.start + f as f32 / opts.fps)
+        .collect();
     let n_targets = targets.len();
-
-    let mut primitive = json!({
-        "attributes": {"POSITION": base_acc},
-        "indices": index_acc,
-        "mode": 4,
-    });
-    let mut mesh = json!({"name": opts.name, "primitives": []});
-    let mut node = json!({"name": opts.name, "mesh": 0});
+    // One mesh (and node) per group, with the group's name and triangles,
+    // all sharing the positions and the morph targets; a file without a
+    // group table is one mesh with the export's name.
+    let named = model.info.named_groups > 0;
+    let mut meshes = vec![];
+    let mut nodes = vec![];
+    for (g, (name, range)) in model.groups.iter().enumerate() {
+        let name = if named {
+            name.clone()
+        } else {
+            opts.name.clone()
+        };
+        let tris = &model.triangles()[range.start as usize..range.end as usize];
+        let mut primitive = json!({
+            "attributes": {"POSITION": base_acc},
+            "indices": b.indices(tris, v),
+            "mode": 4,
+        });
+        let mut mesh = json!({"name": name, "primitives": []});
+        let mut node = json!({"name": name, "mesh": g});
+        if n_targets > 0 {
+            primitive["targets"] =
+                Value::Array(targets.iter().map(|&a| json!({ "POSITION": a })).collect());
+            mesh["extras"] = json!({ "targetNames": names });
+            node["weights"] = json!(vec![0.0; n_targets]);
+        }
+        mesh["primitives"] = json!([primitive]);
+        meshes.push(mesh);
+        nodes.push(node);
+    }
     let mut animations = vec![];
     if n_targets > 0 {
-        primitive["targets"] =
-            Value::Array(targets.iter().map(|&a| json!({ "POSITION": a })).collect());
-        mesh["extras"] = json!({ "targetNames": names });
-        node["weights"] = json!(vec![0.0; n_targets]);
         let input = b.scalars(&times, true);
         let output = b.scalars(&weights, false);
         let interpolation = match opts.interpolation {
             Interpolation::Linear => "LINEAR",
             Interpolation::Step => "STEP",
         };
+        let channels: Vec<Value> = (0..nodes.len())
+            .map(|n| json!({"sampler": 0, "target": {"node": n, "path": "weights"}}))
+            .collect();
         animations.push(json!({
             "name": opts.name,
             "samplers": [{"input": input, "output": output, "interpolation": interpolation}],
-            "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
+            "channels": channels,
         }));
     }
-    mesh["primitives"] = json!([primitive]);
     let form = match opts.form {
         Form::Pca => "pca",
         Form::Frames => "frames",
@@ -376,13 +436,13 @@ pub fn export_model(model: &PcaModel, opts: &ExportOptions) -> Exported {
     let mut doc = json!({
         "asset": {"version": "2.0", "generator": concat!("dymesh ", env!("CARGO_PKG_VERSION"))},
         "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [node],
-        "meshes": [mesh],
+        "scenes": [{"nodes": (0..nodes.len()).collect::<Vec<_>>()}],
+        "nodes": nodes,
+        "meshes": meshes,
         "accessors": b.accessors,
         "bufferViews": b.views,
         "buffers": [{"byteLength": b.bin.len()}],
-        "extras": {"dymesh": {"form": form, "frames": frames, "fps": opts.fps}},
+        "extras": {"dymesh": {"form": form, "frames": frames, "fps": opts.fps, "start": opts.start}},
     });
     if !animations.is_empty() {
         doc["animations"] = Value::Array(animations);
@@ -403,6 +463,8 @@ pub fn export_model(model: &PcaModel, opts: &ExportOptions) -> Exported {
         vertices: v,
         triangles: model.triangles().len(),
         frames,
+        meshes: model.groups.len(),
+        duration: times.last().copied().unwrap_or(opts.start),
     }
 }
 

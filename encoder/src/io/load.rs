@@ -1,6 +1,7 @@
 //! The animation that command-line style inputs describe: which reader
 //! each combination of files goes to.
 
+use super::cache::CacheTime;
 use super::error::InputError;
 use super::file::{has_extension, read_file};
 use super::gltf_import::{self, ImportOptions};
@@ -31,7 +32,10 @@ pub fn load_animation(inputs: &[PathBuf]) -> Result<Animation, InputError> {
 }
 
 /// [`load_animation`], sampling a glTF input as `gltf` says (frame rate,
-/// which animation).
+/// which animation). For the other inputs `gltf.fps` is the frame rate of
+/// the frames (overriding an MDD cache's times; a PC2 cache's start frame
+/// is then its start); without it an OBJ sequence or a PC2 cache has no
+/// time base.
 pub fn load_animation_with(
     inputs: &[PathBuf],
     gltf: &ImportOptions,
@@ -42,7 +46,9 @@ pub fn load_animation_with(
         }),
         [single] => {
             if single.is_dir() {
-                sequence::read(single)
+                let mut anim = sequence::read(single)?;
+                anim.time = CacheTime::Unknown.time_base(gltf.fps);
+                Ok(anim)
             } else if has_extension(single, "gltf") || has_extension(single, "glb") {
                 gltf_import::read(single, gltf)
             } else if has_extension(single, "obj") {
@@ -52,7 +58,8 @@ pub fn load_animation_with(
                     frame_count: 1,
                     positions: mesh.positions,
                     triangles: mesh.triangles,
-                    ..Default::default()
+                    groups: mesh.groups,
+                    time: CacheTime::Unknown.time_base(gltf.fps),
                 })
             } else if !single.exists() {
                 Err(InputError::io(
@@ -83,7 +90,7 @@ pub fn load_animation_with(
                     })
                 }
             };
-            load_mesh_and_cache(mesh_path, cache_path)
+            load_mesh_and_cache(mesh_path, cache_path, gltf.fps)
         }
         _ => Err(InputError::Usage {
             message: format!("{} inputs given; {USAGE}", inputs.len()),
@@ -91,7 +98,13 @@ pub fn load_animation_with(
     }
 }
 
-fn load_mesh_and_cache(mesh_path: &Path, cache_path: &Path) -> Result<Animation, InputError> {
+/// An OBJ mesh with a PC2 or MDD cache; `fps` is the frame rate the user
+/// gave (see [`CacheTime::time_base`]).
+fn load_mesh_and_cache(
+    mesh_path: &Path,
+    cache_path: &Path,
+    fps: Option<f64>,
+) -> Result<Animation, InputError> {
     let is_pc2_ext = has_extension(cache_path, "pc2");
     let is_mdd_ext = has_extension(cache_path, "mdd");
     if cache_path.is_dir() {
@@ -127,9 +140,10 @@ fn load_mesh_and_cache(mesh_path: &Path, cache_path: &Path) -> Result<Animation,
     Ok(Animation {
         vertex_count: cache.vertex_count,
         frame_count: cache.frame_count,
+        time: cache.time.time_base(fps),
         positions: cache.positions,
         triangles: mesh.triangles,
-        ..Default::default()
+        groups: mesh.groups,
     })
 }
 

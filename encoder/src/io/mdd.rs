@@ -11,9 +11,10 @@
 //! header. A file exactly `12 V` bytes longer than the header says is read as
 //! such a file, and its leading rest frame is skipped.
 
-use super::cache::{check_finite, PointCache};
+use super::cache::{check_finite, CacheTime, PointCache};
 use super::error::InputError;
 use super::file::{check_positions_len, invalid_input, read_file, write_atomic};
+use crate::animation::TimeBase;
 use std::io;
 use std::path::Path;
 
@@ -76,10 +77,17 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PointCache, InputError> {
         .collect();
     let vertex_count = points as usize;
     check_finite(&positions, vertex_count, path)?;
+    let times = bytes
+        .get(8..usize::try_from(times_end).unwrap_or(8))
+        .unwrap_or_default()
+        .chunks_exact(4)
+        .map(|c| c.try_into().map_or(f32::NAN, f32::from_be_bytes))
+        .collect();
     Ok(PointCache {
         vertex_count,
         frame_count: frames as usize,
         positions,
+        time: CacheTime::Times(times),
     })
 }
 
@@ -93,6 +101,18 @@ pub fn read(path: &Path) -> Result<PointCache, InputError> {
 /// (frame-major, flat); frame `f` gets the time `f / WRITE_FPS` seconds.
 /// No rest frame is written.
 pub fn to_bytes(vertex_count: usize, frame_count: usize, positions: &[f32]) -> io::Result<Vec<u8>> {
+    to_bytes_timed(vertex_count, frame_count, positions, None)
+}
+
+/// [`to_bytes`] with frame `f` at `start + f / rate` seconds of `time`
+/// (MDD stores every frame's time; without a time base, at `f / WRITE_FPS`,
+/// as the format has no way to say "unknown").
+pub fn to_bytes_timed(
+    vertex_count: usize,
+    frame_count: usize,
+    positions: &[f32],
+    time: Option<TimeBase>,
+) -> io::Result<Vec<u8>> {
     check_positions_len(vertex_count, frame_count, positions.len())?;
     let points = i32::try_from(vertex_count)
         .map_err(|_| invalid_input(format!("{vertex_count} vertices is too many for MDD")))?;
@@ -108,7 +128,11 @@ pub fn to_bytes(vertex_count: usize, frame_count: usize, positions: &[f32]) -> i
     out.extend_from_slice(&frames.to_be_bytes());
     out.extend_from_slice(&points.to_be_bytes());
     for f in 0..frame_count {
-        out.extend_from_slice(&(f as f32 / WRITE_FPS).to_be_bytes());
+        let t = match time {
+            Some(t) => (t.start + f as f64 / t.rate.fps()) as f32,
+            None => f as f32 / WRITE_FPS,
+        };
+        out.extend_from_slice(&t.to_be_bytes());
     }
     for x in positions {
         out.extend_from_slice(&x.to_be_bytes());
@@ -124,6 +148,21 @@ pub fn write(
     positions: &[f32],
 ) -> io::Result<()> {
     write_atomic(path, &to_bytes(vertex_count, frame_count, positions)?)
+}
+
+/// Writes an MDD file with the frame times of `time` atomically (see
+/// [`to_bytes_timed`]).
+pub fn write_timed(
+    path: &Path,
+    vertex_count: usize,
+    frame_count: usize,
+    positions: &[f32],
+    time: Option<TimeBase>,
+) -> io::Result<()> {
+    write_atomic(
+        path,
+        &to_bytes_timed(vertex_count, frame_count, positions, time)?,
+    )
 }
 
 #[cfg(test)]

@@ -6,33 +6,24 @@
 //! indices are relative to the vertices defined so far (`-1` is the last
 //! one); positive indices may refer to vertices defined further down the
 //! file. `#` starts a comment anywhere on a line; blank lines, CRLF line ends
-//! and a UTF-8 byte order mark are accepted. Every other statement (`vn`,
-//! `vt`, `g`, `o`, `s`, `usemtl`, `mtllib`, `l`, `p`, free-form geometry ...)
-//! is ignored. Line continuations (`\` at the end of a line) are not
-//! supported.
+//! and a UTF-8 byte order mark are accepted. `o NAME` lines (or, in a file
+//! without any, `g NAME` lines) start a named group ([`ObjMesh::groups`]).
+//! Every other statement (`vn`, `vt`, `s`, `usemtl`, `mtllib`, `l`, `p`,
+//! free-form geometry ...) is ignored. Line continuations (`\` at the end of
+//! a line) are not supported.
 //!
 //! A face with n > 3 vertices `a b c d ...` is fan-triangulated into
 //! `a b c`, `a c d`, ... which keeps its orientation.
 //!
-//! # Rejected meshes
-//!
-//! Besides malformed lines, the reader refuses (naming the face's line):
-//! - degenerate triangles, which use one vertex twice (also those a fan
-//!   triangulation of a polygon with a repeated vertex produces);
-//! - exact duplicate triangles: the same three vertices in the same cyclic
-//!   order as an earlier triangle (the same face listed twice).
-//!
-//! Both make the mesh non-manifold, and the connectivity coder downstream
-//! (EdgeBreaker on a corner table) needs a manifold mesh; refusing them here
-//! gives the user a message pointing at the offending line instead of a
-//! failure deep inside the encoder. A triangle with the same vertices in the
-//! opposite orientation is accepted (each edge is then still used once in
-//! each direction). Meshes without any face are refused too (an animation needs
-//! triangles), and so are files with a NUL byte (binary data, not an OBJ).
+//! Every triangle is taken as it is: degenerate ones (a vertex used twice),
+//! duplicates, non-manifold and inconsistently oriented ones (the encoder
+//! codes any triangle mesh). Malformed lines are refused, naming the line;
+//! meshes without any face are refused too (an animation needs triangles),
+//! and so are files with a NUL byte (binary data, not an OBJ).
 
 use super::error::InputError;
 use super::file::{invalid_input, read_file, write_atomic};
-use crate::animation::canonical_rotation;
+use crate::animation::Group;
 use std::fmt::Write as _;
 use std::io;
 use std::path::Path;
@@ -48,6 +39,12 @@ pub struct ObjMesh {
     /// For each triangle, the (1-based) line of the `f` statement it comes
     /// from, so later stages can point at the input.
     pub triangle_lines: Vec<usize>,
+    /// The file's parts: each `o` line (or, in a file without one, each
+    /// `g` line) starts a group of the vertices and faces that follow it;
+    /// vertices and faces before the first are an unnamed group of their
+    /// own, groups with neither are left out. Empty for a file without `o`
+    /// or `g` lines.
+    pub groups: Vec<Group>,
 }
 
 impl ObjMesh {
@@ -65,17 +62,14 @@ pub fn read(path: &Path) -> Result<ObjMesh, InputError> {
 
 /// Parses and validates OBJ text; `path` is only used in error messages.
 pub fn parse(bytes: &[u8], path: &Path) -> Result<ObjMesh, InputError> {
-    parse_with(bytes, path, true)
-}
-
-/// Like [`parse`]; the duplicate-triangle check can be skipped when the
-/// caller compares the triangles with an already validated list.
-pub(crate) fn parse_with(
-    bytes: &[u8],
-    path: &Path,
-    check_duplicates: bool,
-) -> Result<ObjMesh, InputError> {
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    // `o` lines name the groups if there are any, else `g` lines.
+    let has_objects = bytes
+        .split(|&b| b == b'\n')
+        .any(|l| l.split(|b| b.is_ascii_whitespace()).find(|t| !t.is_empty()) == Some(b"o"));
+    let group_keyword: &[u8] = if has_objects { b"o" } else { b"g" };
+    // (name, first vertex, first triangle) of each group started so far.
+    let mut starts: Vec<(String, u32, u32)> = Vec::new();
     let mut positions: Vec<f32> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let mut triangle_lines: Vec<usize> = Vec::new();
@@ -104,6 +98,15 @@ pub(crate) fn parse_with(
         let Some(keyword) = tokens.next() else {
             continue;
         };
+        if keyword == group_keyword {
+            let name = content
+                .trim_ascii()
+                .get(keyword.len()..)
+                .unwrap_or_default()
+                .trim_ascii();
+            starts.push((lossy(name), vertex_count as u32, triangles.len() as u32));
+            continue;
+        }
         match keyword {
             b"v" => {
                 let mut xyz = [0f32; 3];
@@ -237,65 +240,44 @@ pub(crate) fn parse_with(
                 vertex_count,
             });
         }
-        let [a, b, c] = *t;
-        if a == b || b == c || a == c {
-            return Err(InputError::DegenerateFace {
-                path: path.to_path_buf(),
-                line,
-                triangle: *t,
-            });
-        }
     }
     if triangles.is_empty() {
         return Err(InputError::NoTriangles {
             path: path.to_path_buf(),
         });
     }
-    if check_duplicates {
-        check_no_duplicates(&triangles, &triangle_lines, path)?;
-    }
     Ok(ObjMesh {
+        groups: groups_of(&starts, vertex_count as u32, triangles.len() as u32),
         positions,
         triangles,
         triangle_lines,
     })
 }
 
-/// Refuses a triangle equal, up to rotation, to an earlier one. Reports the
-/// duplicate with the smallest index (the first one met reading the file).
-fn check_no_duplicates(
-    triangles: &[[u32; 3]],
-    lines: &[usize],
-    path: &Path,
-) -> Result<(), InputError> {
-    let mut keyed: Vec<([u32; 3], usize)> = triangles
+/// The groups that the group lines (name, first vertex, first triangle)
+/// start, in a file of `vertices` and `triangles`.
+fn groups_of(starts: &[(String, u32, u32)], vertices: u32, triangles: u32) -> Vec<Group> {
+    if starts.is_empty() {
+        return Vec::new();
+    }
+    let mut groups = Vec::new();
+    let (mut v, mut t) = (0, 0);
+    let names = std::iter::once(String::new()).chain(starts.iter().map(|s| s.0.clone()));
+    let ends = starts
         .iter()
-        .enumerate()
-        .map(|(i, &t)| (canonical_rotation(t), i))
-        .collect();
-    keyed.sort_unstable();
-    let mut worst: Option<(usize, usize)> = None; // (later, earlier) triangle index
-    for pair in keyed.windows(2) {
-        if let [(ka, ia), (kb, ib)] = *pair {
-            if ka == kb && worst.is_none_or(|(later, _)| ib < later) {
-                worst = Some((ib, ia));
-            }
+        .map(|s| (s.1, s.2))
+        .chain(std::iter::once((vertices, triangles)));
+    for (name, (ve, te)) in names.zip(ends) {
+        if ve > v || te > t {
+            groups.push(Group {
+                name,
+                vertices: v..ve,
+                triangles: t..te,
+            });
         }
+        (v, t) = (ve, te);
     }
-    // Within a run of equal keys, indices are sorted, so `ia` of the pair
-    // whose `ib` is smallest is the first occurrence.
-    match worst {
-        None => Ok(()),
-        Some((later, earlier)) => {
-            let line_of = |i: usize| lines.get(i).copied().unwrap_or(0);
-            Err(InputError::DuplicateFace {
-                path: path.to_path_buf(),
-                line: line_of(later),
-                first_line: line_of(earlier),
-                triangle: triangles.get(later).copied().unwrap_or_default(),
-            })
-        }
-    }
+    groups
 }
 
 fn parse_f32(tok: &[u8]) -> Option<f32> {
@@ -325,6 +307,18 @@ fn push_f32(out: &mut String, x: f32) {
 /// `f` lines (1-based). Fails if `positions` is not a multiple of 3 or a
 /// triangle refers to a missing vertex.
 pub fn to_bytes(positions: &[f32], triangles: &[[u32; 3]]) -> io::Result<Vec<u8>> {
+    to_bytes_grouped(positions, triangles, &[])
+}
+
+/// [`to_bytes`] with `groups` (consecutive vertex and triangle ranges, as
+/// [`ObjMesh::groups`]): each group an `o NAME` line, its `v` lines and its
+/// `f` lines, so that reading the file back gives the same groups; vertices
+/// before or between the groups' ranges (a reordered file's) come first.
+pub fn to_bytes_grouped(
+    positions: &[f32],
+    triangles: &[[u32; 3]],
+    groups: &[Group],
+) -> io::Result<Vec<u8>> {
     if !positions.len().is_multiple_of(3) {
         return Err(invalid_input(format!(
             "{} position values is not a whole number of vertices",
@@ -340,16 +334,30 @@ pub fn to_bytes(positions: &[f32], triangles: &[[u32; 3]]) -> io::Result<Vec<u8>
             "triangle {t:?} refers to a vertex beyond the {vertex_count} given"
         )));
     }
+    let ordered = groups.windows(2).all(|w| {
+        w[0].vertices.end <= w[1].vertices.start && w[0].triangles.end <= w[1].triangles.start
+    });
+    let in_range = groups.iter().all(|g| {
+        g.vertices.start <= g.vertices.end
+            && g.vertices.end as usize <= vertex_count
+            && g.triangles.start <= g.triangles.end
+            && g.triangles.end as usize <= triangles.len()
+    });
+    if !ordered || !in_range {
+        return Err(invalid_input(
+            "groups are not consecutive ranges of the vertices and triangles".into(),
+        ));
+    }
     let mut out = String::with_capacity(positions.len() * 10 + triangles.len() * 20);
-    for p in positions.chunks_exact(3) {
+    let vertex = |out: &mut String, p: &[f32]| {
         out.push('v');
         for &x in p {
             out.push(' ');
-            push_f32(&mut out, x);
+            push_f32(out, x);
         }
         out.push('\n');
-    }
-    for &[a, b, c] in triangles {
+    };
+    let face = |out: &mut String, &[a, b, c]: &[u32; 3]| {
         let _ = writeln!(
             out,
             "f {} {} {}",
@@ -357,6 +365,39 @@ pub fn to_bytes(positions: &[f32], triangles: &[[u32; 3]]) -> io::Result<Vec<u8>
             u64::from(b) + 1,
             u64::from(c) + 1
         );
+    };
+    let points: Vec<&[f32]> = positions.chunks_exact(3).collect();
+    let (mut v, mut t) = (0usize, 0usize);
+    for g in groups {
+        // What lies before the group: vertices, and triangles of no group.
+        for p in &points[v..g.vertices.start as usize] {
+            vertex(&mut out, p);
+        }
+        for tri in &triangles[t..g.triangles.start as usize] {
+            face(&mut out, tri);
+        }
+        // A name is the rest of its line: no line breaks or control
+        // characters in it.
+        let name: String = g
+            .name
+            .chars()
+            .map(|c| if c.is_control() { '_' } else { c })
+            .collect();
+        let _ = writeln!(out, "o {}", name.trim());
+        for p in &points[g.vertices.start as usize..g.vertices.end as usize] {
+            vertex(&mut out, p);
+        }
+        for tri in &triangles[g.triangles.start as usize..g.triangles.end as usize] {
+            face(&mut out, tri);
+        }
+        v = g.vertices.end as usize;
+        t = g.triangles.end as usize;
+    }
+    for p in &points[v..] {
+        vertex(&mut out, p);
+    }
+    for tri in &triangles[t..] {
+        face(&mut out, tri);
     }
     Ok(out.into_bytes())
 }
@@ -364,6 +405,17 @@ pub fn to_bytes(positions: &[f32], triangles: &[[u32; 3]]) -> io::Result<Vec<u8>
 /// Writes one frame as an OBJ file, atomically (see [`write_atomic`]).
 pub fn write(path: &Path, positions: &[f32], triangles: &[[u32; 3]]) -> io::Result<()> {
     write_atomic(path, &to_bytes(positions, triangles)?)
+}
+
+/// Writes one frame as an OBJ file with `groups` (see
+/// [`to_bytes_grouped`]), atomically.
+pub fn write_grouped(
+    path: &Path,
+    positions: &[f32],
+    triangles: &[[u32; 3]],
+    groups: &[Group],
+) -> io::Result<()> {
+    write_atomic(path, &to_bytes_grouped(positions, triangles, groups)?)
 }
 
 #[cfg(test)]
@@ -614,49 +666,64 @@ mod tests {
         );
     }
 
+    /// Degenerate, duplicate and reversed triangles are taken as they are
+    /// (the encoder codes any triangle mesh).
     #[test]
-    fn degenerate_triangle() {
-        let e = err(&format!("{QUAD}f 1 2 3\nf 1 2 2\n"));
-        assert!(
-            matches!(
-                e,
-                InputError::DegenerateFace {
-                    line: 6,
-                    triangle: [0, 1, 1],
-                    ..
-                }
-            ),
-            "{e:?}"
-        );
-        assert_names_line(&e, 6);
-        assert!(e.to_string().contains("1 2 2"), "{e}");
-        // A polygon whose fan produces a degenerate triangle.
-        let e = err(&format!("{QUAD}f 1 2 3 1\n"));
-        assert!(
-            matches!(e, InputError::DegenerateFace { line: 5, .. }),
-            "{e:?}"
+    fn degenerate_and_duplicate_triangles_are_kept() {
+        let m = parse_str(&format!(
+            "{QUAD}f 1 2 3\nf 1 2 2\nf 2 3 1\nf 1 2 3\nf 3 2 1\nf 1 2 3 1\n"
+        ))
+        .unwrap();
+        assert_eq!(
+            m.triangles,
+            vec![
+                [0, 1, 2],
+                [0, 1, 1],
+                [1, 2, 0],
+                [0, 1, 2],
+                [2, 1, 0],
+                [0, 1, 2],
+                [0, 2, 0]
+            ]
         );
     }
 
     #[test]
-    fn duplicate_triangle() {
-        let e = err(&format!("{QUAD}f 1 2 3\nf 1 3 4\nf 2 3 1\nf 1 2 3\n"));
-        assert!(
-            matches!(
-                e,
-                InputError::DuplicateFace {
-                    line: 7,
-                    first_line: 5,
-                    ..
-                }
-            ),
-            "{e:?}"
+    fn objects_are_groups_and_round_trip() {
+        let text = format!(
+            "v 9 9 9\no Body\n{QUAD}f 2 3 4\nf 2 4 5\ng ignored\no Eyes\nv 0 0 1\nf 2 3 6\n"
         );
-        assert_names_line(&e, 7);
-        assert!(e.to_string().contains("line 5"), "{e}");
-        // Opposite orientation is accepted.
-        let m = parse_str(&format!("{QUAD}f 1 2 3\nf 3 2 1\n")).unwrap();
-        assert_eq!(m.triangles.len(), 2);
+        let m = parse_str(&text).unwrap();
+        let g = |name: &str, v: std::ops::Range<u32>, t: std::ops::Range<u32>| Group {
+            name: name.into(),
+            vertices: v,
+            triangles: t,
+        };
+        assert_eq!(
+            m.groups,
+            vec![
+                g("", 0..1, 0..0),
+                g("Body", 1..5, 0..2),
+                g("Eyes", 5..6, 2..3)
+            ]
+        );
+        let again = parse(
+            &to_bytes_grouped(&m.positions, &m.triangles, &m.groups).unwrap(),
+            &p(),
+        )
+        .unwrap();
+        assert_eq!(again, m);
+        // Without `o` lines, `g` lines name the groups; a name is the rest
+        // of its line.
+        let m = parse_str(&format!("g left side\n{QUAD}f 1 2 3\ng right\nf 1 3 4\n")).unwrap();
+        assert_eq!(
+            m.groups,
+            vec![g("left side", 0..4, 0..1), g("right", 4..4, 1..2)]
+        );
+        assert!(parse_str(&format!("{QUAD}f 1 2 3\n"))
+            .unwrap()
+            .groups
+            .is_empty());
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! count), then `samples x points x 3` float32 positions, sample-major.
 //! The file length must be exactly `32 + 12 x points x samples`.
 
-use super::cache::{check_finite, PointCache};
+use super::cache::{check_finite, CacheTime, PointCache};
 use super::error::InputError;
 use super::file::{check_positions_len, invalid_input, read_file, write_atomic};
 use std::io;
@@ -109,6 +109,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PointCache, InputError> {
         vertex_count: header.vertex_count,
         frame_count: header.frame_count,
         positions,
+        time: CacheTime::StartFrame(header.start_frame),
     })
 }
 
@@ -121,6 +122,19 @@ pub fn read(path: &Path) -> Result<PointCache, InputError> {
 /// The PC2 bytes of `frame_count` frames of `vertex_count` positions
 /// (frame-major, flat), with start frame 0 and sample rate 1.
 pub fn to_bytes(vertex_count: usize, frame_count: usize, positions: &[f32]) -> io::Result<Vec<u8>> {
+    to_bytes_from(vertex_count, frame_count, positions, 0.0)
+}
+
+/// [`to_bytes`] with the first sample at frame `start_frame`. PC2 counts
+/// in frames (sample rate 1: one sample per frame) and cannot hold the
+/// frame rate itself: a time base's start `s` at `r` frames per second is
+/// `start_frame = s * r`.
+pub fn to_bytes_from(
+    vertex_count: usize,
+    frame_count: usize,
+    positions: &[f32],
+    start_frame: f32,
+) -> io::Result<Vec<u8>> {
     check_positions_len(vertex_count, frame_count, positions.len())?;
     let points = i32::try_from(vertex_count)
         .map_err(|_| invalid_input(format!("{vertex_count} vertices is too many for PC2")))?;
@@ -135,7 +149,7 @@ pub fn to_bytes(vertex_count: usize, frame_count: usize, positions: &[f32]) -> i
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
     out.extend_from_slice(&points.to_le_bytes());
-    out.extend_from_slice(&0f32.to_le_bytes());
+    out.extend_from_slice(&start_frame.to_le_bytes());
     out.extend_from_slice(&1f32.to_le_bytes());
     out.extend_from_slice(&samples.to_le_bytes());
     for x in positions {
@@ -152,6 +166,21 @@ pub fn write(
     positions: &[f32],
 ) -> io::Result<()> {
     write_atomic(path, &to_bytes(vertex_count, frame_count, positions)?)
+}
+
+/// Writes a PC2 file starting at frame `start_frame` atomically (see
+/// [`to_bytes_from`]).
+pub fn write_from(
+    path: &Path,
+    vertex_count: usize,
+    frame_count: usize,
+    positions: &[f32],
+    start_frame: f32,
+) -> io::Result<()> {
+    write_atomic(
+        path,
+        &to_bytes_from(vertex_count, frame_count, positions, start_frame)?,
+    )
 }
 
 #[cfg(test)]

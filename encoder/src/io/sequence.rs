@@ -139,9 +139,7 @@ pub fn read(dir: &Path) -> Result<Animation, InputError> {
         .enumerate()
         .map(|(i, (chunk, path))| {
             let bytes = read_file(path)?;
-            // Triangles equal to the validated first frame's cannot contain
-            // duplicates, so that check is skipped.
-            let mesh = obj::parse_with(&bytes, path, false)?;
+            let mesh = obj::parse(&bytes, path)?;
             if let Some(difference) = compare_frames(&first, &mesh) {
                 return Err(InputError::FrameMismatch {
                     path: path.clone(),
@@ -160,6 +158,7 @@ pub fn read(dir: &Path) -> Result<Animation, InputError> {
         frame_count: files.len(),
         positions,
         triangles: first.triangles,
+        groups: first.groups,
         ..Default::default()
     })
 }

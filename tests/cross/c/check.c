@@ -62,7 +62,7 @@ static void hash_values(const void *values, size_t n, char hex[65]) {
 }
 
 int main(int argc, char **argv) {
-  char path[4096], line[512], name[256] = "", hex[65];
+  char path[4096], line[2600], name[256] = "", hex[65];
   FILE *manifest;
   uint8_t *file = NULL;
   size_t file_len = 0;
@@ -80,7 +80,7 @@ int main(int argc, char **argv) {
     return 2;
   }
   target = argv[1];
-  if (dymesh_format_version() != 2) fail("format", "library", "not format 2");
+  if (dymesh_format_version() != 3) fail("format", "library", "not format 3");
   /* The header's macros are the library's own values. */
   if (dymesh_format_version() != DYMESH_FORMAT_VERSION)
     fail("format", "header", "DYMESH_FORMAT_VERSION differs from the library's");
@@ -136,6 +136,42 @@ int main(int argc, char **argv) {
       continue;
     }
     if (!decoder) fail("line", "manifest", line);
+    if (strcmp(kind, "mesh") == 0 || strcmp(kind, "time") == 0 || strcmp(kind, "group") == 0) {
+      /* Header counts, the time base, a group: compared as text. */
+      char got[600], want[600];
+      snprintf(want, sizeof want, "%s", line + strlen(kind) + 1);
+      if (strcmp(kind, "mesh") == 0) {
+        snprintf(got, sizeof got, "%u %u %u %u", (unsigned)info.coded_vertex_count,
+                 (unsigned)info.geometry_vertex_count, (unsigned)info.side_triangle_count,
+                 (unsigned)info.group_count);
+      } else if (strcmp(kind, "time") == 0) {
+        uint64_t bits;
+        memcpy(&bits, &info.start_time, sizeof bits);
+        if (info.has_time)
+          snprintf(got, sizeof got, "%u %u %016llx", (unsigned)info.frame_rate_numerator,
+                   (unsigned)info.frame_rate_denominator, (unsigned long long)bits);
+        else
+          snprintf(got, sizeof got, "none");
+      } else {
+        dymesh_group g;
+        size_t k, at;
+        if (sscanf(line, "group %u", &a) != 1) fail("line", "manifest", line);
+        check(dymesh_decoder_group(decoder, a, &g), "group", name);
+        at = (size_t)snprintf(got, sizeof got, "%u %u %u %u %u ", a, (unsigned)g.first_vertex,
+                              (unsigned)(g.first_vertex + g.vertex_count),
+                              (unsigned)g.first_triangle,
+                              (unsigned)(g.first_triangle + g.triangle_count));
+        if (g.name_len == 0) snprintf(got + at, sizeof got - at, "-");
+        for (k = 0; k < g.name_len && at + 3 < sizeof got; k++, at += 2)
+          snprintf(got + at, sizeof got - at, "%02x", (unsigned)(unsigned char)g.name[k]);
+      }
+      if (strcmp(got, want) != 0) {
+        char detail[1300];
+        snprintf(detail, sizeof detail, "expected %s, decoded %s", want, got);
+        fail(kind, name, detail);
+      }
+      continue;
+    }
     if (strcmp(kind, "triangles") == 0 && sscanf(line, "triangles %64s", expected) == 1) {
       check(dymesh_decoder_triangles(decoder, triangles, 3 * (size_t)info.triangle_count),
             "triangles", name);

@@ -4,6 +4,7 @@
 // difference (exit 1). Built by tests/cross/run.sh with -std=c++17 -Wall
 // -Wextra -Wpedantic -Werror -fsanitize=address,undefined.
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -80,7 +81,7 @@ int main(int argc, char **argv) {
   target = argv[1];
   // The header's macros are the library's own values, and usable in
   // constant expressions.
-  static_assert(DYMESH_FORMAT_VERSION == 2, "the header is of format 2");
+  static_assert(DYMESH_FORMAT_VERSION == 3, "the header is of format 3");
   constexpr uint32_t header_version =
       (DYMESH_VERSION_MAJOR << 16) | (DYMESH_VERSION_MINOR << 8) | DYMESH_VERSION_PATCH;
   if (dymesh_version() != header_version) fail("DYMESH_VERSION_* differ from the library's");
@@ -125,6 +126,42 @@ int main(int argc, char **argv) {
     }
     if (!v) fail("bad manifest line: " + line);
     uint32_t a = 0, b = 0;
+    if (kind == "mesh" || kind == "time" || kind == "group") {
+      // Header counts, the time base, a group: compared as text.
+      const dymesh_info &i = v->info;
+      std::ostringstream out;
+      const std::string want = line.substr(kind.size() + 1);
+      if (kind == "mesh") {
+        out << i.coded_vertex_count << ' ' << i.geometry_vertex_count << ' '
+            << i.side_triangle_count << ' ' << i.group_count;
+      } else if (kind == "time") {
+        uint64_t bits = 0;
+        std::memcpy(&bits, &i.start_time, sizeof bits);
+        char hex[17];
+        std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(bits));
+        if (i.has_time) {
+          out << i.frame_rate_numerator << ' ' << i.frame_rate_denominator << ' ' << hex;
+        } else {
+          out << "none";
+        }
+      } else {
+        in >> a;
+        dymesh_group g{};
+        check(dymesh_decoder_group(v->decoder, a, &g), v->name + " " + line);
+        out << a << ' ' << g.first_vertex << ' ' << (g.first_vertex + g.vertex_count) << ' '
+            << g.first_triangle << ' ' << (g.first_triangle + g.triangle_count) << ' ';
+        if (g.name_len == 0) out << '-';
+        for (size_t k = 0; k < g.name_len; k++) {
+          char h[3];
+          std::snprintf(h, sizeof h, "%02x", static_cast<unsigned>(static_cast<unsigned char>(g.name[k])));
+          out << h;
+        }
+      }
+      if (out.str() != want) {
+        fail(v->name + " " + kind + ": expected " + want + ", decoded " + out.str());
+      }
+      continue;
+    }
     if (kind == "triangles") {
       in >> expected;
       std::vector<uint32_t> t(3 * static_cast<size_t>(v->info.triangle_count));

@@ -125,7 +125,7 @@ fn decode(kind: &str, f: &[&str], mut d: Decoder, info: &Info) -> Option<(String
                 }
                 Err(e) => format!("error {}", e),
             };
-            ("triangles".to_string(), got, f[1])
+            ("triangles".to_string(), got, f[1].to_string())
         }
         ("frame", 3) => {
             let mut g = vec![[0i32; 3]; v];
@@ -133,7 +133,7 @@ fn decode(kind: &str, f: &[&str], mut d: Decoder, info: &Info) -> Option<(String
                 Ok(()) => hash_i32(&g),
                 Err(e) => format!("error {}", e),
             };
-            (format!("frame {}", f[1]), got, f[2])
+            (format!("frame {}", f[1]), got, f[2].to_string())
         }
         ("lod", 4) => {
             let mut g = vec![[0i32; 3]; v];
@@ -141,7 +141,47 @@ fn decode(kind: &str, f: &[&str], mut d: Decoder, info: &Info) -> Option<(String
                 Ok(()) => hash_i32(&g),
                 Err(e) => format!("error {}", e),
             };
-            (format!("frame {} at {} components", f[2], f[1]), got, f[3])
+            (format!("frame {} at {} components", f[2], f[1]), got, f[3].to_string())
+        }
+        ("mesh", 5) => (
+            "mesh counts".to_string(),
+            format!(
+                "{} {} {} {}",
+                info.connectivity.vertex_count,
+                info.geometry_vertex_count(),
+                info.side_triangle_count,
+                info.group_count()
+            ),
+            f[1..].join(" "),
+        ),
+        ("time", _) => (
+            "time base".to_string(),
+            match info.time {
+                Some(t) => format!(
+                    "{} {} {:016x}",
+                    t.rate_numerator,
+                    t.rate_denominator,
+                    t.start.to_bits()
+                ),
+                None => "none".to_string(),
+            },
+            f[1..].join(" "),
+        ),
+        ("group", 7) => {
+            let g = num(1)?;
+            let got = match d.group(g) {
+                Some(group) => {
+                    let (v, t) = (group.vertices(), group.triangles());
+                    let name = if group.name().is_empty() {
+                        "-".to_string()
+                    } else {
+                        hex(group.name().as_bytes())
+                    };
+                    format!("{} {} {} {} {}", v.start, v.end, t.start, t.end, name)
+                }
+                None => "no such group".to_string(),
+            };
+            (format!("group {}", g), got, f[2..].join(" "))
         }
         ("f32", 3) => {
             let mut p = vec![[0f32; 3]; v];
@@ -155,9 +195,9 @@ fn decode(kind: &str, f: &[&str], mut d: Decoder, info: &Info) -> Option<(String
                 }
                 Err(e) => format!("error {}", e),
             };
-            (format!("frame {} as float", f[1]), got, f[2])
+            (format!("frame {} as float", f[1]), got, f[2].to_string())
         }
         _ => return None,
     };
-    Some((result.0, result.1, result.2.to_string()))
+    Some((result.0, result.1, result.2))
 }

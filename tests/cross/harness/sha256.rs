@@ -112,8 +112,8 @@ impl Sha256 {
     }
 }
 
-/// Lower-case hex of a digest.
-pub fn hex(d: &[u8; 32]) -> String {
+/// Lower-case hex of bytes (a digest, a name).
+pub fn hex(d: &[u8]) -> String {
     let mut s = String::with_capacity(64);
     for b in d {
         s.push_str(&format!("{:02x}", b));

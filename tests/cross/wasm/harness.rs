@@ -21,7 +21,9 @@ static mut WORK: [i32; WORK_WORDS] = [0; WORK_WORDS];
 static mut TRIANGLES: [[u32; 3]; OUT_TRIPLES] = [[0; 3]; OUT_TRIPLES];
 static mut GRID: [[i32; 3]; OUT_TRIPLES] = [[0; 3]; OUT_TRIPLES];
 static mut POSITIONS: [[f32; 3]; OUT_TRIPLES] = [[0.0; 3]; OUT_TRIPLES];
-static mut INFO: [u32; 6] = [0; 6];
+static mut INFO: [u32; 15] = [0; 15];
+static mut GROUP: [u32; 5] = [0; 5];
+static mut NAME: [u8; 1024] = [0; 1024];
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
@@ -47,7 +49,8 @@ pub extern "C" fn file_capacity() -> u32 {
 }
 
 /// Where `decode(_, what, ..)` leaves its output (little-endian 32-bit
-/// values), and where `info` leaves its counts (`what` = 9).
+/// values), where `info` leaves its counts (`what` = 9), and where `group`
+/// leaves its ranges (10) and name (11).
 #[no_mangle]
 pub extern "C" fn out_ptr(what: u32) -> *const u8 {
     unsafe {
@@ -55,6 +58,8 @@ pub extern "C" fn out_ptr(what: u32) -> *const u8 {
             0 => TRIANGLES.as_ptr() as *const u8,
             1 | 2 => GRID.as_ptr() as *const u8,
             3 => POSITIONS.as_ptr() as *const u8,
+            10 => GROUP.as_ptr() as *const u8,
+            11 => NAME.as_ptr(),
             _ => INFO.as_ptr() as *const u8,
         }
     }
@@ -83,13 +88,17 @@ fn file(len: u32) -> &'static [u8] {
 }
 
 /// Reads the header of the `len`-byte file into `out_ptr(9)`: vertex,
-/// triangle, frame and cluster counts, keeps_order, work words. Returns 0
+/// triangle, frame and cluster counts, keeps_order, work words, coded and
+/// geometry vertices, side triangles, groups, has a time base, the rate's
+/// numerator and denominator, the start time's bits (low, high). Returns 0
 /// or a negative error code.
 #[no_mangle]
 pub extern "C" fn info(len: u32) -> i32 {
     match Info::parse(file(len)) {
         Ok(i) => {
             unsafe {
+                let (num, den) = i.frame_rate().unwrap_or((0, 0));
+                let start = i.start_time().unwrap_or(0.0).to_bits();
                 INFO = [
                     i.vertex_count,
                     i.triangle_count,
@@ -97,12 +106,48 @@ pub extern "C" fn info(len: u32) -> i32 {
                     i.cluster_count,
                     u32::from(i.keeps_order()),
                     i.work_words() as u32,
+                    i.connectivity.vertex_count,
+                    i.geometry_vertex_count(),
+                    i.side_triangle_count,
+                    i.group_count(),
+                    u32::from(i.time.is_some()),
+                    num,
+                    den,
+                    start as u32,
+                    (start >> 32) as u32,
                 ];
             }
             0
         }
         Err(e) => code(e),
     }
+}
+
+/// Sets up a decoder over the `len`-byte file and writes group `g`'s
+/// first and end vertex, first and end triangle and name length to
+/// `out_ptr(10)`, its name to `out_ptr(11)`. Returns 0 or a negative error
+/// code (-104: no such group, -105: a name longer than the buffer).
+#[no_mangle]
+pub extern "C" fn group(len: u32, g: u32) -> i32 {
+    let work = unsafe { &mut WORK[..] };
+    let d = match Decoder::new(file(len), work) {
+        Ok(d) => d,
+        Err(e) => return code(e),
+    };
+    let group = match d.group(g) {
+        Some(group) => group,
+        None => return -104,
+    };
+    let name = group.name().as_bytes();
+    unsafe {
+        if name.len() > NAME.len() {
+            return -105;
+        }
+        NAME[..name.len()].copy_from_slice(name);
+        let (v, t) = (group.vertices(), group.triangles());
+        GROUP = [v.start, v.end, t.start, t.end, name.len() as u32];
+    }
+    0
 }
 
 /// Sets up a decoder over the `len`-byte file and decodes into

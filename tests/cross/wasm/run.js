@@ -25,6 +25,7 @@ WebAssembly.instantiate(fs.readFileSync(wasmPath), {}).then(({ module, instance 
   let count = 0;
   let name = null;
   let len = 0;
+  let info = null;
   // Copies `n` 32-bit values from the harness's output `what`.
   const output = (what, n) => Buffer.from(new Uint8Array(x.memory.buffer, x.out_ptr(what), 4 * n));
   const run = (what, frame, components, label, expected) => {
@@ -46,10 +47,26 @@ WebAssembly.instantiate(fs.readFileSync(wasmPath), {}).then(({ module, instance 
       len = bytes.length;
       const r = x.info(len);
       if (r !== 0) fail(`${name}: header error ${-r}`);
-      const i = new Uint32Array(x.memory.buffer, x.out_ptr(9), 6);
+      info = new Uint32Array(x.memory.buffer, x.out_ptr(9), 15).slice();
+      const i = info;
       const counts = `${i[0]} ${i[1]} ${i[2]} ${i[3]} ${i[4]}`;
       if (counts !== f.slice(3).join(' ')) fail(`${name}: counts ${counts} != ${f.slice(3).join(' ')}`);
       count++;
+    } else if (f[0] === 'mesh' && f.length === 5) {
+      const got = `${info[6]} ${info[7]} ${info[8]} ${info[9]}`;
+      if (got !== f.slice(1).join(' ')) fail(`${name} mesh: expected ${f.slice(1).join(' ')}, decoded ${got}`);
+    } else if (f[0] === 'time') {
+      const bits = ((BigInt(info[14]) << 32n) | BigInt(info[13])).toString(16).padStart(16, '0');
+      const got = info[10] ? `${info[11]} ${info[12]} ${bits}` : 'none';
+      if (got !== f.slice(1).join(' ')) fail(`${name} time: expected ${f.slice(1).join(' ')}, decoded ${got}`);
+    } else if (f[0] === 'group' && f.length === 7) {
+      const r = x.group(len, Number(f[1]));
+      if (r !== 0) fail(`${name} group ${f[1]}: error ${-r}`);
+      const g = new Uint32Array(x.memory.buffer, x.out_ptr(10), 5);
+      const bytes = Buffer.from(new Uint8Array(x.memory.buffer, x.out_ptr(11), g[4]));
+      const hex = g[4] === 0 ? '-' : bytes.toString('hex');
+      const got = `${g[0]} ${g[1]} ${g[2]} ${g[3]} ${hex}`;
+      if (got !== f.slice(2).join(' ')) fail(`${name} group ${f[1]}: expected ${f.slice(2).join(' ')}, decoded ${got}`);
     } else if (f[0] === 'triangles' && f.length === 2) {
       run(0, 0, 0, 'triangles', f[1]);
     } else if (f[0] === 'frame' && f.length === 3) {

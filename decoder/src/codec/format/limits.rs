@@ -23,3 +23,7 @@ pub const CONNECTIVITY_MAX_VERTICES: u32 = 1 << 28;
 /// Most real triangles the connectivity coding accepts (section 9.2); a file
 /// is held to [`MAX_TRIANGLES`] as well.
 pub const CONNECTIVITY_MAX_TRIANGLES: u32 = 1 << 26;
+/// Most entries of the group table (FORMAT.md section 5.3).
+pub const MAX_GROUPS: u32 = 1 << 16;
+/// Most bytes of a group's UTF-8 name.
+pub const MAX_GROUP_NAME_BYTES: usize = 1024;
