@@ -99,7 +99,7 @@ impl fmt::Display for Error {
 impl std::error::Error for Error {}
 
 /// Shows a chunk tag as its four characters when they are printable.
-struct TagName(u32);
+pub(crate) struct TagName(pub u32);
 
 impl fmt::Display for TagName {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

@@ -24,7 +24,8 @@
 //! ```
 //!
 //! Exporters read each cluster's PCA model through [`Decoder::cluster`] and
-//! [`Decoder::for_each_vertex`].
+//! [`Decoder::for_each_vertex`]. [`Info::connectivity`] and [`Info::chunks`]
+//! are a [`ConnectivityCounts`] and [`ChunkEntry`]s.
 //!
 //! The modules follow the data: [`codec`] (internal, shared with
 //! `dymesh-encoder`) holds the file format and every chunk's coding; the
@@ -48,8 +49,9 @@ mod reader;
 mod setup;
 
 pub use codec::format::limits;
-// The validated header is what a caller reads before decoding.
+// The validated header is what a caller reads before decoding; its
+// connectivity counts and chunk table have their own types.
 pub use codec::format::Header as Info;
-pub use codec::format::FORMAT_VERSION;
+pub use codec::format::{ChunkEntry, ConnectivityCounts, FORMAT_VERSION};
 pub use decoder::{Cluster, Decoder};
 pub use error::Error;

@@ -10,9 +10,11 @@
 pub mod limits;
 
 use crate::codec::crc::crc32;
+use crate::error::TagName;
 use crate::layout::{Layout, Sizes};
 use crate::reader::Reader;
 use crate::Error;
+use core::fmt;
 
 /// The format version this decoder reads; files of any other version, older
 /// or newer, are refused with [`Error::UnsupportedVersion`].
@@ -97,8 +99,11 @@ pub const HEADER_BYTES: usize = FIXED_HEADER_BYTES + CHUNK_COUNT * 12 + 4;
 /// Header flag: the file carries the permutation back to the input's vertex order.
 pub const FLAG_KEEPS_ORDER: u8 = 1;
 
-/// The connectivity's counts (FORMAT.md section 9.2): stored in the header,
-/// they size the connectivity decoder's scratch.
+/// The connectivity's counts (FORMAT.md section 9.2), the header's
+/// [`Info::connectivity`](crate::Info::connectivity): the real and virtual
+/// vertices and triangles of the CONN chunk, and the border and stack sizes
+/// that size the connectivity decoder's scratch (part of
+/// [`Info::work_words`](crate::Info::work_words)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ConnectivityCounts {
     /// Real vertices, isolated ones included.
@@ -153,6 +158,7 @@ impl ConnectivityCounts {
     /// The same counts with the largest border and stack any traversal of
     /// them can need: what an encoder decodes its own chunk with to measure
     /// the real usage.
+    #[doc(hidden)]
     pub fn with_worst_case_scratch(mut self) -> ConnectivityCounts {
         let all = self
             .triangle_count
@@ -172,8 +178,11 @@ pub fn scratch_words(counts: &ConnectivityCounts) -> Option<usize> {
     elements.checked_mul(4)?.checked_add(stack.checked_mul(2)?)
 }
 
-/// Where one chunk lies in the file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Where one chunk lies in the file: an entry of the header's chunk table,
+/// [`Info::chunks`](crate::Info::chunks), whose order is CONN, PERM, CLUS,
+/// BASI, MEAN, COEF. Its `Debug` shows the tag as its four characters and
+/// the CRC in hex.
+#[derive(Clone, Copy, PartialEq, Eq, Default)]
 pub struct ChunkEntry {
     /// The chunk's tag.
     pub tag: u32,
@@ -183,6 +192,17 @@ pub struct ChunkEntry {
     pub length: u32,
     /// CRC-32 of its bytes.
     pub crc: u32,
+}
+
+impl fmt::Debug for ChunkEntry {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("ChunkEntry")
+            .field("tag", &format_args!("{}", TagName(self.tag)))
+            .field("offset", &self.offset)
+            .field("length", &self.length)
+            .field("crc", &format_args!("{:#010x}", self.crc))
+            .finish()
+    }
 }
 
 /// Everything the header tells, read without decoding anything: the fields
@@ -620,6 +640,23 @@ mod tests {
                 given: HEADER_BYTES - 1
             })
         );
+    }
+
+    /// `Info`'s `Debug` names each chunk by its tag.
+    #[test]
+    fn chunk_entries_show_their_tags() {
+        let e = ChunkEntry {
+            tag: Chunk::Basi.tag(),
+            offset: 148,
+            length: 7,
+            crc: 0xdead_beef,
+        };
+        assert_eq!(
+            std::format!("{:?}", e),
+            "ChunkEntry { tag: BASI, offset: 148, length: 7, crc: 0xdeadbeef }"
+        );
+        let odd = ChunkEntry { tag: 7, ..e };
+        assert!(std::format!("{:?}", odd).contains("tag: 0x00000007"));
     }
 
     #[test]
