@@ -8,7 +8,11 @@
 #   DYMESH_BIN=path/to/dymesh bash tests/vectors/make-vectors.sh
 #
 # Vectors change only with the format version: regenerate and commit them
-# together with FORMAT.md when the bitstream changes.
+# together with FORMAT.md when the bitstream changes. The decoder's
+# hand-made vectors (decoder/tests/vectors/, made from explicit syntax
+# elements by decoder/tests/vectors/make.rs) are remade too, last; alone:
+#
+#   cargo run -p dymesh --example make-decoder-vectors
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 if [ -z "${DYMESH_BIN:-}" ]; then
@@ -18,3 +22,4 @@ fi
 rm -f tests/vectors/*.dym
 cargo run --release -p dymesh-ffi --example make_vectors -- "$DYMESH_BIN" tests/vectors
 ls -l tests/vectors
+cargo run --release -p dymesh --example make-decoder-vectors
