@@ -7,7 +7,8 @@
 //! give a typed error or a decode whose output is within bounds.
 //!
 //! Also the regression tests of the findings of the fuzz targets (fuzz/,
-//! docs/robustness.md), each named after its finding.
+//! docs/robustness.md), each named after its finding; those that need a
+//! hand-made file are decoder tests (decoder/tests/hostile_files.rs).
 
 use dymesh::reseal;
 use dymesh_decoder::codec::format::{tag, Chunk, HEADER_BYTES};
@@ -229,67 +230,6 @@ fn every_resealed_bit_flip_is_an_error_or_a_decode_within_bounds() {
 }
 
 // ---- regression tests of findings ----------------------------------------
-
-/// Finding: the sum of the cluster table's basis sizes (times 3F) was
-/// accumulated in `usize` and checked only after the loop. On 32-bit
-/// targets (armv7, wasm32) a crafted cluster table overflowed it: a panic
-/// with overflow checks, and without them a sum wrapping to exactly the
-/// header's basis size, after which a basis slice went out of range (a
-/// panic). Now every partial sum is checked against the header's: the table
-/// is `Corrupt { CLUS }` on every target.
-#[test]
-fn cluster_basis_sizes_overflowing_32_bits_are_corrupt() {
-    use dymesh_decoder::codec::format::ConnectivityCounts;
-    use dymesh_encoder::bitstream::container::{write, Header};
-    use dymesh_encoder::bitstream::range::{RangeEncoder, UIntModel};
-    // F = 2^16 frames (3F = 196608 rows), 65 clusters: 64 of 1024 basis
-    // vectors and one of 1, so that 3F x sum N_c = 3F x (2^16 + 1) wraps
-    // modulo 2^32 to 3F x basis_total with basis_total = 1.
-    let (frames, clusters, max_basis) = (1u32 << 16, 65u32, 1024u32);
-    let mut clus = RangeEncoder::new();
-    let (mut sizes, mut shifts) = (UIntModel::new(), UIntModel::new());
-    for c in 0..clusters {
-        sizes.code(&mut clus, if c + 1 < clusters { max_basis } else { 1 });
-        shifts.code(&mut clus, 0);
-    }
-    let empty = RangeEncoder::new().finish();
-    let header = Header {
-        vertex_count: clusters,
-        triangle_count: 0,
-        frame_count: frames,
-        cluster_count: clusters,
-        basis_total: 1,
-        coefficient_count: 0,
-        max_basis,
-        basis_words: 0,
-        connectivity: ConnectivityCounts {
-            vertex_count: clusters,
-            ..ConnectivityCounts::default()
-        },
-        grid_origin: [0.0; 3],
-        grid_step: 1.0,
-        ..Header::default()
-    };
-    let chunks = [
-        empty.clone(),
-        Vec::new(),
-        clus.finish(),
-        empty.clone(),
-        empty.clone(),
-        empty,
-    ];
-    let file = write(&header, &chunks);
-    let info = Info::parse(&file).expect("the header is within the limits");
-    assert!(info.work_words() < 1 << 24, "{}", info.work_words());
-    let mut work = vec![0i32; info.work_words()];
-    let r = Decoder::new(&file, &mut work).err();
-    assert_eq!(
-        r,
-        Some(Error::Corrupt {
-            chunk: tag(b"CLUS")
-        })
-    );
-}
 
 /// Format 2's header fields that size the working memory (border elements,
 /// stack depth, packed basis words) are enforced: smaller or larger values

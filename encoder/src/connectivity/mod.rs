@@ -22,6 +22,4 @@ pub use encode::{encode, EncodedConnectivity};
 pub use error::ConnectivityError;
 
 #[cfg(test)]
-mod decoder_hostile_tests;
-#[cfg(test)]
 mod tests;

@@ -1,6 +1,7 @@
 //! Round trips through the decoder, refusals and reference vectors of the
-//! connectivity encoder; the mesh builders are shared with
-//! `decoder_hostile_tests`.
+//! connectivity encoder. (The decoder's hostile-input tests are in
+//! `decoder/tests/hostile_connectivity.rs`, on streams captured from this
+//! encoder by `decoder/tests/vectors/make.rs`.)
 
 use super::encode::{encode, encode_with_stats, EncodedConnectivity};
 use super::traversal::Stats;
