@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# Cross-target conformance: decodes every vector of tests/vectors on each
-# target and compares the SHA-256 of its triangles and frames with
-# tests/vectors/manifest.txt. Prints exactly one line per target,
+# Cross-target conformance: decodes every vector of tests/vectors (the
+# encoder-made conformance vectors) and of decoder/tests/vectors (the
+# decoder's hand-made vectors, which reach the paths no encoder takes) on
+# each target and compares the SHA-256 of its triangles and frames with the
+# sets' manifest.txt. The two sets are decoded as one (N counts both).
+# Prints exactly one line per target,
 #   x86_64 | x86_64-portable | c | cpp | armv7 | wasm32: N vectors bit-exact
 # and exits non-zero, after printing the first difference, on any mismatch.
 #
@@ -28,11 +31,25 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
-# DYMESH_VECTORS may name another directory with a manifest.txt (to test the test).
-VECTORS=${DYMESH_VECTORS:-tests/vectors}
-N=$(grep -c '^vector ' "$VECTORS/manifest.txt")
+# DYMESH_VECTORS may name other directories (space-separated), each with a
+# manifest.txt (to test the test); their vectors are copied into one
+# directory with the manifests one after the other.
+VECTOR_SETS=${DYMESH_VECTORS:-tests/vectors decoder/tests/vectors}
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
+VECTORS=$OUT/vectors
+mkdir -p "$VECTORS"
+for set in $VECTOR_SETS; do
+  for name in $(sed -n 's/^vector \([^ ]*\) .*/\1/p' "$set/manifest.txt"); do
+    if [ -e "$VECTORS/$name" ]; then
+      echo "vector $name is in two sets" >&2
+      exit 1
+    fi
+    cp "$set/$name" "$VECTORS/$name"
+  done
+  cat "$set/manifest.txt" >>"$VECTORS/manifest.txt"
+done
+N=$(grep -c '^vector ' "$VECTORS/manifest.txt")
 START=$(date +%s)
 echo "== cross-target conformance: $N vectors on x86_64 (SSE2 and portable kernels), c, cpp, armv7, wasm32"
 LAST=$START
