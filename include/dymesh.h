@@ -404,8 +404,10 @@ dymesh_result dymesh_decoder_cluster_basis_size(const struct dymesh_decoder *dec
  * Needs exclusive use of the handle (it uses the working memory's
  * scratch); frames may be decoded before and after.
  *
- * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
- * `DYMESH_OUTPUT_TOO_SMALL`, or the decoder's error for bad data.
+ * Errors: `DYMESH_NULL_POINTER` (`out` may be NULL only with `out_len`
+ * 0, which suffices for a file without triangles), `DYMESH_MISALIGNED`,
+ * `DYMESH_NOT_INITIALISED`, `DYMESH_OUTPUT_TOO_SMALL`, or the decoder's
+ * error for bad data.
  *
  * # Safety
  * `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
@@ -424,7 +426,8 @@ dymesh_result dymesh_decoder_triangles(struct dymesh_decoder *decoder,
  * Reads the handle only: several threads may decode frames of one handle
  * at once (but not while `dymesh_decoder_triangles` runs).
  *
- * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
+ * Errors: `DYMESH_NULL_POINTER` (a NULL `out` with `out_len` 0 is
+ * `DYMESH_OUTPUT_TOO_SMALL`), `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
  * `DYMESH_FRAME_OUT_OF_RANGE`, `DYMESH_OUTPUT_TOO_SMALL`.
  *
  * # Safety

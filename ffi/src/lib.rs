@@ -588,11 +588,17 @@ pub unsafe extern "C" fn dymesh_decoder_cluster_basis_size(
 }
 
 /// `out_len` values at `out` as an array of triples (the last partial triple
-/// left out).
+/// left out). An empty array may be NULL (as a C++ `std::vector`'s `data()`
+/// of no elements is): the decoder then finds it too small, unless there is
+/// nothing to write (the triangles of a file without triangles).
 ///
 /// # Safety
-/// `out` must point to `out_len` writable `T` (checked non-null and aligned).
+/// `out` must point to `out_len` writable `T` (checked non-null and aligned
+/// when `out_len > 0`).
 unsafe fn triples<'a, T>(out: *mut T, out_len: usize) -> Result<&'a mut [[T; 3]], DymeshResult> {
+    if out.is_null() && out_len == 0 {
+        return Ok(&mut []);
+    }
     check_ptr(out)?;
     Ok(slice::from_raw_parts_mut(out as *mut [T; 3], out_len / 3))
 }
@@ -605,8 +611,10 @@ unsafe fn triples<'a, T>(out: *mut T, out_len: usize) -> Result<&'a mut [[T; 3]]
 /// Needs exclusive use of the handle (it uses the working memory's
 /// scratch); frames may be decoded before and after.
 ///
-/// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
-/// `DYMESH_OUTPUT_TOO_SMALL`, or the decoder's error for bad data.
+/// Errors: `DYMESH_NULL_POINTER` (`out` may be NULL only with `out_len`
+/// 0, which suffices for a file without triangles), `DYMESH_MISALIGNED`,
+/// `DYMESH_NOT_INITIALISED`, `DYMESH_OUTPUT_TOO_SMALL`, or the decoder's
+/// error for bad data.
 ///
 /// # Safety
 /// `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
@@ -633,7 +641,8 @@ pub unsafe extern "C" fn dymesh_decoder_triangles(
 /// Reads the handle only: several threads may decode frames of one handle
 /// at once (but not while `dymesh_decoder_triangles` runs).
 ///
-/// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
+/// Errors: `DYMESH_NULL_POINTER` (a NULL `out` with `out_len` 0 is
+/// `DYMESH_OUTPUT_TOO_SMALL`), `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
 /// `DYMESH_FRAME_OUT_OF_RANGE`, `DYMESH_OUTPUT_TOO_SMALL`.
 ///
 /// # Safety

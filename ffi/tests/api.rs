@@ -483,3 +483,62 @@ fn calls_on_a_handle_check_their_arguments() {
         );
     }
 }
+
+/// Finding (the decoder's hand-made vector `points.dym`, through the C++
+/// cross harness): a file without triangles could not give its triangles
+/// into an empty array. A C++ `std::vector` of no elements has a NULL
+/// `data()`, and `dymesh_decoder_triangles(d, NULL, 0)` was
+/// `DYMESH_NULL_POINTER` for a valid file. An empty output array may be
+/// NULL: nothing to write is `DYMESH_OK`, something to write is
+/// `DYMESH_OUTPUT_TOO_SMALL`, as for any array too small.
+#[test]
+fn a_file_without_triangles_takes_an_empty_null_triangle_array() {
+    const POINTS: &[u8] = include_bytes!("../../decoder/tests/vectors/points.dym");
+    let mut info = DymeshInfo::default();
+    let mut mem = handle_mem();
+    unsafe {
+        assert_eq!(
+            dymesh_info_read(POINTS.as_ptr(), POINTS.len(), &mut info),
+            DymeshOk
+        );
+        assert_eq!(info.triangle_count, 0);
+        let mut work = vec![0i32; info.work_words as usize];
+        let mut d = null_mut();
+        assert_eq!(
+            dymesh_decoder_init(
+                mem.as_mut_ptr().cast(),
+                mem.len() * 8,
+                POINTS.as_ptr(),
+                POINTS.len(),
+                work.as_mut_ptr(),
+                work.len(),
+                &mut d,
+            ),
+            DymeshOk
+        );
+        assert_eq!(dymesh_decoder_triangles(d, null_mut(), 0), DymeshOk);
+        let mut none = [0u32; 0];
+        assert_eq!(dymesh_decoder_triangles(d, none.as_mut_ptr(), 0), DymeshOk);
+        // Frames always have vertices to write.
+        assert_eq!(
+            dymesh_decoder_frame(d, 0, null_mut(), 0),
+            DymeshOutputTooSmall
+        );
+        assert_eq!(dymesh_decoder_deinit(d), DymeshOk);
+    }
+    // A file with triangles: an empty array is too small, NULL or not.
+    let mut mem = handle_mem();
+    let mut work = vec![0i32; info_words()];
+    let d = start(&mut mem, &mut work);
+    unsafe {
+        assert_eq!(
+            dymesh_decoder_triangles(d, null_mut(), 0),
+            DymeshOutputTooSmall
+        );
+        assert_eq!(dymesh_decoder_deinit(d), DymeshOk);
+    }
+}
+
+fn info_words() -> usize {
+    info().work_words as usize
+}
