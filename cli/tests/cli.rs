@@ -114,7 +114,9 @@ fn encode_decode_info_eval_with_json() {
     let chunks = i["chunk_bytes"].as_object().unwrap();
     for name in [
         "connectivity",
-        "permutation",
+        "vertex_map",
+        "triangles",
+        "groups",
         "cluster_table",
         "basis",
         "means",
@@ -185,10 +187,30 @@ fn encodes_mdd_and_obj_frames_alike() {
         s(&fx.p("p.dym")),
         "--json",
     ]);
-    assert_eq!(a["bytes"], c["bytes"]);
+    // The MDD's frame times (25 fps) are a time base: the PC2 with the
+    // same rate gives the same file, the OBJ frames the same without one.
+    let d = json(&[
+        "encode",
+        s(&fx.p("mesh.obj")),
+        s(&fx.p("anim.pc2")),
+        "--fps",
+        "25",
+        "-o",
+        s(&fx.p("p25.dym")),
+        "--json",
+    ]);
+    assert_eq!(a["bytes"], d["bytes"]);
     assert_eq!(b["bytes"], c["bytes"]);
     assert_eq!(
         std::fs::read(fx.p("m.dym")).unwrap(),
+        std::fs::read(fx.p("p25.dym")).unwrap()
+    );
+    let info = json(&["info", s(&fx.p("m.dym")), "--json"]);
+    assert_eq!(info["frame_rate"], serde_json::json!([25, 1]));
+    let info = json(&["info", s(&fx.p("p.dym")), "--json"]);
+    assert!(info["frame_rate"].is_null());
+    assert_eq!(
+        std::fs::read(fx.p("f.dym")).unwrap(),
         std::fs::read(fx.p("p.dym")).unwrap()
     );
 }
@@ -310,7 +332,8 @@ fn bad_inputs_are_refused_cleanly() {
         "junk.pc2",
         &out,
     );
-    // Non-manifold mesh (an edge in three triangles).
+    // A non-manifold mesh (an edge in three triangles) is no bad input: it
+    // encodes, and its triangles come back.
     std::fs::write(
         fx.p("fin.obj"),
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n",
@@ -323,11 +346,15 @@ fn bad_inputs_are_refused_cleanly() {
     )
     .unwrap();
     std::fs::write(fx.p("fin.pc2"), cache).unwrap();
-    refuses(
-        &["encode", s(&fx.p("fin.obj")), s(&fx.p("fin.pc2")), "-o", o],
-        "manifold",
-        &out,
-    );
+    ok(&[
+        "encode",
+        s(&fx.p("fin.obj")),
+        s(&fx.p("fin.pc2")),
+        "-o",
+        s(&fx.p("fin.dym")),
+    ]);
+    let fin = dymesh_encoder::decode_all(&std::fs::read(fx.p("fin.dym")).unwrap()).unwrap();
+    assert_eq!(fin.triangles.len(), 3);
     // Decoding a file that is not a .dym, and a corrupted one.
     let pc2_out = fx.p("x.pc2");
     refuses(

@@ -591,6 +591,12 @@ impl<'a, 'f> ConnectivitySink for TriangleSink<'a, 'f> {
                 primary
             };
         }
+        // Distinct coded vertices that come out as one output vertex (two
+        // aliases of one geometry vertex, or a repeated member): no encoder
+        // writes that.
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+            return Err(Chunk::Tris.corrupt());
+        }
         self.emit(t)
     }
 }

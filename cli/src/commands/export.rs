@@ -55,10 +55,12 @@ pub fn run(a: ExportArgs) -> Result<(), Failure> {
     let opts = match opts.clone().with_time(&info, a.fps) {
         Some(o) => o,
         None => {
-            report!(
-                "{}: the file has no frame rate: exported at 30 fps (give --fps)",
-                a.input.display()
-            );
+            if !crate::progress::quiet() {
+                eprintln!(
+                    "dymesh: warning: {}: the file has no frame rate: exported at 30 fps (give --fps)",
+                    a.input.display()
+                );
+            }
             opts
         }
     };

@@ -10,9 +10,11 @@
 pub mod limits;
 
 use crate::codec::crc::crc32;
+use crate::error::TagName;
 use crate::layout::{Layout, Sizes};
 use crate::reader::Reader;
 use crate::Error;
+use core::fmt;
 
 /// The format version this decoder reads; files of any other version, older
 /// or newer, are refused with [`Error::UnsupportedVersion`].
@@ -154,8 +156,11 @@ pub const fn header_bytes(flags: u8, chunk_count: usize) -> usize {
     table_offset(flags) + 12 * chunk_count + 4
 }
 
-/// The connectivity's counts (FORMAT.md section 9.2): stored in the header,
-/// they size the connectivity decoder's scratch.
+/// The connectivity's counts (FORMAT.md section 9.2), the header's
+/// [`Info::connectivity`](crate::Info::connectivity): the real and virtual
+/// vertices and triangles of the CONN chunk, and the border and stack sizes
+/// that size the connectivity decoder's scratch (part of
+/// [`Info::work_words`](crate::Info::work_words)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ConnectivityCounts {
     /// Real (coded) vertices, isolated ones included.
@@ -210,6 +215,7 @@ impl ConnectivityCounts {
     /// The same counts with the largest border and stack any traversal of
     /// them can need: what an encoder decodes its own chunk with to measure
     /// the real usage.
+    #[doc(hidden)]
     pub fn with_worst_case_scratch(mut self) -> ConnectivityCounts {
         let all = self
             .triangle_count
@@ -241,8 +247,11 @@ pub struct TimeBase {
     pub start: f64,
 }
 
-/// Where one chunk lies in the file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Where one chunk lies in the file: an entry of the header's chunk table,
+/// [`Info::chunks`](crate::Info::chunks), by [`Chunk::index`]: CONN,
+/// VMAP, TRIS, GRUP, CLUS, BASI, MEAN, COEF (absent chunks have length 0). Its `Debug` shows the tag as its four characters and
+/// the CRC in hex.
+#[derive(Clone, Copy, PartialEq, Eq, Default)]
 pub struct ChunkEntry {
     /// The chunk's tag.
     pub tag: u32,
@@ -252,6 +261,17 @@ pub struct ChunkEntry {
     pub length: u32,
     /// CRC-32 of its bytes.
     pub crc: u32,
+}
+
+impl fmt::Debug for ChunkEntry {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("ChunkEntry")
+            .field("tag", &format_args!("{}", TagName(self.tag)))
+            .field("offset", &self.offset)
+            .field("length", &self.length)
+            .field("crc", &format_args!("{:#010x}", self.crc))
+            .finish()
+    }
 }
 
 /// Everything the header tells, read without decoding anything: the fields
@@ -966,7 +986,7 @@ mod tests {
         let word = |at: usize| u32::from_le_bytes(file[at..at + 4].try_into().unwrap());
         assert_eq!([word(72), word(76), word(80), word(84)], [60_017, 13, 5, 3]);
         assert_eq!([word(88), word(92)], [30_000, 1001]);
-        // Unknown flags, a zero rate and aliases without geometry are refused.
+        // Unknown flags and a zero rate are refused.
         for (at, value) in [(5usize, 0x1fu8), (88, 0)] {
             let mut bad = file.clone();
             bad[at] = value;
@@ -978,6 +998,23 @@ mod tests {
             bad[n - 4..n].copy_from_slice(&crc.to_le_bytes());
             assert_eq!(Header::parse(&bad), Err(Error::InvalidHeader));
         }
+    }
+
+    /// `Info`'s `Debug` names each chunk by its tag.
+    #[test]
+    fn chunk_entries_show_their_tags() {
+        let e = ChunkEntry {
+            tag: Chunk::Basi.tag(),
+            offset: 148,
+            length: 7,
+            crc: 0xdead_beef,
+        };
+        assert_eq!(
+            std::format!("{:?}", e),
+            "ChunkEntry { tag: BASI, offset: 148, length: 7, crc: 0xdeadbeef }"
+        );
+        let odd = ChunkEntry { tag: 7, ..e };
+        assert!(std::format!("{:?}", odd).contains("tag: 0x00000007"));
     }
 
     #[test]

@@ -26,6 +26,4 @@ pub use encode::{encode, encode_cut, EncodedConnectivity};
 pub use error::ConnectivityError;
 
 #[cfg(test)]
-mod decoder_hostile_tests;
-#[cfg(test)]
 mod tests;

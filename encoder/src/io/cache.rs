@@ -45,12 +45,35 @@ impl CacheTime {
                 let start = f64::from(*t.first()?);
                 let rate = match given {
                     Some(r) => r,
-                    None => FrameRate::from_fps(1.0 / even_step(t)?)?,
+                    None => rate_of_step(even_step(t)?)?,
                 };
                 Some(TimeBase { rate, start })
             }
         }
     }
+}
+
+/// The frame rate of frames `step` seconds apart, as stored in `f32`
+/// times: a whole or NTSC-style (n x 1000/1001) rate when it is one within
+/// the times' precision (1e-5), else as [`FrameRate::from_fps`] takes it.
+fn rate_of_step(step: f64) -> Option<FrameRate> {
+    let fps = 1.0 / step;
+    let close = |r: f64| (fps - r).abs() <= 1e-5 * fps;
+    let whole = fps.round();
+    if whole >= 1.0 && whole <= f64::from(u32::MAX) && close(whole) {
+        return Some(FrameRate {
+            numerator: whole as u32,
+            denominator: 1,
+        });
+    }
+    let ntsc = (fps * 1.001).round();
+    if ntsc >= 1.0 && ntsc * 1000.0 <= f64::from(u32::MAX) && close(ntsc / 1.001) {
+        return Some(FrameRate {
+            numerator: ntsc as u32 * 1000,
+            denominator: 1001,
+        });
+    }
+    FrameRate::from_fps(fps)
 }
 
 /// The step of evenly spaced, increasing times (within a thousandth of
