@@ -435,8 +435,24 @@ fn skinned_gltf_encodes_and_decodes() {
     let path = dir.path().join("strip.glb");
     std::fs::write(&path, glb(&s.json, &s.bin)).unwrap();
     validate(std::slice::from_ref(&path));
-    // Keyframes every 0.5 s: 2 fps, 3 frames.
+    // Keyframes every 0.5 s (2 fps) are sparse: sampled at 30 fps by
+    // default, 31 frames over the second, so that the slerp between them is
+    // kept; the frames at 0.5 s and 1 s are those at the keys.
     let anim = io::load_animation(std::slice::from_ref(&path)).unwrap();
+    assert_eq!((anim.vertex_count, anim.frame_count), (33, 31));
+    let keys = gltf_import::read(
+        &path,
+        &ImportOptions {
+            fps: Some(2.0),
+            animation: None,
+        },
+    )
+    .unwrap();
+    for (f, k) in [(0, 0), (15, 1), (30, 2)] {
+        assert_eq!(anim.frame(f), keys.frame(k), "frame {f} is key {k}");
+    }
+    // At the key rate (--fps 2): 3 frames.
+    let anim = keys;
     assert_eq!((anim.vertex_count, anim.frame_count), (33, 3));
     // Frame 0 is the rest pose.
     for v in 0..anim.vertex_count {

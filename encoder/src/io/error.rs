@@ -90,6 +90,14 @@ pub enum InputError {
     },
     /// A mesh without any face.
     NoTriangles { path: PathBuf },
+    /// A glTF file without any animation: nothing moves. `meshes` counts
+    /// the scene's mesh nodes, `vertices` and `triangles` what they hold.
+    NoAnimation {
+        path: PathBuf,
+        meshes: usize,
+        vertices: usize,
+        triangles: usize,
+    },
     /// The file does not start with the signature of its format.
     BadMagic { path: PathBuf, format: &'static str },
     /// A header field is invalid (negative or zero count, unknown version).
@@ -236,6 +244,20 @@ impl fmt::Display for InputError {
                 "{}: the mesh has no faces (an animation needs triangles)",
                 path.display()
             ),
+            NoAnimation {
+                path,
+                meshes,
+                vertices,
+                triangles,
+            } => write!(
+                f,
+                "{}: the glTF has no animation ({meshes} mesh{}, {vertices} vertices, \
+                 {triangles} triangles, nothing moves): dymesh encodes animated meshes \
+                 (skins, morph-target weights or node transforms); for one static frame, \
+                 give the mesh as an .obj",
+                path.display(),
+                if *meshes == 1 { "" } else { "es" }
+            ),
             BadMagic { path, format } => {
                 write!(f, "{}: not a {format} file (bad signature)", path.display())
             }
@@ -340,6 +362,7 @@ impl InputError {
             | DegenerateFace { path, .. }
             | DuplicateFace { path, .. }
             | NoTriangles { path }
+            | NoAnimation { path, .. }
             | BadMagic { path, .. }
             | BadHeader { path, .. }
             | NoFrames { path }

@@ -1,25 +1,86 @@
-//! glTF 2.0 input (`.gltf` / `.glb`): a mesh animated by morph-target
+//! glTF 2.0 input (`.gltf` / `.glb`): meshes animated by morph-target
 //! weights, by a skin, by node transforms, or any mix, sampled into an
 //! [`Animation`].
 //!
-//! Every triangle primitive of every mesh node of the default scene becomes
-//! part of one animation (vertices in the order of the nodes, depth first,
-//! then of the primitives). One animation of the file (the first by
-//! default) is sampled at a constant frame rate, by default the file's own:
-//! the inverse of the smallest spacing of its keyframes (at most
-//! [`MAX_FPS`]). Sampling follows the glTF rules: STEP, LINEAR (spherical
-//! for rotations) and CUBICSPLINE samplers; a skinned mesh's vertices are
+//! # What is read
+//!
+//! Every mesh node of the default scene (or of the first scene), depth
+//! first, and in each node every triangle primitive in order: vertices are
+//! concatenated in that order, which is also the order in which three.js
+//! lists them. A mesh used by several nodes is read once per node.
+//!
+//! - TRIANGLES (mode 4) primitives are taken as they are, every triangle kept.
+//! - TRIANGLE_STRIP (mode 5) and TRIANGLE_FAN (mode 6) primitives are turned
+//!   into triangles by the glTF rule: strip triangle `i` is
+//!   `(v[i], v[i + 1 + i % 2], v[i + 2 - i % 2])` (the winding alternates),
+//!   fan triangle `i` is `(v[i + 1], v[i + 2], v[0])`. A strip or fan
+//!   triangle that uses one vertex twice (the joins between strip rows,
+//!   restarts) has no area and is not drawn; it is dropped, and
+//!   [`Report::dropped_degenerate`] counts them. The vertices stay.
+//! - POINTS and LINES / LINE_LOOP / LINE_STRIP primitives, and primitives
+//!   without POSITION, are skipped (their vertices are not part of the
+//!   animation), each listed in [`Report::skipped`].
+//!
+//! # Groups
+//!
+//! Every triangle primitive of every mesh node becomes one
+//! [`Group`](crate::Group) of [`Animation::groups`]: its vertices and
+//! triangles, consecutive in the concatenated animation. Its name is the
+//! mesh's name, or if the mesh has none the node's, or if neither has one
+//! `mesh N` (N: the mesh's index in the file); when the mesh has several
+//! primitives, `/` and the primitive's material name (or, without one, its
+//! index in the mesh) follow: `Body/Skin`, `Body/Cloth`, `Eyes`, `Rock/1`. A
+//! name already given to an earlier group (a mesh used by two nodes, two
+//! primitives with one material) gets `#2`, `#3`, ... appended.
+//!
+//! # Which animation, and when its frames are
+//!
+//! One animation (clip) of the file is sampled: [`ImportOptions::animation`],
+//! by default the first (index 0); [`Report`] says which one was taken and
+//! lists every clip of the file. A file without any animation is refused
+//! ([`InputError::NoAnimation`]): there is nothing to encode as a dynamic
+//! mesh. Frame `i` is at `start + i / rate`, with `start` the clip's first
+//! keyframe time, for `i = 0 ..= floor((end - start) * rate + 1e-6)`, `end`
+//! its last keyframe time (three.js's `AnimationClip` span, and the rule of
+//! `shared/tools/threeref`); [`Animation::time`] holds the rate and start.
+//!
+//! The rate is [`ImportOptions::fps`] if given. Otherwise it is the clip's
+//! key rate (one over the smallest spacing of its keyframes, as an exact
+//! fraction: 24.00009 fps from float32 key times is 24/1, 29.97 is
+//! 30000/1001; at most [`MAX_FPS`]) when that is at least [`MIN_KEY_FPS`]
+//! (20 fps), or, when the clip has a CUBICSPLINE sampler, at least
+//! [`DEFAULT_FPS`] (30 fps). Sparser keys are sampled at [`DEFAULT_FPS`], so
+//! that the motion between them (a slerp, a skin, a cubic curve) is kept: a
+//! cubic-spline clip with 2 keys over 10.4 s gives 312 frames at 30 fps, not
+//! 2. [`Clip::sampling`] applies the rule; [`RateRule`] says which case held.
+//!
+//! # Sampling
+//!
+//! Sampling follows the glTF rules: STEP, LINEAR (spherical for rotations)
+//! and CUBICSPLINE samplers; a skinned mesh's vertices are
 //! `sum_j weight_j * global(joint_j) * inverse_bind_j * position`, with the
 //! morph targets applied first; an unskinned mesh moves with its node.
 
 use super::error::InputError;
 use super::file::read_file;
-use crate::Animation;
+use crate::{Animation, FrameRate, Group, TimeBase};
 use gltf::animation::{Interpolation, Property};
+use gltf::mesh::Mode;
 use std::path::Path;
 
 /// The highest frame rate inferred from keyframe times.
 pub const MAX_FPS: f64 = 240.0;
+
+/// The lowest key rate (frames per second) sampled as it is; sparser keys
+/// are sampled at [`DEFAULT_FPS`].
+pub const MIN_KEY_FPS: f64 = 20.0;
+
+/// The rate of clips whose keys are sparse (below [`MIN_KEY_FPS`], or below
+/// this rate for a clip with a CUBICSPLINE sampler): 30 fps.
+pub const DEFAULT_FPS: FrameRate = FrameRate {
+    numerator: 30,
+    denominator: 1,
+};
 
 /// Most frames an import produces: the format's.
 pub use dymesh_decoder::limits::MAX_FRAMES;
@@ -27,16 +88,214 @@ pub use dymesh_decoder::limits::MAX_FRAMES;
 /// Import settings.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ImportOptions {
-    /// Sampling rate; `None` for the file's own (see the module doc).
+    /// Sampling rate; `None` for the rule of the module doc. Taken as an
+    /// exact fraction ([`FrameRate::from_fps`]).
     pub fps: Option<f64>,
     /// Index of the glTF animation to sample (default 0).
     pub animation: Option<usize>,
+}
+
+/// Why a clip is sampled at its rate (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RateRule {
+    /// The rate was given ([`ImportOptions::fps`]).
+    Given,
+    /// The clip's own key rate.
+    KeyRate,
+    /// Keys sparser than [`MIN_KEY_FPS`] (or a single key time):
+    /// [`DEFAULT_FPS`].
+    SparseKeys,
+    /// A CUBICSPLINE clip keyed sparser than [`DEFAULT_FPS`]: [`DEFAULT_FPS`].
+    CubicSpline,
+}
+
+impl RateRule {
+    /// The rule in a few words, for reports.
+    pub fn describe(self) -> &'static str {
+        match self {
+            RateRule::Given => "as asked",
+            RateRule::KeyRate => "the key rate",
+            RateRule::SparseKeys => "keys sparser than 20 fps: the default rate",
+            RateRule::CubicSpline => "cubic-spline keys sparser than 30 fps: the default rate",
+        }
+    }
+
+    /// A short name, for JSON: `given`, `key_rate`, `sparse_keys`, `cubic_spline`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RateRule::Given => "given",
+            RateRule::KeyRate => "key_rate",
+            RateRule::SparseKeys => "sparse_keys",
+            RateRule::CubicSpline => "cubic_spline",
+        }
+    }
+}
+
+/// One animation (clip) of a glTF file, as its keyframes describe it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clip {
+    /// Its index in the file.
+    pub index: usize,
+    /// Its name (empty if it has none).
+    pub name: String,
+    /// First keyframe time, seconds.
+    pub start: f64,
+    /// Last keyframe time, seconds.
+    pub end: f64,
+    /// Channels (animated node properties).
+    pub channels: usize,
+    /// The most keyframes of one channel.
+    pub keys: usize,
+    /// The interpolations its samplers use, each once: `STEP`, `LINEAR`,
+    /// `CUBICSPLINE`.
+    pub interpolations: Vec<&'static str>,
+    /// One over the smallest spacing of its keyframes, as an exact fraction
+    /// (see the module doc); `None` if all keys are at one time.
+    pub key_rate: Option<FrameRate>,
+}
+
+impl Clip {
+    /// `end - start`, seconds.
+    pub fn duration(&self) -> f64 {
+        if self.end > self.start {
+            self.end - self.start
+        } else {
+            0.0
+        }
+    }
+
+    fn cubic(&self) -> bool {
+        self.interpolations.contains(&"CUBICSPLINE")
+    }
+
+    /// The rate the clip is sampled at, with `fps` given or not, and why;
+    /// `None` if `fps` is not a positive rate of at most 2^20.
+    pub fn sampling(&self, fps: Option<f64>) -> Option<(FrameRate, RateRule)> {
+        if let Some(f) = fps {
+            return FrameRate::from_fps(f).map(|r| (r, RateRule::Given));
+        }
+        let floor = if self.cubic() {
+            DEFAULT_FPS.fps()
+        } else {
+            MIN_KEY_FPS
+        };
+        Some(match self.key_rate {
+            Some(k) if k.fps() >= floor => (k, RateRule::KeyRate),
+            _ if self.cubic() && self.key_rate.is_some() => (DEFAULT_FPS, RateRule::CubicSpline),
+            _ => (DEFAULT_FPS, RateRule::SparseKeys),
+        })
+    }
+
+    /// The frames at `rate`: `floor(duration * rate + 1e-6) + 1` (as a
+    /// float, so that a huge count can be refused before it is allocated).
+    pub fn frames_at(&self, rate: FrameRate) -> f64 {
+        if self.end > self.start {
+            (self.duration() * rate.fps() + 1e-6).floor() + 1.0
+        } else {
+            1.0
+        }
+    }
+}
+
+/// A primitive the import left out.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SkippedPrimitive {
+    /// The name its group would have had (see the module doc).
+    pub name: String,
+    /// Why: `POINTS`, `LINES`, `LINE_LOOP`, `LINE_STRIP` or `no POSITION`.
+    pub reason: &'static str,
+}
+
+/// What an import read and chose beside the animation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// The clip sampled.
+    pub clip: Clip,
+    /// Its sampling rate.
+    pub rate: FrameRate,
+    /// Why that rate.
+    pub rate_rule: RateRule,
+    /// Frames sampled.
+    pub frames: usize,
+    /// Every clip of the file, in file order (the sampled one included).
+    pub clips: Vec<Clip>,
+    /// Primitives left out (points, lines, no positions).
+    pub skipped: Vec<SkippedPrimitive>,
+    /// Index-degenerate strip and fan triangles dropped.
+    pub dropped_degenerate: usize,
+}
+
+/// One mesh of a glTF file, for [`summary`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshSummary {
+    /// Its index in the file.
+    pub index: usize,
+    /// Its name (empty if it has none).
+    pub name: String,
+    /// The scene nodes that show it (empty: not in the scene, not read).
+    pub nodes: Vec<String>,
+    /// Primitives of every mode.
+    pub primitives: usize,
+    /// Vertices of its triangle primitives (once, not per node).
+    pub vertices: usize,
+    /// Triangles of its triangle primitives, strips and fans converted.
+    pub triangles: usize,
+    /// Morph targets (the most of one primitive).
+    pub morph_targets: usize,
+    /// Whether a scene node showing it has a skin.
+    pub skinned: bool,
+    /// The modes of its primitives that are not triangles (`POINTS`, ...).
+    pub skipped_modes: Vec<&'static str>,
+}
+
+/// A glTF file's meshes and animations, as `dymesh info` lists them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Every mesh of the file.
+    pub meshes: Vec<MeshSummary>,
+    /// Every animation of the file.
+    pub clips: Vec<Clip>,
+    /// Vertices an import reads (every mesh node of the scene).
+    pub vertices: usize,
+    /// Triangles an import reads.
+    pub triangles: usize,
+    /// `asset.copyright`: the credit the file carries.
+    pub copyright: Option<String>,
+    /// `asset.generator`.
+    pub generator: Option<String>,
 }
 
 fn bad(path: &Path, message: impl Into<String>) -> InputError {
     InputError::BadHeader {
         path: path.to_path_buf(),
         message: message.into(),
+    }
+}
+
+/// A parsed glTF with its buffers.
+struct Source {
+    doc: gltf::Document,
+    buffers: Vec<gltf::buffer::Data>,
+}
+
+impl Source {
+    fn parse(bytes: &[u8], base: Option<&Path>, path: &Path) -> Result<Source, InputError> {
+        let gltf = gltf::Gltf::from_slice(bytes)
+            .map_err(|e| bad(path, format!("not a valid glTF: {e}")))?;
+        let buffers = gltf::import_buffers(&gltf.document, base, gltf.blob.clone())
+            .map_err(|e| bad(path, format!("glTF buffers: {e}")))?;
+        Ok(Source {
+            doc: gltf.document,
+            buffers,
+        })
+    }
+
+    fn read(path: &Path) -> Result<Source, InputError> {
+        Source::parse(&read_file(path)?, path.parent(), path)
+    }
+
+    fn data(&self) -> Vec<&[u8]> {
+        self.buffers.iter().map(|b| &b.0[..]).collect()
     }
 }
 
@@ -50,26 +309,318 @@ fn bad(path: &Path, message: impl Into<String>) -> InputError {
 /// std::fs::write("walk.dym", &dym.bytes).unwrap();
 /// ```
 pub fn read(path: &Path, opts: &ImportOptions) -> Result<Animation, InputError> {
-    let bytes = read_file(path)?;
-    let base = path.parent();
-    let gltf =
-        gltf::Gltf::from_slice(&bytes).map_err(|e| bad(path, format!("not a valid glTF: {e}")))?;
-    let buffers = gltf::import_buffers(&gltf.document, base, gltf.blob.clone())
-        .map_err(|e| bad(path, format!("glTF buffers: {e}")))?;
-    let data: Vec<&[u8]> = buffers.iter().map(|b| &b.0[..]).collect();
-    sample(&gltf.document, &data, opts, path)
+    import(path, opts).map(|(anim, _)| anim)
+}
+
+/// [`read`], with the [`Report`] of what was sampled and skipped.
+pub fn import(path: &Path, opts: &ImportOptions) -> Result<(Animation, Report), InputError> {
+    let src = Source::read(path)?;
+    sample(&src.doc, &src.data(), opts, path)
 }
 
 /// Reads a glTF or GLB held in memory (buffers must be embedded: GLB blob or
 /// `data:` URIs).
 pub fn read_slice(bytes: &[u8], opts: &ImportOptions) -> Result<Animation, InputError> {
+    import_slice(bytes, opts).map(|(anim, _)| anim)
+}
+
+/// [`read_slice`], with the [`Report`].
+pub fn import_slice(bytes: &[u8], opts: &ImportOptions) -> Result<(Animation, Report), InputError> {
     let path = Path::new("<memory>");
-    let gltf =
-        gltf::Gltf::from_slice(bytes).map_err(|e| bad(path, format!("not a valid glTF: {e}")))?;
-    let buffers = gltf::import_buffers(&gltf.document, None, gltf.blob.clone())
-        .map_err(|e| bad(path, format!("glTF buffers: {e}")))?;
-    let data: Vec<&[u8]> = buffers.iter().map(|b| &b.0[..]).collect();
-    sample(&gltf.document, &data, opts, path)
+    let src = Source::parse(bytes, None, path)?;
+    sample(&src.doc, &src.data(), opts, path)
+}
+
+/// The meshes and animations of a glTF or GLB file, without sampling.
+pub fn summary(path: &Path) -> Result<Summary, InputError> {
+    let src = Source::read(path)?;
+    let data = src.data();
+    let doc = &src.doc;
+    let get = |b: gltf::Buffer<'_>| data.get(b.index()).copied();
+    let order = scene_nodes(doc);
+    let nodes: Vec<gltf::Node<'_>> = doc.nodes().collect();
+    let mut meshes = vec![];
+    for mesh in doc.meshes() {
+        let mut m = MeshSummary {
+            index: mesh.index(),
+            name: mesh.name().unwrap_or("").to_string(),
+            nodes: vec![],
+            primitives: mesh.primitives().len(),
+            vertices: 0,
+            triangles: 0,
+            morph_targets: 0,
+            skinned: false,
+            skipped_modes: vec![],
+        };
+        for p in mesh.primitives() {
+            let Some(kind) = triangle_mode(p.mode()) else {
+                let name = mode_name(p.mode());
+                if !m.skipped_modes.contains(&name) {
+                    m.skipped_modes.push(name);
+                }
+                continue;
+            };
+            let r = p.reader(get);
+            let Some(pos) = r.read_positions() else {
+                continue;
+            };
+            let n = pos.len();
+            let idx = indices(&r, n);
+            m.vertices += n;
+            m.triangles += triangles_of(kind, &idx).0.len();
+            m.morph_targets = m.morph_targets.max(p.morph_targets().len());
+        }
+        for &ni in &order {
+            let node = &nodes[ni];
+            if node.mesh().map(|x| x.index()) == Some(mesh.index()) {
+                m.nodes.push(node_name(node));
+                m.skinned |= node.skin().is_some();
+            }
+        }
+        meshes.push(m);
+    }
+    let mut vertices = 0;
+    let mut triangles = 0;
+    for &ni in &order {
+        if let Some(mi) = nodes[ni].mesh().map(|m| m.index()) {
+            vertices += meshes[mi].vertices;
+            triangles += meshes[mi].triangles;
+        }
+    }
+    let asset = &doc.as_json().asset;
+    Ok(Summary {
+        meshes,
+        clips: clips(doc, &data),
+        vertices,
+        triangles,
+        copyright: asset.copyright.clone(),
+        generator: asset.generator.clone(),
+    })
+}
+
+fn node_name(node: &gltf::Node<'_>) -> String {
+    match node.name() {
+        Some(n) if !n.is_empty() => n.to_string(),
+        _ => format!("node {}", node.index()),
+    }
+}
+
+/// The nodes of the default scene (or the first), depth first.
+fn scene_nodes(doc: &gltf::Document) -> Vec<usize> {
+    let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()) else {
+        return vec![];
+    };
+    let mut order = vec![];
+    let mut seen = vec![false; doc.nodes().count()];
+    let mut stack: Vec<gltf::Node<'_>> = scene.nodes().collect();
+    stack.reverse();
+    while let Some(n) = stack.pop() {
+        // A node reached twice (not a tree: invalid glTF) is read once.
+        if std::mem::replace(&mut seen[n.index()], true) {
+            continue;
+        }
+        order.push(n.index());
+        let mut children: Vec<_> = n.children().collect();
+        children.reverse();
+        stack.extend(children);
+    }
+    order
+}
+
+/// How a primitive's indices make triangles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TriangleMode {
+    List,
+    Strip,
+    Fan,
+}
+
+fn triangle_mode(mode: Mode) -> Option<TriangleMode> {
+    match mode {
+        Mode::Triangles => Some(TriangleMode::List),
+        Mode::TriangleStrip => Some(TriangleMode::Strip),
+        Mode::TriangleFan => Some(TriangleMode::Fan),
+        _ => None,
+    }
+}
+
+fn mode_name(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Points => "POINTS",
+        Mode::Lines => "LINES",
+        Mode::LineLoop => "LINE_LOOP",
+        Mode::LineStrip => "LINE_STRIP",
+        Mode::Triangles => "TRIANGLES",
+        Mode::TriangleStrip => "TRIANGLE_STRIP",
+        Mode::TriangleFan => "TRIANGLE_FAN",
+    }
+}
+
+/// A primitive's index list (`0..n` when it has none).
+fn indices<'a, 's, F>(r: &gltf::mesh::Reader<'a, 's, F>, n: usize) -> Vec<u32>
+where
+    F: Clone + Fn(gltf::Buffer<'a>) -> Option<&'s [u8]>,
+{
+    match r.read_indices() {
+        Some(i) => i.into_u32().collect(),
+        None => (0..n as u32).collect(),
+    }
+}
+
+/// The triangles that `indices` make in `mode` (glTF 2.0, section 3.7.2.1),
+/// and how many index-degenerate strip or fan triangles were dropped (none
+/// are dropped from a triangle list). Incomplete trailing indices are
+/// ignored.
+fn triangles_of(mode: TriangleMode, indices: &[u32]) -> (Vec<[u32; 3]>, usize) {
+    let n = indices.len();
+    let all: Vec<[u32; 3]> = match mode {
+        TriangleMode::List => {
+            let t = indices
+                .chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect();
+            return (t, 0);
+        }
+        TriangleMode::Strip => (0..n.saturating_sub(2))
+            .map(|i| {
+                let o = i % 2;
+                [indices[i], indices[i + 1 + o], indices[i + 2 - o]]
+            })
+            .collect(),
+        TriangleMode::Fan => (0..n.saturating_sub(2))
+            .map(|i| [indices[i + 1], indices[i + 2], indices[0]])
+            .collect(),
+    };
+    let before = all.len();
+    let kept: Vec<[u32; 3]> = all
+        .into_iter()
+        .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+        .collect();
+    let dropped = before - kept.len();
+    (kept, dropped)
+}
+
+/// The group name of primitive `prim` of `mesh` shown by `node` (module
+/// doc), before it is made unique.
+fn group_name(mesh: &gltf::Mesh<'_>, node: &gltf::Node<'_>, prim: &gltf::Primitive<'_>) -> String {
+    let base = match (mesh.name(), node.name()) {
+        (Some(m), _) if !m.is_empty() => m.to_string(),
+        (_, Some(n)) if !n.is_empty() => n.to_string(),
+        _ => format!("mesh {}", mesh.index()),
+    };
+    if mesh.primitives().len() > 1 {
+        match prim.material().name() {
+            Some(m) if !m.is_empty() => format!("{base}/{m}"),
+            _ => format!("{base}/{}", prim.index()),
+        }
+    } else {
+        base
+    }
+}
+
+/// `name`, or `name#2`, `name#3`, ... if it is taken.
+fn unique_name(name: String, taken: &[Group]) -> String {
+    let used = |n: &str| taken.iter().any(|g| g.name == n);
+    if !used(&name) {
+        return name;
+    }
+    (2..)
+        .map(|k| format!("{name}#{k}"))
+        .find(|n| !used(n))
+        .expect("a free name")
+}
+
+fn interpolation_name(i: Interpolation) -> &'static str {
+    match i {
+        Interpolation::Step => "STEP",
+        Interpolation::Linear => "LINEAR",
+        Interpolation::CubicSpline => "CUBICSPLINE",
+    }
+}
+
+/// One over the smallest keyframe spacing, as an exact fraction: within
+/// 1e-4 of a whole or an NTSC (n * 1000/1001) rate it is that rate (float32
+/// key times are not exact), else to a thousandth; at most [`MAX_FPS`].
+fn key_rate(min_dt: f64) -> Option<FrameRate> {
+    if !(min_dt.is_finite() && min_dt > 0.0) {
+        return None;
+    }
+    let raw = 1.0 / min_dt;
+    if raw >= MAX_FPS {
+        return FrameRate::from_fps(MAX_FPS);
+    }
+    let near = |x: f64| x.round() >= 1.0 && (x - x.round()).abs() <= 1e-4 * x;
+    let fps = if near(raw) {
+        raw.round()
+    } else if near(raw * 1.001) {
+        (raw * 1.001).round() / 1.001
+    } else {
+        raw
+    };
+    FrameRate::from_fps(fps)
+}
+
+/// Every animation of the file, from its channels' keyframe times (a
+/// channel whose times or values cannot be read is not counted).
+fn clips(doc: &gltf::Document, data: &[&[u8]]) -> Vec<Clip> {
+    let get = |b: gltf::Buffer<'_>| data.get(b.index()).copied();
+    doc.animations()
+        .map(|anim| {
+            let mut clip = Clip {
+                index: anim.index(),
+                name: anim.name().unwrap_or("").to_string(),
+                start: f64::INFINITY,
+                end: f64::NEG_INFINITY,
+                channels: anim.channels().count(),
+                keys: 0,
+                interpolations: vec![],
+                key_rate: None,
+            };
+            let mut min_dt = f64::INFINITY;
+            for ch in anim.channels() {
+                let r = ch.reader(get);
+                let (Some(inputs), Some(_)) = (r.read_inputs(), r.read_outputs()) else {
+                    continue;
+                };
+                let times: Vec<f64> = inputs.map(f64::from).collect();
+                let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
+                    continue;
+                };
+                clip.start = clip.start.min(first);
+                clip.end = clip.end.max(last);
+                clip.keys = clip.keys.max(times.len());
+                let name = interpolation_name(ch.sampler().interpolation());
+                if !clip.interpolations.contains(&name) {
+                    clip.interpolations.push(name);
+                }
+                for w in times.windows(2) {
+                    let dt = w[1] - w[0];
+                    if dt > 1e-6 {
+                        min_dt = min_dt.min(dt);
+                    }
+                }
+            }
+            if !clip.start.is_finite() {
+                (clip.start, clip.end) = (0.0, 0.0);
+            }
+            clip.key_rate = key_rate(min_dt);
+            clip
+        })
+        .collect()
+}
+
+fn clip_list(clips: &[Clip]) -> String {
+    let names: Vec<String> = clips
+        .iter()
+        .map(|c| {
+            if c.name.is_empty() {
+                c.index.to_string()
+            } else {
+                format!("{} {}", c.index, c.name)
+            }
+        })
+        .collect();
+    names.join(", ")
 }
 
 type Mat4 = [[f64; 4]; 4]; // column-major: m[col][row]
@@ -243,67 +794,73 @@ struct Prim {
     skin: Option<Vec<Vec<(usize, f64)>>>,
     /// Inverse bind matrices by joint slot.
     inverse_bind: Vec<Mat4>,
+    /// The skin's joint nodes by slot.
+    joints: Vec<usize>,
 }
 
-fn sample(
-    doc: &gltf::Document,
-    data: &[&[u8]],
-    opts: &ImportOptions,
-    path: &Path,
-) -> Result<Animation, InputError> {
+/// The triangle primitives of the scene's mesh nodes, concatenated.
+struct Geometry {
+    prims: Vec<Prim>,
+    triangles: Vec<[u32; 3]>,
+    groups: Vec<Group>,
+    skipped: Vec<SkippedPrimitive>,
+    dropped_degenerate: usize,
+    vertex_count: usize,
+    /// Mesh nodes of the scene.
+    mesh_nodes: usize,
+}
+
+fn geometry(doc: &gltf::Document, data: &[&[u8]], path: &Path) -> Result<Geometry, InputError> {
     let get = |b: gltf::Buffer<'_>| data.get(b.index()).copied();
-    let scene = doc
-        .default_scene()
-        .or_else(|| doc.scenes().next())
-        .ok_or_else(|| bad(path, "the glTF has no scene"))?;
-    let node_count = doc.nodes().count();
-    let mut parent = vec![None; node_count];
-    for n in doc.nodes() {
-        for c in n.children() {
-            parent[c.index()] = Some(n.index());
-        }
-    }
-    // Mesh nodes of the scene, depth first.
-    let mut order = vec![];
-    let mut stack: Vec<gltf::Node<'_>> = scene.nodes().collect();
-    stack.reverse();
-    while let Some(n) = stack.pop() {
-        order.push(n.index());
-        let mut children: Vec<_> = n.children().collect();
-        children.reverse();
-        stack.extend(children);
+    if doc.scenes().next().is_none() {
+        return Err(bad(path, "the glTF has no scene"));
     }
     let nodes: Vec<gltf::Node<'_>> = doc.nodes().collect();
-    let mut prims = vec![];
-    let mut triangles = vec![];
-    let mut vertex_count = 0usize;
-    for &ni in &order {
+    let mut g = Geometry {
+        prims: vec![],
+        triangles: vec![],
+        groups: vec![],
+        skipped: vec![],
+        dropped_degenerate: 0,
+        vertex_count: 0,
+        mesh_nodes: 0,
+    };
+    for ni in scene_nodes(doc) {
         let node = &nodes[ni];
         let Some(mesh) = node.mesh() else { continue };
+        g.mesh_nodes += 1;
         for p in mesh.primitives() {
-            if p.mode() != gltf::mesh::Mode::Triangles {
+            let name = group_name(&mesh, node, &p);
+            let Some(kind) = triangle_mode(p.mode()) else {
+                g.skipped.push(SkippedPrimitive {
+                    name,
+                    reason: mode_name(p.mode()),
+                });
                 continue;
-            }
+            };
             let r = p.reader(get);
             let Some(pos) = r.read_positions() else {
+                g.skipped.push(SkippedPrimitive {
+                    name,
+                    reason: "no POSITION",
+                });
                 continue;
             };
             let positions: Vec<[f64; 3]> = pos.map(|q| q.map(f64::from)).collect();
             let n = positions.len();
-            let idx: Vec<u32> = match r.read_indices() {
-                Some(i) => i.into_u32().collect(),
-                None => (0..n as u32).collect(),
-            };
+            let idx = indices(&r, n);
             if idx.iter().any(|&i| i as usize >= n) {
-                return Err(bad(path, "a triangle index is out of range"));
+                return Err(bad(
+                    path,
+                    format!("{name}: a triangle index is out of range"),
+                ));
             }
-            for t in idx.chunks_exact(3) {
-                triangles.push([
-                    t[0] + vertex_count as u32,
-                    t[1] + vertex_count as u32,
-                    t[2] + vertex_count as u32,
-                ]);
-            }
+            let (tris, dropped) = triangles_of(kind, &idx);
+            g.dropped_degenerate += dropped;
+            let first_triangle = g.triangles.len();
+            let offset = g.vertex_count as u32;
+            g.triangles
+                .extend(tris.iter().map(|t| t.map(|i| i + offset)));
             let targets: Vec<Vec<[f64; 3]>> = r
                 .read_morph_targets()
                 .map(|(p, _, _)| match p {
@@ -312,70 +869,213 @@ fn sample(
                 })
                 .collect();
             if targets.iter().any(|t| t.len() != n) {
-                return Err(bad(path, "a morph target's length differs from POSITION's"));
+                return Err(bad(
+                    path,
+                    format!("{name}: a morph target's length differs from POSITION's"),
+                ));
             }
-            let (skin, inverse_bind) = match node.skin() {
-                Some(skin) => {
-                    let joints: Vec<usize> = skin.joints().map(|j| j.index()).collect();
-                    let ibm: Vec<Mat4> = match skin.reader(get).read_inverse_bind_matrices() {
-                        Some(m) => m.map(|m| m.map(|c| c.map(f64::from))).collect(),
-                        None => vec![IDENTITY; joints.len()],
-                    };
-                    if ibm.len() < joints.len() {
-                        return Err(bad(
-                            path,
-                            "a skin has fewer inverse bind matrices than joints",
-                        ));
-                    }
-                    let mut influence = vec![vec![]; n];
-                    let mut set = 0;
-                    while let (Some(j), Some(w)) = (r.read_joints(set), r.read_weights(set)) {
-                        for ((inf, j), w) in
-                            influence.iter_mut().zip(j.into_u16()).zip(w.into_f32())
-                        {
-                            for k in 0..4 {
-                                if w[k] != 0.0 {
-                                    let slot = j[k] as usize;
-                                    if slot >= joints.len() {
-                                        return Err(bad(path, "a joint index is out of range"));
-                                    }
-                                    inf.push((slot, f64::from(w[k])));
+            let mut prim = Prim {
+                node: ni,
+                first_vertex: g.vertex_count,
+                positions,
+                targets,
+                skin: None,
+                inverse_bind: vec![],
+                joints: vec![],
+            };
+            if let Some(skin) = node.skin() {
+                let joints: Vec<usize> = skin.joints().map(|j| j.index()).collect();
+                let ibm: Vec<Mat4> = match skin.reader(get).read_inverse_bind_matrices() {
+                    Some(m) => m.map(|m| m.map(|c| c.map(f64::from))).collect(),
+                    None => vec![IDENTITY; joints.len()],
+                };
+                if ibm.len() < joints.len() {
+                    return Err(bad(
+                        path,
+                        "a skin has fewer inverse bind matrices than joints",
+                    ));
+                }
+                let mut influence = vec![vec![]; n];
+                let mut set = 0;
+                while let (Some(j), Some(w)) = (r.read_joints(set), r.read_weights(set)) {
+                    for ((inf, j), w) in influence.iter_mut().zip(j.into_u16()).zip(w.into_f32()) {
+                        for k in 0..4 {
+                            if w[k] != 0.0 {
+                                let slot = j[k] as usize;
+                                if slot >= joints.len() {
+                                    return Err(bad(
+                                        path,
+                                        format!("{name}: a joint index is out of range"),
+                                    ));
                                 }
+                                inf.push((slot, f64::from(w[k])));
                             }
                         }
-                        set += 1;
                     }
-                    if set == 0 {
-                        (None, vec![])
-                    } else {
-                        let ib: Vec<Mat4> = ibm[..joints.len()].to_vec();
-                        (Some((influence, joints)), ib)
-                    }
+                    set += 1;
                 }
-                None => (None, vec![]),
-            };
-            let (skin, joints) = match skin {
-                Some((s, j)) => (Some(s), j),
-                None => (None, vec![]),
-            };
-            prims.push((
-                Prim {
-                    node: ni,
-                    first_vertex: vertex_count,
-                    positions,
-                    targets,
-                    skin,
-                    inverse_bind,
-                },
-                joints,
-            ));
-            vertex_count += n;
+                if set > 0 {
+                    prim.skin = Some(influence);
+                    prim.inverse_bind = ibm[..joints.len()].to_vec();
+                    prim.joints = joints;
+                }
+            }
+            let name = unique_name(name, &g.groups);
+            g.groups.push(Group {
+                name,
+                vertices: offset..offset + n as u32,
+                triangles: first_triangle as u32..g.triangles.len() as u32,
+            });
+            g.prims.push(prim);
+            g.vertex_count += n;
+            if g.vertex_count > u32::MAX as usize / 2 {
+                return Err(bad(path, "too many vertices"));
+            }
         }
     }
-    if vertex_count == 0 || triangles.is_empty() {
-        return Err(InputError::NoTriangles {
+    if g.vertex_count == 0 || g.triangles.is_empty() {
+        if g.skipped.is_empty() {
+            return Err(InputError::NoTriangles {
+                path: path.to_path_buf(),
+            });
+        }
+        let what: Vec<String> = g
+            .skipped
+            .iter()
+            .map(|s| format!("{} ({})", s.name, s.reason))
+            .collect();
+        return Err(bad(
+            path,
+            format!(
+                "no triangles to encode: the scene's primitives are not triangles: {}",
+                what.join(", ")
+            ),
+        ));
+    }
+    Ok(g)
+}
+
+/// The channels of animation `which`, checked.
+fn channels(
+    anim: &gltf::Animation<'_>,
+    data: &[&[u8]],
+    path: &Path,
+) -> Result<Vec<(usize, Property, Sampler)>, InputError> {
+    let get = |b: gltf::Buffer<'_>| data.get(b.index()).copied();
+    let which = anim.index();
+    let mut channels = vec![];
+    for ch in anim.channels() {
+        let r = ch.reader(get);
+        let (Some(inputs), Some(outputs)) = (r.read_inputs(), r.read_outputs()) else {
+            continue;
+        };
+        let times: Vec<f64> = inputs.map(f64::from).collect();
+        use gltf::animation::util::ReadOutputs;
+        let cubic = ch.sampler().interpolation() == Interpolation::CubicSpline;
+        let (values, width, rotation): (Vec<f64>, usize, bool) = match outputs {
+            ReadOutputs::Translations(v) | ReadOutputs::Scales(v) => {
+                (v.flatten().map(f64::from).collect(), 3, false)
+            }
+            ReadOutputs::Rotations(v) => (v.into_f32().flatten().map(f64::from).collect(), 4, true),
+            ReadOutputs::MorphTargetWeights(v) => {
+                let v: Vec<f64> = v.into_f32().map(f64::from).collect();
+                let keys = times.len().max(1);
+                let per = if cubic { 3 * keys } else { keys };
+                let w = v.len() / per;
+                (v, w, false)
+            }
+        };
+        let per_key = if cubic { 3 * width } else { width };
+        if times.is_empty()
+            || width == 0
+            || values.len() != times.len() * per_key
+            || times.iter().any(|t| !t.is_finite())
+            || times.windows(2).any(|w| w[1] < w[0])
+        {
+            return Err(bad(
+                path,
+                format!("animation {which}: a sampler's keyframes are inconsistent"),
+            ));
+        }
+        channels.push((
+            ch.target().node().index(),
+            ch.target().property(),
+            Sampler {
+                times,
+                values,
+                width,
+                interpolation: ch.sampler().interpolation(),
+                rotation,
+            },
+        ));
+    }
+    if channels.is_empty() {
+        return Err(bad(
+            path,
+            format!("animation {which} has no channel that can be read"),
+        ));
+    }
+    Ok(channels)
+}
+
+fn sample(
+    doc: &gltf::Document,
+    data: &[&[u8]],
+    opts: &ImportOptions,
+    path: &Path,
+) -> Result<(Animation, Report), InputError> {
+    let geo = geometry(doc, data, path)?;
+    let all = clips(doc, data);
+    if all.is_empty() {
+        return Err(InputError::NoAnimation {
             path: path.to_path_buf(),
+            meshes: geo.mesh_nodes,
+            vertices: geo.vertex_count,
+            triangles: geo.triangles.len(),
         });
+    }
+    let which = opts.animation.unwrap_or(0);
+    let (Some(clip), Some(anim)) = (all.get(which), doc.animations().nth(which)) else {
+        return Err(InputError::Usage {
+            message: format!(
+                "{}: no animation {which} (the file has {}: {})",
+                path.display(),
+                all.len(),
+                clip_list(&all)
+            ),
+        });
+    };
+    let channels = channels(&anim, data, path)?;
+    let Some((rate, rate_rule)) = clip.sampling(opts.fps) else {
+        return Err(InputError::Usage {
+            message: format!(
+                "{}: frame rate {} is not a positive number of at most 2^20 frames per second",
+                path.display(),
+                opts.fps.unwrap_or(f64::NAN)
+            ),
+        });
+    };
+    let frames = clip.frames_at(rate);
+    if frames > MAX_FRAMES as f64 {
+        return Err(bad(
+            path,
+            format!(
+                "animation {which}: {frames} frames at {} fps exceed the limit of {MAX_FRAMES}",
+                rate.fps()
+            ),
+        ));
+    }
+    let frame_count = frames as usize;
+    let fps = rate.fps();
+    let t0 = clip.start;
+    let vertex_count = geo.vertex_count;
+    let nodes: Vec<gltf::Node<'_>> = doc.nodes().collect();
+    let node_count = nodes.len();
+    let mut parent = vec![None; node_count];
+    for n in doc.nodes() {
+        for c in n.children() {
+            parent[c.index()] = Some(n.index());
+        }
     }
 
     // Rest state of every node.
@@ -402,111 +1102,6 @@ fn sample(
             _ => None,
         })
         .collect();
-
-    // The animation's channels.
-    let mut channels: Vec<(usize, Property, Sampler)> = vec![];
-    let anim_count = doc.animations().count();
-    let which = opts.animation.unwrap_or(0);
-    if let Some(anim) = doc.animations().nth(which) {
-        for ch in anim.channels() {
-            let r = ch.reader(get);
-            let (Some(inputs), Some(outputs)) = (r.read_inputs(), r.read_outputs()) else {
-                continue;
-            };
-            let times: Vec<f64> = inputs.map(f64::from).collect();
-            use gltf::animation::util::ReadOutputs;
-            let (values, width, rotation): (Vec<f64>, usize, bool) = match outputs {
-                ReadOutputs::Translations(v) | ReadOutputs::Scales(v) => {
-                    (v.flatten().map(f64::from).collect(), 3, false)
-                }
-                ReadOutputs::Rotations(v) => {
-                    (v.into_f32().flatten().map(f64::from).collect(), 4, true)
-                }
-                ReadOutputs::MorphTargetWeights(v) => {
-                    let v: Vec<f64> = v.into_f32().map(f64::from).collect();
-                    let keys = times.len().max(1);
-                    let per = if ch.sampler().interpolation() == Interpolation::CubicSpline {
-                        3 * keys
-                    } else {
-                        keys
-                    };
-                    let w = v.len() / per;
-                    (v, w, false)
-                }
-            };
-            let per_key = if ch.sampler().interpolation() == Interpolation::CubicSpline {
-                3 * width
-            } else {
-                width
-            };
-            if times.is_empty()
-                || width == 0
-                || values.len() != times.len() * per_key
-                || times.iter().any(|t| !t.is_finite())
-                || times.windows(2).any(|w| w[1] < w[0])
-            {
-                return Err(bad(
-                    path,
-                    format!("animation {which}: a sampler's keyframes are inconsistent"),
-                ));
-            }
-            channels.push((
-                ch.target().node().index(),
-                ch.target().property(),
-                Sampler {
-                    times,
-                    values,
-                    width,
-                    interpolation: ch.sampler().interpolation(),
-                    rotation,
-                },
-            ));
-        }
-    } else if opts.animation.is_some() {
-        return Err(InputError::Usage {
-            message: format!(
-                "{}: no animation {which} (the file has {anim_count})",
-                path.display()
-            ),
-        });
-    }
-
-    // Frame times.
-    let (start, end, min_dt) = channels.iter().fold(
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY),
-        |(a, b, d), (_, _, s)| {
-            let dt = s
-                .times
-                .windows(2)
-                .map(|w| w[1] - w[0])
-                .filter(|&x| x > 1e-6)
-                .fold(f64::INFINITY, f64::min);
-            (
-                a.min(s.times[0]),
-                b.max(s.times[s.times.len() - 1]),
-                d.min(dt),
-            )
-        },
-    );
-    let fps = match opts.fps {
-        Some(f) if f.is_finite() && f > 0.0 => f,
-        Some(f) => return Err(bad(path, format!("frame rate {f} is not positive"))),
-        None if min_dt.is_finite() => (1.0 / min_dt).min(MAX_FPS),
-        None => 30.0,
-    };
-    let frame_count = if start.is_finite() && end > start {
-        let n = ((end - start) * fps + 1e-6).floor() + 1.0;
-        if n > MAX_FRAMES as f64 {
-            return Err(bad(
-                path,
-                format!("{n} frames at {fps} fps exceed the limit of {MAX_FRAMES}"),
-            ));
-        }
-        n as usize
-    } else {
-        1
-    };
-    let t0 = if start.is_finite() { start } else { 0.0 };
 
     let mut positions = vec![0f32; frame_count * vertex_count * 3];
     for f in 0..frame_count {
@@ -555,9 +1150,10 @@ fn sample(
         }
         let global: Vec<Mat4> = global.into_iter().map(|m| m.unwrap_or(IDENTITY)).collect();
         let out = &mut positions[f * vertex_count * 3..(f + 1) * vertex_count * 3];
-        for (p, joints) in &prims {
+        for p in &geo.prims {
             let weights = state[p.node].weights.clone().unwrap_or_default();
-            let joint_mats: Vec<Mat4> = joints
+            let joint_mats: Vec<Mat4> = p
+                .joints
                 .iter()
                 .zip(&p.inverse_bind)
                 .map(|(&j, ib)| mul(&global[j], ib))
@@ -597,13 +1193,26 @@ fn sample(
             }
         }
     }
-    Ok(Animation {
-        vertex_count,
-        frame_count,
-        positions,
-        triangles,
-        ..Default::default()
-    })
+    let report = Report {
+        clip: clip.clone(),
+        rate,
+        rate_rule,
+        frames: frame_count,
+        clips: all.clone(),
+        skipped: geo.skipped,
+        dropped_degenerate: geo.dropped_degenerate,
+    };
+    Ok((
+        Animation {
+            vertex_count,
+            frame_count,
+            positions,
+            triangles: geo.triangles,
+            groups: geo.groups,
+            time: Some(TimeBase { rate, start: t0 }),
+        },
+        report,
+    ))
 }
 
 #[cfg(test)]

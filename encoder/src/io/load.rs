@@ -22,8 +22,8 @@ const USAGE: &str = "expected one of: a directory of OBJ frames; mesh.obj; \
 ///   extension `.pc2`, as MDD if its extension is `.mdd` (extensions are
 ///   case-insensitive).
 ///
-/// - one `.gltf` or `.glb` file: its first animation at its own frame rate
-///   ([`gltf_import::read`]).
+/// - one `.gltf` or `.glb` file: its first animation, at its key rate or,
+///   for sparse keys, at 30 fps ([`gltf_import::read`] says the rule).
 ///
 /// Anything else is an [`InputError::Usage`].
 pub fn load_animation(inputs: &[PathBuf]) -> Result<Animation, InputError> {
@@ -36,6 +36,38 @@ pub fn load_animation_with(
     inputs: &[PathBuf],
     gltf: &ImportOptions,
 ) -> Result<Animation, InputError> {
+    load_input(inputs, gltf).map(|l| l.animation)
+}
+
+/// What [`load_input`] read.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The animation.
+    pub animation: Animation,
+    /// For a glTF input, which clip was sampled at which rate, and what was
+    /// skipped.
+    pub gltf: Option<gltf_import::Report>,
+}
+
+/// [`load_animation_with`], with the glTF import's [`gltf_import::Report`].
+pub fn load_input(inputs: &[PathBuf], gltf: &ImportOptions) -> Result<Loaded, InputError> {
+    if let [single] = inputs {
+        if !single.is_dir() && (has_extension(single, "gltf") || has_extension(single, "glb")) {
+            let (animation, report) = gltf_import::import(single, gltf)?;
+            return Ok(Loaded {
+                animation,
+                gltf: Some(report),
+            });
+        }
+    }
+    load_other(inputs).map(|animation| Loaded {
+        animation,
+        gltf: None,
+    })
+}
+
+/// Every input but a glTF.
+fn load_other(inputs: &[PathBuf]) -> Result<Animation, InputError> {
     match inputs {
         [] => Err(InputError::Usage {
             message: format!("no input given; {USAGE}"),
@@ -43,8 +75,6 @@ pub fn load_animation_with(
         [single] => {
             if single.is_dir() {
                 sequence::read(single)
-            } else if has_extension(single, "gltf") || has_extension(single, "glb") {
-                gltf_import::read(single, gltf)
             } else if has_extension(single, "obj") {
                 let mesh = obj::read(single)?;
                 Ok(Animation {
@@ -62,7 +92,7 @@ pub fn load_animation_with(
             } else {
                 Err(InputError::Usage {
                     message: format!(
-                        "{}: not a directory or an .obj file; {USAGE}",
+                        "{}: not a directory, an .obj, a .gltf or a .glb file; {USAGE}",
                         single.display()
                     ),
                 })

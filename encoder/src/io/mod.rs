@@ -8,7 +8,7 @@
 //! | `mesh.obj anim.pc2`       | [`obj::read`] + [`pc2::read`]             |
 //! | `mesh.obj anim.mdd`       | [`obj::read`] + [`mdd::read`]             |
 //! | `mesh.obj`                | [`obj::read`], a one-frame animation      |
-//! | `anim.gltf` / `anim.glb`  | [`gltf_import::read`]           |
+//! | `anim.gltf` / `anim.glb`  | [`gltf_import::read`]: one clip, sampled |
 //!
 //! Every failure is an [`InputError`] naming the file and, where it applies,
 //! the line (OBJ) or the frame and vertex (caches). No reader panics on any
@@ -39,4 +39,4 @@ pub mod sequence;
 pub use cache::PointCache;
 pub use error::{FrameDifference, InputError};
 pub use file::write_atomic;
-pub use load::{load_animation, load_animation_with};
+pub use load::{load_animation, load_animation_with, load_input, Loaded};
