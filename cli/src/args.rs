@@ -1,9 +1,45 @@
-//! The rate options every encoding command shares (`--kg`, `--clusters`,
+//! The options commands share: how a glTF input is sampled (`--animation`,
+//! `--fps`: `encode` and `eval`, so that eval reads the original as encode
+//! did), the rate options of every encoding command (`--kg`, `--clusters`,
 //! ...), and the parsers of their values.
 
 use clap::Args;
 use dymesh_encoder::cluster::Method;
+use dymesh_encoder::io::gltf_import::ImportOptions;
 use dymesh_encoder::{ClusterCount, Options, Target};
+
+/// How a glTF input is read.
+#[derive(Args, Clone)]
+pub(crate) struct InputArgs {
+    /// glTF input: which animation to sample, by index (default 0, the first; `dymesh info FILE.glb` lists them).
+    #[arg(long, value_name = "N")]
+    animation: Option<usize>,
+    /// glTF input: frames per second to sample at (default: the clip's key rate if it is at least 20 fps,
+    /// or 30 fps for a CUBICSPLINE clip; sparser keys at 30 fps).
+    #[arg(long, value_name = "RATE")]
+    fps: Option<f64>,
+}
+
+impl InputArgs {
+    pub(crate) fn import_options(&self) -> ImportOptions {
+        ImportOptions {
+            fps: self.fps,
+            animation: self.animation,
+        }
+    }
+
+    /// The flags as they were given, for messages (`--animation 2 --fps 30`).
+    pub(crate) fn given(&self) -> String {
+        let mut out = vec![];
+        if let Some(a) = self.animation {
+            out.push(format!("--animation {a}"));
+        }
+        if let Some(f) = self.fps {
+            out.push(format!("--fps {f}"));
+        }
+        out.join(" ")
+    }
+}
 
 #[derive(Args, Clone)]
 pub(crate) struct RateArgs {

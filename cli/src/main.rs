@@ -1,11 +1,13 @@
 //! The `dymesh` command-line tool: encode, decode, inspect and evaluate
 //! compressed dynamic meshes. Each command is a module of [`commands`];
-//! what they share is in `args` (rate options), `failure` (errors and exit
-//! statuses) and `progress` (`--quiet`, spinners).
+//! what they share is in `args` (input and rate options), `failure` (errors
+//! and exit statuses), `gltf_report` (what a glTF import chose, in words and
+//! JSON) and `progress` (`--quiet`, spinners).
 
 mod args;
 mod commands;
 mod failure;
+mod gltf_report;
 mod progress;
 
 use clap::{Parser, Subcommand};
@@ -17,7 +19,17 @@ use std::sync::atomic::Ordering;
 #[command(
     name = "dymesh",
     version,
-    about = "Compress dynamic triangle meshes (clustered PCA, bit-exact decoding)"
+    about = "Compress dynamic triangle meshes (clustered PCA, bit-exact decoding)",
+    after_help = "\
+Inputs of `encode` and `eval`:
+  MESH.obj ANIM.pc2, MESH.obj ANIM.mdd   an OBJ mesh and a point cache
+  FRAMES/                                a directory of OBJ frames
+  ANIM.glb, ANIM.gltf                    glTF 2.0 animated by skins, morph-target weights or node transforms
+                                         (LINEAR, STEP, CUBICSPLINE keys): one animation sampled
+                                         (--animation N, --fps RATE); `dymesh info ANIM.glb` lists them
+  MESH.obj                               one static frame
+Outputs: `decode` writes .pc2, .mdd, NAME.obj (NAME_0000.obj, ... one per frame) or DIR/ (OBJ frames);
+`export` writes .glb or .gltf. See `dymesh COMMAND --help`."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -29,11 +41,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Compress an animation: `MESH.obj ANIM.pc2`, `MESH.obj ANIM.mdd` or a directory of OBJ frames.
+    /// Compress an animation: OBJ + PC2, OBJ + MDD, a directory of OBJ frames, or an animated glTF/GLB.
     Encode(commands::encode::EncodeArgs),
-    /// Decompress to a PC2 point cache (`-o out.pc2`) or OBJ frames (`-o dir/`).
+    /// Decompress to a PC2 or MDD point cache (`-o out.pc2`, `-o out.mdd`) or OBJ frames (`-o out.obj`, `-o dir/`).
     Decode(commands::decode::DecodeArgs),
-    /// Show a file's header, chunk sizes, basis sizes and decoder memory.
+    /// Show a .dym file's header, chunk sizes, basis sizes and decoder memory, or a glTF's meshes and animations.
     Info(commands::info::InfoArgs),
     /// Compare a file with the original animation: bytes, bpfv, KG error, STED, max error.
     Eval(commands::eval::EvalArgs),

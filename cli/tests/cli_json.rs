@@ -82,6 +82,7 @@ fn every_command_matches_its_documented_schema() {
         "encode_batch",
         "decode",
         "info",
+        "info_gltf",
         "eval",
         "demo",
         "export",
@@ -141,6 +142,17 @@ fn every_command_matches_its_documented_schema() {
             &p("err.svg"),
         ]),
         run(&["export", &p("demo.dym"), "-o", &p("demo.glb")]),
+        run(&["info", &fixture("three-primitives.glb")]),
+        run(&[
+            "encode",
+            &fixture("three-primitives.glb"),
+            "--animation",
+            "1",
+            "-o",
+            &p("wave.dym"),
+            "--clusters",
+            "1",
+        ]),
         run(&[
             "export",
             &p("demo.dym"),
@@ -179,8 +191,52 @@ fn every_command_matches_its_documented_schema() {
     }
     assert_eq!(all[4]["sweep"], Value::Null);
     assert_eq!(all[6]["form"], "pca");
-    assert_eq!(all[7]["container"], "gltf");
-    assert_eq!(all[7]["form"], "frames");
+    assert_eq!(all[9]["container"], "gltf");
+    assert_eq!(all[9]["form"], "frames");
+    // glTF: info lists, encode reports the clip it sampled (docs/cli-json.md).
+    let info = &all[7];
+    assert_eq!(info["vertices"], 928);
+    let names: Vec<&str> = info["meshes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["Body", "Eyes"]);
+    assert_eq!(info["meshes"][0]["primitives"], 2);
+    assert_eq!(info["animations"][1]["name"], "Wave");
+    assert_eq!(info["animations"][1]["frames"], 106);
+    assert_eq!(all[2]["gltf"], Value::Null);
+    let g = &all[8]["gltf"];
+    for (field, ty) in [
+        ("input", "string"),
+        ("animation", "object"),
+        ("other_animations", "array"),
+        ("groups", "array"),
+        ("skipped_primitives", "array"),
+        ("dropped_degenerate_triangles", "integer"),
+    ] {
+        assert!(type_ok(&g[field], ty), "gltf.{field} = {}", g[field]);
+    }
+    let a = &g["animation"];
+    assert_eq!(a["index"], 1);
+    assert_eq!(a["name"], "Wave");
+    assert_eq!(a["frames"], 106);
+    assert_eq!(a["rate"], "30/1");
+    assert_eq!(a["rate_rule"], "key_rate");
+    assert_eq!(g["other_animations"][0]["name"], "Idle");
+    assert_eq!(g["groups"][1]["name"], "Body/Cloth");
+    assert_eq!(g["groups"][1]["vertices"], serde_json::json!([405, 806]));
+}
+
+/// A fixture of tests/fixtures.
+fn fixture(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/fixtures")
+        .join(name)
+        .to_str()
+        .unwrap()
+        .to_string()
 }
 
 #[test]

@@ -503,8 +503,9 @@ fn other_failures_exit_with_status_1() {
         "{err}"
     );
     assert!(!d.p("missing-dir").exists());
-    // The output path is an existing directory: the rename fails, the
-    // temporary file is removed.
+    // The output path is an existing directory: refused before anything is
+    // read or written (a usage error, status 2: issue 12 found "Not a
+    // directory" from the rename), no temporary file left.
     let out = d.p("out");
     fs::create_dir_all(out.join("busy")).unwrap();
     fs::write(out.join("busy/keep"), "x").unwrap();
@@ -516,11 +517,11 @@ fn other_failures_exit_with_status_1() {
         Path::new("-o"),
         &target,
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("busy is a directory; give a file name") && err.contains("--batch"),
+        "{err}"
     );
     let names: Vec<_> = fs::read_dir(&out)
         .unwrap()

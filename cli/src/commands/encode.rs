@@ -1,14 +1,16 @@
 //! `dymesh encode`: read, encode, write and measure one animation, or
 //! several in parallel (`--batch`).
 
-use crate::args::RateArgs;
+use crate::args::{InputArgs, RateArgs};
 use crate::failure::{about_inputs, write_failed, Failure};
+use crate::gltf_report;
 use crate::progress::{quiet, report, Stage};
 use clap::Args;
 use dymesh_cli::bench::peak_memory_bytes;
-use dymesh_encoder::io::{self, gltf_import};
+use dymesh_encoder::decode_all;
+use dymesh_encoder::encode_timed;
+use dymesh_encoder::io;
 use dymesh_encoder::metrics::{bpfv, sted, StedParams};
-use dymesh_encoder::{decode_all, encode_timed, Animation};
 use indicatif::MultiProgress;
 use rayon::prelude::*;
 use serde_json::json;
@@ -16,7 +18,22 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// `encode --help`'s list of inputs.
+pub(crate) const INPUT_FORMATS: &str = "\
+Inputs:
+  MESH.obj ANIM.pc2     an OBJ mesh (its triangles) and a PC2 point cache (the positions of every frame)
+  MESH.obj ANIM.mdd     the same with an MDD point cache
+  FRAMES/               a directory of OBJ files, one per frame, ordered by the last number in their names
+  ANIM.glb, ANIM.gltf   glTF 2.0: meshes animated by skins, morph-target weights or node transforms
+                        (LINEAR, STEP and CUBICSPLINE keys); every triangle primitive (strips and fans
+                        converted) of every mesh node is one named group; one animation is sampled:
+                        --animation N (default 0) at --fps RATE (default: the clip's key rate if it is at
+                        least 20 fps, or 30 fps for a CUBICSPLINE clip; sparser keys at 30 fps); a file
+                        without animation is refused. `dymesh info FILE.glb` lists its meshes and animations.
+  MESH.obj              one static frame";
+
 #[derive(Args)]
+#[command(after_help = INPUT_FORMATS)]
 pub struct EncodeArgs {
     /// Input files: MESH.obj with ANIM.pc2 or ANIM.mdd, one directory of OBJ frames, or an animated .gltf/.glb.
     /// With --batch: several animations, each an .obj followed by its .pc2/.mdd, a directory, a .gltf/.glb or a lone .obj.
@@ -28,12 +45,8 @@ pub struct EncodeArgs {
     /// Encode several animations in parallel (see INPUTS), one progress line each.
     #[arg(long)]
     batch: bool,
-    /// Sampling rate of a glTF input (default: the file's own keyframe rate).
-    #[arg(long)]
-    fps: Option<f64>,
-    /// Which animation of a glTF input to sample (default 0).
-    #[arg(long)]
-    animation: Option<usize>,
+    #[command(flatten)]
+    input: InputArgs,
     #[command(flatten)]
     rate: RateArgs,
     /// Threads to encode with (default: one per core); the output is the same for every count.
@@ -42,16 +55,6 @@ pub struct EncodeArgs {
     /// Print a JSON object instead of text.
     #[arg(long)]
     json: bool,
-}
-
-/// Reads an animation; glTF inputs honour `--fps` and `--animation`.
-fn load(
-    inputs: &[PathBuf],
-    fps: Option<f64>,
-    animation: Option<usize>,
-) -> Result<Animation, Failure> {
-    let gltf = gltf_import::ImportOptions { fps, animation };
-    Ok(io::load_animation_with(inputs, &gltf)?)
 }
 
 /// Splits `--batch` inputs into animations: an .obj followed by a .pc2 or
@@ -100,7 +103,10 @@ fn encode_one(
     let start = Instant::now();
     let name = output.display().to_string();
     let stage = Stage::on(multi, &format!("{name}: reading"));
-    let anim = load(inputs, a.fps, a.animation)?;
+    let io::Loaded {
+        animation: anim,
+        gltf,
+    } = io::load_input(inputs, &a.input.import_options())?;
     let loaded = start.elapsed().as_secs_f64();
     stage.set(&format!(
         "{name}: encoding {} vertices x {} frames",
@@ -153,8 +159,13 @@ fn encode_one(
         "candidates_built": stages.files_built,
         "candidates_decoded": stages.files_decoded,
         "peak_memory_bytes": peak_memory_bytes(),
+        "gltf": gltf.as_ref().map(|r| gltf_report::report_json(&inputs[0], r, &anim)),
     });
-    let text = format!(
+    let mut lines = gltf
+        .as_ref()
+        .map(|r| gltf_report::report_lines(&inputs[0], r, &anim))
+        .unwrap_or_default();
+    lines.push(format!(
             "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, STED {}, {} cluster(s), basis {:?}, {:.2} s",
             output.display(),
             anim.vertex_count,
@@ -167,7 +178,8 @@ fn encode_one(
             encoded.basis_sizes.len(),
             encoded.basis_sizes,
             seconds
-        );
+        ));
+    let text = lines.join("\n");
     stage.done(multi.map(|_| {
         format!(
             "{name}: {} bytes, {:.4} bpfv, {seconds:.1} s",
@@ -191,8 +203,53 @@ pub fn run(a: EncodeArgs) -> Result<(), Failure> {
     pool.install(|| encode_in_pool(a))
 }
 
+/// `-o` of a single encode must name a file: an existing directory, or a
+/// name ending in `/`, is refused before anything is read.
+fn check_single_output(out: &Path) -> Result<(), Failure> {
+    let slash = out.as_os_str().to_string_lossy().ends_with('/');
+    if out.is_dir() || slash {
+        let what = if out.is_dir() {
+            "is a directory"
+        } else {
+            "names a directory"
+        };
+        return Err(Failure::BadInput(format!(
+            "{} {what}; give a file name (-o NAME.dym), or use --batch to write one NAME.dym per animation into it",
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+/// `--batch` writes into a directory: an existing file is refused.
+fn check_batch_output(out: &Path) -> Result<(), Failure> {
+    if out.exists() && !out.is_dir() {
+        return Err(Failure::BadInput(format!(
+            "{} is a file; with --batch, -o names the directory that gets one NAME.dym per animation",
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+/// A batch failure's message, naming the inputs once: the message of an
+/// input error already names its file.
+fn batch_message(group: &[PathBuf], f: &Failure) -> String {
+    let message = f.to_string();
+    if group
+        .iter()
+        .any(|p| message.contains(&p.display().to_string()))
+    {
+        message
+    } else {
+        let inputs: Vec<String> = group.iter().map(|p| p.display().to_string()).collect();
+        format!("{}: {message}", inputs.join(" "))
+    }
+}
+
 fn encode_in_pool(a: EncodeArgs) -> Result<(), Failure> {
     if !a.batch {
+        check_single_output(&a.output)?;
         let (value, text) = encode_one(&a.inputs, &a.output, &a, None)?;
         if a.json {
             println!("{value}");
@@ -210,6 +267,7 @@ fn encode_in_pool(a: EncodeArgs) -> Result<(), Failure> {
             *n = format!("{n}-{}", i + 1);
         }
     }
+    check_batch_output(&a.output)?;
     std::fs::create_dir_all(&a.output).map_err(|e| write_failed(&a.output, e))?;
     let multi = MultiProgress::new();
     let multi_ref = if quiet() || !std::io::stderr().is_terminal() {
@@ -234,9 +292,9 @@ fn encode_in_pool(a: EncodeArgs) -> Result<(), Failure> {
                 values.push(v);
             }
             Err(f) => {
-                let inputs: Vec<String> = g.iter().map(|p| p.display().to_string()).collect();
-                eprintln!("dymesh: error: {}: {f}", inputs.join(" "));
-                failures.push(json!({"inputs": g, "error": f.to_string()}));
+                let message = batch_message(g, &f);
+                eprintln!("dymesh: error: {message}");
+                failures.push(json!({"inputs": g, "error": message}));
             }
         }
     }

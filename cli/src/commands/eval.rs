@@ -1,22 +1,27 @@
 //! `dymesh eval`: a file against the original animation (bytes, bpfv, KG
 //! error, STED, max error), with rate-distortion and per-frame plots.
 
-use crate::args::parse_clusters;
+use crate::args::{parse_clusters, InputArgs};
 use crate::failure::{bad_file, read_dym, write_failed, Failure};
+use crate::gltf_report::{clip_label, rate_text};
 use crate::progress::{report, Stage};
 use clap::Args;
 use dymesh_cli::plot;
 use dymesh_cli::sweep::rd_sweep;
+use dymesh_encoder::io::gltf_import::Report;
 use dymesh_encoder::metrics::{bpfv, frame_errors_percent, sted, ErrorAccumulator, StedParams};
-use dymesh_encoder::{decode_all, io, ClusterCount, Decoded};
+use dymesh_encoder::{decode_all, io, ClusterCount, Decoded, FrameRate};
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct EvalArgs {
     /// The original animation's inputs (as for `encode`) followed by the .dym file.
     #[arg(required = true, num_args = 2..)]
     files: Vec<PathBuf>,
+    /// Read a glTF original as `encode` did: give eval the `--animation` and `--fps` the file was encoded with.
+    #[command(flatten)]
+    input: InputArgs,
     /// Draw the rate-distortion curve (bpfv vs KG error and vs STED) of a sweep of --sweep-kg targets into this SVG.
     #[arg(long)]
     plot: Option<PathBuf>,
@@ -37,7 +42,10 @@ pub struct EvalArgs {
 pub fn run(a: EvalArgs) -> Result<(), Failure> {
     let (dym, originals) = a.files.split_last().expect("clap requires two files");
     let stage = Stage::new("reading the original");
-    let anim = io::load_animation(originals)?;
+    let io::Loaded {
+        animation: anim,
+        gltf,
+    } = io::load_input(originals, &a.input.import_options())?;
     stage.set(&format!("decoding {}", dym.display()));
     let bytes = read_dym(dym)?;
     let Decoded {
@@ -48,13 +56,13 @@ pub fn run(a: EvalArgs) -> Result<(), Failure> {
     if info.vertex_count as usize != anim.vertex_count
         || info.frame_count as usize != anim.frame_count
     {
-        return Err(Failure::BadInput(format!(
-            "{} has {} vertices x {} frames, the original {} x {}",
-            dym.display(),
-            info.vertex_count,
-            info.frame_count,
-            anim.vertex_count,
-            anim.frame_count
+        return Err(Failure::BadInput(mismatch(
+            dym,
+            (info.vertex_count as usize, info.frame_count as usize),
+            originals,
+            (anim.vertex_count, anim.frame_count),
+            gltf.as_ref(),
+            &a.input,
         )));
     }
     if !info.keeps_order() {
@@ -142,4 +150,69 @@ pub fn run(a: EvalArgs) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// Why the .dym and the original differ in size, and, for a glTF original,
+/// which `--animation` / `--fps` would read it as the file was encoded.
+fn mismatch(
+    dym: &Path,
+    (v, f): (usize, usize),
+    originals: &[PathBuf],
+    (ov, of): (usize, usize),
+    gltf: Option<&Report>,
+    input: &InputArgs,
+) -> String {
+    let names: Vec<String> = originals.iter().map(|p| p.display().to_string()).collect();
+    let mut m = format!(
+        "{} has {v} vertices x {f} frames, but {} {}gives {ov} x {of}",
+        dym.display(),
+        names.join(" + "),
+        if input.given().is_empty() {
+            String::new()
+        } else {
+            format!("read with {} ", input.given())
+        }
+    );
+    let Some(r) = gltf else {
+        return m;
+    };
+    m.push_str(&format!(
+        " (animation {} at {})",
+        clip_label(&r.clip),
+        rate_text(r.rate)
+    ));
+    if v != ov {
+        return m;
+    }
+    // Which clip at its own rate, or at a common rate, gives f frames.
+    let mut hints: Vec<String> = vec![];
+    for c in &r.clips {
+        let Some((own, _)) = c.sampling(None) else {
+            continue;
+        };
+        let common = [24.0, 25.0, 30.0, 50.0, 60.0].map(FrameRate::from_fps);
+        for rate in std::iter::once(Some(own)).chain(common).flatten() {
+            if c.frames_at(rate) != f as f64 {
+                continue;
+            }
+            let mut h = format!("--animation {}", c.index);
+            if rate != own {
+                h.push_str(&format!(" --fps {}", rate.fps()));
+            }
+            if !hints.contains(&h) {
+                hints.push(h);
+            }
+        }
+    }
+    hints.truncate(3);
+    if hints.is_empty() {
+        m.push_str("; give eval the --animation and --fps the file was encoded with");
+    } else {
+        m.push_str(&format!(
+            "; {f} frames is what {} give{}: eval takes encode's --animation and --fps",
+            hints.join(" or "),
+            if hints.len() == 1 { "s" } else { "" }
+        ));
+    }
+    m
 }

@@ -1,17 +1,20 @@
-//! `dymesh info`: a file's header, chunk sizes, basis sizes and decoder
-//! memory.
+//! `dymesh info`: a .dym file's header, chunk sizes, basis sizes and
+//! decoder memory; or a glTF's meshes and animations, with what `encode`
+//! would sample.
 
 use crate::failure::{bad_file, read_dym, Failure};
+use crate::gltf_report::{clip_json, clip_label, rate_fraction, rate_text, seconds};
 use crate::progress::report;
 use clap::Args;
 use dymesh_decoder::{Decoder, Info};
+use dymesh_encoder::io::gltf_import;
 use dymesh_encoder::metrics::bpfv;
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct InfoArgs {
-    /// The .dym file.
+    /// The .dym file, or a .gltf/.glb file (its meshes and animations).
     input: PathBuf,
     /// Print a JSON object instead of text.
     #[arg(long)]
@@ -25,8 +28,126 @@ fn tag_name(tag: u32) -> String {
     String::from_utf8_lossy(&tag.to_le_bytes()).into_owned()
 }
 
+/// A glTF by its extension, or a GLB by its signature.
+fn is_gltf(path: &Path, bytes: &[u8]) -> bool {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    matches!(ext.as_deref(), Some("gltf" | "glb")) || bytes.starts_with(b"glTF")
+}
+
+fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// `dymesh info FILE.glb`: meshes, animations and what encode samples.
+fn gltf_info(a: &InfoArgs) -> Result<(), Failure> {
+    let s = gltf_import::summary(&a.input)?;
+    let sampled: Vec<_> = s
+        .clips
+        .iter()
+        .map(|c| {
+            let (rate, rule) = c.sampling(None).expect("the default rate is valid");
+            (rate, rule, c.frames_at(rate))
+        })
+        .collect();
+    if a.json {
+        let meshes: Vec<_> = s
+            .meshes
+            .iter()
+            .map(|m| {
+                json!({"index": m.index, "name": m.name, "nodes": m.nodes, "primitives": m.primitives,
+                       "vertices": m.vertices, "triangles": m.triangles,
+                       "morph_targets": m.morph_targets, "skinned": m.skinned,
+                       "skipped_modes": m.skipped_modes})
+            })
+            .collect();
+        let animations: Vec<_> = s
+            .clips
+            .iter()
+            .zip(&sampled)
+            .map(|(c, (rate, rule, frames))| {
+                let mut v = clip_json(c);
+                let o = v.as_object_mut().expect("an object");
+                o.insert("frames".into(), json!(*frames as u64));
+                o.insert("rate".into(), json!(rate_fraction(*rate)));
+                o.insert("fps".into(), json!(rate.fps()));
+                o.insert("rate_rule".into(), json!(rule.name()));
+                v
+            })
+            .collect();
+        println!(
+            "{}",
+            json!({"command": "info_gltf", "input": a.input, "meshes": meshes,
+                   "animations": animations, "vertices": s.vertices, "triangles": s.triangles,
+                   "copyright": s.copyright, "generator": s.generator})
+        );
+        return Ok(());
+    }
+    report!(
+        "{}: glTF, {}, {}; encode reads {} vertices, {} triangles",
+        a.input.display(),
+        plural(s.meshes.len(), "mesh", "meshes"),
+        plural(s.clips.len(), "animation", "animations"),
+        s.vertices,
+        s.triangles
+    );
+    if let Some(c) = &s.copyright {
+        report!("  copyright: {c}");
+    }
+    for m in &s.meshes {
+        let name = if m.name.is_empty() {
+            String::new()
+        } else {
+            format!(" \"{}\"", m.name)
+        };
+        let nodes = if m.nodes.is_empty() {
+            "not in the scene (not read)".to_string()
+        } else {
+            let word = if m.nodes.len() == 1 { "node" } else { "nodes" };
+            format!("{word} {}", m.nodes.join(", "))
+        };
+        let skipped = if m.skipped_modes.is_empty() {
+            String::new()
+        } else {
+            format!(", skipped: {}", m.skipped_modes.join(", "))
+        };
+        report!(
+            "  mesh {}{name}: {}, {} vertices, {} triangles, {}, {}{skipped}; {nodes}",
+            m.index,
+            plural(m.primitives, "primitive", "primitives"),
+            m.vertices,
+            m.triangles,
+            plural(m.morph_targets, "morph target", "morph targets"),
+            if m.skinned { "skinned" } else { "not skinned" },
+        );
+    }
+    if s.clips.is_empty() {
+        report!("  no animation: encode refuses this file (nothing moves)");
+    }
+    for (c, (rate, rule, frames)) in s.clips.iter().zip(&sampled) {
+        report!(
+            "  animation {}: {} ({} to {}), {}, {} keys, {}; encode samples {frames} frames at {} ({})",
+            clip_label(c),
+            seconds(c.duration()),
+            seconds(c.start),
+            seconds(c.end),
+            plural(c.channels, "channel", "channels"),
+            c.keys,
+            c.interpolations.join("+"),
+            rate_text(*rate),
+            rule.describe()
+        );
+    }
+    Ok(())
+}
+
 pub fn run(a: InfoArgs) -> Result<(), Failure> {
     let bytes = read_dym(&a.input)?;
+    if is_gltf(&a.input, &bytes) {
+        return gltf_info(&a);
+    }
     let info = Info::parse(&bytes).map_err(|e| bad_file(&a.input, e))?;
     let mut work = vec![0i32; info.work_words()];
     let dec = Decoder::new(&bytes, &mut work).map_err(|e| bad_file(&a.input, e))?;
