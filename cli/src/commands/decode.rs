@@ -5,14 +5,62 @@ use crate::progress::{report, Stage};
 use clap::Args;
 use dymesh_encoder::{decode_all, io, Decoded};
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// What `-o` names, by its extension (case-insensitive).
+enum Output {
+    Pc2,
+    Mdd,
+    /// `NAME.obj`: one OBJ per frame, `NAME_0000.obj`, ...
+    ObjFrames,
+    /// A directory (ending in `/` or existing): `frame_0000.obj`, ...
+    Directory,
+}
+
+impl Output {
+    fn of(out: &Path) -> Result<Output, Failure> {
+        if out.as_os_str().to_string_lossy().ends_with('/') || out.is_dir() {
+            return Ok(Output::Directory);
+        }
+        let ext = out
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("pc2") => Ok(Output::Pc2),
+            Some("mdd") => Ok(Output::Mdd),
+            Some("obj") => Ok(Output::ObjFrames),
+            _ => Err(Failure::BadInput(format!(
+                "{}: decode writes a .pc2 or .mdd point cache, NAME.obj (one OBJ per frame: \
+                 NAME_0000.obj, NAME_0001.obj, ...) or a directory (DIR/: frame_0000.obj, ...)",
+                out.display()
+            ))),
+        }
+    }
+}
+
+/// `NAME.obj` as the frame files `NAME_0000.obj`, ... (at least 4 digits,
+/// more if the frame count needs them, so that the names sort).
+fn obj_frame_paths(out: &Path, frames: usize) -> Vec<PathBuf> {
+    let stem = out
+        .file_stem()
+        .map_or("frame".into(), |s| s.to_string_lossy().into_owned());
+    let ext = out
+        .extension()
+        .map_or("obj".into(), |e| e.to_string_lossy().into_owned());
+    let digits = frames.saturating_sub(1).to_string().len().max(4);
+    (0..frames)
+        .map(|f| out.with_file_name(format!("{stem}_{f:0digits$}.{ext}")))
+        .collect()
+}
 
 #[derive(Args)]
 pub struct DecodeArgs {
     /// The .dym file.
     input: PathBuf,
-    /// Output: a .pc2 file, or a directory (ending in `/` or existing) for OBJ frames.
+    /// Output: a .pc2 or .mdd point cache, NAME.obj for one OBJ per frame (NAME_0000.obj, NAME_0001.obj, ...),
+    /// or a directory (ending in `/` or existing) for OBJ frames (frame_0000.obj, ...).
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Also write the connectivity with frame 0 as an OBJ file.
@@ -30,6 +78,7 @@ pub fn run(a: DecodeArgs) -> Result<(), Failure> {
             "nothing to write: give -o out.pc2, -o dir/ or --mesh out.obj".into(),
         ));
     }
+    let kind = a.output.as_deref().map(Output::of).transpose()?;
     let bytes = read_dym(&a.input)?;
     let stage = Stage::new(&format!("{}: decoding", a.input.display()));
     let Decoded {
@@ -41,15 +90,27 @@ pub fn run(a: DecodeArgs) -> Result<(), Failure> {
     let v = info.vertex_count as usize;
     let frames = info.frame_count as usize;
     let mut written = Vec::new();
-    if let Some(out) = &a.output {
-        let is_dir = out.as_os_str().to_string_lossy().ends_with('/') || out.is_dir();
-        if is_dir {
-            io::sequence::write(out, v, frames, &positions, &triangles)
-                .map_err(|e| write_failed(out, e))?;
-        } else {
-            io::pc2::write(out, v, frames, &positions).map_err(|e| write_failed(out, e))?;
+    if let (Some(out), Some(kind)) = (&a.output, kind) {
+        match kind {
+            Output::Directory => io::sequence::write(out, v, frames, &positions, &triangles)
+                .map_err(|e| write_failed(out, e))?,
+            Output::Pc2 => {
+                io::pc2::write(out, v, frames, &positions).map_err(|e| write_failed(out, e))?
+            }
+            Output::Mdd => {
+                io::mdd::write(out, v, frames, &positions).map_err(|e| write_failed(out, e))?
+            }
+            Output::ObjFrames => {
+                let paths = obj_frame_paths(out, frames);
+                for (path, frame) in paths.iter().zip(positions.chunks_exact((v * 3).max(1))) {
+                    io::obj::write(path, frame, &triangles).map_err(|e| write_failed(path, e))?;
+                }
+                written.extend(paths);
+            }
         }
-        written.push(out.clone());
+        if !matches!(kind, Output::ObjFrames) {
+            written.push(out.clone());
+        }
     }
     if let Some(mesh) = &a.mesh {
         io::obj::write(mesh, &positions[..v * 3], &triangles).map_err(|e| write_failed(mesh, e))?;
@@ -64,7 +125,11 @@ pub fn run(a: DecodeArgs) -> Result<(), Failure> {
                    "triangles": triangles.len(), "frames": frames, "seconds": seconds})
         );
     } else {
-        let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+        let mut names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+        if names.len() > 3 {
+            let n = names.len();
+            names = vec![format!("{} ... {} ({n} files)", names[0], names[n - 1])];
+        }
         report!(
             "{}: {v} vertices, {frames} frames -> {} ({seconds:.2} s)",
             a.input.display(),

@@ -35,6 +35,13 @@ pub struct ExportArgs {
 
 pub fn run(a: ExportArgs) -> Result<(), Failure> {
     let start = Instant::now();
+    let ext = a.output.extension().and_then(|e| e.to_str());
+    if !ext.is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf")) {
+        return Err(Failure::BadInput(format!(
+            "{}: export writes glTF 2.0 only: give a .glb (binary) or .gltf (JSON) name",
+            a.output.display()
+        )));
+    }
     let bytes = read_dym(&a.input)?;
     let opts = ExportOptions {
         form: if a.frames { Form::Frames } else { Form::Pca },
