@@ -520,7 +520,7 @@ fn other_failures_exit_with_status_1() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("busy is a directory; give a file name") && err.contains("--batch"),
+        err.contains("busy is a directory; give a file name, or use --batch"),
         "{err}"
     );
     let names: Vec<_> = fs::read_dir(&out)

@@ -214,7 +214,7 @@ fn check_single_output(out: &Path) -> Result<(), Failure> {
             "names a directory"
         };
         return Err(Failure::BadInput(format!(
-            "{} {what}; give a file name (-o NAME.dym), or use --batch to write one NAME.dym per animation into it",
+            "{} {what}; give a file name, or use --batch (one NAME.dym per animation in it)",
             out.display()
         )));
     }

@@ -1236,4 +1236,530 @@ mod tests {
         assert!(read_slice(b"not gltf", &ImportOptions::default()).is_err());
         assert!(read_slice(b"{}", &ImportOptions::default()).is_err());
     }
+
+    // The fixtures of tests/fixtures (README.md there; counts from manifest.json).
+
+    fn fixture(name: &str) -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../tests/fixtures")
+            .join(name)
+    }
+
+    fn manifest() -> serde_json::Value {
+        let text = std::fs::read_to_string(fixture("manifest.json")).unwrap();
+        serde_json::from_str(&text).unwrap()
+    }
+
+    fn import_default(name: &str) -> (Animation, Report) {
+        import(&fixture(name), &ImportOptions::default()).unwrap()
+    }
+
+    fn groups(anim: &Animation) -> Vec<(&str, u32, u32)> {
+        anim.groups
+            .iter()
+            .map(|g| {
+                (
+                    g.name.as_str(),
+                    g.vertices.len() as u32,
+                    g.triangles.len() as u32,
+                )
+            })
+            .collect()
+    }
+
+    /// The groups cover every vertex and triangle, in order.
+    fn assert_groups_cover(anim: &Animation) {
+        let (mut v, mut t) = (0, 0);
+        for g in &anim.groups {
+            assert_eq!((g.vertices.start, g.triangles.start), (v, t), "{g:?}");
+            (v, t) = (g.vertices.end, g.triangles.end);
+        }
+        assert_eq!(v as usize, anim.vertex_count);
+        assert_eq!(t as usize, anim.triangles.len());
+        for (i, g) in anim.groups.iter().enumerate() {
+            for tri in &anim.triangles[g.triangles.start as usize..g.triangles.end as usize] {
+                assert!(
+                    tri.iter().all(|c| g.vertices.contains(c)),
+                    "group {i}: {tri:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn strip_winding_alternates_and_fan_turns_about_its_first_vertex() {
+        let (t, dropped) = triangles_of(TriangleMode::Strip, &[0, 1, 2, 3, 4]);
+        assert_eq!(t, [[0, 1, 2], [1, 3, 2], [2, 3, 4]]);
+        assert_eq!(dropped, 0);
+        let (t, _) = triangles_of(TriangleMode::Fan, &[0, 1, 2, 3]);
+        assert_eq!(t, [[1, 2, 0], [2, 3, 0]]);
+        // Two rows joined by repeating 3 and 4: the 4 join triangles go.
+        let (t, dropped) = triangles_of(TriangleMode::Strip, &[0, 1, 2, 3, 3, 4, 4, 5, 6, 7]);
+        assert_eq!(dropped, 4);
+        assert_eq!(t, [[0, 1, 2], [1, 3, 2], [4, 5, 6], [5, 7, 6]]);
+        // A triangle list keeps its degenerate triangles; too few indices make none.
+        let (t, dropped) = triangles_of(TriangleMode::List, &[0, 0, 1, 2, 3, 4, 5]);
+        assert_eq!((t, dropped), (vec![[0, 0, 1], [2, 3, 4]], 0));
+        assert_eq!(
+            triangles_of(TriangleMode::Fan, &[0, 1]).0,
+            Vec::<[u32; 3]>::new()
+        );
+    }
+
+    /// strips-fans.glb: the strip's triangles are the glTF rule's on its raw
+    /// indices less the 36 row joins manifest.json lists; the fan's are
+    /// (v[i+1], v[i+2], v[0]) of its unindexed vertices.
+    #[test]
+    fn strips_and_fans_become_triangles() {
+        let (anim, report) = import_default("strips-fans.glb");
+        assert_eq!(
+            groups(&anim),
+            [
+                ("Flag/Pole", 89, 168),
+                ("Flag/Flag", 187, 320),
+                ("Flag/Finial", 14, 12)
+            ]
+        );
+        assert_eq!((anim.vertex_count, anim.triangles.len()), (290, 500));
+        assert_eq!(report.dropped_degenerate, 36);
+        assert!(report.skipped.is_empty());
+        assert_groups_cover(&anim);
+        let m = manifest();
+        let prim = &m["fixtures"]["strips-fans"]["details"]["meshes"]["Flag"][1];
+        let joins: Vec<usize> = prim["degenerate_triangles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_u64().unwrap() as usize)
+            .collect();
+        let (doc, buffers, _) = gltf::import(fixture("strips-fans.glb")).unwrap();
+        let p = doc.meshes().next().unwrap().primitives().nth(1).unwrap();
+        assert_eq!(p.mode(), Mode::TriangleStrip);
+        let raw: Vec<u32> = p
+            .reader(|b| Some(&buffers[b.index()].0[..]))
+            .read_indices()
+            .unwrap()
+            .into_u32()
+            .collect();
+        assert_eq!(raw.len(), prim["indices"].as_u64().unwrap() as usize);
+        let want: Vec<[u32; 3]> = (0..raw.len() - 2)
+            .filter(|i| !joins.contains(i))
+            .map(|i| {
+                let (b, c) = if i % 2 == 0 {
+                    (i + 1, i + 2)
+                } else {
+                    (i + 2, i + 1)
+                };
+                [raw[i] + 89, raw[b] + 89, raw[c] + 89]
+            })
+            .collect();
+        assert_eq!(&anim.triangles[168..488], &want[..]);
+        let fan: Vec<[u32; 3]> = (0..12).map(|i| [277 + i, 278 + i, 276]).collect();
+        assert_eq!(&anim.triangles[488..], &fan[..]);
+        // 30 fps keys over 2 s.
+        assert_eq!(
+            (report.rate, report.frames),
+            (
+                FrameRate {
+                    numerator: 30,
+                    denominator: 1
+                },
+                61
+            )
+        );
+    }
+
+    /// Points and lines are skipped and listed; names follow the module
+    /// doc's rule (mesh, node, `mesh N`; `/material` or `/index`; `#2`).
+    #[test]
+    fn names_of_groups_and_skipped_primitives() {
+        use serde_json::json;
+        let mut bin = vec![];
+        for x in [
+            0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0,
+        ] {
+            bin.extend_from_slice(&x.to_le_bytes());
+        }
+        for t in [0.0f32, 1.0] {
+            bin.extend_from_slice(&t.to_le_bytes());
+        }
+        for x in [0.0f32, 0.0, 0.0, 0.0, 0.0, 1.0] {
+            bin.extend_from_slice(&x.to_le_bytes());
+        }
+        let tri = json!({"attributes": {"POSITION": 0}});
+        let json = json!({
+            "asset": {"version": "2.0"},
+            "scene": 0,
+            "scenes": [{"nodes": [0, 1, 2, 3, 4, 5]}],
+            "nodes": [
+                {"name": "Left", "mesh": 0},
+                {"name": "Right", "mesh": 0},
+                {"mesh": 1}, {"name": "Again", "mesh": 1},
+                {"mesh": 2},
+                {"mesh": 0},
+            ],
+            "materials": [{"name": "Bark"}],
+            "meshes": [
+                {"primitives": [tri]},
+                {"name": "Wheel", "primitives": [tri]},
+                {"name": "Tree", "primitives": [
+                    {"attributes": {"POSITION": 0}, "material": 0},
+                    {"attributes": {"POSITION": 0}, "mode": 1},
+                    tri,
+                    {"attributes": {"POSITION": 0}, "mode": 0},
+                    {"attributes": {"POSITION": 0}, "material": 0},
+                ]},
+            ],
+            "animations": [{"name": "Slide",
+                "samplers": [{"input": 1, "output": 2}],
+                "channels": [{"sampler": 0, "target": {"node": 4, "path": "translation"}}]}],
+            "accessors": [
+                {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                 "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+                {"bufferView": 1, "componentType": 5126, "count": 2, "type": "SCALAR",
+                 "min": [0.0], "max": [1.0]},
+                {"bufferView": 2, "componentType": 5126, "count": 2, "type": "VEC3"},
+            ],
+            "bufferViews": [
+                {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+                {"buffer": 0, "byteOffset": 48, "byteLength": 8},
+                {"buffer": 0, "byteOffset": 56, "byteLength": 24},
+            ],
+            "buffers": [{"byteLength": bin.len()}],
+        });
+        let (anim, report) = import_slice(&glb(&json, &bin), &ImportOptions::default()).unwrap();
+        let names: Vec<&str> = anim.groups.iter().map(|g| g.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "Left",
+                "Right",
+                "Wheel",
+                "Wheel#2",
+                "Tree/Bark",
+                "Tree/2",
+                "Tree/Bark#2",
+                "mesh 0"
+            ]
+        );
+        assert_groups_cover(&anim);
+        assert_eq!(anim.vertex_count, 8 * 4);
+        assert_eq!(anim.triangles.len(), 8);
+        let skipped: Vec<(&str, &str)> = report
+            .skipped
+            .iter()
+            .map(|s| (s.name.as_str(), s.reason))
+            .collect();
+        assert_eq!(skipped, [("Tree/1", "LINES"), ("Tree/3", "POINTS")]);
+        // Two keys 1 s apart: sparse, 30 fps; the last group slides by 1 in z.
+        assert_eq!(
+            (report.rate_rule, anim.frame_count),
+            (RateRule::SparseKeys, 31)
+        );
+        assert_eq!(anim.position(30, 27), [1.0, 1.0, 1.0]);
+        assert_eq!(anim.position(15, 27)[2], 0.5);
+    }
+
+    fn glb(json: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
+        let mut j = serde_json::to_vec(json).unwrap();
+        while !j.len().is_multiple_of(4) {
+            j.push(b' ');
+        }
+        let mut b = bin.to_vec();
+        while !b.len().is_multiple_of(4) {
+            b.push(0);
+        }
+        let total = 12 + 8 + j.len() + 8 + b.len();
+        let mut out = b"glTF".to_vec();
+        for x in [2, total as u32, j.len() as u32] {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+        out.extend_from_slice(b"JSON");
+        out.extend_from_slice(&j);
+        out.extend_from_slice(&(b.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(&b);
+        out
+    }
+
+    /// three-primitives.glb: Body's two primitives and Eyes stay distinct,
+    /// in scene order (manifest.json's scene_vertex_order); either clip.
+    #[test]
+    fn primitives_are_groups_and_either_clip_is_sampled() {
+        let (anim, report) = import_default("three-primitives.glb");
+        assert_eq!(
+            groups(&anim),
+            [
+                ("Body/Skin", 405, 712),
+                ("Body/Cloth", 401, 736),
+                ("Eyes", 122, 160)
+            ]
+        );
+        assert_groups_cover(&anim);
+        let names: Vec<&str> = report.clips.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["Idle", "Wave"]);
+        assert_eq!((report.clip.name.as_str(), report.frames), ("Idle", 61));
+        let opts = ImportOptions {
+            animation: Some(1),
+            fps: None,
+        };
+        let (wave, report) = import(&fixture("three-primitives.glb"), &opts).unwrap();
+        assert_eq!((report.clip.name.as_str(), wave.frame_count), ("Wave", 106));
+        assert_eq!(wave.groups, anim.groups);
+        let opts = ImportOptions {
+            animation: Some(2),
+            fps: None,
+        };
+        let err = import(&fixture("three-primitives.glb"), &opts).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("no animation 2 (the file has 2: 0 Idle, 1 Wave)"),
+            "{err}"
+        );
+    }
+
+    /// clip-24fps.glb: 83 keys at i/24 s: 83 frames at exactly 24/1, each at a key.
+    #[test]
+    fn a_24_fps_clip_keeps_its_rate() {
+        let (anim, report) = import_default("clip-24fps.glb");
+        let rate = FrameRate {
+            numerator: 24,
+            denominator: 1,
+        };
+        assert_eq!(anim.time, Some(TimeBase { rate, start: 0.0 }));
+        assert_eq!(
+            (anim.frame_count, report.rate_rule),
+            (83, RateRule::KeyRate)
+        );
+        assert!((report.clip.duration() - 82.0 / 24.0).abs() < 1e-6);
+        // --fps 30 overrides: 3.4167 s at 30 fps.
+        let opts = ImportOptions {
+            fps: Some(30.0),
+            animation: None,
+        };
+        let (anim, report) = import(&fixture("clip-24fps.glb"), &opts).unwrap();
+        assert_eq!((anim.frame_count, report.rate_rule), (103, RateRule::Given));
+        assert_eq!(anim.time.unwrap().rate.numerator, 30);
+    }
+
+    /// sparse-cubic.glb: 2 CUBICSPLINE keys over 10.4 s are sampled at 30
+    /// fps, floor(10.4 x 30) + 1 frames (10.4 is the float32 10.3999996, so
+    /// the floor is 311), and the cubic motion between the keys is kept.
+    #[test]
+    fn sparse_cubic_keys_are_sampled_at_30_fps() {
+        let (anim, report) = import_default("sparse-cubic.glb");
+        let end = f64::from(10.4f32);
+        assert_eq!(report.clip.end, end);
+        assert_eq!(report.clip.keys, 2);
+        assert_eq!(report.clip.interpolations, ["CUBICSPLINE"]);
+        assert_eq!(report.rate, DEFAULT_FPS);
+        assert_eq!(report.rate_rule, RateRule::CubicSpline);
+        let want = (end * 30.0 + 1e-6).floor() as usize + 1;
+        assert_eq!((anim.frame_count, want), (312, 312));
+        assert_eq!(groups(&anim), [("Post", 62, 120), ("Arm", 202, 400)]);
+        // Mid-clip the arm is far from the mean of the end frames (a 2-frame
+        // file would interpolate to that mean): the turn and the droop's
+        // 0.93 peak are there.
+        let (first, last, mid) = (0, anim.frame_count - 1, 156);
+        let off = (62..264)
+            .map(|v| {
+                let (a, b, c) = (
+                    anim.position(first, v),
+                    anim.position(last, v),
+                    anim.position(mid, v),
+                );
+                (0..3)
+                    .map(|k| (c[k] - (a[k] + b[k]) / 2.0).powi(2))
+                    .sum::<f32>()
+                    .sqrt()
+            })
+            .fold(0.0f32, f32::max);
+        assert!(off > 0.2, "largest distance from the chord midpoint {off}");
+        // The static post does not move.
+        assert_eq!(anim.position(0, 0), anim.position(mid, 0));
+    }
+
+    #[test]
+    fn the_rate_rule() {
+        let clip = |dt: f64, keys: usize, interpolation: &'static str| Clip {
+            index: 0,
+            name: String::new(),
+            start: 0.0,
+            end: dt * (keys - 1) as f64,
+            channels: 1,
+            keys,
+            interpolations: vec![interpolation],
+            key_rate: key_rate(dt),
+        };
+        let r = |n, d| FrameRate {
+            numerator: n,
+            denominator: d,
+        };
+        let rule = |c: &Clip| {
+            let (rate, rule) = c.sampling(None).unwrap();
+            (rate, rule, c.frames_at(rate) as usize)
+        };
+        // Linear, 2 keys over 10.4 s: 30 fps, not 2 frames.
+        let sparse = clip(10.4, 2, "LINEAR");
+        assert_eq!(rule(&sparse), (r(30, 1), RateRule::SparseKeys, 313));
+        assert_eq!(
+            rule(&clip(1.0 / 12.0, 13, "LINEAR")),
+            (r(30, 1), RateRule::SparseKeys, 31)
+        );
+        assert_eq!(
+            rule(&clip(1.0 / 24.0, 25, "LINEAR")),
+            (r(24, 1), RateRule::KeyRate, 25)
+        );
+        assert_eq!(
+            rule(&clip(1.0 / 20.0, 21, "STEP")),
+            (r(20, 1), RateRule::KeyRate, 21)
+        );
+        assert_eq!(
+            rule(&clip(1.0 / 24.0, 25, "CUBICSPLINE")),
+            (r(30, 1), RateRule::CubicSpline, 31)
+        );
+        assert_eq!(
+            rule(&clip(1.0 / 60.0, 61, "CUBICSPLINE")),
+            (r(60, 1), RateRule::KeyRate, 61)
+        );
+        // One key time: one frame.
+        assert_eq!(rule(&clip(1.0, 1, "LINEAR")).2, 1);
+        // --fps wins; a bad one is refused.
+        assert_eq!(
+            sparse.sampling(Some(10.0)),
+            Some((r(10, 1), RateRule::Given))
+        );
+        assert_eq!(sparse.sampling(Some(0.0)), None);
+        // Key rates from float32 spacings are exact fractions.
+        assert_eq!(
+            key_rate(f64::from(1.0f32 / 24.0) * (1.0 + 4e-6)),
+            Some(r(24, 1))
+        );
+        assert_eq!(
+            key_rate(1001.0 / 30000.0 * (1.0 - 3e-6)),
+            Some(r(30000, 1001))
+        );
+        assert_eq!(key_rate(1.0 / 12.5), Some(r(25, 2)));
+        assert_eq!(key_rate(1e-5), Some(r(240, 1)));
+        assert_eq!(key_rate(f64::INFINITY), None);
+    }
+
+    /// static.glb has no animation: refused, naming the file and its mesh.
+    #[test]
+    fn a_file_without_animation_is_refused() {
+        let err = import(&fixture("static.glb"), &ImportOptions::default()).unwrap_err();
+        assert!(matches!(
+            err,
+            InputError::NoAnimation {
+                meshes: 1,
+                vertices: 162,
+                triangles: 320,
+                ..
+            }
+        ));
+        let msg = err.to_string();
+        assert!(
+            msg.contains("static.glb: the glTF has no animation (1 mesh, 162 vertices"),
+            "{msg}"
+        );
+        assert_eq!(msg.matches("static.glb").count(), 1, "{msg}");
+        let s = summary(&fixture("static.glb")).unwrap();
+        assert!(s.clips.is_empty());
+        assert_eq!((s.vertices, s.triangles), (162, 320));
+    }
+
+    /// summary() agrees with manifest.json on every glTF fixture.
+    #[test]
+    fn summaries_of_the_fixtures() {
+        let m = manifest();
+        for name in [
+            "strips-fans",
+            "three-primitives",
+            "clip-24fps",
+            "sparse-cubic",
+            "morph-stress",
+            "static",
+        ] {
+            let f = &m["fixtures"][name];
+            let s = summary(&fixture(&format!("{name}.glb"))).unwrap();
+            let anims = f["details"]["animations"].as_array().unwrap();
+            assert_eq!(s.clips.len(), anims.len(), "{name}");
+            for (c, a) in s.clips.iter().zip(anims) {
+                assert_eq!(c.name, a["name"].as_str().unwrap(), "{name}");
+                assert_eq!(c.channels as u64, a["channels"].as_u64().unwrap(), "{name}");
+                assert!(
+                    (c.duration() - a["duration"].as_f64().unwrap()).abs() < 1e-4,
+                    "{name}"
+                );
+                assert_eq!(
+                    c.interpolations,
+                    [a["interpolation"].as_str().unwrap()],
+                    "{name}"
+                );
+            }
+            // Vertices as the manifest counts them; triangles less the strip joins.
+            assert_eq!(s.vertices as u64, f["vertices"].as_u64().unwrap(), "{name}");
+            let joins = if name == "strips-fans" { 36 } else { 0 };
+            assert_eq!(
+                s.triangles as u64 + joins,
+                f["triangles"].as_u64().unwrap(),
+                "{name}"
+            );
+            let meshes = f["details"]["meshes"].as_object().unwrap();
+            let names: Vec<&str> = s.meshes.iter().map(|m| m.name.as_str()).collect();
+            assert_eq!(names.len(), meshes.len(), "{name}");
+            for mesh in &s.meshes {
+                assert_eq!(
+                    mesh.primitives,
+                    meshes[&mesh.name].as_array().unwrap().len(),
+                    "{name}"
+                );
+                assert_eq!(mesh.nodes.len(), 1, "{name}");
+            }
+        }
+        let s = summary(&fixture("clip-24fps.glb")).unwrap();
+        assert!(s.meshes[0].skinned);
+        let s = summary(&fixture("three-primitives.glb")).unwrap();
+        assert_eq!((s.meshes[0].vertices, s.meshes[0].morph_targets), (806, 2));
+        assert!(!s.meshes[0].skinned);
+    }
+
+    /// Fox.glb (../shared/data; CC BY 4.0, credits in its README): its three
+    /// clips, each sampled at its 24 fps keys for the duration the file has.
+    #[test]
+    fn fox_has_three_clips_at_24_fps() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/Fox.glb");
+        if !path.exists() {
+            assert!(
+                std::env::var("CI").as_deref() != Ok("true"),
+                "CI=true but {} is missing",
+                path.display()
+            );
+            println!("skipped: ../shared/data not found");
+            return;
+        }
+        let s = summary(&path).unwrap();
+        assert!(s.copyright.as_deref().unwrap_or("").contains("PixelMannen"));
+        let want = [
+            ("Survey", f64::from(3.4166667f32), 83),
+            ("Walk", f64::from(0.708_333_3_f32), 18),
+            ("Run", f64::from(1.1583333f32), 28),
+        ];
+        for (i, (name, end, frames)) in want.into_iter().enumerate() {
+            let opts = ImportOptions {
+                animation: Some(i),
+                fps: None,
+            };
+            let (anim, r) = import(&path, &opts).unwrap();
+            assert_eq!(r.clip.name, name);
+            assert_eq!((r.clip.start, r.clip.end), (0.0, end), "{name}");
+            assert_eq!((r.rate.numerator, r.rate.denominator), (24, 1), "{name}");
+            assert_eq!(
+                (anim.frame_count, anim.vertex_count),
+                (frames, 1728),
+                "{name}"
+            );
+            assert_eq!(groups(&anim), [("fox1", 1728, 576)]);
+        }
+    }
 }

@@ -215,6 +215,29 @@ mod tests {
         assert_eq!(anim.triangles.len(), 16843);
     }
 
+    /// A glTF input comes with the import's report (which clip, which
+    /// rate); other inputs without.
+    #[test]
+    fn gltf_inputs_carry_their_report() {
+        let glb = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/clip-24fps.glb");
+        let opts = ImportOptions {
+            fps: Some(12.0),
+            animation: Some(0),
+        };
+        let loaded = load_input(std::slice::from_ref(&glb), &opts).unwrap();
+        let report = loaded.gltf.expect("a glTF report");
+        assert_eq!((report.clip.name.as_str(), report.frames), ("Sway", 42));
+        assert_eq!(loaded.animation.frame_count, 42);
+        assert_eq!(
+            load_animation_with(&[glb], &opts).unwrap(),
+            loaded.animation
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("tri.obj");
+        fs::write(&p, TRI_OBJ).unwrap();
+        assert!(load_input(&[p], &opts).unwrap().gltf.is_none());
+    }
+
     #[test]
     fn single_obj_is_one_frame() {
         let dir = tempfile::tempdir().unwrap();
