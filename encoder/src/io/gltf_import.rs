@@ -24,7 +24,7 @@
 //! # Groups
 //!
 //! Every triangle primitive of every mesh node becomes one
-//! [`Group`](crate::Group) of [`Animation::groups`]: its vertices and
+//! [`Group`] of [`Animation::groups`]: its vertices and
 //! triangles, consecutive in the concatenated animation. Its name is the
 //! mesh's name, or if the mesh has none the node's, or if neither has one
 //! `mesh N` (N: the mesh's index in the file); when the mesh has several
