@@ -7,10 +7,9 @@ use crate::gltf_report;
 use crate::progress::{quiet, report, Stage};
 use clap::Args;
 use dymesh_cli::bench::peak_memory_bytes;
-use dymesh_encoder::decode_all;
-use dymesh_encoder::encode_timed;
 use dymesh_encoder::io;
 use dymesh_encoder::metrics::{bpfv, sted, StedParams};
+use dymesh_encoder::{decode_all, encode_timed};
 use indicatif::MultiProgress;
 use rayon::prelude::*;
 use serde_json::json;
@@ -19,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// `encode --help`'s list of inputs.
-pub(crate) const INPUT_FORMATS: &str = "\
+const INPUT_FORMATS: &str = "\
 Inputs:
   MESH.obj ANIM.pc2     an OBJ mesh (its triangles) and a PC2 point cache (the positions of every frame)
   MESH.obj ANIM.mdd     the same with an MDD point cache
