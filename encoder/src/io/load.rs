@@ -23,8 +23,8 @@ const USAGE: &str = "expected one of: a directory of OBJ frames; mesh.obj; \
 ///   extension `.pc2`, as MDD if its extension is `.mdd` (extensions are
 ///   case-insensitive).
 ///
-/// - one `.gltf` or `.glb` file: its first animation at its own frame rate
-///   ([`gltf_import::read`]).
+/// - one `.gltf` or `.glb` file: its first animation, at its key rate or,
+///   for sparse keys, at 30 fps ([`gltf_import::read`] says the rule).
 ///
 /// Anything else is an [`InputError::Usage`].
 pub fn load_animation(inputs: &[PathBuf]) -> Result<Animation, InputError> {
@@ -40,6 +40,38 @@ pub fn load_animation_with(
     inputs: &[PathBuf],
     gltf: &ImportOptions,
 ) -> Result<Animation, InputError> {
+    load_input(inputs, gltf).map(|l| l.animation)
+}
+
+/// What [`load_input`] read.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The animation.
+    pub animation: Animation,
+    /// For a glTF input, which clip was sampled at which rate, and what was
+    /// skipped.
+    pub gltf: Option<gltf_import::Report>,
+}
+
+/// [`load_animation_with`], with the glTF import's [`gltf_import::Report`].
+pub fn load_input(inputs: &[PathBuf], gltf: &ImportOptions) -> Result<Loaded, InputError> {
+    if let [single] = inputs {
+        if !single.is_dir() && (has_extension(single, "gltf") || has_extension(single, "glb")) {
+            let (animation, report) = gltf_import::import(single, gltf)?;
+            return Ok(Loaded {
+                animation,
+                gltf: Some(report),
+            });
+        }
+    }
+    load_other(inputs, gltf).map(|animation| Loaded {
+        animation,
+        gltf: None,
+    })
+}
+
+/// Every input but a glTF.
+fn load_other(inputs: &[PathBuf], gltf: &ImportOptions) -> Result<Animation, InputError> {
     match inputs {
         [] => Err(InputError::Usage {
             message: format!("no input given; {USAGE}"),
@@ -49,8 +81,6 @@ pub fn load_animation_with(
                 let mut anim = sequence::read(single)?;
                 anim.time = CacheTime::Unknown.time_base(gltf.fps);
                 Ok(anim)
-            } else if has_extension(single, "gltf") || has_extension(single, "glb") {
-                gltf_import::read(single, gltf)
             } else if has_extension(single, "obj") {
                 let mesh = obj::read(single)?;
                 Ok(Animation {
@@ -69,7 +99,7 @@ pub fn load_animation_with(
             } else {
                 Err(InputError::Usage {
                     message: format!(
-                        "{}: not a directory or an .obj file; {USAGE}",
+                        "{}: not a directory, an .obj, a .gltf or a .glb file; {USAGE}",
                         single.display()
                     ),
                 })
@@ -197,6 +227,29 @@ mod tests {
         assert_eq!(anim.vertex_count, 8431);
         assert_eq!(anim.frame_count, 1);
         assert_eq!(anim.triangles.len(), 16843);
+    }
+
+    /// A glTF input comes with the import's report (which clip, which
+    /// rate); other inputs without.
+    #[test]
+    fn gltf_inputs_carry_their_report() {
+        let glb = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/clip-24fps.glb");
+        let opts = ImportOptions {
+            fps: Some(12.0),
+            animation: Some(0),
+        };
+        let loaded = load_input(std::slice::from_ref(&glb), &opts).unwrap();
+        let report = loaded.gltf.expect("a glTF report");
+        assert_eq!((report.clip.name.as_str(), report.frames), ("Sway", 42));
+        assert_eq!(loaded.animation.frame_count, 42);
+        assert_eq!(
+            load_animation_with(&[glb], &opts).unwrap(),
+            loaded.animation
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("tri.obj");
+        fs::write(&p, TRI_OBJ).unwrap();
+        assert!(load_input(&[p], &opts).unwrap().gltf.is_none());
     }
 
     #[test]
