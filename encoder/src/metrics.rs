@@ -1,6 +1,7 @@
 //! Error measures between an animation and a decoded one (thesis 2.6): KG
-//! error, MSE, maximum error, STED and the error per frame, and bits per
-//! frame and vertex. Takes the original [`Animation`] and decoded `f32`
+//! error, the mean absolute error over the average edge length, MSE,
+//! maximum error, STED and the error per frame, and bits per frame and
+//! vertex. Takes the original [`Animation`] and decoded `f32`
 //! positions (or a file, decoded with [`crate::decode`]); never calls back
 //! into the encoding pipeline.
 
@@ -11,6 +12,20 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 /// Error figures of one decoded animation against the original.
+///
+/// With `B` every original coordinate (V vertices x F frames x 3 axes,
+/// world units), `B~` the decoded one and `E(B)` each vertex position
+/// replaced by the centroid of its frame:
+///
+/// - `kg_percent = 100 ||B - B~||_F / ||B - E(B)||_F` (Karni and Gotsman;
+///   thesis eq. 2.54);
+/// - `mean_abs = sum |B - B~| / (3 V F)`, the mean absolute coordinate
+///   error;
+/// - `edge_error = mean_abs / e`, with `e` the average edge length of the
+///   original: the length of every distinct edge of its triangles in every
+///   frame, averaged (thesis eq. 3.6, the PCA error bound, applied to the
+///   decoded file). It is what `--error D` bounds. 0 when nothing differs;
+///   infinite when the edges have no length and something differs.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct ErrorReport {
     /// KG error in percent (thesis eq. 2.54).
@@ -19,13 +34,18 @@ pub struct ErrorReport {
     pub mse: f64,
     /// Largest absolute coordinate error.
     pub max_abs: f64,
+    /// Mean absolute error per coordinate.
+    pub mean_abs: f64,
+    /// `mean_abs` over the average edge length (thesis eq. 3.6).
+    pub edge_error: f64,
 }
 
-/// Holds what the KG error needs of the original: computed once, used for
-/// every candidate file.
+/// Holds what the error measures need of the original: computed once,
+/// used for every candidate file.
 pub struct ErrorAccumulator<'a> {
     anim: &'a Animation,
     denominator: f64,
+    average_edge: f64,
 }
 
 impl<'a> ErrorAccumulator<'a> {
@@ -34,12 +54,19 @@ impl<'a> ErrorAccumulator<'a> {
         ErrorAccumulator {
             anim,
             denominator: kg_denominator(anim),
+            average_edge: average_edge_length(anim),
         }
     }
 
     /// `||B - E(B)||_F`: deviation of the original from its per-frame centroids.
     pub fn kg_denominator(&self) -> f64 {
         self.denominator
+    }
+
+    /// The average edge length of the original (world units), what
+    /// [`ErrorReport::edge_error`] is in units of.
+    pub fn average_edge(&self) -> f64 {
+        self.average_edge
     }
 
     /// Decodes `bytes` and compares. For a file without the permutation
@@ -70,29 +97,40 @@ impl<'a> ErrorAccumulator<'a> {
         // Per-chunk sums added up in chunk order (not rayon's reduction
         // tree, whose shape follows the thread count): the same figure for
         // every number of threads, so that decisions taken on it are too.
-        let parts: Vec<(f64, f64)> = self
+        let parts: Vec<(f64, f64, f64)> = self
             .anim
             .positions
             .par_chunks(4096)
             .zip(decoded.par_chunks(4096))
             .map(|(a, b)| {
                 let mut sq = 0.0f64;
+                let mut abs = 0.0f64;
                 let mut max = 0.0f64;
                 for (x, y) in a.iter().zip(b) {
                     let d = (*x as f64 - *y as f64).abs();
                     sq += d * d;
+                    abs += d;
                     max = max.max(d);
                 }
-                (sq, max)
+                (sq, abs, max)
             })
             .collect();
-        let (sq, max) = parts
-            .iter()
-            .fold((0.0f64, 0.0f64), |a, b| (a.0 + b.0, a.1.max(b.1)));
+        let (sq, abs, max) = parts.iter().fold((0.0f64, 0.0f64, 0.0f64), |a, b| {
+            (a.0 + b.0, a.1 + b.1, a.2.max(b.2))
+        });
+        let values = self.anim.positions.len().max(1) as f64;
+        let mean_abs = abs / values;
+        let edge_error = if mean_abs == 0.0 {
+            0.0
+        } else {
+            mean_abs / self.average_edge
+        };
         ErrorReport {
             kg_percent: 100.0 * sq.sqrt() / self.denominator.max(1e-300),
-            mse: sq / self.anim.positions.len().max(1) as f64,
+            mse: sq / values,
             max_abs: max,
+            mean_abs,
+            edge_error,
         }
     }
 }
@@ -122,6 +160,32 @@ fn kg_denominator(anim: &Animation) -> f64 {
         .iter()
         .sum::<f64>()
         .sqrt()
+}
+
+/// Average edge length over all frames (world units): every distinct edge
+/// of the triangles (an edge of a degenerate triangle too) in every frame.
+pub fn average_edge_length(anim: &Animation) -> f64 {
+    let edges = anim.edges();
+    let total: f64 = (0..anim.frame_count)
+        .into_par_iter()
+        .map(|f| {
+            edges
+                .iter()
+                .map(|&(a, b)| {
+                    let p = anim.position(f, a as usize);
+                    let q = anim.position(f, b as usize);
+                    (0..3)
+                        .map(|i| ((p[i] - q[i]) as f64).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
+                })
+                .sum::<f64>()
+        })
+        .collect::<Vec<f64>>()
+        // In frame order, whatever the thread count.
+        .iter()
+        .sum();
+    total / (edges.len() * anim.frame_count).max(1) as f64
 }
 
 /// KG error (percent) between two frame-major position arrays of the same animation.

@@ -139,7 +139,7 @@ impl<'a> Prepared<'a> {
                 };
                 let frame = subspace(&trajectories, dim, &global, kg_of);
                 let coords = coordinates(&trajectories, dim, &global, &frame);
-                let average_edge = average_edge_length(anim);
+                let average_edge = errors.average_edge();
                 (trajectories, global, frame, coords, average_edge)
             });
         Ok(Prepared {
@@ -292,27 +292,5 @@ fn validate(anim: &Animation) -> Result<(), AnimationError> {
     Ok(())
 }
 
-/// Average edge length over all frames (world units).
-pub fn average_edge_length(anim: &Animation) -> f64 {
-    let edges = anim.edges();
-    let total: f64 = (0..anim.frame_count)
-        .into_par_iter()
-        .map(|f| {
-            edges
-                .iter()
-                .map(|&(a, b)| {
-                    let p = anim.position(f, a as usize);
-                    let q = anim.position(f, b as usize);
-                    (0..3)
-                        .map(|i| ((p[i] - q[i]) as f64).powi(2))
-                        .sum::<f64>()
-                        .sqrt()
-                })
-                .sum::<f64>()
-        })
-        .collect::<Vec<f64>>()
-        // In frame order, whatever the thread count.
-        .iter()
-        .sum();
-    total / (edges.len() * anim.frame_count).max(1) as f64
-}
+/// Average edge length over all frames (world units), for eq. 3.6.
+pub use crate::metrics::average_edge_length;
