@@ -32,6 +32,9 @@ pub struct QuantCluster {
     pub n: usize,
     /// Reconstruction shift.
     pub shift: u32,
+    /// The coefficient step used (grid units): the one asked for, or the
+    /// finest that holds every coefficient in 16 bits when that is coarser.
+    pub coef_step: f64,
     /// Mean step (grid units).
     pub mean_step: u32,
     /// Mean predictor.
@@ -49,13 +52,30 @@ pub struct QuantCluster {
     pub coefs: Vec<i32>,
 }
 
+/// Why a cluster cannot be quantised: no coefficient step and shift put
+/// every coefficient, basis value and reconstruction sum within the
+/// format's ranges (16-bit values, 32-bit sums; FORMAT.md sections 7 and 8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Unrepresentable;
+
 /// Quantises the PCA of a cluster whose members' trajectories (grid units,
 /// `3F` each) are `rows`.
 ///
-/// Basis values and coefficients are 16-bit (FORMAT.md section 8): the shift
-/// puts the largest basis value just inside 16 bits, and is lowered further
-/// if the worst-case sum of products would not fit 32 bits.
-pub fn quantize(pca: &Pca, rows: &[f64], frames: usize, p: &QuantParams) -> QuantCluster {
+/// Basis values and coefficients are 16-bit (FORMAT.md section 8) and
+/// nothing is clamped into that range: the coefficient step used is the
+/// one asked for or, when that would give a coefficient beyond 16 bits,
+/// the finest one that holds every coefficient ([`QuantCluster::coef_step`]
+/// says which; a finer step than that buys nothing); the shift puts the
+/// largest basis value just inside 16 bits and is lowered further if the
+/// worst-case sum of products would not fit 32 bits. `Err` if no step and
+/// shift hold this cluster (coordinates far beyond what a 24-bit grid
+/// gives).
+pub fn quantize(
+    pca: &Pca,
+    rows: &[f64],
+    frames: usize,
+    p: &QuantParams,
+) -> Result<QuantCluster, Unrepresentable> {
     let n = p.basis_size.min(pca.basis.len());
     let max_b = pca
         .basis
@@ -64,18 +84,55 @@ pub fn quantize(pca: &Pca, rows: &[f64], frames: usize, p: &QuantParams) -> Quan
         .flat_map(|b| b.iter())
         .fold(0.0f64, |m, x| m.max(x.abs()))
         .max(1e-12);
-    let mut shift = (f64::from(MAX_BASIS_VALUE) / (p.coef_step * max_b))
-        .log2()
-        .floor()
-        .clamp(0.0, MAX_SHIFT as f64) as u32;
-    loop {
-        let q = quantize_with_shift(pca, rows, frames, p, n, shift);
-        if shift == 0 || q.worst_sum() <= i64::from(i32::MAX) {
-            return q;
+    // The coarsest step whose largest basis value fits 16 bits at shift 0.
+    let coarsest = f64::from(MAX_BASIS_VALUE) / max_b * (1.0 - 1e-12);
+    let mut sigma = if p.coef_step > 0.0 {
+        p.coef_step.min(coarsest)
+    } else {
+        // A NaN step (or none): the finest that 16 bits may need.
+        1.0
+    };
+    // Each retry moves the step to where the last attempt says it must be;
+    // a step pushed both ways (coefficients wanting it coarser, the basis
+    // finer) is no step at all.
+    for _ in 0..8 {
+        let mut shift = (f64::from(MAX_BASIS_VALUE) / (sigma * max_b))
+            .log2()
+            .floor()
+            .clamp(0.0, MAX_SHIFT as f64) as u32;
+        let retry = loop {
+            match quantize_with_shift(pca, rows, frames, p, n, sigma, shift) {
+                Ok(q) if q.worst_sum() <= i64::from(i32::MAX) => return Ok(q),
+                Ok(_) | Err(Overflow::Basis) if shift > 0 => shift -= 1,
+                Ok(_) => return Err(Unrepresentable),
+                Err(Overflow::Basis) => break (sigma * 0.5).min(coarsest),
+                Err(Overflow::Coefficients { needed }) => break needed,
+                Err(Overflow::NonFinite) => return Err(Unrepresentable),
+            }
+        };
+        if !(retry.is_finite() && retry > 0.0) || retry == sigma {
+            return Err(Unrepresentable);
         }
-        shift -= 1;
+        sigma = retry;
     }
+    Err(Unrepresentable)
 }
+
+/// What does not fit at a step and shift.
+enum Overflow {
+    /// A basis value beyond 16 bits even at the finest basis step: the
+    /// coefficient step must be finer.
+    Basis,
+    /// A coefficient beyond 16 bits: the step must be at least `needed`.
+    Coefficients { needed: f64 },
+    /// A value that is not a number (a degenerate input).
+    NonFinite,
+}
+
+/// Ratio below which a direction of the dequantised basis counts as
+/// missing in the coefficients' least-squares solve (relative to the
+/// largest eigenvalue of its Gram matrix, about 1).
+const RCOND: f64 = 1e-9;
 
 fn quantize_with_shift(
     pca: &Pca,
@@ -83,46 +140,67 @@ fn quantize_with_shift(
     frames: usize,
     p: &QuantParams,
     n: usize,
+    sigma: f64,
     shift: u32,
-) -> QuantCluster {
+) -> Result<QuantCluster, Overflow> {
     let dim = 3 * frames;
     let members = rows.len() / dim;
-    let sigma = p.coef_step;
     let scale = sigma * (shift as f64).exp2();
+    let max_value = f64::from(MAX_BASIS_VALUE);
     let mut basis = vec![0i32; dim * n];
     let mut basis_steps = Vec::with_capacity(n);
     let mut basis_predictors = Vec::with_capacity(n);
     let mut series = vec![0i32; dim];
+    let mut column = vec![0f64; dim];
     for k in 0..n {
+        for (c, b) in column.iter_mut().zip(&pca.basis[k]) {
+            *c = b * scale;
+        }
+        let largest = column.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        if !largest.is_finite() {
+            return Err(Overflow::NonFinite);
+        }
+        if largest.round() > max_value {
+            return Err(Overflow::Basis);
+        }
         let lambda = pca.eigenvalues[k].max(1e-12);
         let raw = p.basis_factor * sigma * scale / lambda.sqrt();
         // A non-finite ratio (an infinite step times a zero factor, say)
         // takes the finest step rather than a zero one.
-        let step = if raw.is_nan() {
+        let mut step = if raw.is_nan() {
             1.0
         } else {
-            raw.round().clamp(1.0, f64::from(MAX_BASIS_VALUE))
+            raw.round().clamp(1.0, max_value)
         };
-        let m = step as u32;
-        // Values whose product with the step stays within 16 bits.
-        let most = MAX_BASIS_VALUE / m as i32;
-        for (j, s) in series.iter_mut().enumerate() {
-            *s = ((pca.basis[k][j] * scale / step).round() as i32).clamp(-most, most);
+        // The coarsest step of at most the rate-distortion one at which the
+        // largest value, rounded to a multiple of it, still fits 16 bits
+        // (step 1 always does: `largest` rounds to at most 32767).
+        while step > 1.0 && (largest / step).round() * step > max_value {
+            step = (step - (step / 64.0).ceil()).max(1.0);
+        }
+        for (s, c) in series.iter_mut().zip(&column) {
+            *s = (c / step).round() as i32;
         }
         basis_predictors.push(best_predictor(&series, frames));
+        let m = step as i32;
         for (j, s) in series.iter().enumerate() {
-            basis[j * n + k] = s * m as i32;
+            basis[j * n + k] = s * m;
         }
-        basis_steps.push(m);
+        basis_steps.push(m as u32);
     }
     let mean_step = (p.mean_factor * sigma / (members.max(1) as f64).sqrt())
         .round()
         .clamp(1.0, (1u32 << 20) as f64) as u32;
-    let mean_q: Vec<i32> = pca
-        .mean
-        .iter()
-        .map(|x| (x / mean_step as f64).round() as i32)
-        .collect();
+    let mut mean_q = Vec::with_capacity(dim);
+    for x in &pca.mean {
+        let q = (x / mean_step as f64).round();
+        // FORMAT.md section 7: |q * m| <= 2^30 (grid values are far inside).
+        let fits = q.abs() * mean_step as f64 <= (1u32 << 30) as f64;
+        if !fits {
+            return Err(Overflow::NonFinite);
+        }
+        mean_q.push(q as i32);
+    }
     let mean_predictor = best_predictor(&mean_q, frames);
     let mean: Vec<i32> = mean_q.iter().map(|q| q * mean_step as i32).collect();
 
@@ -132,24 +210,30 @@ fn quantize_with_shift(
     } else {
         let bt = DMatrix::<f64>::from_fn(dim, n, |j, k| basis[j * n + k] as f64 / scale);
         let s = DMatrix::<f64>::from_fn(members, dim, |i, j| rows[i * dim + j] - mean[j] as f64);
-        let gram = bt.transpose() * &bt;
-        let proj = &s * &bt; // members x n
-        let c = match gram.cholesky() {
-            Some(ch) => ch.solve(&proj.transpose()).transpose(),
-            None => proj,
-        };
-        let limit = MAX_COEF as f64;
+        let c = least_squares(&bt, &s);
+        let limit = f64::from(MAX_COEF);
+        let largest = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        if !largest.is_finite() {
+            return Err(Overflow::NonFinite);
+        }
+        if (largest / sigma).round() > limit {
+            // One step below the limit, so that rounding cannot pass it.
+            return Err(Overflow::Coefficients {
+                needed: (largest / (limit - 1.0)).max(sigma * (1.0 + 1e-9)),
+            });
+        }
         let mut out = Vec::with_capacity(members * n);
         for i in 0..members {
             for k in 0..n {
-                out.push((c[(i, k)] / sigma).round().clamp(-limit, limit) as i32);
+                out.push((c[(i, k)] / sigma).round() as i32);
             }
         }
         out
     };
-    QuantCluster {
+    Ok(QuantCluster {
         n,
         shift,
+        coef_step: sigma,
         mean_step,
         mean_predictor,
         mean,
@@ -157,7 +241,39 @@ fn quantize_with_shift(
         basis_predictors,
         basis,
         coefs,
+    })
+}
+
+/// The coefficients (`members x n`) that best reconstruct the rows of `s`
+/// from the columns of `bt` (`dim x n`): the normal equations by Cholesky
+/// while the columns are clearly independent; otherwise (a column that
+/// quantised to zero, two that quantised alike) by the pseudo-inverse,
+/// which gives a missing direction no weight instead of an arbitrary one.
+fn least_squares(bt: &DMatrix<f64>, s: &DMatrix<f64>) -> DMatrix<f64> {
+    let gram = bt.transpose() * bt;
+    let proj = s * bt; // members x n
+    let largest = gram.diagonal().iter().fold(0.0f64, |m, x| m.max(*x));
+    if let Some(ch) = gram.clone().cholesky() {
+        let l = ch.l_dirty();
+        let smallest = (0..l.nrows()).fold(f64::INFINITY, |m, i| m.min(l[(i, i)] * l[(i, i)]));
+        if smallest > RCOND * largest {
+            return ch.solve(&proj.transpose()).transpose();
+        }
     }
+    let eig = nalgebra::SymmetricEigen::new(gram);
+    let top = eig.eigenvalues.iter().fold(0.0f64, |m, x| m.max(*x));
+    let inverse =
+        DMatrix::from_diagonal(&eig.eigenvalues.map(
+            |l| {
+                if l > RCOND * top {
+                    1.0 / l
+                } else {
+                    0.0
+                }
+            },
+        ));
+    let pinv = &eig.eigenvectors * inverse * eig.eigenvectors.transpose();
+    proj * pinv
 }
 
 impl QuantCluster {
@@ -236,9 +352,176 @@ mod tests {
                 basis_factor,
                 mean_factor: 1.0,
             };
-            let q = quantize(&pca, &rows, frames, &p);
+            let q = quantize(&pca, &rows, frames, &p).expect("representable");
             assert!(q.basis_steps.iter().all(|&m| m >= 1), "{:?}", q.basis_steps);
             assert!(q.basis.iter().all(|b| b.abs() <= MAX_BASIS_VALUE));
         }
+    }
+
+    /// Rows reconstructed as the decoder does (FORMAT.md section 8).
+    fn reconstruct(q: &QuantCluster, members: usize, dim: usize) -> Vec<f64> {
+        let mut out = Vec::with_capacity(members * dim);
+        for i in 0..members {
+            for j in 0..dim {
+                let mut acc = 0i32;
+                for k in 0..q.n {
+                    acc = acc.wrapping_add(q.coefs[i * q.n + k] * q.basis[j * q.n + k]);
+                }
+                let half = (1i32 << q.shift) >> 1;
+                out.push(f64::from(
+                    q.mean[j].wrapping_add(acc.wrapping_add(half) >> q.shift),
+                ));
+            }
+        }
+        out
+    }
+
+    fn rms(a: &[f64], b: &[f64]) -> f64 {
+        (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
+    }
+
+    fn params(n: usize, step: f64) -> QuantParams {
+        QuantParams {
+            basis_size: n,
+            coef_step: step,
+            basis_factor: 1.0,
+            mean_factor: 1.0,
+        }
+    }
+
+    /// Trajectories (grid units) of `members` vertices over `frames`
+    /// frames: a static spread of `spread` grid units, `strong` motions of
+    /// about `spread / 4` and `faint` ones from 1e-3 of the spread down
+    /// (the morph-stress kind), each a random shape (three directions, one
+    /// per axis) along a sine, from a fixed seed.
+    fn rows(members: usize, frames: usize, spread: f64, strong: usize, faint: usize) -> Vec<f64> {
+        let dim = 3 * frames;
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut modes: Vec<(Vec<f64>, Vec<f64>, f64)> = Vec::new();
+        for m in 0..strong + faint {
+            let amp = if m < strong {
+                spread / 4.0
+            } else {
+                spread * 10f64.powi(-3 - (m - strong) as i32)
+            };
+            let shape: Vec<f64> = (0..members * 3).map(|_| rnd()).collect();
+            let curve: Vec<f64> = (0..frames)
+                .map(|f| (f as f64 * (0.3 + m as f64 * 0.17)).sin())
+                .collect();
+            modes.push((shape, curve, amp));
+        }
+        let base: Vec<f64> = (0..members * 3).map(|_| spread * (rnd() + 0.5)).collect();
+        let mut out = vec![0.0; members * dim];
+        for v in 0..members {
+            for f in 0..frames {
+                for a in 0..3 {
+                    let mut x = base[v * 3 + a];
+                    for (shape, curve, amp) in &modes {
+                        x += amp * shape[v * 3 + a] * curve[f];
+                    }
+                    out[v * dim + 3 * f + a] = x.round();
+                }
+            }
+        }
+        out
+    }
+
+    /// The MorphStressTest collapse: a step far finer than 16-bit
+    /// coefficients can hold used to clamp every large coefficient at
+    /// +-32767 and reconstruct a blob. The quantiser now takes the finest
+    /// step that holds them and reconstructs the rows to within it.
+    #[test]
+    fn a_step_too_fine_for_16_bits_is_coarsened_not_clamped() {
+        let (members, frames) = (300, 20);
+        let dim = 3 * frames;
+        let r = rows(members, frames, 1e6, 6, 4);
+        let pca = Pca::fit(&r, dim, 64);
+        // Every direction: 3 static, 3 per motion.
+        let n = 33;
+        let q = quantize(&pca, &r, frames, &params(n, 0.05)).expect("representable");
+        assert!(q.coefs.iter().all(|c| c.abs() <= MAX_COEF));
+        assert!(q.basis.iter().all(|b| b.abs() <= MAX_BASIS_VALUE));
+        // The step used holds the largest coefficient, and no finer one would.
+        let largest = (0..members)
+            .flat_map(|i| (0..n).map(move |k| (i, k)))
+            .map(|(i, k)| {
+                (0..dim)
+                    .map(|j| (r[i * dim + j] - pca.mean[j]) * pca.basis[k][j])
+                    .sum::<f64>()
+                    .abs()
+            })
+            .fold(0.0f64, f64::max);
+        assert!(
+            q.coef_step >= largest / f64::from(MAX_COEF) * 0.99,
+            "{}",
+            q.coef_step
+        );
+        assert!(
+            q.coef_step <= largest / f64::from(MAX_COEF) * 1.01,
+            "{}",
+            q.coef_step
+        );
+        // Reconstructed to about the step (not a collapse of the spread).
+        let err = rms(&reconstruct(&q, members, dim), &r);
+        assert!(
+            err < q.coef_step,
+            "rms {err} grid units at step {}",
+            q.coef_step
+        );
+        // A step that fits is used as asked.
+        let coarse = quantize(&pca, &r, frames, &params(n, 4.0 * q.coef_step)).unwrap();
+        assert_eq!(coarse.coef_step, 4.0 * q.coef_step);
+    }
+
+    /// Components with no energy at all (a rank-deficient cluster: the
+    /// clip-24fps case) quantise to empty or coarse columns; their
+    /// coefficients must not spoil the others' (they did, when the normal
+    /// equations' Cholesky failed and plain projections were used).
+    #[test]
+    fn empty_components_do_not_spoil_the_others() {
+        let (members, frames) = (200, 30);
+        let dim = 3 * frames;
+        // 18 directions (3 static, 3 for each of 5 motions), and beyond
+        // them only the rounding to whole grid units.
+        let r = rows(members, frames, 4e5, 5, 0);
+        let pca = Pca::fit(&r, dim, 40);
+        assert!(pca.basis.len() >= 26);
+        assert!(pca.eigenvalues[18] < 1e-9 * pca.eigenvalues[17]);
+        let step = 40.0;
+        let err = |n: usize| {
+            let q = quantize(&pca, &r, frames, &params(n, step)).expect("representable");
+            rms(&reconstruct(&q, members, dim), &r)
+        };
+        let (kept, padded) = (err(18), err(26));
+        assert!(padded <= kept * 1.05, "18 components: {kept}, 26: {padded}");
+    }
+
+    /// Values that no step and shift put in 16-bit values and 32-bit sums
+    /// are refused, not wrapped.
+    #[test]
+    fn what_the_format_cannot_hold_is_refused() {
+        let frames = 1;
+        let pca = Pca {
+            mean: vec![0.0; 3],
+            basis: vec![
+                vec![1.0, 0.0, 0.0],
+                vec![0.0, 1.0, 0.0],
+                vec![0.0, 0.0, 1.0],
+            ],
+            eigenvalues: vec![1e30, 1e30, 1e30],
+        };
+        // Coefficients of 1e12 on unit vectors need a step of 3e7, whose
+        // basis values (3e7 at shift 0) do not fit 16 bits.
+        let rows = vec![1e12, -1e12, 1e12, -1e12, 1e12, -1e12];
+        assert_eq!(
+            quantize(&pca, &rows, frames, &params(3, 1.0)).err(),
+            Some(Unrepresentable)
+        );
     }
 }
