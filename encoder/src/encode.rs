@@ -2,17 +2,28 @@
 //! file. It prepares the animation once, then for each cluster count tried
 //! clusters the vertices, fits the [`Model`], runs the rate control on it
 //! and refines the clustering while the file shrinks; `ClusterCount::Auto`
-//! descends over the count (thesis 3.4, 4.1).
+//! descends over the count (thesis 3.4, 4.1), skipping counts that cannot
+//! meet the target.
+//!
+//! Whatever the target and the path (a fixed or searched basis, a fixed or
+//! searched cluster count, refined or not), the file returned has been
+//! decoded by the decoder crate and measured within the target, and
+//! [`Encoded`] carries those figures. When no setting of the options given
+//! meets the target, the driver tries a few other options (a finer grid,
+//! other cluster counts, a chosen basis), and the error
+//! ([`EncodeError::Unreachable`]) carries the closest file it measured and
+//! the first change that it verified meets the target, if any does.
 
 use crate::animation::Animation;
 use crate::cluster::{self, ClusterInput, ClusterOptions, Method};
-use crate::error::EncodeError;
-use crate::model::{Encoded, Model};
-use crate::options::{ClusterCount, Options, Target};
+use crate::error::{Change, EncodeError, Reached, Suggestion, Unreachable};
+use crate::model::{goal, verified, Encoded, Model};
+use crate::options::{ClusterCount, Options};
 use crate::prepare::Prepared;
-use crate::ratecontrol::{self, Effort, Hint, Searched};
+use crate::ratecontrol::{self, Effort, Hint, Outcome, RateModel, Searched};
 use crate::refine::refine;
 use crate::timing::{Stage, StageTimes};
+use dymesh_decoder::limits::MAX_CLUSTERS;
 
 /// Encodes `anim` as `opts` asks.
 pub fn encode(anim: &Animation, opts: &Options) -> Result<Encoded, EncodeError> {
@@ -74,28 +85,48 @@ impl Trial<'_> {
     }
 }
 
-/// The rate control for one clustering at `effort`.
-fn search_model<'p>(
-    prep: &'p Prepared,
-    model: Model<'p>,
+/// The closer of two files measured (in `opts`' target measure).
+fn closer(a: Option<Reached>, b: Option<Reached>, opts: &Options) -> Option<Reached> {
+    match (a, b) {
+        (Some(a), Some(b)) => {
+            let t = opts.target;
+            let b_closer = b.error(t) < a.error(t)
+                || (b.error(t) == a.error(t) && b.bytes < a.bytes)
+                || (a.error(t).is_nan() && !b.error(t).is_nan());
+            Some(if b_closer { b } else { a })
+        }
+        (a, b) => a.or(b),
+    }
+}
+
+/// The rate control for one clustering at `effort`: the file found, or the
+/// closest one measured.
+fn search_model(
+    prep: &Prepared,
+    model: &Model,
     opts: &Options,
     effort: Effort,
     hint: Hint,
-) -> Result<Trial<'p>, EncodeError> {
-    let searched = prep.clock.timed(Stage::RateSearch, || match opts.target {
-        Target::Kg(kg) => ratecontrol::search(&model, kg, opts.basis_size, effort, hint)?
-            .ok_or(EncodeError::Unreachable { kg }),
-        Target::ErrorBound(bound) => Ok(Searched {
-            candidate: model.bound_candidate(bound, opts.basis_size)?,
-            hint,
-            level: None,
-        }),
+) -> Result<Result<Searched, Option<Reached>>, EncodeError> {
+    let outcome = prep.clock.timed(Stage::RateSearch, || {
+        ratecontrol::search(model, goal(opts.target), opts.basis_size, effort, hint)
     })?;
-    Ok(Trial { model, searched })
+    Ok(match outcome {
+        Outcome::Met(s) => Ok(s),
+        Outcome::Missed(c) => Err(c.map(|c| Reached {
+            kg: c.measured.kg,
+            edge_error: c.measured.edge,
+            clusters: model.cluster_count(),
+            basis_sizes: c.sizes,
+            bytes: c.len,
+        })),
+    })
 }
 
 /// Encodes with a prepared animation: a fixed cluster count, or the descent
-/// over the count that `ClusterCount::Auto` asks for.
+/// over the count that `ClusterCount::Auto` asks for. When no setting of
+/// `opts` meets the target, other options are tried for the error's
+/// suggestion (see the module documentation).
 ///
 /// Every clustering tried is judged by an [`Effort::Estimate`] search (the
 /// levels compared on undecoded files, the winner decoded); the clustering
@@ -103,42 +134,154 @@ fn search_model<'p>(
 /// starts from what the one before learned ([`Hint`]), in the fixed order
 /// the counts are tried in.
 pub fn encode_prepared(prep: &Prepared, opts: &Options) -> Result<Encoded, EncodeError> {
+    match attempt(prep, opts)? {
+        Ok(e) => Ok(e),
+        Err(closest) => Err(EncodeError::Unreachable(Box::new(alternatives(
+            prep.anim, opts, closest,
+        )?))),
+    }
+}
+
+/// The file, or the closest one measured.
+type Attempt = Result<Encoded, Option<Reached>>;
+
+/// [`encode_prepared`] without the alternatives.
+fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
     // Each count is judged after one refinement round (refined clusterings
     // favour other counts than raw ones); the winner gets the remaining rounds.
     let during_descent = opts.refine_rounds.min(1);
     let mut hint = Hint::default();
-    let mut at = |k: usize| -> Result<Trial, EncodeError> {
+    let mut closest: Option<Reached> = None;
+    let mut at = |k: usize| -> Result<Option<Trial>, EncodeError> {
         let model = Model::new(prep, cluster_vertices(prep, opts, k));
-        let first = search_model(prep, model, opts, Effort::Estimate, hint)?;
-        let trial = refine_while_smaller(prep, opts, first, during_descent)?;
-        hint = trial.searched.hint;
-        Ok(trial)
+        match search_model(prep, &model, opts, Effort::Estimate, hint)? {
+            Ok(searched) => {
+                let first = Trial { model, searched };
+                let trial = refine_while_smaller(prep, opts, first, during_descent)?;
+                hint = trial.searched.hint;
+                Ok(Some(trial))
+            }
+            Err(c) => {
+                closest = closer(closest.take(), c, opts);
+                Ok(None)
+            }
+        }
     };
     let best = match opts.clusters {
         ClusterCount::Fixed(k) => at(k.min(prep.anim.vertex_count))?,
         ClusterCount::Auto => {
-            ratecontrol::descend_cluster_count(prep.anim.vertex_count, &mut at, Trial::len)?.0
+            ratecontrol::descend_cluster_count(prep.anim.vertex_count, &mut at, Trial::len)?
+                .map(|(t, _)| t)
         }
     };
-    let best = refine_while_smaller(prep, opts, best, opts.refine_rounds - during_descent)?;
-    if !matches!(opts.target, Target::Kg(_)) {
-        return Ok(best.model.encoded(best.searched.candidate));
-    }
-    let Trial { model, searched } = best;
-    let last = search_model(prep, model, opts, Effort::Full, searched.hint)?;
-    // The full search starts over from the estimates; keep the smaller.
-    let candidate = if last.len() <= searched.candidate.bytes.len() {
-        last.searched.candidate
-    } else {
-        searched.candidate
+    let Some(best) = best else {
+        return Ok(Err(closest));
     };
-    Ok(last.model.encoded(candidate))
+    let Trial { model, searched } =
+        refine_while_smaller(prep, opts, best, opts.refine_rounds - during_descent)?;
+    // The full search starts over from the estimates; keep the smaller.
+    let candidate = match search_model(prep, &model, opts, Effort::Full, searched.hint)? {
+        Ok(last) if last.candidate.bytes.len() <= searched.candidate.bytes.len() => last.candidate,
+        _ => searched.candidate,
+    };
+    verified(prep, opts.target, model.encoded(candidate)).map(Ok)
+}
+
+/// The changes of options tried when `opts` cannot meet its target, in
+/// order: the finest grid, a chosen basis instead of a fixed one, one
+/// cluster, the count chosen or more clusters, then the finest grid with
+/// each of those.
+fn candidate_changes(opts: &Options, vertex_count: usize) -> Vec<Vec<Change>> {
+    let finest = *Options::GRID_BITS.end();
+    let mut single: Vec<Change> = Vec::new();
+    if opts.basis_size.is_some() {
+        single.push(Change::BasisSize(None));
+    }
+    let most = vertex_count.min(MAX_CLUSTERS as usize);
+    match opts.clusters {
+        ClusterCount::Fixed(k) => {
+            if k != 1 {
+                single.push(Change::Clusters(ClusterCount::Fixed(1)));
+            }
+            single.push(Change::Clusters(ClusterCount::Auto));
+            if k < most {
+                single.push(Change::Clusters(ClusterCount::Fixed((4 * k).min(most))));
+            }
+        }
+        ClusterCount::Auto => {
+            single.push(Change::Clusters(ClusterCount::Fixed(1)));
+            if most > 8 {
+                single.push(Change::Clusters(ClusterCount::Fixed(most.min(32))));
+            }
+        }
+    }
+    let mut all: Vec<Vec<Change>> = Vec::new();
+    if opts.grid_bits < finest {
+        all.push(vec![Change::GridBits(finest)]);
+    }
+    all.extend(single.iter().map(|&c| vec![c]));
+    if opts.grid_bits < finest {
+        all.extend(single.iter().map(|&c| vec![Change::GridBits(finest), c]));
+    }
+    all
+}
+
+/// The error for `opts`, whose closest file was `closest`: with the first
+/// change of [`candidate_changes`] that meets the target (encoded, decoded
+/// and measured like any file), if one does.
+fn alternatives(
+    anim: &Animation,
+    opts: &Options,
+    closest: Option<Reached>,
+) -> Result<Unreachable, EncodeError> {
+    let mut tried = Vec::new();
+    for changes in candidate_changes(opts, anim.vertex_count) {
+        let mut o = opts.clone();
+        for c in &changes {
+            match *c {
+                Change::GridBits(b) => o.grid_bits = b,
+                Change::Clusters(k) => o.clusters = k,
+                Change::BasisSize(n) => o.basis_size = n,
+            }
+        }
+        let met = match Prepared::new(anim, &o) {
+            Ok(prep) => attempt(&prep, &o)?.ok(),
+            // A grid that cannot hold these coordinates.
+            Err(EncodeError::Animation(_)) => None,
+            Err(e) => return Err(e),
+        };
+        match met {
+            Some(e) => {
+                let reached = Reached {
+                    kg: e.kg,
+                    edge_error: e.edge_error,
+                    clusters: e.basis_sizes.len(),
+                    basis_sizes: e.basis_sizes,
+                    bytes: e.bytes.len(),
+                };
+                return Ok(Unreachable {
+                    target: opts.target,
+                    closest,
+                    suggestion: Some(Suggestion { changes, reached }),
+                    tried,
+                });
+            }
+            None => tried.push(changes),
+        }
+    }
+    Ok(Unreachable {
+        target: opts.target,
+        closest,
+        suggestion: None,
+        tried,
+    })
 }
 
 /// Up to `rounds` rounds of k-subspace refinement, kept while the file
 /// shrinks. A round is two assignment steps (each vertex to the cluster
 /// whose subspace codes it cheapest, see [`refine`], then the cluster PCAs
-/// again) and one rate search.
+/// again) and one rate search; a clustering whose search misses the target
+/// ends the rounds.
 fn refine_while_smaller<'p>(
     prep: &'p Prepared,
     opts: &Options,
@@ -163,7 +306,10 @@ fn refine_while_smaller<'p>(
             model = Model::new(prep, again);
         }
         let hint = best.searched.hint;
-        let next = search_model(prep, model, opts, Effort::Estimate, hint)?;
+        let Ok(searched) = search_model(prep, &model, opts, Effort::Estimate, hint)? else {
+            break;
+        };
+        let next = Trial { model, searched };
         if next.len() >= best.len() {
             break;
         }

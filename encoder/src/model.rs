@@ -7,12 +7,12 @@
 use crate::bitstream::coefficients::{self, choose_predicted, Traversal};
 use crate::bitstream::container::{self, Header};
 use crate::bitstream::{bases, clusters};
-use crate::error::EncodeError;
+use crate::error::{EncodeError, Reached, Unreachable};
 use crate::options::Target;
 use crate::pca::Pca;
 use crate::prepare::Prepared;
 use crate::quantize::{quantize, QuantCluster, QuantParams};
-use crate::ratecontrol::{self, Candidate, Effort, Hint, RateModel};
+use crate::ratecontrol::{self, Candidate, Effort, Goal, Hint, Measured, Outcome, RateModel};
 use crate::timing::Stage;
 use dymesh_decoder::codec::format::{CHUNK_COUNT, FLAG_KEEPS_ORDER};
 use rayon::prelude::*;
@@ -32,10 +32,16 @@ pub struct Encoded {
     pub cluster_sizes: Vec<usize>,
     /// Cluster of each input vertex.
     pub labels: Vec<u32>,
-    /// Coefficient step (grid units) used.
+    /// Coefficient step (grid units) the rate control asked for (a cluster
+    /// may use a coarser one: the finest its 16-bit coefficients hold).
     pub coef_step: f64,
-    /// KG error (percent) of the decoded file, measured by decoding it.
+    /// KG error (percent, thesis eq. 2.54) of the file, measured by
+    /// decoding it with the decoder crate and comparing with the input.
     pub kg: f64,
+    /// Mean absolute coordinate error over the average edge length (thesis
+    /// eq. 3.6; see [`crate::metrics::ErrorReport`]) of the file, measured
+    /// the same way.
+    pub edge_error: f64,
 }
 
 /// A clustering with each cluster's PCA: built into files many times by the
@@ -145,42 +151,6 @@ impl<'p> Model<'p> {
         self.members.iter().map(Vec::len).collect()
     }
 
-    /// Per cluster, the smallest basis size whose PCA error (thesis eq. 3.6:
-    /// mean absolute trajectory error over the average edge length) is at
-    /// most `bound`.
-    pub fn sizes_for_bound(&self, bound: f64) -> Vec<usize> {
-        let dim = 3 * self.frames();
-        let scale = self.prep.grid.step as f64 / self.prep.average_edge.max(1e-30);
-        self.pcas
-            .iter()
-            .zip(&self.rows)
-            .map(|(pca, rows)| {
-                let mut residual: Vec<f64> = rows
-                    .chunks_exact(dim)
-                    .flat_map(|t| t.iter().zip(&pca.mean).map(|(x, m)| x - m))
-                    .collect();
-                let mean_abs = |r: &[f64]| {
-                    r.iter().map(|x| x.abs()).sum::<f64>() / r.len().max(1) as f64 * scale
-                };
-                if mean_abs(&residual) <= bound {
-                    return 0;
-                }
-                for (n, b) in pca.basis.iter().enumerate() {
-                    residual.par_chunks_mut(dim).for_each(|r| {
-                        let c: f64 = r.iter().zip(b).map(|(x, d)| x * d).sum();
-                        for (x, d) in r.iter_mut().zip(b) {
-                            *x -= c * d;
-                        }
-                    });
-                    if mean_abs(&residual) <= bound {
-                        return n + 1;
-                    }
-                }
-                pca.basis.len()
-            })
-            .collect()
-    }
-
     /// Parameters for the given basis sizes and one coefficient step.
     fn params(&self, sizes: &[usize], step: f64) -> Vec<QuantParams> {
         sizes
@@ -194,8 +164,9 @@ impl<'p> Model<'p> {
             .collect()
     }
 
-    /// Quantises every cluster with `params[c]` and writes the file.
-    fn write(&self, params: &[QuantParams]) -> Vec<u8> {
+    /// Quantises every cluster with `params[c]` and writes the file; `None`
+    /// if a cluster cannot be held by the format's 16-bit values.
+    fn write(&self, params: &[QuantParams]) -> Option<Vec<u8>> {
         let prep = self.prep;
         let frames = self.frames();
         let clusters: Vec<QuantCluster> = self
@@ -204,7 +175,8 @@ impl<'p> Model<'p> {
             .zip(&self.rows)
             .zip(params)
             .map(|((pca, rows), p)| quantize(pca, rows, frames, p))
-            .collect();
+            .collect::<Result<_, _>>()
+            .ok()?;
         let v = prep.anim.vertex_count;
         // Coefficients per input vertex.
         let mut local = vec![0usize; v];
@@ -259,7 +231,7 @@ impl<'p> Model<'p> {
             mean,
             coef,
         ];
-        container::write(&header, &chunks)
+        Some(container::write(&header, &chunks))
     }
 
     /// The file of a candidate, with what went into it.
@@ -270,55 +242,75 @@ impl<'p> Model<'p> {
             cluster_sizes: self.cluster_sizes(),
             labels: self.labels.clone(),
             coef_step: c.step,
-            kg: c.kg,
+            kg: c.measured.kg,
+            edge_error: c.measured.edge,
         }
     }
 
-    /// The file for a PCA error bound (thesis eq. 3.6): per cluster the
-    /// basis size the bound implies (or `basis_size`), and quantisation
-    /// noise matched to the PCA error.
-    pub fn bound_candidate(
-        &self,
-        bound: f64,
-        basis_size: Option<usize>,
-    ) -> Result<Candidate, EncodeError> {
-        let sizes = match basis_size {
-            Some(n) => vec![n; self.cluster_count()],
-            None => self.sizes_for_bound(bound),
-        };
-        let sizes: Vec<usize> = sizes
-            .iter()
-            .zip(&self.pcas)
-            .map(|(&n, p)| n.min(p.basis.len()))
-            .collect();
-        let kg_pca = self.truncation_kg(&sizes).max(1e-4);
-        let step = self.step_for_quantization_kg(&sizes, kg_pca);
-        let bytes = self.build(&sizes, step);
-        let kg = self.measure(&bytes)?;
-        Ok(Candidate {
-            sizes,
-            step,
-            bytes,
-            kg,
-        })
-    }
-
-    /// Encodes at `target` with this clustering (a full rate search for a
-    /// KG target).
+    /// Encodes at `target` with this clustering (a full rate search), or
+    /// says that no setting of this clustering meets it. The file returned
+    /// was decoded and measured within the target.
     pub fn encode(
         &self,
         target: Target,
         basis_size: Option<usize>,
     ) -> Result<Encoded, EncodeError> {
-        let candidate = match target {
-            Target::ErrorBound(bound) => self.bound_candidate(bound, basis_size)?,
-            Target::Kg(kg) => {
-                ratecontrol::search(self, kg, basis_size, Effort::Full, Hint::default())?
-                    .ok_or(EncodeError::Unreachable { kg })?
-                    .candidate
-            }
-        };
-        Ok(self.encoded(candidate))
+        let goal = goal(target);
+        match ratecontrol::search(self, goal, basis_size, Effort::Full, Hint::default())? {
+            Outcome::Met(s) => verified(self.prep, target, self.encoded(s.candidate)),
+            Outcome::Missed(closest) => Err(EncodeError::Unreachable(Box::new(Unreachable {
+                target,
+                closest: closest.map(|c| Reached {
+                    kg: c.measured.kg,
+                    edge_error: c.measured.edge,
+                    clusters: self.cluster_count(),
+                    basis_sizes: c.sizes,
+                    bytes: c.len,
+                }),
+                suggestion: None,
+                tried: Vec::new(),
+            }))),
+        }
+    }
+}
+
+/// The invariant of every file the encoder returns: `e`, decoded by the
+/// decoder crate and measured against the input, within `target`. Its
+/// measured figures are put in `e`; a file over the target is an error
+/// ([`EncodeError::Unverified`]), never returned.
+pub(crate) fn verified(
+    prep: &Prepared,
+    target: Target,
+    mut e: Encoded,
+) -> Result<Encoded, EncodeError> {
+    let order = (!prep.keeps_order).then_some(&prep.conn.order[..]);
+    let report = prep.clock.timed(Stage::Decoding, || {
+        prep.errors
+            .measure(&e.bytes, order)
+            .map_err(EncodeError::Internal)
+    })?;
+    e.kg = report.kg_percent;
+    e.edge_error = report.edge_error;
+    let measured = Measured {
+        kg: e.kg,
+        edge: e.edge_error,
+    };
+    let goal = goal(target);
+    if goal.met(&measured) {
+        Ok(e)
+    } else {
+        Err(EncodeError::Unverified {
+            target,
+            measured: goal.error(&measured),
+        })
+    }
+}
+
+/// The rate control's goal for a target.
+pub(crate) fn goal(target: Target) -> Goal {
+    match target {
+        Target::Kg(kg) => Goal::Kg(kg),
+        Target::ErrorBound(e) => Goal::Edge(e),
     }
 }
 
@@ -403,15 +395,31 @@ impl RateModel for Model<'_> {
             .sqrt()
     }
 
-    fn build(&self, sizes: &[usize], step: f64) -> Vec<u8> {
+    /// KG error per edge error if every coordinate were off by the same
+    /// Gaussian noise: `100 sqrt(3VF) e / (||B - E(B)|| sqrt(2 / pi))`, with
+    /// `e` the average edge length (real errors are less even: the search
+    /// measures the ratio).
+    fn kg_per_edge_error(&self) -> f64 {
+        let values = (3 * self.prep.anim.vertex_count * self.frames()) as f64;
+        let errors = &self.prep.errors;
+        let r = 100.0 * values.sqrt() * errors.average_edge()
+            / (errors.kg_denominator() * (2.0 / std::f64::consts::PI).sqrt());
+        if r.is_finite() && r > 0.0 {
+            r
+        } else {
+            1.0
+        }
+    }
+
+    fn build(&self, sizes: &[usize], step: f64) -> Option<Vec<u8>> {
         self.prep
             .clock
             .timed(Stage::Coding, || self.write(&self.params(sizes, step)))
     }
 
-    /// Decodes `bytes` with the decoder and measures its KG error (percent)
-    /// against the input.
-    fn measure(&self, bytes: &[u8]) -> Result<f64, EncodeError> {
+    /// Decodes `bytes` with the decoder and measures its errors against the
+    /// input.
+    fn measure(&self, bytes: &[u8]) -> Result<Measured, EncodeError> {
         let prep = self.prep;
         let order = if prep.keeps_order {
             None
@@ -423,7 +431,10 @@ impl RateModel for Model<'_> {
                 .errors
                 .measure(bytes, order)
                 .map_err(EncodeError::Internal)?;
-            Ok(report.kg_percent)
+            Ok(Measured {
+                kg: report.kg_percent,
+                edge: report.edge_error,
+            })
         })
     }
 }

@@ -7,14 +7,31 @@ use dymesh_decoder::limits::MAX_CLUSTERS;
 use std::fmt;
 use std::ops::RangeInclusive;
 
-/// What the encoder aims for.
+/// What the encoder aims for: the smallest file it finds whose error,
+/// measured on the decoded file (decoded by the decoder crate, compared
+/// with the input coordinate by coordinate in world units), is at most the
+/// target. A file over it is never returned: the encoder reports
+/// [`crate::EncodeError::Unreachable`] instead.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Target {
-    /// The smallest file whose KG error (percent) is at most this.
+    /// The KG error (percent, thesis eq. 2.54) at most this:
+    /// `100 ||B - B~|| / ||B - E(B)||` (see [`crate::metrics::ErrorReport`]).
     Kg(f64),
-    /// The PCA error bound of thesis eq. 3.6 (mean absolute trajectory error
-    /// in units of the average edge length); quantisation matched to it.
+    /// The mean absolute error over the average edge length at most this:
+    /// `sum |B - B~| / (3 V F)` divided by the average length of the
+    /// input's edges over all frames (thesis eq. 3.6, there a bound on the
+    /// PCA truncation alone; here on the decoded file, truncation and
+    /// quantisation together). See [`crate::metrics::ErrorReport::edge_error`].
     ErrorBound(f64),
+}
+
+impl Target {
+    /// The most the error may be.
+    pub fn limit(self) -> f64 {
+        match self {
+            Target::Kg(x) | Target::ErrorBound(x) => x,
+        }
+    }
 }
 
 /// How many clusters.
@@ -130,7 +147,7 @@ impl fmt::Display for OptionError {
         match self {
             OptionError::Kg(p) => write!(f, "the KG target must be a positive number, not {p}"),
             OptionError::ErrorBound(d) => {
-                write!(f, "the PCA error bound must be a positive number, not {d}")
+                write!(f, "the error bound must be a positive number, not {d}")
             }
             OptionError::NoClusters => f.write_str("the cluster count must be at least 1"),
             OptionError::TooManyClusters { count, max } => {

@@ -1,6 +1,7 @@
-//! Rate control: the smallest file whose KG error, measured by decoding it,
-//! is at most the target (`--kg P`), and the cluster count that makes it
-//! smallest (`--clusters auto`).
+//! Rate control: the smallest file whose error, measured by decoding it,
+//! is at most the target (`--kg P`: the KG error; `--error D`: the mean
+//! absolute error over the average edge length), and the cluster count that
+//! makes it smallest (`--clusters auto`).
 //!
 //! It works on any [`RateModel`] (the encoder's is `crate::model::Model`,
 //! one clustering with its PCAs) and imports nothing from the pipeline, so
@@ -12,7 +13,13 @@
 //! number) and, for each level, over the coefficient step that spends the
 //! rest of the error budget on quantisation.
 //!
-//! Decoding a candidate to measure its KG error costs about twice as much as
+//! Levels are planned in KG terms (truncation error and the quantisation
+//! noise model are energies). An [`Goal::Edge`] target is planned at the KG
+//! error that a file meeting it is expected to have (a prior of the model,
+//! then the ratio measured on the files the search decodes); every decision
+//! to keep a file is taken on the measured figure of the goal itself.
+//!
+//! Decoding a candidate to measure its error costs about twice as much as
 //! building it, so levels are first compared on built but undecoded files
 //! whose step comes from the quantisation noise model
 //! ([`RateModel::step_for_quantization_kg`]) corrected by a *step scale* that
@@ -20,11 +27,54 @@
 //! decoded and its step tuned until the measured error sits just under the
 //! target; [`Effort::Full`] then also walks the neighbouring levels with
 //! every candidate decoded. Every file a search returns was decoded and
-//! measured. All parallel evaluations are collected in a fixed order, so the
-//! result does not depend on the number of threads.
+//! measured within the goal, and a search that finds none says so
+//! ([`Outcome::Missed`]) with the closest file it measured. All parallel
+//! evaluations are collected in a fixed order, so the result does not
+//! depend on the number of threads.
 
 use rayon::prelude::*;
 use std::collections::BTreeMap;
+
+/// The error figures of a decoded file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measured {
+    /// KG error in percent (thesis eq. 2.54).
+    pub kg: f64,
+    /// Mean absolute coordinate error over the average edge length (thesis
+    /// eq. 3.6, applied to the decoded file).
+    pub edge: f64,
+}
+
+/// What a search aims for: an error measure and the most it may be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Goal {
+    /// KG error (percent) at most this.
+    Kg(f64),
+    /// Mean absolute error over the average edge length at most this.
+    Edge(f64),
+}
+
+impl Goal {
+    /// The most the error may be.
+    pub fn limit(self) -> f64 {
+        match self {
+            Goal::Kg(x) | Goal::Edge(x) => x,
+        }
+    }
+
+    /// The goal's figure of a measured file.
+    pub fn error(self, m: &Measured) -> f64 {
+        match self {
+            Goal::Kg(_) => m.kg,
+            Goal::Edge(_) => m.edge,
+        }
+    }
+
+    /// Whether a measured file meets the goal (a NaN figure does not).
+    pub fn met(self, m: &Measured) -> bool {
+        self.error(m) <= self.limit()
+    }
+}
 
 /// What the rate control needs of a clustering: its truncation levels, the
 /// error they and the quantisation step cause, and candidate files built
@@ -56,11 +106,18 @@ pub trait RateModel: Sync {
     /// calibrates it by measurement).
     fn step_for_quantization_kg(&self, sizes: &[usize], kg: f64) -> f64;
 
-    /// The file that basis sizes `sizes` and coefficient step `step` give.
-    fn build(&self, sizes: &[usize], step: f64) -> Vec<u8>;
+    /// A prior for the KG error (percent) per unit of [`Measured::edge`]
+    /// of a file: what an [`Goal::Edge`] search plans with before it has
+    /// measured anything.
+    fn kg_per_edge_error(&self) -> f64;
 
-    /// The KG error (percent) of a built file, measured by decoding it.
-    fn measure(&self, bytes: &[u8]) -> Result<f64, Self::Error>;
+    /// The file that basis sizes `sizes` and coefficient step `step` give;
+    /// `None` if the format cannot hold it at any step (the search then
+    /// takes these sizes as missing the goal).
+    fn build(&self, sizes: &[usize], step: f64) -> Option<Vec<u8>>;
+
+    /// The error figures of a built file, measured by decoding it.
+    fn measure(&self, bytes: &[u8]) -> Result<Measured, Self::Error>;
 }
 
 /// How much work a search spends on a clustering.
@@ -82,9 +139,12 @@ pub struct Hint {
     /// [`RateModel::step_for_quantization_kg`] gives for `q` (the model is a
     /// little pessimistic: about 1.03).
     pub step_scale: f64,
-    /// Truncation KG error of the chosen level over the target: where the
-    /// next search starts its scan.
+    /// Truncation KG error of the chosen level over the (KG) target: where
+    /// the next search starts its scan.
     pub truncation: f64,
+    /// KG error per unit of edge error measured on the chosen file (`None`:
+    /// not measured yet, [`RateModel::kg_per_edge_error`] is used).
+    pub kg_per_edge: Option<f64>,
 }
 
 impl Default for Hint {
@@ -92,6 +152,7 @@ impl Default for Hint {
         Hint {
             step_scale: 1.03,
             truncation: 0.4,
+            kg_per_edge: None,
         }
     }
 }
@@ -101,15 +162,16 @@ impl Default for Hint {
 pub struct Candidate {
     /// Basis size per cluster.
     pub sizes: Vec<usize>,
-    /// Coefficient step.
+    /// Coefficient step asked of the quantiser (a cluster may use a
+    /// coarser one, the finest its 16-bit coefficients hold).
     pub step: f64,
     /// The file.
     pub bytes: Vec<u8>,
-    /// Its measured KG error (percent).
-    pub kg: f64,
+    /// Its measured errors.
+    pub measured: Measured,
 }
 
-/// What a search returns.
+/// What a search returns when it meets the goal.
 #[derive(Debug, Clone)]
 pub struct Searched {
     /// The chosen file.
@@ -120,11 +182,75 @@ pub struct Searched {
     pub level: Option<usize>,
 }
 
+/// The file with the smallest error (in the goal's measure) that a search
+/// built and measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Closest {
+    /// Basis size per cluster.
+    pub sizes: Vec<usize>,
+    /// Coefficient step.
+    pub step: f64,
+    /// Its size in bytes.
+    pub len: usize,
+    /// Its measured errors.
+    pub measured: Measured,
+}
+
+impl Closest {
+    /// The closer of two (smaller error in `goal`'s measure, then smaller file).
+    fn closer(a: Option<Closest>, b: Option<Closest>, goal: Goal) -> Option<Closest> {
+        match (a, b) {
+            (Some(a), Some(b)) => {
+                let key = |c: &Closest| (goal.error(&c.measured), c.len);
+                // NaN errors sort last.
+                let ka = key(&a);
+                let kb = key(&b);
+                let b_closer = kb.0 < ka.0
+                    || (kb.0 == ka.0 && kb.1 < ka.1)
+                    || (ka.0.is_nan() && !kb.0.is_nan());
+                if b_closer {
+                    Some(b)
+                } else {
+                    Some(a)
+                }
+            }
+            (a, b) => a.or(b),
+        }
+    }
+}
+
+/// How a search ended.
+#[derive(Debug, Clone)]
+pub enum Outcome {
+    /// A file meeting the goal.
+    Met(Searched),
+    /// None meets it; the closest file measured, if any was.
+    Missed(Option<Closest>),
+}
+
+impl Outcome {
+    /// The file found, if any.
+    pub fn met(self) -> Option<Searched> {
+        match self {
+            Outcome::Met(s) => Some(s),
+            Outcome::Missed(_) => None,
+        }
+    }
+}
+
 /// A candidate with the step scale its measurement calibrated.
 #[derive(Debug, Clone)]
 struct Tuned {
     candidate: Candidate,
     step_scale: f64,
+}
+
+/// What tuning one set of sizes gave: the best file meeting the goal, and
+/// the closest file measured.
+#[derive(Debug, Clone, Default)]
+struct Tune {
+    best: Option<Tuned>,
+    closest: Option<Closest>,
 }
 
 /// The quantisation error (KG percent) a level is aimed at: what is left
@@ -141,110 +267,228 @@ fn quantization_goal(kg_pca: f64, target: f64) -> Option<f64> {
     }
 }
 
+/// The KG error a file meeting `goal` is planned at: the KG target itself,
+/// or the edge target times the KG error per edge error measured (or the
+/// model's prior).
+fn planned_kg<M: RateModel>(model: &M, goal: Goal, hint: &Hint) -> f64 {
+    match goal {
+        Goal::Kg(kg) => kg,
+        Goal::Edge(e) => {
+            e * hint
+                .kg_per_edge
+                .unwrap_or_else(|| model.kg_per_edge_error())
+        }
+    }
+}
+
+/// KG error per edge error of a measured file, if both are usable.
+fn kg_per_edge(m: &Measured) -> Option<f64> {
+    let r = m.kg / m.edge;
+    (r.is_finite() && r > 0.0).then_some(r)
+}
+
 /// For the basis sizes `sizes`, the coarsest coefficient step whose decoded
-/// KG error is at most `target`, starting from the noise model's step times
-/// `step_scale`; `None` if truncation alone misses the target.
+/// error meets `goal`, starting from the noise model's step for the KG
+/// error `plan` times `step_scale`. For a KG goal, nothing is built if
+/// truncation alone misses the target; an edge goal is measured at least
+/// once (its KG plan is an estimate), and the KG error it steers by follows
+/// each measurement.
 fn tune<M: RateModel>(
     model: &M,
     sizes: &[usize],
-    target: f64,
+    goal: Goal,
+    plan: f64,
     step_scale: f64,
-) -> Result<Option<Tuned>, M::Error> {
+) -> Result<Tune, M::Error> {
     let kg_pca = model.truncation_kg(sizes);
-    let Some(q_goal) = quantization_goal(kg_pca, target) else {
-        return Ok(None);
+    let mut out = Tune::default();
+    let mut aim = plan;
+    let mut q_goal = match (quantization_goal(kg_pca, aim), goal) {
+        (Some(q), _) => q,
+        (None, Goal::Kg(_)) => return Ok(out),
+        (None, Goal::Edge(_)) => 0.5 * aim,
     };
     let mut step = model.step_for_quantization_kg(sizes, q_goal) * step_scale;
-    let mut best: Option<Tuned> = None;
+    let mut last: Option<Vec<u8>> = None;
     for round in 0..12 {
-        let bytes = model.build(sizes, step);
-        let kg = model.measure(&bytes)?;
-        let feasible = kg <= target;
+        let Some(bytes) = model.build(sizes, step) else {
+            break;
+        };
+        if last.as_ref() == Some(&bytes) {
+            // A finer step gave the same file: the quantiser is at the
+            // finest step its 16-bit coefficients hold, nothing finer exists.
+            break;
+        }
+        let measured = model.measure(&bytes)?;
+        let closest = Closest {
+            sizes: sizes.to_vec(),
+            step,
+            len: bytes.len(),
+            measured,
+        };
+        out.closest = Closest::closer(out.closest.take(), Some(closest), goal);
+        let feasible = goal.met(&measured);
+        if let (Goal::Edge(e), Some(r)) = (goal, kg_per_edge(&measured)) {
+            aim = e * r;
+        }
+        let kg = measured.kg;
         // Quantisation error grows about linearly with the step: aim the
         // next step at the goal from this measurement.
         let q_now = (kg * kg - kg_pca * kg_pca).max(1e-12).sqrt();
         if feasible
-            && best
+            && out
+                .best
                 .as_ref()
                 .is_none_or(|b| bytes.len() < b.candidate.bytes.len())
         {
             let scale = step / model.step_for_quantization_kg(sizes, q_now).max(1e-300);
-            best = Some(Tuned {
+            out.best = Some(Tuned {
                 candidate: Candidate {
                     sizes: sizes.to_vec(),
                     step,
-                    bytes,
-                    kg,
+                    bytes: bytes.clone(),
+                    measured,
                 },
                 step_scale: scale.clamp(0.5, 2.0),
             });
+        }
+        match quantization_goal(kg_pca, aim) {
+            Some(q) => q_goal = q,
+            // Truncation alone takes what the measurement leaves.
+            None if !feasible => break,
+            None => {}
         }
         let ratio = (q_goal / q_now).clamp(0.5, 2.0);
         if feasible && (ratio < 1.02 || round >= 3) {
             break;
         }
         step *= if feasible { ratio } else { ratio.min(0.98) };
+        last = Some(bytes);
     }
-    Ok(best)
+    Ok(out)
 }
 
 /// The size of the file that basis sizes `sizes` give at the step the
-/// calibrated noise model picks for the target, without decoding it;
-/// `usize::MAX` if truncation alone misses the target.
-fn estimate<M: RateModel>(model: &M, sizes: &[usize], target: f64, step_scale: f64) -> usize {
+/// calibrated noise model picks for the KG error `plan`, without decoding
+/// it; `usize::MAX` if truncation alone misses it or the format cannot hold
+/// the file.
+fn estimate<M: RateModel>(model: &M, sizes: &[usize], plan: f64, step_scale: f64) -> usize {
     let kg_pca = model.truncation_kg(sizes);
-    match quantization_goal(kg_pca, target) {
+    match quantization_goal(kg_pca, plan) {
         None => usize::MAX,
         Some(q_goal) => {
             let step = model.step_for_quantization_kg(sizes, q_goal) * step_scale;
-            model.build(sizes, step).len()
+            model.build(sizes, step).map_or(usize::MAX, |b| b.len())
         }
     }
 }
 
-fn finish<M: RateModel>(model: &M, t: Tuned, level: Option<usize>, target: f64) -> Searched {
-    let truncation = model.truncation_kg(&t.candidate.sizes) / target;
+fn finish<M: RateModel>(
+    model: &M,
+    t: Tuned,
+    level: Option<usize>,
+    plan: f64,
+    hint: Hint,
+) -> Searched {
+    let truncation = model.truncation_kg(&t.candidate.sizes) / plan;
     Searched {
         hint: Hint {
             step_scale: t.step_scale,
             truncation,
+            kg_per_edge: kg_per_edge(&t.candidate.measured).or(hint.kg_per_edge),
         },
         level,
         candidate: t.candidate,
     }
 }
 
-/// The `--kg` search for one clustering with the given effort, starting
-/// from what an earlier search learned. `fixed_n` pins every cluster's
-/// basis size (capped by what the cluster has). `None` if no setting
-/// reaches the target; every file returned was decoded and measured at
-/// most `target`.
+/// The search for one clustering with the given effort, starting from what
+/// an earlier search learned. `fixed_n` pins every cluster's basis size
+/// (capped by what the cluster has). [`Outcome::Missed`] if no setting
+/// meets the goal; every file returned was decoded and measured within it.
 pub fn search<M: RateModel>(
     model: &M,
-    target: f64,
+    goal: Goal,
     fixed_n: Option<usize>,
     effort: Effort,
     hint: Hint,
-) -> Result<Option<Searched>, M::Error> {
+) -> Result<Outcome, M::Error> {
+    let plan = planned_kg(model, goal, &hint);
+    let mut closest: Option<Closest> = None;
     let levels = model.levels();
+    let finest: Vec<usize>;
     if fixed_n.is_some() || levels.is_empty() {
         let sizes: Vec<usize> = match fixed_n {
             Some(n) => model.max_sizes().iter().map(|&m| n.min(m)).collect(),
             None => vec![0; model.cluster_count()],
         };
-        let tuned = tune(model, &sizes, target, hint.step_scale)?;
-        return Ok(tuned.map(|t| finish(model, t, None, target)));
+        let t = tune(model, &sizes, goal, plan, hint.step_scale)?;
+        if let Some(best) = t.best {
+            return Ok(Outcome::Met(finish(model, best, None, plan, hint)));
+        }
+        closest = t.closest;
+        finest = sizes;
+    } else {
+        let last = levels.len() - 1;
+        let sizes_of = |level: usize| model.sizes_at(levels[level.min(last)]);
+        match search_levels(model, goal, plan, &levels, effort, hint)? {
+            (Some((level, best)), _) => {
+                return Ok(Outcome::Met(finish(model, best, Some(level), plan, hint)))
+            }
+            (None, c) => closest = Closest::closer(closest, c, goal),
+        }
+        finest = sizes_of(last);
     }
+    if closest.is_none() {
+        // Nothing was measured (truncation alone was estimated to miss
+        // everywhere): the finest setting at a fine step, for the record.
+        let step = model.step_for_quantization_kg(&finest, 0.1 * plan) * hint.step_scale;
+        if let Some(bytes) = model.build(&finest, step) {
+            let measured = model.measure(&bytes)?;
+            if goal.met(&measured) {
+                let t = Tuned {
+                    candidate: Candidate {
+                        sizes: finest,
+                        step,
+                        bytes,
+                        measured,
+                    },
+                    step_scale: hint.step_scale,
+                };
+                let level = (fixed_n.is_none() && !levels.is_empty()).then(|| levels.len() - 1);
+                return Ok(Outcome::Met(finish(model, t, level, plan, hint)));
+            }
+            closest = Some(Closest {
+                sizes: finest,
+                step,
+                len: bytes.len(),
+                measured,
+            });
+        }
+    }
+    Ok(Outcome::Missed(closest))
+}
+
+/// The level search of [`search`]: the chosen level and its file, or the
+/// closest file measured.
+#[allow(clippy::type_complexity)]
+fn search_levels<M: RateModel>(
+    model: &M,
+    goal: Goal,
+    plan: f64,
+    levels: &[f64],
+    effort: Effort,
+    hint: Hint,
+) -> Result<(Option<(usize, Tuned)>, Option<Closest>), M::Error> {
+    let mut closest: Option<Closest> = None;
     let last = levels.len() - 1;
     let sizes_of = |level: usize| model.sizes_at(levels[level.min(last)]);
     let trunc = |l: usize| model.truncation_kg(&sizes_of(l));
     // The coarsest level that leaves room for quantisation.
-    let first = (0..=last)
-        .find(|&l| trunc(l) < target * 0.9)
-        .unwrap_or(last);
+    let first = (0..=last).find(|&l| trunc(l) < plan * 0.9).unwrap_or(last);
     // Start where the last search ended (truncation decreases with the level).
     let start = (first..=last)
-        .find(|&l| trunc(l) <= hint.truncation * target)
+        .find(|&l| trunc(l) <= hint.truncation * plan)
         .unwrap_or(last);
 
     // Compass search on the estimated size: steps of `d` levels, halved
@@ -257,7 +501,7 @@ pub fn search<M: RateModel>(
             .collect();
         let sizes: Vec<usize> = todo
             .par_iter()
-            .map(|&l| estimate(model, &sizes_of(l), target, hint.step_scale))
+            .map(|&l| estimate(model, &sizes_of(l), plan, hint.step_scale))
             .collect();
         estimated.extend(todo.into_iter().zip(sizes));
     };
@@ -304,7 +548,9 @@ pub fn search<M: RateModel>(
     order.sort_unstable();
     let mut chosen = None;
     for &(_, l) in &order {
-        if let Some(c) = tune(model, &sizes_of(l), target, hint.step_scale)? {
+        let t = tune(model, &sizes_of(l), goal, plan, hint.step_scale)?;
+        closest = Closest::closer(closest, t.closest, goal);
+        if let Some(c) = t.best {
             chosen = Some((l, c));
             break;
         }
@@ -313,9 +559,11 @@ pub fn search<M: RateModel>(
         Some(x) => x,
         None => {
             // Nothing estimated can reach the target: the finest level.
-            match tune(model, &sizes_of(last), target, hint.step_scale)? {
+            let t = tune(model, &sizes_of(last), goal, plan, hint.step_scale)?;
+            closest = Closest::closer(closest, t.closest, goal);
+            match t.best {
                 Some(t) => (last, t),
-                None => return Ok(None),
+                None => return Ok((None, closest)),
             }
         }
     };
@@ -338,14 +586,14 @@ pub fn search<M: RateModel>(
                 break;
             }
             let scale = best.step_scale;
-            let results: Vec<Result<Option<Tuned>, M::Error>> = around
+            let results: Vec<Result<Tune, M::Error>> = around
                 .par_iter()
-                .map(|&l| tune(model, &sizes_of(l), target, scale))
+                .map(|&l| tune(model, &sizes_of(l), goal, plan, scale))
                 .collect();
             let mut moved = false;
             for (l, r) in around.into_iter().zip(results) {
                 tried.insert(l, ());
-                if let Some(c) = r? {
+                if let Some(c) = r?.best {
                     if key(&c) < key(&best) {
                         best = c;
                         level = l;
@@ -358,48 +606,73 @@ pub fn search<M: RateModel>(
             }
         }
     }
-    Ok(Some(finish(model, best, Some(level), target)))
+    debug_assert!(goal.met(&best.candidate.measured));
+    Ok((Some((level, best)), closest))
 }
 
 /// `--clusters auto`: a descent over the cluster count on the compressed
 /// size (thesis 3.4, 4.1). Counts grow geometrically (1, 2, 3, 4, 6, 8, 11,
-/// 16, ...) until two in a row are larger than the best, then unit steps
-/// refine around the best. `at(k)` encodes with `k` clusters (counts are
-/// tried one after the other, so `at` may carry state from one to the
-/// next); `size` is what is minimised. Only the best result is kept.
+/// 16, ...) until two in a row are larger than the best or miss the target,
+/// then unit steps refine around the best. `at(k)` encodes with `k`
+/// clusters, `Ok(None)` if no setting with `k` clusters meets the target
+/// (that count is skipped: it is no answer, and no reason to stop); counts
+/// are tried one after the other, so `at` may carry state from one to the
+/// next. `size` is what is minimised. Only the best result is kept; `None`
+/// if no count tried meets the target (the growth then goes on for
+/// [`MISSES_BEFORE_GIVING_UP`] counts).
 pub fn descend_cluster_count<T, E>(
     vertex_count: usize,
-    mut at: impl FnMut(usize) -> Result<T, E>,
+    mut at: impl FnMut(usize) -> Result<Option<T>, E>,
     size: impl Fn(&T) -> usize,
-) -> Result<(T, usize), E> {
+) -> Result<Option<(T, usize)>, E> {
     let max_k = vertex_count.clamp(1, 256);
-    let mut sizes: BTreeMap<usize, usize> = BTreeMap::new();
+    let mut sizes: BTreeMap<usize, Option<usize>> = BTreeMap::new();
     let mut best: Option<(usize, usize, T)> = None;
-    let mut eval = |k: usize| -> Result<usize, E> {
+    let mut eval = |k: usize| -> Result<Option<usize>, E> {
         if let Some(&n) = sizes.get(&k) {
             return Ok(n);
         }
-        let t = at(k)?;
-        let n = size(&t);
+        let n = at(k)?.map(|t| {
+            let n = size(&t);
+            if best.as_ref().is_none_or(|b| n < b.0) {
+                best = Some((n, k, t));
+            }
+            n
+        });
         sizes.insert(k, n);
-        if best.as_ref().is_none_or(|b| n < b.0) {
-            best = Some((n, k, t));
-        }
         Ok(n)
     };
-    let mut best_n = (eval(1)?, 1usize);
+    let better = |n: Option<usize>, best: Option<(usize, usize)>| match (n, best) {
+        (Some(n), Some(b)) => n < b.0,
+        (Some(_), None) => true,
+        (None, _) => false,
+    };
+    let mut best_n: Option<(usize, usize)> = eval(1)?.map(|n| (n, 1));
     let mut worse = 0;
+    let mut misses = usize::from(best_n.is_none());
     let mut k = 1usize;
-    while worse < 2 && k < max_k {
+    while k < max_k {
+        let done = match best_n {
+            Some(_) => worse >= 2,
+            None => misses >= MISSES_BEFORE_GIVING_UP,
+        };
+        if done {
+            break;
+        }
         k = ((k as f64 * 1.4).round() as usize).max(k + 1).min(max_k);
         let n = eval(k)?;
-        if n < best_n.0 {
-            best_n = (n, k);
+        if better(n, best_n) {
+            best_n = n.map(|n| (n, k));
             worse = 0;
-        } else {
+        } else if best_n.is_some() {
             worse += 1;
+        } else {
+            misses += 1;
         }
     }
+    let Some(mut best_n) = best_n else {
+        return Ok(None);
+    };
     // Unit steps around the best, while they improve.
     for dir in [-1i64, 1] {
         let mut k = best_n.1 as i64;
@@ -408,18 +681,20 @@ pub fn descend_cluster_count<T, E>(
             if k < 1 || k as usize > max_k {
                 break;
             }
-            let n = eval(k as usize)?;
-            if n < best_n.0 {
-                best_n = (n, k as usize);
-            } else {
-                break;
+            match eval(k as usize)? {
+                Some(n) if n < best_n.0 => best_n = (n, k as usize),
+                _ => break,
             }
         }
     }
     let (_, k, t) = best.expect("the best count was evaluated");
     debug_assert_eq!(k, best_n.1);
-    Ok((t, k))
+    Ok(Some((t, k)))
 }
+
+/// Counts the descent tries, while none meets the target, before it gives
+/// up (1, 2, 3, 4, 6, 8 clusters).
+pub const MISSES_BEFORE_GIVING_UP: usize = 6;
 
 #[cfg(test)]
 mod tests {
@@ -434,18 +709,27 @@ mod tests {
     const NOISE: f64 = 1.1;
     /// Quantisation KG error per unit step and root coded value.
     const Q: f64 = 0.001;
+    /// The fake's prior of KG error per edge error.
+    const KG_PER_EDGE: f64 = 40.0;
 
     /// A closed-form model: cluster `c` has `members[c]` vertices and
     /// eigenvalues `scale[c] * DECAY^k`; truncation leaves the root of the
     /// energy left out; quantisation adds `NOISE * Q * step * sqrt(values)`
     /// in quadrature, and `floor` stands for an error no setting removes.
     /// A file is its sizes and step followed by zeros up to a length that
-    /// grows with the coded values and the fineness of the step.
+    /// grows with the coded values and the fineness of the step. Steps
+    /// below `finest` are built as `finest` (a quantiser at the finest step
+    /// its 16-bit values hold). The edge error is the KG error over a ratio
+    /// that drifts with the step, near `KG_PER_EDGE`.
     struct Fake {
         members: Vec<usize>,
         /// `eigen[c][k]`, computed once (so that every use sees the same bits).
         eigen: Vec<Vec<f64>>,
         floor: f64,
+        finest: f64,
+        /// Measured errors times a factor in `1 - noise ..= 1 + noise` that
+        /// jumps with the file (a measurement the noise model cannot follow).
+        noise: f64,
     }
 
     impl Fake {
@@ -458,6 +742,8 @@ mod tests {
                 members: vec![50, 200, 20],
                 eigen,
                 floor,
+                finest: 0.0,
+                noise: 0.0,
             }
         }
 
@@ -483,7 +769,22 @@ mod tests {
         fn kg(&self, sizes: &[usize], step: f64) -> f64 {
             let t = self.truncation_kg(sizes);
             let q = NOISE * Q * step * self.values(sizes).sqrt();
-            (t * t + q * q + self.floor * self.floor).sqrt()
+            let kg = (t * t + q * q + self.floor * self.floor).sqrt();
+            if self.noise == 0.0 {
+                return kg;
+            }
+            // A deterministic jump from the file's sizes and step bits.
+            let mut h = step.to_bits() ^ 0x9e37_79b9_7f4a_7c15;
+            for &n in sizes {
+                h = (h ^ n as u64).wrapping_mul(0x100_0000_01b3);
+            }
+            h ^= h >> 29;
+            let u = (h % 10_000) as f64 / 10_000.0;
+            kg * (1.0 + self.noise * (2.0 * u - 1.0))
+        }
+
+        fn edge(&self, kg: f64, step: f64) -> f64 {
+            kg / (KG_PER_EDGE * (1.0 + 0.3 / (1.0 + step)))
         }
 
         /// The smallest file meeting `target` over every level, each at the
@@ -547,29 +848,49 @@ mod tests {
             kg / (Q * self.values(sizes).sqrt())
         }
 
-        fn build(&self, sizes: &[usize], step: f64) -> Vec<u8> {
+        fn kg_per_edge_error(&self) -> f64 {
+            KG_PER_EDGE
+        }
+
+        fn build(&self, sizes: &[usize], step: f64) -> Option<Vec<u8>> {
+            let step = step.max(self.finest);
             let mut bytes = vec![sizes.len() as u8];
             bytes.extend(sizes.iter().map(|&n| n as u8));
             bytes.extend_from_slice(&step.to_le_bytes());
             bytes.resize(self.len(sizes, step).max(bytes.len()), 0);
-            bytes
+            Some(bytes)
         }
 
-        fn measure(&self, bytes: &[u8]) -> Result<f64, String> {
+        fn measure(&self, bytes: &[u8]) -> Result<Measured, String> {
             let k = *bytes.first().ok_or("empty file")? as usize;
             let sizes: Vec<usize> = bytes[1..=k].iter().map(|&n| n as usize).collect();
             let step = f64::from_le_bytes(bytes[1 + k..9 + k].try_into().unwrap());
-            Ok(self.kg(&sizes, step))
+            let kg = self.kg(&sizes, step);
+            Ok(Measured {
+                kg,
+                edge: self.edge(kg, step),
+            })
         }
     }
 
-    fn search_fake(
-        m: &Fake,
-        target: f64,
-        fixed: Option<usize>,
-        effort: Effort,
-    ) -> Option<Searched> {
-        search(m, target, fixed, effort, Hint::default()).expect("the fake never fails")
+    fn search_fake(m: &Fake, goal: Goal, fixed: Option<usize>, effort: Effort) -> Outcome {
+        search(m, goal, fixed, effort, Hint::default()).expect("the fake never fails")
+    }
+
+    fn met(m: &Fake, target: f64, fixed: Option<usize>, effort: Effort) -> Option<Searched> {
+        search_fake(m, Goal::Kg(target), fixed, effort).met()
+    }
+
+    /// A returned file is the one measured, and within the goal.
+    fn check_honest(m: &Fake, goal: Goal, s: &Searched) {
+        let c = &s.candidate;
+        assert!(goal.met(&c.measured), "{goal:?}: {:?}", c.measured);
+        assert_eq!(
+            m.measure(&c.bytes),
+            Ok(c.measured),
+            "the file is the one measured"
+        );
+        assert_eq!(Some(c.bytes.clone()), m.build(&c.sizes, c.step));
     }
 
     #[test]
@@ -578,15 +899,9 @@ mod tests {
         for target in [0.05, 0.1, 0.3, 1.0] {
             let best = m.best_len(target);
             for effort in [Effort::Estimate, Effort::Full] {
-                let s = search_fake(&m, target, None, effort).expect("reachable");
+                let s = met(&m, target, None, effort).expect("reachable");
+                check_honest(&m, Goal::Kg(target), &s);
                 let c = &s.candidate;
-                assert!(c.kg <= target, "{target} {effort:?}: KG {}", c.kg);
-                assert_eq!(
-                    m.measure(&c.bytes),
-                    Ok(c.kg),
-                    "the file is the one measured"
-                );
-                assert_eq!(c.bytes, m.build(&c.sizes, c.step));
                 assert_eq!(m.sizes_at(m.levels()[s.level.unwrap()]), c.sizes);
                 // Within the search's step tolerance (2 %) of the optimum.
                 let len = c.bytes.len();
@@ -603,12 +918,20 @@ mod tests {
     #[test]
     fn search_with_fixed_sizes_caps_them_and_tunes_the_step() {
         let m = Fake::new(0.0);
-        let s = search_fake(&m, 0.5, Some(N + 5), Effort::Full).expect("reachable");
+        let s = met(&m, 0.5, Some(N + 5), Effort::Full).expect("reachable");
         assert_eq!(s.candidate.sizes, vec![N; 3]);
         assert_eq!(s.level, None);
-        assert!(s.candidate.kg <= 0.5);
-        // Too few components: truncation alone misses the target.
-        assert!(search_fake(&m, 0.5, Some(1), Effort::Full).is_none());
+        assert!(s.candidate.measured.kg <= 0.5);
+        // Too few components: truncation alone misses the target, and the
+        // closest file is measured all the same.
+        match search_fake(&m, Goal::Kg(0.5), Some(1), Effort::Full) {
+            Outcome::Missed(Some(c)) => {
+                assert_eq!(c.sizes, vec![1; 3]);
+                assert!(c.measured.kg > 0.5);
+                assert!(m.truncation_kg(&c.sizes) <= c.measured.kg);
+            }
+            o => panic!("{o:?}"),
+        }
     }
 
     #[test]
@@ -616,17 +939,96 @@ mod tests {
         let m = Fake::new(0.2);
         for fixed in [None, Some(N)] {
             for effort in [Effort::Estimate, Effort::Full] {
-                assert!(search_fake(&m, 0.1, fixed, effort).is_none());
+                match search_fake(&m, Goal::Kg(0.1), fixed, effort) {
+                    Outcome::Missed(Some(c)) => {
+                        // The closest measured is at the floor, no lower.
+                        assert!(c.measured.kg >= 0.2 && c.measured.kg < 0.3, "{c:?}");
+                    }
+                    o => panic!("{fixed:?} {effort:?}: {o:?}"),
+                }
             }
         }
         // Above the floor: what is returned is honest, and a loose target
         // is reached.
         for target in [0.21, 0.25, 0.4, 1.0] {
-            if let Some(s) = search_fake(&m, target, None, Effort::Full) {
-                assert!(s.candidate.kg <= target, "{target}: {}", s.candidate.kg);
+            if let Some(s) = met(&m, target, None, Effort::Full) {
+                check_honest(&m, Goal::Kg(target), &s);
             }
         }
-        assert!(search_fake(&m, 1.0, None, Effort::Full).is_some());
+        assert!(met(&m, 1.0, None, Effort::Full).is_some());
+    }
+
+    #[test]
+    fn a_step_below_what_the_format_holds_ends_the_tuning() {
+        // Every step below `finest` builds the same file: the search stops
+        // refining it and says that the target is missed.
+        let mut m = Fake::new(0.0);
+        m.finest = 5.0;
+        for fixed in [None, Some(N)] {
+            match search_fake(&m, Goal::Kg(0.01), fixed, Effort::Full) {
+                Outcome::Missed(Some(c)) => assert!(c.measured.kg > 0.01, "{c:?}"),
+                o => panic!("{o:?}"),
+            }
+        }
+        let s = met(&m, 2.0, None, Effort::Full).expect("a loose target");
+        check_honest(&m, Goal::Kg(2.0), &s);
+    }
+
+    #[test]
+    fn the_search_never_returns_an_infeasible_candidate() {
+        // Measurements the noise model cannot predict (jumps of up to 30 %
+        // from one file to the next, a floor, steps the format cuts off):
+        // whatever the search returns was measured within the target.
+        let mut met_count = 0;
+        for (noise, floor, finest) in [(0.3, 0.0, 0.0), (0.3, 0.05, 0.0), (0.15, 0.0, 20.0)] {
+            let mut m = Fake::new(floor);
+            m.noise = noise;
+            m.finest = finest;
+            for i in 0..24 {
+                let target = 0.02 * 1.25f64.powi(i);
+                for goal in [Goal::Kg(target), Goal::Edge(target / KG_PER_EDGE)] {
+                    for fixed in [None, Some(4), Some(N)] {
+                        for effort in [Effort::Estimate, Effort::Full] {
+                            match search_fake(&m, goal, fixed, effort) {
+                                Outcome::Met(s) => {
+                                    check_honest(&m, goal, &s);
+                                    met_count += 1;
+                                }
+                                Outcome::Missed(c) => {
+                                    let c = c.expect("the closest file is measured");
+                                    assert!(!goal.met(&c.measured), "{goal:?}: {c:?}");
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(met_count > 300, "{met_count}");
+    }
+
+    #[test]
+    fn edge_goals_are_met_by_measurement() {
+        let m = Fake::new(0.0);
+        for edge in [0.001, 0.003, 0.01, 0.03] {
+            let kg_best = m.best_len(edge * KG_PER_EDGE);
+            for effort in [Effort::Estimate, Effort::Full] {
+                let s = match search_fake(&m, Goal::Edge(edge), None, effort) {
+                    Outcome::Met(s) => s,
+                    o => panic!("{edge}: {o:?}"),
+                };
+                check_honest(&m, Goal::Edge(edge), &s);
+                // Close to the goal (the ratio of the two errors drifts
+                // with the step, and the search follows it).
+                let e = s.candidate.measured.edge;
+                assert!(e > 0.9 * edge, "{edge} {effort:?}: {e} far below");
+                // The edge error is below KG / KG_PER_EDGE: files no larger
+                // than for the KG target that prior gives.
+                assert!(s.candidate.bytes.len() <= kg_best * 11 / 10, "{edge}");
+                let r = s.hint.kg_per_edge.expect("calibrated");
+                assert!(r > KG_PER_EDGE && r < KG_PER_EDGE * 1.3, "{r}");
+            }
+        }
     }
 
     #[test]
@@ -652,16 +1054,19 @@ mod tests {
             fn step_for_quantization_kg(&self, sizes: &[usize], kg: f64) -> f64 {
                 self.0.step_for_quantization_kg(sizes, kg)
             }
-            fn build(&self, sizes: &[usize], step: f64) -> Vec<u8> {
+            fn kg_per_edge_error(&self) -> f64 {
+                self.0.kg_per_edge_error()
+            }
+            fn build(&self, sizes: &[usize], step: f64) -> Option<Vec<u8>> {
                 self.0.build(sizes, step)
             }
-            fn measure(&self, _: &[u8]) -> Result<f64, String> {
+            fn measure(&self, _: &[u8]) -> Result<Measured, String> {
                 Err("does not decode".into())
             }
         }
         let r = search(
             &Broken(Fake::new(0.0)),
-            0.1,
+            Goal::Kg(0.1),
             None,
             Effort::Full,
             Hint::default(),
@@ -678,7 +1083,7 @@ mod tests {
                 .build()
                 .unwrap();
             pool.install(|| {
-                let s = search_fake(&m, 0.1, None, Effort::Full).unwrap();
+                let s = met(&m, 0.1, None, Effort::Full).unwrap();
                 (s.candidate, s.level, s.hint)
             })
         };
@@ -691,7 +1096,7 @@ mod tests {
     #[test]
     fn the_hint_carries_the_calibration_to_the_next_search() {
         let m = Fake::new(0.0);
-        let first = search_fake(&m, 0.1, None, Effort::Full).unwrap();
+        let first = met(&m, 0.1, None, Effort::Full).unwrap();
         // The fake's quantisation error is NOISE times the model's: the
         // step scale learned is about 1 / NOISE.
         assert!(
@@ -699,38 +1104,45 @@ mod tests {
             "{:?}",
             first.hint
         );
-        let next = search(&m, 0.1, None, Effort::Full, first.hint)
+        let next = search(&m, Goal::Kg(0.1), None, Effort::Full, first.hint)
             .unwrap()
+            .met()
             .unwrap();
-        assert!(next.candidate.kg <= 0.1);
+        assert!(next.candidate.measured.kg <= 0.1);
         assert!(next.candidate.bytes.len() <= first.candidate.bytes.len() + 2);
     }
 
-    /// Sizes over the cluster count with a minimum at `best`, and the calls.
-    fn descend(vertex_count: usize, size: impl Fn(usize) -> usize) -> (usize, Vec<usize>) {
+    /// Sizes over the cluster count (`None`: the count misses the target),
+    /// the count chosen and the calls.
+    fn descend(
+        vertex_count: usize,
+        size: impl Fn(usize) -> Option<usize>,
+    ) -> (Option<usize>, Vec<usize>) {
         let mut calls = vec![];
-        let (t, k) = descend_cluster_count(
+        let r = descend_cluster_count(
             vertex_count,
             |k| {
                 calls.push(k);
-                Ok::<_, ()>((k, size(k)))
+                Ok::<_, ()>(size(k).map(|n| (k, n)))
             },
             |t: &(usize, usize)| t.1,
         )
         .unwrap();
-        assert_eq!(t.0, k, "the result kept is the best count's");
-        (k, calls)
+        if let Some((t, k)) = r {
+            assert_eq!(t.0, k, "the result kept is the best count's");
+        }
+        let mut unique = calls.clone();
+        unique.sort_unstable();
+        unique.dedup();
+        assert_eq!(unique.len(), calls.len(), "a count tried twice: {calls:?}");
+        (r.map(|(_, k)| k), calls)
     }
 
     #[test]
     fn cluster_count_descent_stops_at_the_minimum() {
         for best in [1usize, 2, 7, 9, 23, 60] {
-            let (k, calls) = descend(10_000, |k| 1000 + 10 * k.abs_diff(best).pow(2));
-            assert_eq!(k, best, "calls {calls:?}");
-            let mut unique = calls.clone();
-            unique.sort_unstable();
-            unique.dedup();
-            assert_eq!(unique.len(), calls.len(), "a count tried twice: {calls:?}");
+            let (k, calls) = descend(10_000, |k| Some(1000 + 10 * k.abs_diff(best).pow(2)));
+            assert_eq!(k, Some(best), "calls {calls:?}");
             // Geometric growth: two worse counts past the minimum, then unit
             // steps around it; never the whole range.
             assert!(
@@ -748,12 +1160,38 @@ mod tests {
     fn cluster_count_descent_is_capped() {
         // Smaller with every cluster: the count stops at the vertex count,
         // and at 256 whatever the vertex count.
-        let (k, calls) = descend(5, |k| 1000 - k);
-        assert_eq!((k, calls.iter().max().copied()), (5, Some(5)));
-        let (k, _) = descend(100_000, |k| 100_000 - k);
-        assert_eq!(k, 256);
+        let (k, calls) = descend(5, |k| Some(1000 - k));
+        assert_eq!((k, calls.iter().max().copied()), (Some(5), Some(5)));
+        let (k, _) = descend(100_000, |k| Some(100_000 - k));
+        assert_eq!(k, Some(256));
         // A failing count fails the descent.
-        let r = descend_cluster_count(100, |k| if k == 3 { Err("no") } else { Ok(k) }, |_| 1);
+        let r = descend_cluster_count(100, |k| if k == 3 { Err("no") } else { Ok(Some(k)) }, |_| 1);
         assert_eq!(r.err(), Some("no"));
+    }
+
+    #[test]
+    fn cluster_count_descent_skips_counts_that_miss_the_target() {
+        let bowl = |best: usize| move |k: usize| 1000 + 10 * k.abs_diff(best).pow(2);
+        // The best count's neighbour misses: the best is still found (the
+        // clip-24fps case: 2 clusters best, 3 missing the target).
+        let (k, calls) = descend(1000, |k| (k != 3).then(|| bowl(2)(k)));
+        assert_eq!(k, Some(2), "{calls:?}");
+        // Counts on the way miss: skipped, the descent goes on past them.
+        let (k, calls) = descend(1000, |k| (k != 2 && k != 4).then(|| bowl(7)(k)));
+        assert_eq!(k, Some(7), "{calls:?}");
+        assert!(calls.contains(&2) && calls.contains(&4));
+        // The unit steps stop at a count that misses, keeping the best.
+        let (k, _) = descend(1000, |k| (k != 8).then(|| bowl(9)(k)));
+        assert_eq!(k, Some(9));
+        // One cluster misses, more reach it.
+        let (k, calls) = descend(1000, |k| (k >= 3).then(|| bowl(5)(k)));
+        assert_eq!(k, Some(5), "{calls:?}");
+        // None reaches it: the growth gives up after a few counts.
+        let (k, calls) = descend(1000, |_| None);
+        assert_eq!(k, None);
+        assert_eq!(
+            calls,
+            vec![1, 2, 3, 4, 6, 8][..MISSES_BEFORE_GIVING_UP].to_vec()
+        );
     }
 }

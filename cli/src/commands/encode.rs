@@ -131,6 +131,7 @@ fn encode_one(
         "bytes": encoded.bytes.len(),
         "bpfv": rate,
         "kg_percent": encoded.kg,
+        "edge_error": encoded.edge_error,
         "sted": sted_value,
         "clusters": encoded.basis_sizes.len(),
         "basis_sizes": encoded.basis_sizes,
@@ -155,7 +156,7 @@ fn encode_one(
         "peak_memory_bytes": peak_memory_bytes(),
     });
     let text = format!(
-            "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, STED {}, {} cluster(s), basis {:?}, {:.2} s",
+            "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, mean error {:.3e} edge lengths, STED {}, {} cluster(s), basis {:?}, {:.2} s",
             output.display(),
             anim.vertex_count,
             anim.triangles.len(),
@@ -163,6 +164,7 @@ fn encode_one(
             encoded.bytes.len(),
             rate,
             encoded.kg,
+            encoded.edge_error,
             sted_value.map_or("-".to_string(), |s| format!("{s:.5}")),
             encoded.basis_sizes.len(),
             encoded.basis_sizes,
@@ -235,7 +237,11 @@ fn encode_in_pool(a: EncodeArgs) -> Result<(), Failure> {
             }
             Err(f) => {
                 let inputs: Vec<String> = g.iter().map(|p| p.display().to_string()).collect();
-                eprintln!("dymesh: error: {}: {f}", inputs.join(" "));
+                if f.names(&g[0]) {
+                    eprintln!("dymesh: error: {f}");
+                } else {
+                    eprintln!("dymesh: error: {}: {f}", inputs.join(" "));
+                }
                 failures.push(json!({"inputs": g, "error": f.to_string()}));
             }
         }

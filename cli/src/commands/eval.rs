@@ -114,16 +114,17 @@ pub fn run(a: EvalArgs) -> Result<(), Failure> {
         println!(
             "{}",
             json!({"command": "eval", "input": dym, "bytes": bytes.len(), "bpfv": rate,
-            "kg_percent": report.kg_percent, "sted": s, "mse": report.mse, "max_abs": report.max_abs,
+            "kg_percent": report.kg_percent, "edge_error": report.edge_error, "sted": s, "mse": report.mse, "max_abs": report.max_abs,
             "sweep": sweep, "frame_errors": frame_errors, "plots": plots})
         );
     } else {
         report!(
-            "{}: {} bytes, {:.4} bpfv, KG error {:.4} %, STED {:.6}, max error {:.3e}, MSE {:.3e}",
+            "{}: {} bytes, {:.4} bpfv, KG error {:.4} %, mean error {:.3e} edge lengths, STED {:.6}, max error {:.3e}, MSE {:.3e}",
             dym.display(),
             bytes.len(),
             rate,
             report.kg_percent,
+            report.edge_error,
             s,
             report.max_abs,
             report.mse
