@@ -278,6 +278,20 @@ fn leading_eigen_or_all(
             if (enough && converged && count < steps) || exhausted {
                 let basis = DMatrix::from_columns(&q);
                 let vecs = basis * s.columns(0, count);
+                // The residual estimate above holds in exact arithmetic; a
+                // Ritz value can converge with a vector that does not (seen
+                // on a component 2e-6 of the largest, right value, vector
+                // in the noise: the rate control then trusted a truncation
+                // error 8,000 times too small). Each vector must carry its
+                // value's energy, or the dense solver answers.
+                let honest = (0..count).all(|i| {
+                    let v = vecs.column(i);
+                    let energy = v.dot(&(g * v));
+                    (energy - theta[i]).abs() <= RITZ_ENERGY_TOL * trace
+                });
+                if !honest {
+                    return sorted_eigen(g.clone());
+                }
                 return (theta[..count].to_vec(), vecs);
             }
             next_check = steps + 8.max(steps / 4);
@@ -301,15 +315,32 @@ fn leading_eigen_or_all(
     }
 }
 
+/// How far (relative to the trace) the energy a Lanczos vector carries may
+/// be from its Ritz value: at 1e-10, a truncation KG error estimated from
+/// the values is off by at most 1e-5 of the motion (0.001 %).
+const RITZ_ENERGY_TOL: f64 = 1e-10;
+
+/// Eigenvalues (at least 0, as a Gram matrix has them) and eigenvectors of
+/// a symmetric matrix, by decreasing value.
 fn sorted_eigen(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
-    let eig = SymmetricEigen::new(g);
-    let mut order: Vec<usize> = (0..eig.eigenvalues.len()).collect();
-    order.sort_by(|&a, &b| {
-        eig.eigenvalues[b]
-            .total_cmp(&eig.eigenvalues[a])
-            .then(a.cmp(&b))
-    });
-    let vals = order.iter().map(|&i| eig.eigenvalues[i].max(0.0)).collect();
+    let (vals, vecs) = eigen_pairs(g);
+    (vals.into_iter().map(|l| l.max(0.0)).collect(), vecs)
+}
+
+/// Eigenvalues and eigenvectors of a symmetric matrix, by decreasing value.
+fn eigen_pairs(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
+    let eig = SymmetricEigen::new(g.clone());
+    // nalgebra's SymmetricEigen can pair an eigenvalue with another one's
+    // vector (nalgebra issue 1109; seen here on two components of 8.2e8
+    // and 7.2e8 beside one of 4e14). The vectors are right: each one's
+    // value is its own Rayleigh quotient, one matrix product.
+    let gv = &g * &eig.eigenvectors;
+    let values: Vec<f64> = (0..eig.eigenvalues.len())
+        .map(|i| eig.eigenvectors.column(i).dot(&gv.column(i)))
+        .collect();
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
+    let vals = order.iter().map(|&i| values[i]).collect();
     let vecs = DMatrix::from_fn(eig.eigenvectors.nrows(), order.len(), |r, c| {
         eig.eigenvectors[(r, order[c])]
     });
@@ -423,6 +454,134 @@ mod tests {
         }
         // No tail: every pair, as the dense solver gives them.
         assert_eq!(leading_eigen(&g, 0.0, 0).0.len(), n);
+    }
+
+    /// nalgebra issue 1109: this matrix's dense decomposition pairs two
+    /// eigenvalues with each other's vectors; the values sorted_eigen gives
+    /// are each vector's own.
+    #[test]
+    fn dense_pairs_are_each_vectors_own() {
+        #[rustfmt::skip]
+        let m = DMatrix::<f64>::from_row_slice(4, 4, &[
+            -19884.07, -10.07188, 11.277279, -188560.63,
+            -10.07188, 12.518197, 1.3770627, -102.97504,
+            11.277279, 1.3770627, 14.587362, 113.26099,
+            -188560.63, -102.97504, 113.26099, -1788112.3,
+        ]);
+        let raw = SymmetricEigen::new(m.clone());
+        let paired_wrong = (0..4).any(|k| {
+            let v = raw.eigenvectors.column(k);
+            (&m * v - v * raw.eigenvalues[k]).norm() > 1e-6 * m.norm()
+        });
+        // (If a later nalgebra fixes it, this test still checks ours.)
+        eprintln!("nalgebra pairs a value with another's vector: {paired_wrong}");
+        let (vals, vecs) = eigen_pairs(m.clone());
+        for k in 0..4 {
+            let v = vecs.column(k);
+            let r = (&m * v - v * vals[k]).norm();
+            assert!(r <= 1e-9 * m.norm(), "pair {k}: residual {r}");
+        }
+        assert!(vals.windows(2).all(|w| w[0] >= w[1]), "{vals:?}");
+    }
+
+    /// Every pair the Lanczos solver returns carries its value's energy,
+    /// even for components a millionth of the largest beside a noise floor
+    /// (the property test of issue 12 found a Ritz value right to 1e-6 with
+    /// a vector in the noise, on an animation with eigenvalues like these).
+    #[test]
+    fn lanczos_vectors_carry_their_values() {
+        let n = 81usize;
+        let a = DMatrix::<f64>::from_fn(n, n, |i, j| ((i * 37 + j * 113) as f64 * 0.4123).sin());
+        let q = a.qr().q();
+        let mut lambda = vec![3.6e14, 2.77e14, 1.8e14, 1.52e14, 2.5e12, 7.67e8, 6.8e8];
+        lambda.extend((0..n - lambda.len()).map(|k| 1.2 * 0.99f64.powi(k as i32)));
+        for scale in [1.0, 1e-6, 1e6] {
+            let d =
+                DMatrix::<f64>::from_fn(n, n, |i, j| if i == j { scale * lambda[i] } else { 0.0 });
+            let g = &q * d * q.transpose();
+            let trace = g.trace();
+            for tail in [1e3, 1e5, 1e8, 1e10].map(|t| t * scale) {
+                for give_up in [n / 8, usize::MAX] {
+                    let (vals, vecs) = leading_eigen_or_all(&g, tail, 0, give_up);
+                    assert!(trace - vals.iter().sum::<f64>() <= tail * (1.0 + 1e-6));
+                    for (k, &val) in vals.iter().enumerate() {
+                        let v = vecs.column(k);
+                        let energy = v.dot(&(&g * v));
+                        assert!(
+                            (energy - val).abs() <= 1e-9 * trace,
+                            "scale {scale} tail {tail}: pair {k} value {val:e} carries {energy:e}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// The same on trajectories: a static spread, one strong motion and
+    /// motions of 1e-3 to 1e-12 of it, rounded to whole grid units (the
+    /// property test's near-degenerate basis): the kept vectors leave the
+    /// residual their values say.
+    #[test]
+    fn leading_components_of_a_near_degenerate_animation() {
+        for (nx, ny, frames, size) in [
+            (12usize, 11usize, 27usize, 1e6),
+            (11, 12, 27, 1e6),
+            (9, 7, 20, 3e5),
+            (12, 11, 30, 1e5),
+        ] {
+            let dim = 3 * frames;
+            let mut rows = Vec::new();
+            for j in 0..ny {
+                for i in 0..nx {
+                    for f in 0..frames {
+                        let t = f as f64 * 0.3;
+                        let mut p = [
+                            i as f64 / nx as f64,
+                            0.1 * ((i * 7 + j * 3) % 5) as f64 / 5.0 + 0.5 * (t + i as f64).sin(),
+                            j as f64 / ny as f64,
+                        ];
+                        for k in 0..4 {
+                            p[(k % 3 + 1) % 3] += 10f64.powi(-3 - 3 * k as i32)
+                                * ((k + 2) as f64 * t + j as f64).cos();
+                        }
+                        rows.extend(p.map(|x| (x * size).round()));
+                    }
+                }
+            }
+            let n = nx * ny;
+            let mean = column_mean(&rows, dim);
+            let total: f64 = rows
+                .chunks_exact(dim)
+                .map(|r| {
+                    r.iter()
+                        .zip(&mean)
+                        .map(|(x, m)| (x - m).powi(2))
+                        .sum::<f64>()
+                })
+                .sum();
+            for tail in [1e2, 1e4, 1e6, 1e8] {
+                let pca = Pca::fit_leading(&rows, dim, dim, tail, 0);
+                let mut res: Vec<f64> = rows
+                    .chunks_exact(dim)
+                    .flat_map(|r| r.iter().zip(&mean).map(|(x, m)| x - m).collect::<Vec<_>>())
+                    .collect();
+                for (k, b) in pca.basis.iter().enumerate() {
+                    for r in res.chunks_exact_mut(dim) {
+                        let c: f64 = r.iter().zip(b).map(|(x, d)| x * d).sum();
+                        for (x, d) in r.iter_mut().zip(b) {
+                            *x -= c * d;
+                        }
+                    }
+                    let left: f64 = res.iter().map(|x| x * x).sum();
+                    let said = pca.residual_energy(k + 1, total);
+                    assert!(
+                        (left - said).abs() <= 1e-9 * total,
+                        "{nx} x {ny} x {frames}, tail {tail:e}: {} vectors leave {left:e}, their values say {said:e} (of {n} rows)",
+                        k + 1
+                    );
+                }
+            }
+        }
     }
 
     #[test]
