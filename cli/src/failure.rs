@@ -82,13 +82,13 @@ fn change_flag(c: &Change) -> String {
         Change::GridBits(b) => format!("--grid-bits {b}"),
         Change::Clusters(ClusterCount::Auto) => "--clusters auto".into(),
         Change::Clusters(ClusterCount::Fixed(k)) => format!("--clusters {k}"),
-        Change::BasisSize(None) => "no --basis".into(),
+        Change::BasisSize(None) => "dropping --basis".into(),
         Change::BasisSize(Some(n)) => format!("--basis {n}"),
     }
 }
 
 fn changes_flags(cs: &[Change]) -> String {
-    cs.iter().map(change_flag).collect::<Vec<_>>().join(" ")
+    cs.iter().map(change_flag).collect::<Vec<_>>().join(" and ")
 }
 
 /// "No setting reaches the target" in the words of the command line: the
@@ -119,7 +119,7 @@ fn unreachable_message(u: &Unreachable) -> String {
     }
     match &u.suggestion {
         Some(s) => m.push_str(&format!(
-            "; with {} it is reached: {}, {} bytes (encoded and measured)",
+            "; {} reaches it: {}, {} bytes (encoded and measured)",
             changes_flags(&s.changes),
             error_words(t, &s.reached),
             s.reached.bytes
@@ -127,10 +127,7 @@ fn unreachable_message(u: &Unreachable) -> String {
         None if u.tried.is_empty() => {}
         None => {
             let tried: Vec<String> = u.tried.iter().map(|c| changes_flags(c)).collect();
-            m.push_str(&format!(
-                "; none of these reaches it either: {}",
-                tried.join(", ")
-            ));
+            m.push_str(&format!("; tried in vain: {}", tried.join("; ")));
         }
     }
     m

@@ -188,15 +188,12 @@ fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
 }
 
 /// The changes of options tried when `opts` cannot meet its target, in
-/// order: the finest grid, a chosen basis instead of a fixed one, one
+/// order: a chosen basis instead of a fixed one, the finest grid, one
 /// cluster, the count chosen or more clusters, then the finest grid with
 /// each of those.
 fn candidate_changes(opts: &Options, vertex_count: usize) -> Vec<Vec<Change>> {
     let finest = *Options::GRID_BITS.end();
     let mut single: Vec<Change> = Vec::new();
-    if opts.basis_size.is_some() {
-        single.push(Change::BasisSize(None));
-    }
     let most = vertex_count.min(MAX_CLUSTERS as usize);
     match opts.clusters {
         ClusterCount::Fixed(k) => {
@@ -216,8 +213,14 @@ fn candidate_changes(opts: &Options, vertex_count: usize) -> Vec<Vec<Change>> {
         }
     }
     let mut all: Vec<Vec<Change>> = Vec::new();
+    if opts.basis_size.is_some() {
+        all.push(vec![Change::BasisSize(None)]);
+    }
     if opts.grid_bits < finest {
         all.push(vec![Change::GridBits(finest)]);
+        if opts.basis_size.is_some() {
+            all.push(vec![Change::GridBits(finest), Change::BasisSize(None)]);
+        }
     }
     all.extend(single.iter().map(|&c| vec![c]));
     if opts.grid_bits < finest {
