@@ -4,7 +4,7 @@
 //! that the decoded KG error is within the encoder's own target. Encoder
 //! errors for meshes it cannot code (non-manifold, inconsistent
 //! orientation, no reachable target) are fine; panics and internal errors
-//! (`EncodeError::Internal`, "a bug") are findings.
+//! (`EncodeError::Internal` and `Unverified`, "a bug") are findings.
 //!
 //! Meshes: grid patches (open, tube, torus), optionally with triangles
 //! removed, optionally two components, or a random triangle soup; a few
@@ -164,6 +164,7 @@ fuzz_target!(|data: &[u8]| {
     let encoded = match encode(&anim, &opts) {
         Ok(e) => e,
         Err(EncodeError::Internal(m)) => panic!("internal encoder error: {m}"),
+        Err(e @ EncodeError::Unverified { .. }) => panic!("{e}"),
         Err(_) => return,
     };
     assert!(
