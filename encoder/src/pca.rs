@@ -476,9 +476,9 @@ mod tests {
         // (If a later nalgebra fixes it, this test still checks ours.)
         eprintln!("nalgebra pairs a value with another's vector: {paired_wrong}");
         let (vals, vecs) = eigen_pairs(m.clone());
-        for k in 0..4 {
+        for (k, &val) in vals.iter().enumerate() {
             let v = vecs.column(k);
-            let r = (&m * v - v * vals[k]).norm();
+            let r = (&m * v - v * val).norm();
             assert!(r <= 1e-9 * m.norm(), "pair {k}: residual {r}");
         }
         assert!(vals.windows(2).all(|w| w[0] >= w[1]), "{vals:?}");
