@@ -150,14 +150,6 @@ pub(crate) fn about_inputs(inputs: &[PathBuf], e: EncodeError) -> Failure {
     }
 }
 
-impl Failure {
-    /// Whether the message already names `path` (a batch then does not
-    /// name it again).
-    pub(crate) fn names(&self, path: &Path) -> bool {
-        self.to_string().contains(&path.display().to_string())
-    }
-}
-
 pub(crate) fn bad_file(path: &Path, e: DecodeError) -> Failure {
     Failure::BadInput(format!("{}: {e}", path.display()))
 }
