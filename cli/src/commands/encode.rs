@@ -136,6 +136,7 @@ fn encode_one(
         "bytes": encoded.bytes.len(),
         "bpfv": rate,
         "kg_percent": encoded.kg,
+        "edge_error": encoded.edge_error,
         "sted": sted_value,
         "clusters": encoded.basis_sizes.len(),
         "basis_sizes": encoded.basis_sizes,
@@ -165,7 +166,7 @@ fn encode_one(
         .map(|r| gltf_report::report_lines(&inputs[0], r, &anim))
         .unwrap_or_default();
     lines.push(format!(
-            "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, STED {}, {} cluster(s), basis {:?}, {:.2} s",
+            "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, mean error {:.3e} edge lengths, STED {}, {} cluster(s), basis {:?}, {:.2} s",
             output.display(),
             anim.vertex_count,
             anim.triangles.len(),
@@ -173,6 +174,7 @@ fn encode_one(
             encoded.bytes.len(),
             rate,
             encoded.kg,
+            encoded.edge_error,
             sted_value.map_or("-".to_string(), |s| format!("{s:.5}")),
             encoded.basis_sizes.len(),
             encoded.basis_sizes,
