@@ -8,9 +8,7 @@
 #
 #   tests/gltf-threeref.sh [path/to/dymesh]     # from anywhere; builds target/release/dymesh if not given
 #
-# A clip whose encode is refused with the encoder's non-manifold or degenerate-mesh error is reported
-# as "skipped: refused by the encoder (non-manifold)" (today's encoder takes manifold meshes only);
-# any other failure fails the script. Fox.glb (CC BY 4.0: low poly fox by PixelMannen, rigging and
+# Any failure (a refused encode too: the encoder takes any triangle mesh) fails the script. Fox.glb (CC BY 4.0: low poly fox by PixelMannen, rigging and
 # animation by @tomkranis, glTF conversion by @AsoboStudio and @scurest; ../shared/data/README.md) is
 # skipped with a message when ../shared/data is missing, and that fails under CI=true.
 # Installs what it needs: node and npm (Debian) if missing, three.js (npm, pinned by threeref's
@@ -67,7 +65,7 @@ fi
 
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-passed=0; failed=0; skipped=0; skipped_list=()
+passed=0; failed=0
 for spec in "${cases[@]}"; do
   read -r file clip fps <<<"$spec"
   name="$(basename "$file" .glb)-$clip"
@@ -77,10 +75,6 @@ for spec in "${cases[@]}"; do
     echo "FAIL $label: threeref: $three"; failed=$((failed + 1)); continue
   fi
   if ! enc=$("$dymesh" -q encode "$file" --animation "$clip" --fps "$fps" -o "$work/$name.dym" 2>&1); then
-    if grep -qiE "manifold|degenerate|separate fans|more than two triangles|used by two triangles|oriented inconsistently" <<<"$enc"; then
-      echo "SKIP $label: skipped: refused by the encoder (non-manifold): $enc"
-      skipped=$((skipped + 1)); skipped_list+=("$label"); continue
-    fi
     echo "FAIL $label: encode: $enc"; failed=$((failed + 1)); continue
   fi
   if ! dec=$("$dymesh" -q decode "$work/$name.dym" -o "$work/$name.pc2" 2>&1); then
@@ -109,9 +103,5 @@ EOF
     *) echo "FAIL $label: ${verdict#bad }"; failed=$((failed + 1)) ;;
   esac
 done
-if [ "$skipped" -gt 0 ]; then
-  echo "gltf-threeref: skipped (refused by the encoder as non-manifold; a failure once the encoder takes them):"
-  printf '  %s\n' "${skipped_list[@]}"
-fi
-echo "gltf-threeref: $passed passed, $failed failed, $skipped skipped"
+echo "gltf-threeref: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -1,6 +1,6 @@
 //! Encoding time against the animation's size (issue 6.4: about linear in
 //! `V x F` at a fixed basis size). Prints a table; run with
-//! `cargo test --release -p dymesh-encoder --test scaling -- --ignored --nocapture`.
+//! `cargo test --release -p dymesh --test scaling -- --ignored --nocapture`.
 
 use dymesh_cli::synth::{generate, SynthParams};
 use dymesh_encoder::{encode_timed, ClusterCount, Options};

@@ -1,5 +1,5 @@
-//! The `dymesh` command-line tool: encode, decode, inspect and evaluate
-//! compressed dynamic meshes. Each command is a module of [`commands`];
+//! The `dymesh` command-line tool: encode, decode, inspect, evaluate, export,
+//! demo and bench compressed dynamic meshes. Each command is a module of [`commands`];
 //! what they share is in `args` (input and rate options), `failure` (errors
 //! and exit statuses), `gltf_report` (what a glTF import chose, in words and
 //! JSON) and `progress` (`--quiet`, spinners).

@@ -16,9 +16,11 @@
 //!
 //! The result is an oriented manifold with boundary in the sense of its
 //! pairing: every edge use has at most one partner, in the other direction,
-//! and every cut vertex's corners form one fan. Two cut vertices may still
-//! share two distinct edges (where a cut did not separate them), which the
-//! traversal, working on the pairing rather than on vertex pairs, handles.
+//! and every cut vertex's corners form one fan.
+//! 4. Where two cut vertices would still be joined by two distinct edges
+//!    (an edge with three or more uses, paired once and cut once), the
+//!    triangles of the later edge are cut off from their neighbours: the
+//!    cut-border decoder cannot code two edges between the same vertices.
 
 /// A corner with no partner across its opposite edge.
 pub const NONE: u32 = u32::MAX;
@@ -81,6 +83,53 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
     }
 }
 
+/// The cut vertex of every corner: corners of one class joined through
+/// paired edges share one, numbered in order of their first corner.
+fn fans(corners: &[u32], opp: &[u32]) -> Vec<u32> {
+    let n = corners.len();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    for c in 0..n {
+        let d = opp[c];
+        if d == NONE || (d as usize) < c {
+            continue;
+        }
+        let d = d as usize;
+        // Edge a -> b opposite c, b -> a opposite d.
+        union(&mut parent, next(c) as u32, prev(d) as u32);
+        union(&mut parent, prev(c) as u32, next(d) as u32);
+    }
+    let mut vertex_of_root = vec![NONE; n];
+    let mut count = 0;
+    (0..n)
+        .map(|c| {
+            let r = find(&mut parent, c as u32) as usize;
+            if vertex_of_root[r] == NONE {
+                vertex_of_root[r] = count;
+                count += 1;
+            }
+            vertex_of_root[r]
+        })
+        .collect()
+}
+
+/// One corner of every edge (a paired couple of uses, or one unpaired use)
+/// whose two cut vertices an earlier edge already joins, in corner order.
+fn doubled_edges(cut_corners: &[u32], opp: &[u32]) -> Vec<usize> {
+    let mut edges: Vec<(u32, u32, usize)> = (0..cut_corners.len())
+        .filter(|&c| opp[c] == NONE || (opp[c] as usize) > c)
+        .map(|c| {
+            let (a, b) = (cut_corners[next(c)], cut_corners[prev(c)]);
+            (a.min(b), a.max(b), c)
+        })
+        .collect();
+    edges.sort_unstable();
+    edges
+        .windows(2)
+        .filter(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1))
+        .map(|w| w[1].2)
+        .collect()
+}
+
 /// Cuts `triangles` (input vertex indices, all below `class_of.len()`)
 /// over the classes `class_of` (`classes` of them).
 pub fn cut(class_of: &[u32], classes: usize, triangles: &[[u32; 3]]) -> Cut {
@@ -128,30 +177,43 @@ pub fn cut(class_of: &[u32], classes: usize, triangles: &[[u32; 3]]) -> Cut {
         }
         i = j;
     }
-    // Fans: corners at one vertex joined through paired edges.
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    for c in 0..n {
-        let d = opp[c];
-        if d == NONE || (d as usize) < c {
-            continue;
+    // Fans: corners at one vertex joined through paired edges. Where two
+    // cut vertices end up joined by two distinct edges (only possible where
+    // an input edge has three or more uses), the cut-border decoder cannot
+    // tell them apart: such an edge's triangles are cut off from their
+    // neighbours, and the fans are found again. Each round cuts off at least
+    // one triangle into cut vertices of its own, so this ends; a mesh whose
+    // edges have at most two uses never enters it.
+    let mut cut_corners = fans(&corners, &opp);
+    loop {
+        let doubled = doubled_edges(&cut_corners, &opp);
+        if doubled.is_empty() {
+            break;
         }
-        let d = d as usize;
-        // Edge a -> b opposite c, b -> a opposite d.
-        union(&mut parent, next(c) as u32, prev(d) as u32);
-        union(&mut parent, prev(c) as u32, next(d) as u32);
+        for c in doubled {
+            let partner = (opp[c] != NONE).then(|| opp[c] as usize);
+            for t in std::iter::once(c / 3).chain(partner.map(|d| d / 3)) {
+                for k in 3 * t..3 * t + 3 {
+                    let d = opp[k];
+                    if d != NONE {
+                        opp[d as usize] = NONE;
+                        opp[k] = NONE;
+                    }
+                }
+            }
+        }
+        cut_corners = fans(&corners, &opp);
     }
-    let mut vertex_of_root = vec![NONE; n];
-    let mut class_of_cut = Vec::new();
+    let cut_vertices = cut_corners
+        .iter()
+        .map(|&v| v as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let mut class_of_cut = vec![NONE; cut_vertices];
     let mut used = vec![false; classes];
-    let mut cut_corners = vec![0u32; n];
     for c in 0..n {
-        let r = find(&mut parent, c as u32) as usize;
-        if vertex_of_root[r] == NONE {
-            vertex_of_root[r] = class_of_cut.len() as u32;
-            class_of_cut.push(corners[c]);
-            used[corners[c] as usize] = true;
-        }
-        cut_corners[c] = vertex_of_root[r];
+        class_of_cut[cut_corners[c] as usize] = corners[c];
+        used[corners[c] as usize] = true;
     }
     for (class, &u) in used.iter().enumerate() {
         if !u {
@@ -214,5 +276,62 @@ mod tests {
         let c = cut(&[0, 1, 2, 3, 3], 4, &tris);
         assert_eq!(c.side, vec![0, 2]);
         assert_eq!(c.source, vec![1]);
+    }
+
+    /// Found by the rate control's property test (case 421, "far from the
+    /// origin": f32 rounding welded 464 vertices into 144): an edge with
+    /// three uses whose pairing left two cut vertices joined by two edges,
+    /// one interior and one on the boundary. The CONN stream of that cut did
+    /// not decode. Its triangles are cut off now, and every cut decodes.
+    #[test]
+    fn doubled_edge_from_welding_is_cut_apart() {
+        let tris = [
+            [0, 1, 4],
+            [1, 5, 4],
+            [1, 3, 6],
+            [1, 6, 5],
+            [3, 2, 7],
+            [3, 7, 6],
+            [2, 3, 6],
+            [2, 6, 7],
+        ];
+        let c = cut(&identity(8), 8, &tris);
+        assert!(doubled_edges(&c.triangles.concat(), &c.opp).is_empty());
+        assert_eq!(c.triangles.len(), 8);
+        let e = crate::connectivity::encode_cut(&c).expect("the cut codes and decodes");
+        assert_eq!(e.counts.triangle_count, 8);
+    }
+
+    /// Random triangle soups over few vertices (every kind of non-manifold
+    /// edge and vertex, duplicates, both orientations): every cut codes and
+    /// decodes to its own triangles.
+    #[test]
+    fn random_soups_cut_into_decodable_meshes() {
+        let mut x: u64 = 0x243f_6a88_85a3_08d3;
+        let mut below = |n: u32| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x % n as u64) as u32
+        };
+        for case in 0..2000 {
+            let v = 3 + below(10);
+            let t = 1 + below(40);
+            let tris: Vec<[u32; 3]> = (0..t)
+                .map(|_| {
+                    let a = below(v);
+                    let b = (a + 1 + below(v - 1)) % v;
+                    let mut c = below(v);
+                    while c == a || c == b {
+                        c = (c + 1) % v;
+                    }
+                    [a, b, c]
+                })
+                .collect();
+            let c = cut(&identity(v as usize), v as usize, &tris);
+            let e = crate::connectivity::encode_cut(&c)
+                .unwrap_or_else(|e| panic!("case {case}: {tris:?}: {e}"));
+            assert_eq!(e.counts.triangle_count as usize, tris.len(), "case {case}");
+        }
     }
 }
