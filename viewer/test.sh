@@ -35,6 +35,44 @@ fi
 "$dymesh" export "$work/$name.dym" --frames -o "$work/$name-frames.glb"
 node validate.mjs "$work/$name.glb" "$work/$name.gltf" "$work/$name-frames.glb"
 
+# Fox.glb's three clips (CC BY 4.0, ../shared/data/README.md): each encodes with --animation N, the
+# report names the clip, its frames and rate, and its export validates with 0 errors and plays as
+# long as the source clip (the span of its keys, within one frame).
+fox="$data/Fox.glb"
+if [ -f "$fox" ]; then
+  for clip in 0 1 2; do
+    report=$("$dymesh" encode "$fox" --animation "$clip" --json -o "$work/fox-$clip.dym")
+    "$dymesh" export "$work/fox-$clip.dym" -o "$work/fox-$clip.glb" >/dev/null
+    node validate.mjs "$work/fox-$clip.glb" >/dev/null || { node validate.mjs "$work/fox-$clip.glb"; exit 1; }
+    python3 - "$fox" "$clip" "$work/fox-$clip.glb" "$report" <<'EOF_PY'
+import json, struct, sys
+def glb(path):
+    d = open(path, "rb").read()
+    n = struct.unpack_from("<I", d, 12)[0]
+    j = json.loads(d[20:20 + n])
+    return j
+def span(j, anim):
+    ins = [j["accessors"][s["input"]] for s in anim["samplers"]]
+    return max(a["max"][0] for a in ins) - min(a["min"][0] for a in ins)
+fox, clip, out, report = sys.argv[1], int(sys.argv[2]), sys.argv[3], json.loads(sys.argv[4])
+src = glb(fox)["animations"][clip]
+a = report["gltf"]["animation"]
+name, frames = a["name"], report["frames"]
+assert a["index"] == clip and a["rate"] == "24/1" and a["frames"] == frames, f"clip {clip}: report {a}"
+exp = glb(out)["animations"]
+assert len(exp) == 1, f"{out}: {len(exp)} animations"
+want, got = span(glb(fox), src), span(glb(out), exp[0])
+assert name == src.get("name"), f"clip {clip}: reported name {name!r}, the file's {src.get('name')!r}"
+assert abs(got - want) < 1 / 24, f"clip {clip} {name!r}: exported {got:.4f} s, source {want:.4f} s"
+print(f"Fox clip {clip} {name!r}: {frames} frames at {a['rate']} fps, {got:.4f} s exported, {want:.4f} s in the source: ok")
+EOF_PY
+  done
+elif [ "${CI:-}" = true ]; then
+  echo "viewer/test.sh: CI=true but $fox is missing" >&2; exit 1
+else
+  echo "viewer/test.sh: Fox.glb checks skipped: $fox not found"
+fi
+
 # The exported frames against the decoder (and the validator again, from Rust).
 DYMESH_CHICKEN_DYM="$work/$name.dym" cargo test --release -q -p dymesh --test gltf -- chicken_export_matches_decode
 
