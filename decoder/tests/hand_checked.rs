@@ -30,7 +30,10 @@ use dymesh_decoder::{Decoder, Info};
 
 const FILE: &[u8] = include_bytes!("vectors/tetra.dym");
 
-const TRIANGLES: [[u32; 3]; 4] = [[0, 1, 2], [0, 3, 1], [3, 2, 1], [3, 0, 2]];
+/// CONN's triangles in its output order, each in its canonical rotation
+/// (FORMAT.md 5.2, smallest corner first): (3, 2, 1) is output as (1, 3, 2)
+/// and (3, 0, 2) as (0, 2, 3).
+const TRIANGLES: [[u32; 3]; 4] = [[0, 1, 2], [0, 3, 1], [1, 3, 2], [0, 2, 3]];
 
 /// Per frame, per vertex, the grid position (worked out as in the module
 /// documentation).
