@@ -355,7 +355,9 @@ mod tests {
     /// vertex has the same trajectory (here: all at one point, which f32
     /// rounding also produces from a tiny mesh far from the origin) has an
     /// empty global subspace; with two clusters (one per component) their
-    /// PCAs were solved on a 0 x 0 matrix, and nalgebra panicked.
+    /// PCAs were solved on a 0 x 0 matrix, and nalgebra panicked. (Since
+    /// format 3 the encoder welds such vertices into one, so that only the
+    /// direct call below still reaches the empty subspace.)
     #[test]
     fn still_animation_with_two_clusters_encodes() {
         use crate::{encode, ClusterCount, Options};
@@ -373,7 +375,8 @@ mod tests {
             ..Options::default()
         };
         let e = encode(&anim, &opts).expect("encodes");
-        assert_eq!(e.basis_sizes.len(), 2);
+        assert_eq!(e.mesh.welded, 1);
+        assert_eq!(e.basis_sizes.len(), 1);
         let empty = DMatrix::<f64>::zeros(15, 0);
         let p = Pca::fit_in_subspace(&[0.0; 30], 15, &[], &empty, 8, 0.0, 0);
         assert!(p.basis.is_empty() && p.eigenvalues.is_empty());

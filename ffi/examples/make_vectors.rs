@@ -382,7 +382,9 @@ fn write_inputs(a: &Anim, groups: &[(String, usize, usize)], dir: &Path) -> (Pat
     let mut obj = String::from("# dymesh conformance vector input\n");
     let mut ends: Vec<(usize, usize)> = groups.iter().skip(1).map(|g| (g.1, g.2)).collect();
     ends.push((a.vertices, a.triangles.len()));
-    let sections: Vec<(String, (usize, usize), (usize, usize))> = if groups.is_empty() {
+    // (name, first (vertex, triangle), end (vertex, triangle)) per group.
+    type Section = (String, (usize, usize), (usize, usize));
+    let sections: Vec<Section> = if groups.is_empty() {
         vec![(String::new(), (0, 0), (a.vertices, a.triangles.len()))]
     } else {
         groups

@@ -70,6 +70,7 @@ fn header_declares_exactly_the_tested_functions() {
         "dymesh_decoder_deinit",
         "dymesh_decoder_info",
         "dymesh_decoder_cluster_basis_size",
+        "dymesh_decoder_group",
         "dymesh_decoder_triangles",
         "dymesh_decoder_frame",
         "dymesh_decoder_frame_lod",
@@ -85,7 +86,7 @@ fn versions_and_sizes() {
     assert_eq!(dymesh_version(), 0x0000_0100); // 0.1.0
     let s = unsafe { CStr::from_ptr(dymesh_version_string()) };
     assert_eq!(s.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
-    assert_eq!(dymesh_format_version(), 2);
+    assert_eq!(dymesh_format_version(), 3);
     assert!(dymesh_decoder_size() <= DYMESH_DECODER_MAX_SIZE);
     assert!(dymesh_decoder_align() <= DYMESH_DECODER_MAX_ALIGN);
     assert!(dymesh_decoder_align().is_power_of_two());
@@ -199,14 +200,80 @@ fn info_read_and_work_words() {
     assert_eq!(info.work_words, words as u64);
     assert_eq!(info.work_bytes, 4 * words as u64);
     assert_eq!(info.file_size, VECTOR.len() as u64);
-    assert_eq!(info.version, 2);
+    assert_eq!(info.version, 3);
     assert!(info.cluster_count > 1);
     assert_eq!(info.keeps_order, 1);
     assert_eq!(&info.chunk_tags[0].to_le_bytes(), b"CONN");
+    // A manifold, indexed file without groups or time: format 2's header of
+    // 72 bytes, six chunk entries and the CRC.
     assert_eq!(
         info.chunk_sizes.iter().map(|&s| u64::from(s)).sum::<u64>() + 72 + 6 * 12 + 4,
         info.file_size
     );
+}
+
+/// `dymesh_decoder_group`: the groups of a file with a group table, in
+/// order and covering every vertex and triangle; one unnamed group for a
+/// file without one; and the caller's mistakes.
+#[test]
+fn groups() {
+    const GROUPED: &[u8] = include_bytes!("../../tests/vectors/parts-groups-24fps.dym");
+    for (file, named) in [(GROUPED, true), (VECTOR, false)] {
+        let mut info = DymeshInfo::default();
+        assert_eq!(
+            unsafe { dymesh_info_read(file.as_ptr(), file.len(), &mut info) },
+            DymeshOk
+        );
+        let mut mem = handle_mem();
+        let mut work = vec![0i32; info.work_words as usize];
+        let mut d = null_mut();
+        unsafe {
+            assert_eq!(
+                dymesh_decoder_init(
+                    mem.as_mut_ptr().cast(),
+                    mem.len() * 8,
+                    file.as_ptr(),
+                    file.len(),
+                    work.as_mut_ptr(),
+                    work.len(),
+                    &mut d,
+                ),
+                DymeshOk
+            );
+            let (mut vertices, mut triangles) = (0, 0);
+            for i in 0..info.group_count {
+                let mut g = std::mem::MaybeUninit::<DymeshGroup>::uninit();
+                assert_eq!(dymesh_decoder_group(d, i, g.as_mut_ptr()), DymeshOk);
+                let g = g.assume_init();
+                assert_eq!((g.first_vertex, g.first_triangle), (vertices, triangles));
+                vertices += g.vertex_count;
+                triangles += g.triangle_count;
+                let name = std::slice::from_raw_parts(g.name.cast::<u8>(), g.name_len);
+                assert!(std::str::from_utf8(name).is_ok());
+                assert_eq!(!name.is_empty(), named, "group {i}");
+            }
+            assert_eq!(
+                (vertices, triangles),
+                (info.vertex_count, info.triangle_count)
+            );
+            assert_eq!(named, info.group_count > 1);
+            let mut g = std::mem::MaybeUninit::<DymeshGroup>::uninit();
+            assert_eq!(
+                dymesh_decoder_group(d, info.group_count, g.as_mut_ptr()),
+                DymeshOutOfRange
+            );
+            assert_eq!(dymesh_decoder_group(d, 0, null_mut()), DymeshNullPointer);
+            assert_eq!(
+                dymesh_decoder_group(null(), 0, g.as_mut_ptr()),
+                DymeshNullPointer
+            );
+            assert_eq!(dymesh_decoder_deinit(d), DymeshOk);
+            assert_eq!(
+                dymesh_decoder_group(d, 0, g.as_mut_ptr()),
+                DymeshNotInitialised
+            );
+        }
+    }
 }
 
 #[test]

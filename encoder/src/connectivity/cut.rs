@@ -57,7 +57,7 @@ fn next(c: usize) -> usize {
 }
 
 fn prev(c: usize) -> usize {
-    if c % 3 == 0 {
+    if c.is_multiple_of(3) {
         c + 2
     } else {
         c - 1
@@ -88,8 +88,7 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
 fn fans(corners: &[u32], opp: &[u32]) -> Vec<u32> {
     let n = corners.len();
     let mut parent: Vec<u32> = (0..n as u32).collect();
-    for c in 0..n {
-        let d = opp[c];
+    for (c, &d) in opp.iter().enumerate() {
         if d == NONE || (d as usize) < c {
             continue;
         }

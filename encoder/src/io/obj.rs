@@ -712,7 +712,11 @@ mod tests {
             &p(),
         )
         .unwrap();
-        assert_eq!(again, m);
+        // The same mesh (the writer's lines are its own: not triangle_lines).
+        assert_eq!(
+            (again.positions, again.triangles, again.groups),
+            (m.positions.clone(), m.triangles.clone(), m.groups.clone())
+        );
         // Without `o` lines, `g` lines name the groups; a name is the rest
         // of its line.
         let m = parse_str(&format!("g left side\n{QUAD}f 1 2 3\ng right\nf 1 3 4\n")).unwrap();
