@@ -7,8 +7,9 @@
 //! laid out the same way, one word per pair. Every product of two 16-bit
 //! values is exact in 32 bits and the sum wraps in two's complement, so any
 //! order of summation gives the same bits: the SSE2 path (`pmaddwd`, through
-//! the safe wrappers of `safe_arch`) and the portable path agree exactly,
-//! which the conformance vectors check across targets.
+//! the safe wrappers of `safe_arch`), the wasm32 SIMD128 path
+//! (`i32x4.dot_i16x8_s`, with `-C target-feature=+simd128`) and the portable
+//! path agree exactly, which the conformance vectors check across targets.
 //!
 //! [`crate::codec::reconstruction::reconstruct`] is the same sum for one
 //! coordinate.
@@ -26,8 +27,14 @@ pub const MAX_PAIRS: usize = (MAX_BASIS as usize + 1) / 2;
 pub type Rows = [[i32; MAX_PAIRS]; 3];
 
 /// `lo(a) * lo(b) + hi(a) * hi(b)` of two words of 16-bit pairs.
-// With the SSE2 kernel only the tests call the portable definitions.
-#[cfg_attr(all(feature = "simd", target_arch = "x86_64"), allow(dead_code))]
+// With a SIMD kernel only the tests call the portable definitions.
+#[cfg_attr(
+    any(
+        all(feature = "simd", target_arch = "x86_64"),
+        all(target_arch = "wasm32", target_feature = "simd128")
+    ),
+    allow(dead_code)
+)]
 #[inline(always)]
 pub fn madd(a: i32, b: i32) -> i32 {
     let (a0, a1) = (i32::from(a as i16), a >> 16);
@@ -80,7 +87,14 @@ impl<'a> Block<'a> {
         {
             sse2::lanes(sse2::grid(self))
         }
-        #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
+        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+        {
+            simd128::lanes(simd128::grid(self), simd128::i32s)
+        }
+        #[cfg(not(any(
+            all(feature = "simd", target_arch = "x86_64"),
+            all(target_arch = "wasm32", target_feature = "simd128")
+        )))]
         {
             self.portable_grid()
         }
@@ -95,7 +109,14 @@ impl<'a> Block<'a> {
         {
             sse2::lanes(sse2::positions(self, grid))
         }
-        #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
+        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+        {
+            simd128::lanes(simd128::positions(self, grid), simd128::f32s)
+        }
+        #[cfg(not(any(
+            all(feature = "simd", target_arch = "x86_64"),
+            all(target_arch = "wasm32", target_feature = "simd128")
+        )))]
         {
             to_f32(&self.portable_grid(), grid.0, grid.1)
         }
@@ -117,8 +138,14 @@ impl<'a> Block<'a> {
         }
     }
 
-    /// The portable kernel, the definition the SIMD path must match.
-    #[cfg_attr(all(feature = "simd", target_arch = "x86_64"), allow(dead_code))]
+    /// The portable kernel, the definition the SIMD paths must match.
+    #[cfg_attr(
+        any(
+            all(feature = "simd", target_arch = "x86_64"),
+            all(target_arch = "wasm32", target_feature = "simd128")
+        ),
+        allow(dead_code)
+    )]
     pub fn portable_grid(&self) -> [[i32; LANES]; 3] {
         let mut acc = [[0i32; LANES]; 3];
         let words = self.coef[self.first..].chunks(self.pm).take(self.pairs);
@@ -169,7 +196,13 @@ fn consecutive<'o, T>(out: &'o mut [[T; 3]], slots: &[i32]) -> Option<&'o mut [[
 /// Grid positions as `origin + step * grid` in `f32`, exactly as
 /// [`crate::Info::grid_to_f32`] computes them (one rounding for the
 /// conversion, one for the product, one for the sum).
-#[cfg_attr(all(feature = "simd", target_arch = "x86_64"), allow(dead_code))]
+#[cfg_attr(
+    any(
+        all(feature = "simd", target_arch = "x86_64"),
+        all(target_arch = "wasm32", target_feature = "simd128")
+    ),
+    allow(dead_code)
+)]
 #[inline]
 pub fn to_f32(g: &[[i32; LANES]; 3], origin: [f32; 3], step: f32) -> [[f32; LANES]; 3] {
     let mut out = [[0f32; LANES]; 3];
@@ -272,6 +305,90 @@ mod sse2 {
             return;
         }
         super::scatter(out, slots, &lanes(f))
+    }
+}
+
+/// The wasm32 SIMD128 kernel (built with `-C target-feature=+simd128`): the
+/// SSE2 kernel's steps with `i32x4.dot_i16x8_s`, which, like `pmaddwd`,
+/// multiplies the signed 16-bit halves exactly and adds the two products
+/// with a wrapping 32-bit add, as [`madd`] does. The intrinsics of
+/// `core::arch::wasm32` are safe functions, so `forbid(unsafe_code)` holds.
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+mod simd128 {
+    use super::{Block, LANES};
+    use core::arch::wasm32::*;
+
+    /// The sums of [`Block::portable_grid`], eight slots as two vectors per
+    /// axis (x of slots 0-3, x of 4-7, y, y, z, z), shifted (`i32x4.shr_s`
+    /// is arithmetic, as `>>` on `i32`; the shift is at most 30) and offset
+    /// by the mean with wrapping adds.
+    #[inline(always)]
+    pub fn grid(b: &Block<'_>) -> [v128; 6] {
+        let mut acc = [i32x4_splat(0); 6];
+        let pairs = b.pairs.min(b.rows[0].len());
+        for p in 0..pairs {
+            let w = &b.coef[p * b.pm + b.first..][..LANES];
+            let c0 = i32x4(w[0], w[1], w[2], w[3]);
+            let c1 = i32x4(w[4], w[5], w[6], w[7]);
+            for axis in 0..3 {
+                let r = i32x4_splat(b.rows[axis][p]);
+                acc[2 * axis] = i32x4_add(acc[2 * axis], i32x4_dot_i16x8(c0, r));
+                acc[2 * axis + 1] = i32x4_add(acc[2 * axis + 1], i32x4_dot_i16x8(c1, r));
+            }
+        }
+        let round = i32x4_splat(((1u32 << b.shift) >> 1) as i32);
+        for (i, a) in acc.iter_mut().enumerate() {
+            let m = i32x4_splat(b.mean[i / 2]);
+            *a = i32x4_add(m, i32x4_shr(i32x4_add(*a, round), b.shift));
+        }
+        acc
+    }
+
+    /// The `f32` positions in [`grid`]'s order: `f32x4.convert_i32x4_s`,
+    /// `f32x4.mul` and `f32x4.add` round to nearest as the scalar
+    /// conversion, product and sum do.
+    #[inline(always)]
+    pub fn positions(b: &Block<'_>, (origin, step): ([f32; 3], f32)) -> [v128; 6] {
+        let g = grid(b);
+        let s = f32x4_splat(step);
+        let mut f = g;
+        for (i, (f, v)) in f.iter_mut().zip(&g).enumerate() {
+            let o = f32x4_splat(origin[i / 2]);
+            *f = f32x4_add(o, f32x4_mul(s, f32x4_convert_i32x4(*v)));
+        }
+        f
+    }
+
+    /// The four `i32` lanes of a vector.
+    #[inline(always)]
+    pub fn i32s(v: v128) -> [i32; 4] {
+        [
+            i32x4_extract_lane::<0>(v),
+            i32x4_extract_lane::<1>(v),
+            i32x4_extract_lane::<2>(v),
+            i32x4_extract_lane::<3>(v),
+        ]
+    }
+
+    /// The four `f32` lanes of a vector.
+    #[inline(always)]
+    pub fn f32s(v: v128) -> [f32; 4] {
+        [
+            f32x4_extract_lane::<0>(v),
+            f32x4_extract_lane::<1>(v),
+            f32x4_extract_lane::<2>(v),
+            f32x4_extract_lane::<3>(v),
+        ]
+    }
+
+    /// Six vectors in [`grid`]'s order as lanes per axis.
+    #[inline(always)]
+    pub fn lanes<T: Copy + Default>(v: [v128; 6], get: fn(v128) -> [T; 4]) -> [[T; LANES]; 3] {
+        let mut out = [[T::default(); LANES]; 3];
+        for (i, v) in v.iter().enumerate() {
+            out[i / 2][4 * (i % 2)..4 * (i % 2) + 4].copy_from_slice(&get(*v));
+        }
+        out
     }
 }
 

@@ -5,7 +5,7 @@
 # each target and compares the SHA-256 of its triangles and frames with the
 # sets' manifest.txt. The two sets are decoded as one (N counts both).
 # Prints exactly one line per target,
-#   x86_64 | x86_64-portable | c | cpp | armv7 | wasm32: N vectors bit-exact
+#   x86_64 | x86_64-portable | c | cpp | armv7 | wasm32 | wasm32-simd: N vectors bit-exact
 # and exits non-zero, after printing the first difference, on any mismatch.
 #
 #   x86_64  the Rust decoder, natively (tests/cross/harness), with its SSE2
@@ -20,6 +20,8 @@
 #   wasm32  the decoder built by Debian's rustc 1.63 for
 #           wasm32-unknown-unknown as a no_std module without allocator,
 #           run under Node.js
+#   wasm32-simd  the same with -C target-feature=+simd128: the decoder's
+#           SIMD128 kernel (i32x4.dot_i16x8_s)
 #
 # Before the targets it checks that include/dymesh.h is what the pinned
 # cbindgen makes (ffi/generate-header.sh --check). Installs the Debian
@@ -51,7 +53,7 @@ for set in $VECTOR_SETS; do
 done
 N=$(grep -c '^vector ' "$VECTORS/manifest.txt")
 START=$(date +%s)
-echo "== cross-target conformance: $N vectors on x86_64 (SSE2 and portable kernels), c, cpp, armv7, wasm32"
+echo "== cross-target conformance: $N vectors on x86_64 (SSE2 and portable kernels), c, cpp, armv7, wasm32 (portable and SIMD128 kernels)"
 LAST=$START
 
 lap() { # lap WHAT: prints the seconds since the previous lap
@@ -171,5 +173,14 @@ $DEBIAN_RUSTC "${RUSTC_FLAGS[@]}" --target $WASM --crate-type cdylib -C strip=sy
   -o "$OUT/wasm32/harness.wasm"
 expect wasm32 node tests/cross/wasm/run.js "$OUT/wasm32/harness.wasm" "$VECTORS"
 lap "wasm32"
+mkdir -p "$OUT/wasm32-simd"
+SIMD128=(-C target-feature=+simd128)
+$DEBIAN_RUSTC "${RUSTC_FLAGS[@]}" "${SIMD128[@]}" --target $WASM --crate-type rlib \
+  --crate-name dymesh_decoder decoder/src/lib.rs --out-dir "$OUT/wasm32-simd"
+$DEBIAN_RUSTC "${RUSTC_FLAGS[@]}" "${SIMD128[@]}" --target $WASM --crate-type cdylib -C strip=symbols \
+  tests/cross/wasm/harness.rs --extern dymesh_decoder="$OUT/wasm32-simd/libdymesh_decoder.rlib" \
+  -o "$OUT/wasm32-simd/harness.wasm"
+expect wasm32-simd node tests/cross/wasm/run.js "$OUT/wasm32-simd/harness.wasm" "$VECTORS" wasm32-simd
+lap "wasm32-simd"
 
 echo "time: cross-target total $(($(date +%s) - START)) s ($N vectors; decoder rust-version $RUST_VERSION built with $($DEBIAN_RUSTC --version))"

@@ -1,13 +1,14 @@
 // Runs the wasm32 conformance harness (harness.wasm, a no_std module with no
 // allocator) under Node.js on every vector of the manifest and compares the
-// SHA-256 of the outputs. Usage: node run.js HARNESS.wasm VECTOR_DIR
+// SHA-256 of the outputs. Usage: node run.js HARNESS.wasm VECTOR_DIR [TARGET]
+// (TARGET names the build in the output line: wasm32, or wasm32-simd for the
+// harness built with -C target-feature=+simd128).
 'use strict';
 const fs = require('fs');
 const path = require('path');
 const crypto = require('crypto');
 
-const [wasmPath, dir] = process.argv.slice(2);
-const target = 'wasm32';
+const [wasmPath, dir, target = 'wasm32'] = process.argv.slice(2);
 
 function fail(what) {
   console.error(`${target}: MISMATCH ${what}`);
