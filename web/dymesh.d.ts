@@ -1,0 +1,131 @@
+// Types of dymesh.js: the dymesh decoder for the web and Node.js.
+
+/** The C ABI's error names (include/dymesh.h), and DYMESH_OUT_OF_MEMORY (wasm). */
+export type DymeshErrorCode =
+  | 'DYMESH_BAD_MAGIC'
+  | 'DYMESH_UNSUPPORTED_VERSION'
+  | 'DYMESH_TRUNCATED'
+  | 'DYMESH_TRAILING_BYTES'
+  | 'DYMESH_CHECKSUM_MISMATCH'
+  | 'DYMESH_INVALID_HEADER'
+  | 'DYMESH_MISSING_CHUNK'
+  | 'DYMESH_CORRUPT'
+  | 'DYMESH_WORK_TOO_SMALL'
+  | 'DYMESH_OUTPUT_TOO_SMALL'
+  | 'DYMESH_FRAME_OUT_OF_RANGE'
+  | 'DYMESH_NOT_INITIALISED'
+  | 'DYMESH_OUT_OF_RANGE'
+  | 'DYMESH_OUT_OF_MEMORY'
+  | 'DYMESH_UNKNOWN_ERROR'
+  | 'DYMESH_PANIC';
+
+/** A file or request the decoder refuses; `message` is the decoder's text. */
+export class DymeshError extends Error {
+  readonly name: 'DymeshError';
+  /** The error's name, e.g. `'DYMESH_CORRUPT'`. */
+  readonly code: DymeshErrorCode;
+  /** The C ABI's number of the error, e.g. 8. */
+  readonly errno: number;
+  constructor(message: string, errno: number);
+}
+
+/** Where the wasm module comes from. */
+export type WasmSource =
+  | URL
+  | string
+  | ArrayBuffer
+  | ArrayBufferView
+  | Response
+  | WebAssembly.Module;
+
+export interface Options {
+  /** The module: a URL, a path relative to dymesh.js, its bytes, a fetch Response or a compiled module. Default: dymesh-simd.wasm or dymesh.wasm beside dymesh.js. */
+  wasm?: WasmSource;
+  /** Pick the SIMD128 build (true) or the portable one (false) when `wasm` is not given. Default: `simdSupported()`. */
+  simd?: boolean;
+}
+
+export interface FrameOptions {
+  /** Use at most this many basis vectors per cluster: a coarser level of detail (0: the cluster means only). Default: all. */
+  components?: number;
+}
+
+/** A half-open range `start .. start + count`. */
+export interface Range {
+  start: number;
+  count: number;
+}
+
+/** A group of the file (a glTF primitive, an OBJ group): its output vertices and triangles. */
+export interface Group {
+  /** The group's name, '' for a file without a group table. */
+  name: string;
+  /** Its output vertices; empty (count 0) in a file whose vertices were reordered. */
+  vertices: Range;
+  /** Its triangles, in triangles (the indices are `triangles[3 * start .. 3 * (start + count)]`). */
+  triangles: Range;
+}
+
+/** An exact frame rate: `numerator / denominator` frames per second (24/1, 30000/1001). */
+export interface FrameRate {
+  numerator: number;
+  denominator: number;
+}
+
+/** A decoder set up over one .dym file, with its own wasm instance. */
+export class Decoder {
+  /** Use `decoder(bytes)`. */
+  constructor(exports: WebAssembly.Exports, bytes: ArrayBuffer | ArrayBufferView);
+  /** Output vertices of every frame. */
+  readonly vertexCount: number;
+  /** Triangles. */
+  readonly triangleCount: number;
+  /** Frames. */
+  readonly frameCount: number;
+  /** Clusters of the PCA model. */
+  readonly clusterCount: number;
+  /** Most basis vectors of a cluster: the finest level of detail. */
+  readonly maxComponents: number;
+  /** True if the vertices come back in the input's order. */
+  readonly keepsOrder: boolean;
+  /** Bytes of working memory the decoder holds. */
+  readonly workBytes: number;
+  /** True if this decoder runs the SIMD128 build. */
+  readonly simd: boolean;
+  /** The triangles: three output vertex indices each, grouped (group by group). */
+  readonly triangles: Uint32Array;
+  /** The groups, at least one. */
+  readonly groups: Group[];
+  /** The exact frame rate, or null if the file has no time base. */
+  readonly frameRate: FrameRate | null;
+  /** Frame 0's time in seconds, or null without a time base. */
+  readonly startTime: number | null;
+  /** Seconds from the first to the last frame, or null without a time base. */
+  readonly duration: number | null;
+  /** Frame `frame`'s time in seconds, or null without a time base. */
+  frameTime(frame: number): number | null;
+  /** Decodes frame `frame` as x, y, z per vertex into `out` (3 * vertexCount values; a new array if omitted) and returns it. */
+  decodeFrame(frame: number, out?: Float32Array, options?: FrameOptions): Float32Array;
+  /** As `decodeFrame`, as the integer grid positions. */
+  decodeGrid(frame: number, out?: Int32Array, options?: FrameOptions): Int32Array;
+  /** Unit area-weighted vertex normals of a decoded frame, into `out` (a new array if omitted); (0, 0, 0) for a vertex in no triangle with area. */
+  normals(positions: ArrayLike<number>, out?: Float32Array): Float32Array;
+}
+
+/** True if this engine runs WebAssembly SIMD128. */
+export function simdSupported(): boolean;
+
+/** Compiles (once, then from a cache) the module `decoder` will use. */
+export function init(options?: Options): Promise<WebAssembly.Module>;
+
+/** Sets a decoder up over a .dym file; rejects with a DymeshError if the decoder refuses the file. */
+export function decoder(bytes: ArrayBuffer | ArrayBufferView, options?: Options): Promise<Decoder>;
+
+declare const Dymesh: {
+  decoder: typeof decoder;
+  init: typeof init;
+  simdSupported: typeof simdSupported;
+  Decoder: typeof Decoder;
+  DymeshError: typeof DymeshError;
+};
+export default Dymesh;
