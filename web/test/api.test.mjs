@@ -147,3 +147,18 @@ test('decodeFrame fills and returns the given array; one decoder per file', asyn
   a.decodeFrame(3);
   assert.deepEqual(b.decodeFrame(1), before);
 });
+
+test('no stale output: a frame is the same after any other frame and into any prefilled array', async () => {
+  for (const v of vectors()) {
+    for (const build of Object.keys(BUILDS)) {
+      const fresh = await open(v.bytes, build);
+      const last = fresh.frameCount - 1;
+      const want = new Uint32Array(fresh.decodeFrame(last, new Float32Array(3 * fresh.vertexCount).fill(NaN)).buffer);
+      const used = await open(v.bytes, build);
+      for (let f = 0; f < used.frameCount; f++) used.decodeFrame(f, undefined, { components: f % 3 });
+      used.decodeGrid(0);
+      const got = new Uint32Array(used.decodeFrame(last, new Float32Array(3 * used.vertexCount).fill(-1)).buffer);
+      assert.deepEqual(got, want, `${v.name} ${build}`);
+    }
+  }
+});
