@@ -22,7 +22,11 @@
 //!
 //! The decoder keeps `forbid(unsafe_code)`; this glue has two `unsafe`
 //! blocks: [`fresh`], which makes slices of freshly grown memory, and
-//! [`glue`], which gives the exports the module's one state.
+//! [`glue`], which gives the exports the module's one state. The host sees
+//! the whole memory, as with any wasm module: it is trusted to write only the
+//! file's bytes, and only between [`dym_file`] and [`dym_open`] (no export
+//! reads them before), and to read the outputs; the untrusted input is the
+//! file, which the decoder checks.
 #![no_std]
 #![warn(missing_docs)]
 
