@@ -319,9 +319,9 @@ mod simd128 {
     use core::arch::wasm32::*;
 
     /// The sums of [`Block::portable_grid`], eight slots as two vectors per
-    /// axis (x of slots 0-3, x of 4-7, y, y, z, z), shifted (`i32x4.shr_s`
-    /// is arithmetic, as `>>` on `i32`; the shift is at most 30) and offset
-    /// by the mean with wrapping adds.
+    /// axis (x of slots 0-3, x of 4-7, y, y, z, z), rounded, shifted
+    /// (`i32x4.shr_s` is arithmetic, as `>>` on `i32`) and offset by the
+    /// mean with wrapping adds.
     #[inline(always)]
     pub fn grid(b: &Block<'_>) -> [v128; 6] {
         let mut acc = [i32x4_splat(0); 6];
@@ -337,11 +337,35 @@ mod simd128 {
             }
         }
         let round = i32x4_splat(((1u32 << b.shift) >> 1) as i32);
-        for (i, a) in acc.iter_mut().enumerate() {
-            let m = i32x4_splat(b.mean[i / 2]);
-            *a = i32x4_add(m, i32x4_shr(i32x4_add(*a, round), b.shift));
+        for a in acc.iter_mut() {
+            *a = i32x4_add(*a, round);
         }
-        acc
+        let acc = shift_right(acc, b.shift);
+        let mut out = acc;
+        for (i, (o, a)) in out.iter_mut().zip(&acc).enumerate() {
+            *o = i32x4_add(i32x4_splat(b.mean[i / 2]), *a);
+        }
+        out
+    }
+
+    /// Each lane of `v` shifted right (arithmetic) by `shift`, as `>>` on
+    /// `i32` (both take the amount modulo 32; the decoder's are at most 30).
+    /// By a constant for each possible shift: LLVM 14's wasm backend splits
+    /// a vector shift whose amount it does not see as a splat in the same
+    /// block (a cluster's shift is hoisted out of the block loop) into four
+    /// scalar shifts, which made the kernel 1.5 x slower on chicken; a
+    /// constant amount stays one `i32x4.shr_s`.
+    #[inline(always)]
+    fn shift_right(v: [v128; 6], shift: u32) -> [v128; 6] {
+        macro_rules! by {
+            ($($s:literal)*) => {
+                match shift {
+                    $($s => v.map(|x| i32x4_shr(x, $s)),)*
+                    _ => v.map(|x| i32x4_shr(x, shift)),
+                }
+            };
+        }
+        by!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30)
     }
 
     /// The `f32` positions in [`grid`]'s order: `f32x4.convert_i32x4_s`,
