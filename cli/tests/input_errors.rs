@@ -460,27 +460,27 @@ fn empty_frame_directory() {
     );
 }
 
-/// Degenerate and duplicate triangles are refused (not silently dropped),
-/// naming the face's line (see the `obj` module documentation).
+/// Degenerate and duplicate triangles are no bad input: they are encoded
+/// and come back as they are (see the `obj` module documentation).
 #[test]
-fn degenerate_and_duplicate_triangles() {
+fn degenerate_and_duplicate_triangles_are_encoded() {
     let d = Dir::new();
     let pc2 = d.write("a.pc2", good_pc2());
     let degenerate = d.write("degenerate.obj", TETRA.replace("f 2 3 4", "f 2 3 3"));
-    refused(
-        &d,
-        &[&degenerate, &pc2],
-        &["degenerate.obj:7", "degenerate triangle 2 3 3"],
-    );
     // A polygon whose fan triangulation makes a degenerate triangle.
     let poly = d.write("poly.obj", TETRA.replace("f 2 3 4", "f 2 3 4 4"));
-    refused(&d, &[&poly, &pc2], &["poly.obj:7", "degenerate triangle"]);
     let duplicate = d.write("duplicate.obj", format!("{TETRA}f 3 4 2\n"));
-    refused(
-        &d,
-        &[&duplicate, &pc2],
-        &["duplicate.obj:9", "duplicates the face on line 7"],
-    );
+    for (mesh, extra) in [(&degenerate, 0), (&poly, 1), (&duplicate, 1)] {
+        let out = d.out();
+        let o = dymesh(&[Path::new("encode"), mesh, &pc2, Path::new("-o"), &out]);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{}: {err}", mesh.display());
+        let file = dymesh_encoder::decode_all(&fs::read(&out).unwrap()).unwrap();
+        let read = dymesh_encoder::io::obj::read(mesh).unwrap();
+        assert_eq!(file.triangles.len(), read.triangles.len());
+        assert_eq!(read.triangles.len(), 4 + extra);
+        fs::remove_file(&out).unwrap();
+    }
 }
 
 /// Failures that are not the input's fault exit with status 1.
@@ -566,12 +566,16 @@ fn coordinates_spanning_a_subnormal_range_are_refused() {
     refused(&d, &[&obj], &["tiny.obj", "too large or too small a range"]);
 }
 
-/// Errors the encoder finds in the mesh (here: an edge in three triangles)
-/// name the input files too.
+/// Errors the encoder finds in the animation (here: coordinates spanning
+/// more than f32 holds) name the input files too. (A non-manifold mesh is
+/// no error: any triangle mesh is encoded.)
 #[test]
-fn mesh_errors_from_the_encoder_name_the_input_files() {
+fn animation_errors_from_the_encoder_name_the_input_files() {
     let d = Dir::new();
     let fin = d.write("fin.obj", format!("{TETRA}v 1 1 1\nf 1 2 5\n"));
-    let mdd = d.write("fin.mdd", mdd::to_bytes(5, FRAMES, &positions(5)).unwrap());
-    refused(&d, &[&fin, &mdd], &["fin.obj + ", "fin.mdd: ", "manifold"]);
+    let mut p = positions(5);
+    p[0] = 3e38;
+    p[3] = -3e38;
+    let mdd = d.write("fin.mdd", mdd::to_bytes(5, FRAMES, &p).unwrap());
+    refused(&d, &[&fin, &mdd], &["fin.obj + ", "fin.mdd: ", "range"]);
 }

@@ -14,7 +14,7 @@ mod common;
 mod sha256;
 
 use common::{checked, read, reseal};
-use dymesh_decoder::codec::format::{tag, HEADER_BYTES};
+use dymesh_decoder::codec::format::tag;
 use dymesh_decoder::{Decoder, Error, Info};
 use std::collections::BTreeSet;
 
@@ -266,9 +266,9 @@ const REQUIRED: &[&str] = &[
     "isolated-vertices",
     "no-triangles",
     // 5: the permutation.
-    "PERM-absent",
-    "PERM-mode-0",
-    "PERM-mode-1",
+    "VMAP-absent",
+    "VMAP-mode-0",
+    "VMAP-mode-1",
     // 6: labels.
     "labels-one-cluster",
     "label-without-reference",
@@ -472,7 +472,12 @@ fn truncations_and_flips_of_the_hand_made_vectors() {
                 Error::BadMagic
             } else if at == 4 {
                 Error::UnsupportedVersion { version: b[4] }
-            } else if at < HEADER_BYTES {
+            } else if at == 5 && b[5] & !0x0f != 0 {
+                // An unknown flag, before the CRC is looked at.
+                Error::InvalidHeader
+            } else if at < info.header_bytes() {
+                // (A known flag moves the blocks and the table: the CRC
+                // then covers other bytes.)
                 Error::ChecksumMismatch {
                     chunk: tag(b"HEAD"),
                 }

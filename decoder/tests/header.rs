@@ -10,7 +10,7 @@ use dymesh_decoder::{ChunkEntry, ConnectivityCounts, Error, Info};
 #[rustfmt::skip]
 const FILE: [u8; 163] = [
     0x44, 0x59, 0x4d, 0x53, // magic
-    0x02, 0x01, // version 2, flags KEEPS_ORDER
+    0x03, 0x01, // version 3, flags KEEPS_ORDER (no blocks: a manifold, indexed file of one group without time)
     0x06, 0x00, // chunk_count 6
     0xe8, 0x03, 0x00, 0x00, // vertex_count 1000
     0xc6, 0x07, 0x00, 0x00, // triangle_count 1990
@@ -29,12 +29,12 @@ const FILE: [u8; 163] = [
     0x00, 0x00, 0x40, 0x40, // grid origin z 3.0
     0x6f, 0x12, 0x83, 0x3a, // grid step 0.001 (0x3a83126f)
     0x43, 0x4f, 0x4e, 0x4e, 0x05, 0x00, 0x00, 0x00, 0x99, 0x26, 0x6f, 0xad, // CONN: length 5, crc 0xad6f2699
-    0x50, 0x45, 0x52, 0x4d, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, // PERM: length 0, crc 0
+    0x56, 0x4d, 0x41, 0x50, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, // VMAP: length 0, crc 0
     0x43, 0x4c, 0x55, 0x53, 0x03, 0x00, 0x00, 0x00, 0x7f, 0x89, 0x54, 0x08, // CLUS: length 3, crc 0x0854897f
     0x42, 0x41, 0x53, 0x49, 0x02, 0x00, 0x00, 0x00, 0x9f, 0x68, 0xdd, 0x00, // BASI: length 2, crc 0x00dd689f
     0x4d, 0x45, 0x41, 0x4e, 0x01, 0x00, 0x00, 0x00, 0x8d, 0xef, 0x02, 0xd2, // MEAN: length 1, crc 0xd202ef8d
     0x43, 0x4f, 0x45, 0x46, 0x04, 0x00, 0x00, 0x00, 0x38, 0xfb, 0x28, 0x78, // COEF: length 4, crc 0x7828fb38
-    0x99, 0x99, 0x8a, 0x33, // header crc 0x338a9999
+    0x7d, 0x47, 0x3e, 0x37, // header crc 0x373e477d
     0x00, 0x12, 0x34, 0x56, 0x78, // CONN
     0x00, 0x01, 0x02, // CLUS
     0x00, 0xab, // BASI
@@ -49,7 +49,11 @@ fn tag(name: &[u8; 4]) -> u32 {
 #[test]
 fn a_literal_header_parses_to_its_fields() {
     let i = Info::parse(&FILE).unwrap();
-    assert_eq!((i.version, i.flags, i.keeps_order()), (2, 1, true));
+    assert_eq!((i.version, i.flags, i.keeps_order()), (3, 1, true));
+    assert_eq!(
+        (i.geometry_vertex_count(), i.group_count(), i.frame_rate()),
+        (1000, 1, None)
+    );
     assert_eq!(
         [
             i.vertex_count,
@@ -87,7 +91,9 @@ fn a_literal_header_parses_to_its_fields() {
         i.chunks,
         [
             entry(b"CONN", 148, 5, 0xad6f_2699),
-            entry(b"PERM", 153, 0, 0),
+            entry(b"VMAP", 153, 0, 0),
+            entry(b"TRIS", 153, 0, 0),
+            entry(b"GRUP", 153, 0, 0),
             entry(b"CLUS", 153, 3, 0x0854_897f),
             entry(b"BASI", 156, 2, 0x00dd_689f),
             entry(b"MEAN", 158, 1, 0xd202_ef8d),
@@ -96,11 +102,13 @@ fn a_literal_header_parses_to_its_fields() {
     );
     assert_eq!(i.file_size, 163);
     assert_eq!(i.check_chunks(&FILE), Ok(()));
-    // FORMAT.md section 8's working memory, with L = 8: 11 K + 2 basis_total
-    // + (V + 7 K) + V + 3F K + basis_words + 4 BE + 2 SD + max(coef, V +
-    // max(V + 1, 4F)), coef = floor((8000 + 7 * 24 + 1000 + 7 * 3) / 2) + 1.
+    // FORMAT.md section 8's working memory, with L = 8 (C = G = V, E = 0,
+    // no group table): 11 K + 2 basis_total + (G + 7 K) + C + 3F K +
+    // basis_words + 4 BE + 2 SD + max(coef, V + 2 G + 1 + max(V + 1, 4F)),
+    // coef = floor((8000 + 7 * 24 + 1000 + 7 * 3) / 2) + 1.
     let coef = (8000 + 7 * 24 + 1000 + 7 * 3) / 2 + 1;
-    let words = 33 + 48 + 1021 + 1000 + 270 + 700 + 320 + 10 + usize::max(coef, 1000 + 1001);
+    let temporaries = 1000 + 2000 + 1 + 1001;
+    let words = 33 + 48 + 1021 + 1000 + 270 + 700 + 320 + 10 + usize::max(coef, temporaries);
     assert_eq!(coef, 4595);
     assert_eq!(i.work_words(), words);
     assert_eq!(i.work_bytes(), 4 * words);
@@ -147,7 +155,7 @@ fn headers_are_refused_from_their_bytes_alone() {
     b[0] = b'd';
     assert_eq!(parse(&b), Some(Error::BadMagic));
     // Any other version, before its CRC is looked at.
-    for version in [0u8, 1, 3, 255] {
+    for version in [0u8, 1, 2, 4, 255] {
         let mut b = FILE;
         b[4] = version;
         assert_eq!(parse(&b), Some(Error::UnsupportedVersion { version }));
@@ -178,7 +186,7 @@ fn headers_are_refused_from_their_bytes_alone() {
         })
     );
     // Flags other than KEEPS_ORDER, another chunk count.
-    assert_eq!(parse(&edited(|b| b[5] = 3)), Some(Error::InvalidHeader));
+    assert_eq!(parse(&edited(|b| b[5] = 0x11)), Some(Error::InvalidHeader));
     assert_eq!(parse(&edited(|b| b[6] = 5)), Some(Error::InvalidHeader));
     // Chunks out of order.
     assert_eq!(

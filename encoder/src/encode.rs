@@ -137,7 +137,7 @@ pub fn encode_prepared(prep: &Prepared, opts: &Options) -> Result<Encoded, Encod
     match attempt(prep, opts)? {
         Ok(e) => Ok(e),
         Err(closest) => Err(EncodeError::Unreachable(Box::new(alternatives(
-            prep.anim, opts, closest,
+            prep.input, opts, closest,
         )?))),
     }
 }

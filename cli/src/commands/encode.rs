@@ -141,6 +141,7 @@ fn encode_one(
         "clusters": encoded.basis_sizes.len(),
         "basis_sizes": encoded.basis_sizes,
         "cluster_sizes": encoded.cluster_sizes,
+        "mesh": encoded.mesh,
         "coef_step_grid": encoded.coef_step,
         "read_seconds": loaded,
         "seconds": seconds,
@@ -161,12 +162,21 @@ fn encode_one(
         "peak_memory_bytes": peak_memory_bytes(),
         "gltf": gltf.as_ref().map(|r| gltf_report::report_json(&inputs[0], r, &anim)),
     });
+    let m = encoded.mesh;
+    let mesh_note = if m.welded != m.vertices || m.coded != m.welded || m.side_triangles > 0 {
+        format!(
+            " (welded to {}, cut into {} coded, {} side triangles)",
+            m.welded, m.coded, m.side_triangles
+        )
+    } else {
+        String::new()
+    };
     let mut lines = gltf
         .as_ref()
         .map(|r| gltf_report::report_lines(&inputs[0], r, &anim))
         .unwrap_or_default();
     lines.push(format!(
-            "{}: {} vertices, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, mean error {:.3e} edge lengths, STED {}, {} cluster(s), basis {:?}, {:.2} s",
+            "{}: {} vertices{mesh_note}, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, mean error {:.3e} edge lengths, STED {}, {} cluster(s), basis {:?}, {:.2} s",
             output.display(),
             anim.vertex_count,
             anim.triangles.len(),

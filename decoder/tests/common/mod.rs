@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use dymesh_decoder::codec::crc::crc32;
-use dymesh_decoder::codec::format::{CHUNK_COUNT, FIXED_HEADER_BYTES, HEADER_BYTES};
+use dymesh_decoder::codec::format::{header_bytes, table_offset};
 use dymesh_decoder::{Decoder, Error, Info};
 use std::path::PathBuf;
 
@@ -23,22 +23,29 @@ pub fn read(name: &str) -> Vec<u8> {
 
 /// Recomputes every chunk CRC and the header CRC of a file whose bytes
 /// were edited, so that the chunk decoders (not the CRC checks) see the
-/// edit.
+/// edit. The header's layout follows its flags (byte 5) and chunk count
+/// (bytes 6 and 7), as edited.
 pub fn reseal(bytes: &mut [u8]) {
-    if bytes.len() < HEADER_BYTES {
+    if bytes.len() < 8 {
         return;
     }
-    let mut offset = HEADER_BYTES;
-    for i in 0..CHUNK_COUNT {
-        let e = FIXED_HEADER_BYTES + 12 * i;
-        let len = u32::from_le_bytes(bytes[e + 4..e + 8].try_into().unwrap()) as usize;
-        let end = offset.saturating_add(len).min(bytes.len());
-        let crc = crc32(&bytes[offset.min(end)..end]);
-        bytes[e + 8..e + 12].copy_from_slice(&crc.to_le_bytes());
-        offset = end;
+    let flags = bytes[5];
+    let count = u16::from_le_bytes([bytes[6], bytes[7]]) as usize;
+    let (table, end) = (table_offset(flags), header_bytes(flags, count));
+    if bytes.len() < end {
+        return;
     }
-    let crc = crc32(&bytes[..HEADER_BYTES - 4]);
-    bytes[HEADER_BYTES - 4..HEADER_BYTES].copy_from_slice(&crc.to_le_bytes());
+    let mut offset = end;
+    for i in 0..count {
+        let e = table + 12 * i;
+        let len = u32::from_le_bytes(bytes[e + 4..e + 8].try_into().unwrap()) as usize;
+        let stop = offset.saturating_add(len).min(bytes.len());
+        let crc = crc32(&bytes[offset.min(stop)..stop]);
+        bytes[e + 8..e + 12].copy_from_slice(&crc.to_le_bytes());
+        offset = stop;
+    }
+    let crc = crc32(&bytes[..end - 4]);
+    bytes[end - 4..end].copy_from_slice(&crc.to_le_bytes());
 }
 
 /// Working memory a caller would hand out at most (64 MiB).
@@ -61,14 +68,17 @@ pub fn decode_everything(bytes: &[u8]) -> Result<bool, Error> {
     let v = info.vertex_count as usize;
     let mut tris = vec![[0u32; 3]; info.triangle_count as usize];
     dec.triangles(&mut tris)?;
+    // Corners are vertex indices; only side triangles may repeat one.
+    let coded = info.connectivity.triangle_count as usize;
+    let distinct = tris
+        .iter()
+        .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+        .count();
+    assert!(distinct >= coded, "{distinct} distinct of {coded} coded");
     for t in &tris {
         assert!(
             t.iter().all(|&c| (c as usize) < v),
             "corner out of range: {t:?}"
-        );
-        assert!(
-            t[0] != t[1] && t[1] != t[2] && t[0] != t[2],
-            "degenerate: {t:?}"
         );
     }
     for c in 0..info.cluster_count {

@@ -168,7 +168,7 @@ fn split_merge() -> Vector {
     let v = mesh.vertex_count();
     Vector {
         name: "split-merge.dym",
-        about: "S forwards and backwards, M with distance 0 below the top, M backwards and forwards, PERM mode 1",
+        about: "S forwards and backwards, M with distance 0 below the top, M backwards and forwards, VMAP (PERM) mode 1",
         frames: 2,
         mesh,
         clusters: vec![Cluster {
@@ -198,7 +198,7 @@ fn holes() -> Vector {
     assert_eq!(mesh.vertex_count(), labels.len());
     Vector {
         name: "holes.dym",
-        about: "holes (virtual vertices), an Average tip, two components, isolated vertices, PERM mode 0",
+        about: "holes (virtual vertices), an Average tip, two components, isolated vertices, VMAP (PERM) mode 0",
         frames: 3,
         mesh,
         clusters: vec![
@@ -779,6 +779,8 @@ fn cluster_sizes_overflowing_32_bits() -> HostileFile {
     };
     let chunks = [
         empty.clone(),
+        Vec::new(),
+        Vec::new(),
         Vec::new(),
         clus.finish(),
         empty.clone(),

@@ -628,10 +628,11 @@ pub struct Cluster {
     pub basis: Vec<Series>,
 }
 
-/// The PERM chunk.
+/// The VMAP chunk of a file without aliases or welded vertices: format
+/// 2's permutation (PERM).
 #[derive(Clone, Debug)]
 pub enum Perm {
-    /// No KEEPS_ORDER: output in traversal order, PERM empty.
+    /// No KEEPS_ORDER: output in traversal order, VMAP empty.
     Traversal,
     /// KEEPS_ORDER, mode 0 (uniform ranks); `perm[id]` = input index.
     Uniform(Vec<u32>),
@@ -862,15 +863,16 @@ impl Vector {
             }
         }
 
-        // PERM (section 5).
+        // VMAP (section 5.1): without aliases or welded vertices, the
+        // output index of each coded vertex, as ranks (format 2's PERM).
         let (keeps, perm, perm_bytes) = match &self.perm {
             Perm::Traversal => {
-                reach(&mut paths, "PERM-absent");
+                reach(&mut paths, "VMAP-absent");
                 (false, (0..v as u32).collect::<Vec<_>>(), Vec::new())
             }
             Perm::Uniform(p) | Perm::Delta(p) => {
                 let mode = u32::from(matches!(self.perm, Perm::Delta(_)));
-                reach(&mut paths, &format!("PERM-mode-{mode}"));
+                reach(&mut paths, &format!("VMAP-mode-{mode}"));
                 assert_eq!(p.len(), v, "{}: permutation", self.name);
                 let mut e = RangeEncoder::new();
                 e.bit(&mut BitModel::new(), mode);
@@ -1037,6 +1039,8 @@ impl Vector {
             &[
                 conn.bytes,
                 perm_bytes,
+                Vec::new(), // TRIS: not stored (a manifold, indexed file of one group)
+                Vec::new(), // GRUP: not stored
                 clus.finish(),
                 basi.finish(),
                 mean.finish(),
@@ -1044,12 +1048,17 @@ impl Vector {
             ],
         );
 
-        // What a decoder outputs: triangles through the permutation, and
-        // every position by section 8's formula.
+        // What a decoder outputs: triangles through the permutation, each
+        // rotated to its smallest rotation (section 5.2), and every position
+        // by section 8's formula.
+        let smallest_rotation = |t: [u32; 3]| {
+            let rotations = [t, [t[1], t[2], t[0]], [t[2], t[0], t[1]]];
+            rotations.into_iter().min().unwrap()
+        };
         let triangles = conn
             .triangles
             .iter()
-            .map(|t| t.map(|x| perm[x as usize]))
+            .map(|t| smallest_rotation(t.map(|x| perm[x as usize])))
             .collect();
         let mut frames_out = Vec::new();
         let mut positions = Vec::new();

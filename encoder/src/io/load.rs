@@ -1,6 +1,7 @@
 //! The animation that command-line style inputs describe: which reader
 //! each combination of files goes to.
 
+use super::cache::CacheTime;
 use super::error::InputError;
 use super::file::{has_extension, read_file};
 use super::gltf_import::{self, ImportOptions};
@@ -31,7 +32,10 @@ pub fn load_animation(inputs: &[PathBuf]) -> Result<Animation, InputError> {
 }
 
 /// [`load_animation`], sampling a glTF input as `gltf` says (frame rate,
-/// which animation).
+/// which animation). For the other inputs `gltf.fps` is the frame rate of
+/// the frames (overriding an MDD cache's times; a PC2 cache's start frame
+/// is then its start); without it an OBJ sequence or a PC2 cache has no
+/// time base.
 pub fn load_animation_with(
     inputs: &[PathBuf],
     gltf: &ImportOptions,
@@ -60,21 +64,23 @@ pub fn load_input(inputs: &[PathBuf], gltf: &ImportOptions) -> Result<Loaded, In
             });
         }
     }
-    load_other(inputs).map(|animation| Loaded {
+    load_other(inputs, gltf).map(|animation| Loaded {
         animation,
         gltf: None,
     })
 }
 
 /// Every input but a glTF.
-fn load_other(inputs: &[PathBuf]) -> Result<Animation, InputError> {
+fn load_other(inputs: &[PathBuf], gltf: &ImportOptions) -> Result<Animation, InputError> {
     match inputs {
         [] => Err(InputError::Usage {
             message: format!("no input given; {USAGE}"),
         }),
         [single] => {
             if single.is_dir() {
-                sequence::read(single)
+                let mut anim = sequence::read(single)?;
+                anim.time = CacheTime::Unknown.time_base(gltf.fps);
+                Ok(anim)
             } else if has_extension(single, "obj") {
                 let mesh = obj::read(single)?;
                 Ok(Animation {
@@ -82,7 +88,8 @@ fn load_other(inputs: &[PathBuf]) -> Result<Animation, InputError> {
                     frame_count: 1,
                     positions: mesh.positions,
                     triangles: mesh.triangles,
-                    ..Default::default()
+                    groups: mesh.groups,
+                    time: CacheTime::Unknown.time_base(gltf.fps),
                 })
             } else if !single.exists() {
                 Err(InputError::io(
@@ -113,7 +120,7 @@ fn load_other(inputs: &[PathBuf]) -> Result<Animation, InputError> {
                     })
                 }
             };
-            load_mesh_and_cache(mesh_path, cache_path)
+            load_mesh_and_cache(mesh_path, cache_path, gltf.fps)
         }
         _ => Err(InputError::Usage {
             message: format!("{} inputs given; {USAGE}", inputs.len()),
@@ -121,7 +128,13 @@ fn load_other(inputs: &[PathBuf]) -> Result<Animation, InputError> {
     }
 }
 
-fn load_mesh_and_cache(mesh_path: &Path, cache_path: &Path) -> Result<Animation, InputError> {
+/// An OBJ mesh with a PC2 or MDD cache; `fps` is the frame rate the user
+/// gave (see [`CacheTime::time_base`]).
+fn load_mesh_and_cache(
+    mesh_path: &Path,
+    cache_path: &Path,
+    fps: Option<f64>,
+) -> Result<Animation, InputError> {
     let is_pc2_ext = has_extension(cache_path, "pc2");
     let is_mdd_ext = has_extension(cache_path, "mdd");
     if cache_path.is_dir() {
@@ -157,9 +170,10 @@ fn load_mesh_and_cache(mesh_path: &Path, cache_path: &Path) -> Result<Animation,
     Ok(Animation {
         vertex_count: cache.vertex_count,
         frame_count: cache.frame_count,
+        time: cache.time.time_base(fps),
         positions: cache.positions,
         triangles: mesh.triangles,
-        ..Default::default()
+        groups: mesh.groups,
     })
 }
 
