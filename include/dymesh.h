@@ -22,7 +22,7 @@
 /**
  * The library's minor version (`(dymesh_version() >> 8) & 0xff`).
  */
-#define DYMESH_VERSION_MINOR 1
+#define DYMESH_VERSION_MINOR 3
 
 /**
  * The library's patch version (`dymesh_version() & 0xff`).
@@ -341,7 +341,7 @@ extern "C" {
 uint32_t dymesh_version(void);
 
 /**
- * The library's version as a static NUL-terminated string ("0.1.0").
+ * The library's version as a static NUL-terminated string ("0.3.0").
  */
 const char *dymesh_version_string(void);
 

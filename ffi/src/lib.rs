@@ -29,7 +29,7 @@ use std::os::raw::c_char;
 pub const DYMESH_VERSION_MAJOR: u32 = 0;
 
 /// The library's minor version (`(dymesh_version() >> 8) & 0xff`).
-pub const DYMESH_VERSION_MINOR: u32 = 1;
+pub const DYMESH_VERSION_MINOR: u32 = 3;
 
 /// The library's patch version (`dymesh_version() & 0xff`).
 pub const DYMESH_VERSION_PATCH: u32 = 0;
@@ -431,7 +431,7 @@ pub extern "C" fn dymesh_version() -> u32 {
     (DYMESH_VERSION_MAJOR << 16) | (DYMESH_VERSION_MINOR << 8) | DYMESH_VERSION_PATCH
 }
 
-/// The library's version as a static NUL-terminated string ("0.1.0").
+/// The library's version as a static NUL-terminated string ("0.3.0").
 #[no_mangle]
 pub extern "C" fn dymesh_version_string() -> *const c_char {
     concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr() as *const c_char

@@ -83,7 +83,7 @@ fn header_declares_exactly_the_tested_functions() {
 
 #[test]
 fn versions_and_sizes() {
-    assert_eq!(dymesh_version(), 0x0000_0100); // 0.1.0
+    assert_eq!(dymesh_version(), 0x0000_0300); // 0.3.0
     let s = unsafe { CStr::from_ptr(dymesh_version_string()) };
     assert_eq!(s.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
     assert_eq!(dymesh_format_version(), 3);
