@@ -156,6 +156,33 @@ pub const fn header_bytes(flags: u8, chunk_count: usize) -> usize {
     table_offset(flags) + 12 * chunk_count + 4
 }
 
+/// Recomputes every chunk CRC and the header CRC of a file whose bytes
+/// were edited, so that the chunk decoders (not the CRC checks) see the
+/// edit (for tests: decoding never uses it). The header's layout follows its flags (byte 5) and chunk count
+/// (bytes 6 and 7), as edited.
+pub fn reseal(bytes: &mut [u8]) {
+    if bytes.len() < 8 {
+        return;
+    }
+    let flags = bytes[5];
+    let count = u16::from_le_bytes([bytes[6], bytes[7]]) as usize;
+    let (table, end) = (table_offset(flags), header_bytes(flags, count));
+    if bytes.len() < end {
+        return;
+    }
+    let mut offset = end;
+    for i in 0..count {
+        let e = table + 12 * i;
+        let len = u32::from_le_bytes(bytes[e + 4..e + 8].try_into().unwrap()) as usize;
+        let stop = offset.saturating_add(len).min(bytes.len());
+        let crc = super::crc::crc32(&bytes[offset.min(stop)..stop]);
+        bytes[e + 8..e + 12].copy_from_slice(&crc.to_le_bytes());
+        offset = stop;
+    }
+    let crc = super::crc::crc32(&bytes[..end - 4]);
+    bytes[end - 4..end].copy_from_slice(&crc.to_le_bytes());
+}
+
 /// The connectivity's counts (FORMAT.md section 9.2), the header's
 /// [`Info::connectivity`](crate::Info::connectivity): the real and virtual
 /// vertices and triangles of the CONN chunk, and the border and stack sizes

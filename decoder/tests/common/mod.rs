@@ -3,8 +3,8 @@
 //! would with every output checked to be within bounds.
 #![allow(dead_code)]
 
-use dymesh_decoder::codec::crc::crc32;
-use dymesh_decoder::codec::format::{header_bytes, table_offset};
+#[allow(unused_imports)] // not every test binary reseals
+pub use dymesh_decoder::codec::format::reseal;
 use dymesh_decoder::{Decoder, Error, Info};
 use std::path::PathBuf;
 
@@ -19,33 +19,6 @@ pub fn vectors(name: &str) -> PathBuf {
 pub fn read(name: &str) -> Vec<u8> {
     let path = vectors(name);
     std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
-/// Recomputes every chunk CRC and the header CRC of a file whose bytes
-/// were edited, so that the chunk decoders (not the CRC checks) see the
-/// edit. The header's layout follows its flags (byte 5) and chunk count
-/// (bytes 6 and 7), as edited.
-pub fn reseal(bytes: &mut [u8]) {
-    if bytes.len() < 8 {
-        return;
-    }
-    let flags = bytes[5];
-    let count = u16::from_le_bytes([bytes[6], bytes[7]]) as usize;
-    let (table, end) = (table_offset(flags), header_bytes(flags, count));
-    if bytes.len() < end {
-        return;
-    }
-    let mut offset = end;
-    for i in 0..count {
-        let e = table + 12 * i;
-        let len = u32::from_le_bytes(bytes[e + 4..e + 8].try_into().unwrap()) as usize;
-        let stop = offset.saturating_add(len).min(bytes.len());
-        let crc = crc32(&bytes[offset.min(stop)..stop]);
-        bytes[e + 8..e + 12].copy_from_slice(&crc.to_le_bytes());
-        offset = stop;
-    }
-    let crc = crc32(&bytes[..end - 4]);
-    bytes[end - 4..end].copy_from_slice(&crc.to_le_bytes());
 }
 
 /// Working memory a caller would hand out at most (64 MiB).
