@@ -1,7 +1,7 @@
 //! The mesh as the file codes it: takes an [`Animation`] (any triangle
 //! mesh, with its groups), gives the [`CodedMesh`]: the vertices welded
 //! where their trajectories are identical ([`crate::weld`]), the triangles
-//! cut into a manifold ([`crate::connectivity::cut`]) and coded
+//! cut into a manifold ([`crate::connectivity::cut()`]) and coded
 //! (CONN), and what maps the coded mesh back to the input exactly: the
 //! vertex map (VMAP), the triangles' side data (TRIS) and the group table
 //! (GRUP). Everything here depends on the animation and the vertex-order

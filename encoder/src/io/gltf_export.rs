@@ -81,7 +81,7 @@ pub struct ExportOptions {
     /// Morph-target form.
     pub form: Form,
     /// Frames per second of the animation (keyframe `f` at `start + f /
-    /// fps` s): the file's own rate where it has one ([`ExportOptions::for_file`]).
+    /// fps` s): the file's own rate where it has one ([`ExportOptions::with_time`]).
     pub fps: f32,
     /// Time of the first keyframe, in seconds.
     pub start: f32,
