@@ -3,7 +3,8 @@
 # committed package-lock.json, Debian's chromium when missing), exports
 # chicken (../shared/data, encoded with --kg 0.1) in both morph-target forms,
 # runs the Khronos glTF validator on them, checks them against the decoder in
-# Rust (DYMESH_CHICKEN_DYM), and plays the PCA form in headless Chromium.
+# Rust (DYMESH_CHICKEN_DYM), and plays the PCA form in headless Chromium; then
+# dymesh.html plays the fox's DYMESH_mesh_animation clips through the plugin (test-dymesh.mjs).
 # Without ../shared/data it uses `dymesh demo` output instead of chicken.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -77,3 +78,11 @@ fi
 DYMESH_CHICKEN_DYM="$work/$name.dym" cargo test --release -q -p dymesh --test gltf -- chicken_export_matches_decode
 
 DYMESH_VIEWER_SHOTS="${DYMESH_VIEWER_SHOTS:-$work/shots}" node --test-reporter=spec test.mjs "$work/$name.glb"
+
+# The DYMESH_mesh_animation plugin in Chromium (dymesh.html): the fox's clips, encoded by the CLI and
+# put in the extension by web/test/make-extension-glb.mjs, against the decoder. The plugin lives in
+# web/, whose npm packages (three for its Node tests) are not needed here: the page takes three from
+# viewer/node_modules.
+if [ -f "$fox" ]; then
+  DYMESH="$dymesh" DYMESH_VIEWER_SHOTS="${DYMESH_VIEWER_SHOTS:-$work/shots}" node --test-reporter=spec test-dymesh.mjs
+fi

@@ -1,0 +1,159 @@
+// Headless-Chromium test of dymesh.html: the DYMESH_mesh_animation plugin
+// (web/three/DymeshMeshAnimation.js) playing the fox in the browser. Builds
+// the extension file with web/test/fixtures.mjs (Fox.glb, CC BY 4.0: low poly
+// fox by PixelMannen, rigging and animation by @tomkranis, glTF conversion by
+// @AsoboStudio and @scurest; its clips encoded by the CLI), serves the
+// repository's root, and for each clip: the positions at two frames and
+// between them equal the decoder's (Node, web/dymesh.js) exactly at frames
+// and as their lerp between; the rendered frames at the two times differ;
+// each render matches a reference render of the decoder's own positions (a
+// plain mesh with the same material; tolerance: at most 0.1 % of the pixels
+// differ by more than 30 in R+G+B); playing moves the mesh; the texture loaded.
+// Saves a screenshot (Walk) to SHOT (default $DYMESH_VIEWER_SHOTS/viewer-fox-dymesh.png,
+// or out/): `node test-dymesh.mjs ../docs/img/viewer-fox-dymesh.png` refreshes the committed one.
+import http from 'node:http';
+import { readFile, mkdir, writeFile, mkdtemp, rm } from 'node:fs/promises';
+import { tmpdir } from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import test from 'node:test';
+import assert from 'node:assert/strict';
+import * as Dymesh from '../web/dymesh.js';
+import { cleanup, fixtures, missing } from '../web/test/fixtures.mjs';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const root = path.resolve(here, '..');
+const shot = path.resolve(process.argv[2] || path.join(process.env.DYMESH_VIEWER_SHOTS || path.join(here, 'out'), 'viewer-fox-dymesh.png'));
+const types = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.wasm': 'application/wasm', '.glb': 'model/gltf-binary', '.json': 'application/json' };
+const why = missing();
+if (why && process.env.CI === 'true') throw new Error(`test-dymesh: ${why}`);
+
+function serve(model) {
+  const server = http.createServer(async (req, res) => {
+    const url = new URL(req.url, 'http://x');
+    const p = url.pathname === '/model.glb' ? model : path.join(root, path.normalize(decodeURIComponent(url.pathname)));
+    if (p !== model && !(p.startsWith(path.join(root, 'viewer') + path.sep) || p.startsWith(path.join(root, 'web') + path.sep))) { res.writeHead(403).end(); return; }
+    try {
+      const body = await readFile(p);
+      res.writeHead(200, { 'content-type': types[path.extname(p)] || 'application/octet-stream' }).end(body);
+    } catch { res.writeHead(404).end(); }
+  });
+  return new Promise((r) => server.listen(0, '127.0.0.1', () => r(server)));
+}
+
+async function pixels(page, png) {
+  return page.evaluate(async (b64) => {
+    const img = new Image();
+    img.src = 'data:image/png;base64,' + b64;
+    await img.decode();
+    const c = new OffscreenCanvas(img.width, img.height);
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0);
+    return Array.from(g.getImageData(0, 0, img.width, img.height).data);
+  }, png.toString('base64'));
+}
+
+const diff = (p, q) => {
+  let n = 0;
+  for (let i = 0; i < p.length; i += 4) {
+    if (Math.abs(p[i] - q[i]) + Math.abs(p[i + 1] - q[i + 1]) + Math.abs(p[i + 2] - q[i + 2]) > 30) n++;
+  }
+  return n / (p.length / 4);
+};
+
+const maxDiff = (a, b) => {
+  assert.equal(a.length, b.length);
+  let m = 0;
+  for (let i = 0; i < a.length; i++) m = Math.max(m, Math.abs(a[i] - b[i]));
+  return m;
+};
+
+test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 180000, skip: why ?? false }, async () => {
+  const f = await fixtures();
+  const server = await serve(f.fox);
+  const profile = await mkdtemp(path.join(tmpdir(), 'dymesh-chromium-'));
+  let browser = null;
+  try {
+    browser = await chromium.launchPersistentContext(profile, {
+      executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+      headless: true,
+      viewport: { width: 480, height: 360 },
+      args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+        '--disable-background-networking', '--disable-component-update', '--disable-sync',
+        '--enable-unsafe-swiftshader', '--use-angle=swiftshader'],
+    });
+    const page = await browser.newPage();
+    const errors = [];
+    page.on('pageerror', (e) => errors.push(String(e)));
+    page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+    await page.goto(`http://127.0.0.1:${server.address().port}/viewer/dymesh.html?src=/model.glb&autoplay=0`);
+    const info = await page.evaluate(() => window.dymeshViewer.ready);
+    console.log('# loaded', JSON.stringify(info));
+    assert.deepEqual(info.clips.map((c) => c.name), ['Survey', 'Walk', 'Run']);
+    assert.ok(info.texture && info.texture.width > 0 && info.texture.height > 0, 'the base colour texture loaded');
+    assert.ok(info.uv, 'TEXCOORD_0');
+    const render = async () => {
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => r())));
+      return page.screenshot({ type: 'png' });
+    };
+    for (const [i, c] of info.clips.entries()) {
+      const d = await Dymesh.decoder(f.foxClips[i].bytes);
+      const rate = c.frameRate[0] / c.frameRate[1];
+      await page.evaluate((i) => window.dymeshViewer.setClip(i), i);
+      const a = Math.floor(c.frameCount / 4);
+      const b = Math.floor((3 * c.frameCount) / 4);
+      const shots = [];
+      for (const k of [a, b]) {
+        await page.evaluate((t) => window.dymeshViewer.setTime(t), k / rate);
+        const got = await page.evaluate(() => window.dymeshViewer.positions());
+        const want = d.decodeFrame(k);
+        assert.equal(maxDiff(got, want), 0, `${c.name} frame ${k}: the decoder's positions`);
+        const state = await page.evaluate(() => window.dymeshViewer.state());
+        assert.equal(state.frame, k);
+        const png = await render();
+        await page.evaluate((p) => window.dymeshViewer.showReference(p), Array.from(want));
+        const ref = await render();
+        await page.evaluate(() => window.dymeshViewer.clearReference());
+        const dr = diff(await pixels(page, png), await pixels(page, ref));
+        console.log(`# ${c.name} frame ${k}: ${(100 * dr).toFixed(3)} % of the pixels differ from the reference render`);
+        assert.ok(dr <= 0.001, `${c.name} frame ${k}: the render matches the decoder's positions`);
+        shots.push(png);
+      }
+      const dab = diff(await pixels(page, shots[0]), await pixels(page, shots[1]));
+      console.log(`# ${c.name}: frames ${a} and ${b} differ in ${(100 * dab).toFixed(1)} % of the pixels`);
+      assert.ok(dab > 0.002, `${c.name}: the rendered fox moves between frames ${a} and ${b}`);
+      // Between frames: the lerp.
+      const s = a + 0.5;
+      await page.evaluate((t) => window.dymeshViewer.setTime(t), s / rate);
+      const got = await page.evaluate(() => window.dymeshViewer.positions());
+      const fa = d.decodeFrame(a);
+      const fb = d.decodeFrame(a + 1);
+      const want = fa.map((x, j) => x + (fb[j] - x) * 0.5);
+      assert.ok(maxDiff(got, want) < 1e-4, `${c.name} at frame ${s}: the lerp of ${a} and ${a + 1}`);
+      // Playing: time runs and the mesh moves.
+      await page.evaluate((t) => window.dymeshViewer.setTime(t), 0);
+      const before = await page.evaluate(() => window.dymeshViewer.positions());
+      await page.evaluate(() => window.dymeshViewer.play());
+      await page.waitForTimeout(400);
+      await page.evaluate(() => window.dymeshViewer.pause());
+      const st = await page.evaluate(() => window.dymeshViewer.state());
+      const after = await page.evaluate(() => window.dymeshViewer.positions());
+      assert.ok(st.time > 0.05, `${c.name}: playing advanced the time (${st.time})`);
+      assert.ok(maxDiff(before, after) > 0.01, `${c.name}: playing moved the mesh`);
+      assert.equal(st.skinned, false);
+    }
+    await page.evaluate(() => window.dymeshViewer.setClip(1));
+    await page.evaluate(() => window.dymeshViewer.setTime(5 / 24));
+    await mkdir(path.dirname(shot), { recursive: true });
+    await writeFile(shot, await render());
+    console.log(`# screenshot ${shot}`);
+    assert.deepEqual(errors, []);
+  } finally {
+    if (browser) await browser.close();
+    server.close();
+    server.closeAllConnections();
+    await rm(profile, { recursive: true, force: true });
+    await cleanup();
+  }
+});
