@@ -80,9 +80,9 @@ function setTime(t) {
   return action.time;
 }
 
-/** Draws a plain mesh with `positions` (e.g. the decoder's own frame) in place of the bound one: a reference render. */
-function showReference(positions) {
-  const mesh = clips()[current].bindings[0].mesh;
+/** Draws a plain mesh with `positions` (e.g. the decoder's own frame) in place of binding `binding`'s mesh: a reference render. */
+function showReference(positions, binding = 0) {
+  const mesh = clips()[current].bindings[binding].mesh;
   clearReference();
   const g = new THREE.BufferGeometry();
   g.setIndex(mesh.geometry.index);
@@ -94,14 +94,15 @@ function showReference(positions) {
   reference.frustumCulled = false;
   scene.add(reference);
   mesh.visible = false;
+  reference.userData.hidden = mesh;
   render();
 }
 
 function clearReference() {
   if (!reference) return;
   scene.remove(reference);
+  reference.userData.hidden.visible = true;
   reference = null;
-  clips()[current].bindings[0].mesh.visible = true;
   render();
 }
 
@@ -126,7 +127,12 @@ const ready = new Promise((resolve, reject) => {
     camera.far = size * 100;
     camera.updateProjectionMatrix();
     const center = box.getCenter(new THREE.Vector3());
-    camera.position.copy(center).add(side.normalize().multiplyScalar(size * 1.1));
+    // Far enough that the box's height and its wider side fit the view, with a margin.
+    const extent = box.getSize(new THREE.Vector3());
+    const tan = Math.tan(THREE.MathUtils.degToRad(camera.fov / 2));
+    const wide = Math.max(extent.x, extent.z);
+    const distance = 1.15 * Math.max(extent.y / 2 / tan, wide / 2 / (tan * camera.aspect)) + Math.min(extent.x, extent.z) / 2;
+    camera.position.copy(center).add(side.normalize().multiplyScalar(distance));
     controls.target.copy(center);
     setClip(Math.min(list.length - 1, Number(params.get('clip') || 0)));
     const mesh = list[0].bindings[0].mesh;
@@ -172,13 +178,13 @@ window.dymeshViewer = {
   clearReference,
   play() { playing = true; show(); },
   pause() { playing = false; show(); },
-  /** The bound mesh's positions now, and whether it is drawn as a SkinnedMesh. */
-  positions() {
-    const mesh = clips()[current].bindings[0].mesh;
+  /** The positions of binding `binding`'s mesh now. */
+  positions(binding = 0) {
+    const mesh = clips()[current].bindings[binding].mesh;
     return Array.from(mesh.geometry.attributes.position.array);
   },
   state() {
     const c = clips()[current];
-    return { clip: current, name: c.name, time: action.time, playing, frame: c.frameAt(action.time), skinned: c.bindings[0].mesh.isSkinnedMesh === true };
+    return { clip: current, name: c.name, time: action.time, playing, frame: c.frameAt(action.time), skinned: c.bindings[0].mesh.isSkinnedMesh === true, bindings: c.bindings.length };
   },
 };

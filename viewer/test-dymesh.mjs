@@ -9,7 +9,10 @@
 // each render matches a reference render of the decoder's own positions (a
 // plain mesh with the same material; tolerance: at most 0.1 % of the pixels
 // differ by more than 30 in R+G+B); playing moves the mesh; the texture loaded.
-// Saves a screenshot (Walk) to SHOT (default $DYMESH_VIEWER_SHOTS/viewer-fox-dymesh.png,
+// Then the same (positions of both bound primitives, the render against a
+// reference) for tests/fixtures/three-primitives.glb's Wave: two primitives
+// bound to two groups, lit, with per-frame normals.
+// Saves a screenshot (the fox's Walk) to SHOT (default $DYMESH_VIEWER_SHOTS/viewer-fox-dymesh.png,
 // or out/): `node test-dymesh.mjs ../docs/img/viewer-fox-dymesh.png` refreshes the committed one.
 import http from 'node:http';
 import { readFile, mkdir, writeFile, mkdtemp, rm } from 'node:fs/promises';
@@ -29,11 +32,12 @@ const types = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/ja
 const why = missing();
 if (why && process.env.CI === 'true') throw new Error(`test-dymesh: ${why}`);
 
-function serve(model) {
+function serve(models) {
   const server = http.createServer(async (req, res) => {
     const url = new URL(req.url, 'http://x');
-    const p = url.pathname === '/model.glb' ? model : path.join(root, path.normalize(decodeURIComponent(url.pathname)));
-    if (p !== model && !(p.startsWith(path.join(root, 'viewer') + path.sep) || p.startsWith(path.join(root, 'web') + path.sep))) { res.writeHead(403).end(); return; }
+    const model = models[url.pathname];
+    const p = model ?? path.join(root, path.normalize(decodeURIComponent(url.pathname)));
+    if (!model && !(p.startsWith(path.join(root, 'viewer') + path.sep) || p.startsWith(path.join(root, 'web') + path.sep))) { res.writeHead(403).end(); return; }
     try {
       const body = await readFile(p);
       res.writeHead(200, { 'content-type': types[path.extname(p)] || 'application/octet-stream' }).end(body);
@@ -71,7 +75,7 @@ const maxDiff = (a, b) => {
 
 test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 180000, skip: why ?? false }, async () => {
   const f = await fixtures();
-  const server = await serve(f.fox);
+  const server = await serve({ '/fox.glb': f.fox, '/prims.glb': f.prims });
   const profile = await mkdtemp(path.join(tmpdir(), 'dymesh-chromium-'));
   let browser = null;
   try {
@@ -87,7 +91,7 @@ test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 1800
     const errors = [];
     page.on('pageerror', (e) => errors.push(String(e)));
     page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
-    await page.goto(`http://127.0.0.1:${server.address().port}/viewer/dymesh.html?src=/model.glb&autoplay=0`);
+    await page.goto(`http://127.0.0.1:${server.address().port}/viewer/dymesh.html?src=/fox.glb&autoplay=0`);
     const info = await page.evaluate(() => window.dymeshViewer.ready);
     console.log('# loaded', JSON.stringify(info));
     assert.deepEqual(info.clips.map((c) => c.name), ['Survey', 'Walk', 'Run']);
@@ -148,6 +152,35 @@ test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 1800
     await mkdir(path.dirname(shot), { recursive: true });
     await writeFile(shot, await render());
     console.log(`# screenshot ${shot}`);
+
+    // Two primitives of one mesh bound to two groups, lit (per-frame normals),
+    // morph targets in the file: tests/fixtures/three-primitives.glb made node-local.
+    await page.goto(`http://127.0.0.1:${server.address().port}/viewer/dymesh.html?src=/prims.glb&autoplay=0&clip=1`);
+    const prims = await page.evaluate(() => window.dymeshViewer.ready);
+    assert.deepEqual(prims.clips.map((c) => c.name), ['Idle', 'Wave']);
+    const d = await Dymesh.decoder(f.primsClips[1].bytes);
+    const shots = [];
+    for (const k of [20, 70]) {
+      await page.evaluate((t) => window.dymeshViewer.setTime(t), k / 30);
+      const want = d.decodeFrame(k);
+      for (const b of [0, 1]) {
+        const g = d.groups[b];
+        const got = await page.evaluate((b) => window.dymeshViewer.positions(b), b);
+        assert.equal(maxDiff(got, want.subarray(3 * g.vertices.start, 3 * (g.vertices.start + g.vertices.count))), 0, `Wave frame ${k}, ${g.name}`);
+      }
+      const png = await render();
+      await page.evaluate(([p]) => window.dymeshViewer.showReference(p, 0), [Array.from(want.subarray(0, 3 * d.groups[0].vertices.count))]);
+      const ref = await render();
+      await page.evaluate(() => window.dymeshViewer.clearReference());
+      const dr = diff(await pixels(page, png), await pixels(page, ref));
+      console.log(`# Wave frame ${k}: ${(100 * dr).toFixed(3)} % of the pixels differ from the reference render (Body/Skin at the decoder's positions)`);
+      assert.ok(dr <= 0.001, `Wave frame ${k}: the render matches`);
+      shots.push(png);
+    }
+    const dw = diff(await pixels(page, shots[0]), await pixels(page, shots[1]));
+    console.log(`# Wave: frames 20 and 70 differ in ${(100 * dw).toFixed(1)} % of the pixels`);
+    assert.ok(dw > 0.002, 'Wave moves the character');
+    await writeFile(path.join(path.dirname(shot), 'viewer-prims-dymesh.png'), shots[1]);
     assert.deepEqual(errors, []);
   } finally {
     if (browser) await browser.close();
