@@ -14,7 +14,7 @@ import { readFile } from 'node:fs/promises';
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
 import * as Dymesh from '../dymesh.js';
-import { DymeshMeshAnimationPlugin, DymeshAnimationError, dymeshAnimations, EXTENSION_NAME } from '../three/DymeshMeshAnimation.js';
+import { DymeshMeshAnimationPlugin, DymeshAnimationError, dymeshAnimations, EXTENSION_NAME, weldMap } from '../three/DymeshMeshAnimation.js';
 import { cleanup, fixtures, missing, foxSource } from './fixtures.mjs';
 import { readGlb, writeGlb } from './make-extension-glb.mjs';
 
@@ -235,6 +235,15 @@ test('two primitives bound to two groups, lit: positions and per-frame normals',
   }
   assert.ok(turned > 0.05, `the normals follow the motion (${turned})`);
   assert.equal(maxDiff(eyes.geometry.attributes.position.array, eyesRest), 0, 'the unbound Eyes keep their geometry');
+});
+
+test('normals are shared by vertices at one rest position with one rest normal, not across hard edges', () => {
+  // A seam: vertices 0 and 3 coincide with the same normal (smooth), 1 and 4 coincide with
+  // different normals (a hard edge), 2 and 5 coincide with normals 0.9995 apart in cosine.
+  const p = new THREE.BufferAttribute(new Float32Array([0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0]), 3);
+  const c = Math.sqrt(1 - 0.9995 ** 2);
+  const n = new THREE.BufferAttribute(new Float32Array([0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 1, 0, 0, 0, c, 0.9995]), 3);
+  assert.deepEqual(Array.from(weldMap(p, n)), [0, 1, 2, 0, 4, 2]);
 });
 
 test('the Vertices rule: a group whose vertex count is not the primitive\'s is refused', { skip }, async () => {

@@ -1,6 +1,6 @@
 // Types of DymeshMeshAnimation.js: the three.js GLTFLoader plugin of the glTF
 // extension DYMESH_mesh_animation (docs/gltf-extension.md).
-import type { AnimationClip, BufferGeometry, Mesh, Object3D } from 'three';
+import type { AnimationClip, BufferAttribute, BufferGeometry, InterleavedBufferAttribute, Mesh, Object3D } from 'three';
 import type { GLTF, GLTFLoaderPlugin, GLTFParser } from 'three/examples/jsm/loaders/GLTFLoader.js';
 import type * as DymeshModule from '../dymesh.js';
 import type { Decoder, DymeshErrorCode, FrameRate, WasmSource } from '../dymesh.js';
@@ -95,6 +95,9 @@ export interface DymeshUserData {
   clips: DymeshAnimation[];
   errors: DymeshAnimationError[];
 }
+
+/** For each vertex, the first vertex with its rest position and (cosine > 0.999) its rest normal: the vertices whose normals the plugin shares. */
+export function weldMap(position: BufferAttribute | InterleavedBufferAttribute, normal: BufferAttribute | InterleavedBufferAttribute): Int32Array;
 
 /** The clips of a loaded file, [] without the extension. */
 export function dymeshAnimations(gltf: GLTF): DymeshAnimation[];

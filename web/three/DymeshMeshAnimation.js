@@ -59,8 +59,11 @@ function isLit(material) {
   return list.some((m) => m && !m.isMeshBasicMaterial && !m.isLineBasicMaterial && !m.isPointsMaterial && !m.isSpriteMaterial && !m.flatShading);
 }
 
-/** Which vertices share a normal: same rest position and (within 1e-3) the same rest normal, as the file's normals were smooth there. */
-function weldMap(position, normal) {
+/**
+ * Which vertices share a normal: `rep[v]` is the first vertex with v's rest position and (cosine
+ * above 0.999) its rest normal, as the file's normals were smooth there. Exported for the tests.
+ */
+export function weldMap(position, normal) {
   const n = position.count;
   const rep = new Int32Array(n);
   const seen = new Map();
