@@ -64,7 +64,7 @@ pub struct Decoded {
 /// Decodes everything a player would: header, setup, triangles, the frames
 /// of [`frames_to_decode`] (grid, `f32`, and two levels of detail), and
 /// checks what a successful decode promises: triangle corners are vertex
-/// indices, distinct within a triangle; `f32` positions are exactly the
+/// indices, each triangle in its canonical rotation; `f32` positions are exactly the
 /// grid positions mapped by the header's grid; the full level of detail is
 /// the default one. Returns `Ok(None)` for a file a careful caller refuses
 /// from its header (more than [`MAX_WORK_WORDS`] words of memory).
@@ -84,9 +84,12 @@ pub fn decode_everything(bytes: &[u8]) -> Result<Option<Decoded>, Error> {
             t.iter().all(|&c| (c as usize) < v),
             "corner out of range: {t:?}"
         );
+        // Every triangle in its canonical rotation (FORMAT.md 5.2): smallest
+        // corner first and, of two equal smallest, the rotation that starts
+        // with both. (Side triangles may have two equal corners.)
         assert!(
-            t[0] != t[1] && t[1] != t[2] && t[0] != t[2],
-            "degenerate: {t:?}"
+            t[0] <= t[1] && t[0] <= t[2] && !(t[0] == t[2] && t[0] < t[1]),
+            "not canonical: {t:?}"
         );
     }
     for c in 0..info.cluster_count {
