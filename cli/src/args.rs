@@ -3,6 +3,7 @@
 //! did), the rate options of every encoding command (`--kg`, `--clusters`,
 //! ...), and the parsers of their values.
 
+use crate::failure::Failure;
 use clap::Args;
 use dymesh_encoder::cluster::Method;
 use dymesh_encoder::io::gltf_import::ImportOptions;
@@ -12,8 +13,9 @@ use dymesh_encoder::{ClusterCount, Options, Target};
 #[derive(Args, Clone)]
 pub(crate) struct InputArgs {
     /// glTF input: which animation to sample, by index (default 0, the first; `dymesh info FILE.glb` lists them).
-    #[arg(long, value_name = "N")]
-    animation: Option<usize>,
+    /// For a .glb/.gltf output: the animations to bake (repeat it or give a list, `--animation 0,2`; default all).
+    #[arg(long, value_name = "N", value_delimiter = ',')]
+    animation: Vec<usize>,
     /// glTF input: frames per second to sample at (default: the clip's key rate if it is at least 20 fps,
     /// or 30 fps for a CUBICSPLINE clip; sparser keys at 30 fps).
     #[arg(long, value_name = "RATE")]
@@ -21,18 +23,41 @@ pub(crate) struct InputArgs {
 }
 
 impl InputArgs {
-    pub(crate) fn import_options(&self) -> ImportOptions {
-        ImportOptions {
-            fps: self.fps,
-            animation: self.animation,
+    /// How to sample the one clip of a .dym output: more than one
+    /// `--animation` is refused.
+    pub(crate) fn import_options(&self) -> Result<ImportOptions, Failure> {
+        match self.animation[..] {
+            [] | [_] => Ok(ImportOptions {
+                fps: self.fps,
+                animation: self.animation.first().copied(),
+            }),
+            _ => Err(Failure::BadInput(format!(
+                "--animation {}: one animation is encoded into a .dym file; several go into a .glb or .gltf output",
+                self.list()
+            ))),
         }
+    }
+
+    /// The animations to bake into a glTF output (`None`: all of them).
+    pub(crate) fn animations(&self) -> Option<Vec<usize>> {
+        (!self.animation.is_empty()).then(|| self.animation.clone())
+    }
+
+    /// `--fps`.
+    pub(crate) fn fps(&self) -> Option<f64> {
+        self.fps
+    }
+
+    fn list(&self) -> String {
+        let a: Vec<String> = self.animation.iter().map(|a| a.to_string()).collect();
+        a.join(",")
     }
 
     /// The flags as they were given, for messages (`--animation 2 --fps 30`).
     pub(crate) fn given(&self) -> String {
         let mut out = vec![];
-        if let Some(a) = self.animation {
-            out.push(format!("--animation {a}"));
+        if !self.animation.is_empty() {
+            out.push(format!("--animation {}", self.list()));
         }
         if let Some(f) = self.fps {
             out.push(format!("--fps {f}"));

@@ -3,6 +3,7 @@
 
 use crate::args::{InputArgs, RateArgs};
 use crate::failure::{about_inputs, write_failed, Failure};
+use crate::gltf_asset;
 use crate::gltf_report;
 use crate::progress::{quiet, report, Stage};
 use clap::Args;
@@ -29,7 +30,15 @@ Inputs:
                         --animation N (default 0) at --fps RATE (default: the clip's key rate if it is at
                         least 20 fps, or 30 fps for a CUBICSPLINE clip; sparser keys at 30 fps); a file
                         without animation is refused. `dymesh info FILE.glb` lists its meshes and animations.
-  MESH.obj              one static frame";
+  MESH.obj              one static frame
+
+Outputs:
+  OUT.dym               one animation (one clip of a glTF: --animation N)
+  OUT.glb, OUT.gltf     from a .glb/.gltf input: the input asset with every clip chosen by --animation (default
+                        all) baked into one .dym stream each, in the DYMESH_mesh_animation extension
+                        (docs/gltf-extension.md); the skins and the channels the streams replace are dropped
+                        (--keep-skin keeps the skins and the joints' channels). A .gltf output gets its buffer in
+                        OUT.bin beside it. Each clip meets --kg (or --error) on its own.";
 
 #[derive(Args)]
 #[command(after_help = INPUT_FORMATS)]
@@ -54,6 +63,17 @@ pub struct EncodeArgs {
     /// Print a JSON object instead of text.
     #[arg(long)]
     json: bool,
+    /// glTF output: keep the skins, their JOINTS/WEIGHTS attributes and the joints' channels (for clients
+    /// without the extension).
+    #[arg(long)]
+    keep_skin: bool,
+}
+
+/// Whether `path` names a glTF (`.glb`, `.gltf`, any case).
+fn is_gltf(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb") || e.eq_ignore_ascii_case("gltf"))
 }
 
 /// Splits `--batch` inputs into animations: an .obj followed by a .pc2 or
@@ -105,7 +125,7 @@ fn encode_one(
     let io::Loaded {
         animation: anim,
         gltf,
-    } = io::load_input(inputs, &a.input.import_options())?;
+    } = io::load_input(inputs, &a.input.import_options()?)?;
     let loaded = start.elapsed().as_secs_f64();
     stage.set(&format!(
         "{name}: encoding {} vertices x {} frames",
@@ -259,6 +279,22 @@ fn batch_message(group: &[PathBuf], f: &Failure) -> String {
 }
 
 fn encode_in_pool(a: EncodeArgs) -> Result<(), Failure> {
+    if !a.batch && is_gltf(&a.output) {
+        check_single_output(&a.output)?;
+        let (value, text) =
+            gltf_asset::encode(&a.inputs, &a.output, &a.input, &a.rate, a.keep_skin)?;
+        if a.json {
+            println!("{value}");
+        } else {
+            report!("{text}");
+        }
+        return Ok(());
+    }
+    if a.keep_skin {
+        return Err(Failure::BadInput(
+            "--keep-skin applies to a .glb or .gltf output".into(),
+        ));
+    }
     if !a.batch {
         check_single_output(&a.output)?;
         let (value, text) = encode_one(&a.inputs, &a.output, &a, None)?;

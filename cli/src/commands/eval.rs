@@ -45,7 +45,7 @@ pub fn run(a: EvalArgs) -> Result<(), Failure> {
     let io::Loaded {
         animation: anim,
         gltf,
-    } = io::load_input(originals, &a.input.import_options())?;
+    } = io::load_input(originals, &a.input.import_options()?)?;
     stage.set(&format!("decoding {}", dym.display()));
     let bytes = read_dym(dym)?;
     let Decoded {

@@ -223,6 +223,19 @@ pub struct Report {
     pub skipped: Vec<SkippedPrimitive>,
     /// Index-degenerate strip and fan triangles dropped.
     pub dropped_degenerate: usize,
+    /// Where each group of the animation comes from, by group index.
+    pub sources: Vec<GroupSource>,
+}
+
+/// The glTF primitive a group of the animation was read from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GroupSource {
+    /// The node that instantiates the mesh (index into `nodes`).
+    pub node: usize,
+    /// Index into `meshes`.
+    pub mesh: usize,
+    /// Index into that mesh's `primitives`.
+    pub primitive: usize,
 }
 
 /// One mesh of a glTF file, for [`summary`].
@@ -273,13 +286,17 @@ fn bad(path: &Path, message: impl Into<String>) -> InputError {
 }
 
 /// A parsed glTF with its buffers.
-struct Source {
-    doc: gltf::Document,
-    buffers: Vec<gltf::buffer::Data>,
+pub(crate) struct Source {
+    pub(crate) doc: gltf::Document,
+    pub(crate) buffers: Vec<gltf::buffer::Data>,
 }
 
 impl Source {
-    fn parse(bytes: &[u8], base: Option<&Path>, path: &Path) -> Result<Source, InputError> {
+    pub(crate) fn parse(
+        bytes: &[u8],
+        base: Option<&Path>,
+        path: &Path,
+    ) -> Result<Source, InputError> {
         let gltf = gltf::Gltf::from_slice(bytes)
             .map_err(|e| bad(path, format!("not a valid glTF: {e}")))?;
         let buffers = gltf::import_buffers(&gltf.document, base, gltf.blob.clone())
@@ -294,7 +311,7 @@ impl Source {
         Source::parse(&read_file(path)?, path.parent(), path)
     }
 
-    fn data(&self) -> Vec<&[u8]> {
+    pub(crate) fn data(&self) -> Vec<&[u8]> {
         self.buffers.iter().map(|b| &b.0[..]).collect()
     }
 }
@@ -787,6 +804,8 @@ struct NodeState {
 /// One triangle primitive as read: positions, morph targets, skin.
 struct Prim {
     node: usize,
+    mesh: usize,
+    primitive: usize,
     first_vertex: usize,
     positions: Vec<[f64; 3]>,
     targets: Vec<Vec<[f64; 3]>>,
@@ -876,6 +895,8 @@ fn geometry(doc: &gltf::Document, data: &[&[u8]], path: &Path) -> Result<Geometr
             }
             let mut prim = Prim {
                 node: ni,
+                mesh: mesh.index(),
+                primitive: p.index(),
                 first_vertex: g.vertex_count,
                 positions,
                 targets,
@@ -1018,7 +1039,9 @@ fn channels(
     Ok(channels)
 }
 
-fn sample(
+/// Samples one clip of a parsed document (the [`import`] of the module
+/// doc); `path` names the file in errors.
+pub(crate) fn sample(
     doc: &gltf::Document,
     data: &[&[u8]],
     opts: &ImportOptions,
@@ -1193,7 +1216,17 @@ fn sample(
             }
         }
     }
+    let sources = geo
+        .prims
+        .iter()
+        .map(|p| GroupSource {
+            node: p.node,
+            mesh: p.mesh,
+            primitive: p.primitive,
+        })
+        .collect();
     let report = Report {
+        sources,
         clip: clip.clone(),
         rate,
         rate_rule,

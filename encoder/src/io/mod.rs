@@ -19,7 +19,9 @@
 //! [`sequence::write`]) replace their output atomically (see [`write_atomic`]),
 //! so an interrupted `dymesh decode` never leaves a half-written file behind.
 //! [`gltf_export::export`] turns a .dym file into a glTF 2.0 asset that plays
-//! it with morph targets.
+//! it with morph targets. [`gltf_extension::encode_asset`] turns an animated
+//! glTF into the same asset with its clips as `.dym` streams in the
+//! `DYMESH_mesh_animation` extension.
 //!
 //! This module is a facade: the shared pieces live in sibling files
 //! (`error`: [`InputError`]; `file`: reading, atomic writing; `cache`: what
@@ -29,6 +31,7 @@ mod cache;
 mod error;
 mod file;
 pub mod gltf_export;
+pub mod gltf_extension;
 pub mod gltf_import;
 mod load;
 pub mod mdd;

@@ -1,0 +1,257 @@
+//! `dymesh encode IN.glb -o OUT.glb`: the flags wired to
+//! `gltf_extension::encode_asset`, and its report in text and JSON.
+
+use crate::args::{InputArgs, RateArgs};
+use crate::failure::{about_inputs, Failure};
+use crate::gltf_report::{rate_fraction, rate_text, seconds};
+use dymesh_encoder::io::gltf_extension::{
+    encode_asset, AssetError, AssetOptions, AssetReport, ClipReport, EXTENSION,
+};
+use dymesh_encoder::metrics::bpfv;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Encodes `inputs` (one glTF) into the glTF `output`; returns the JSON
+/// report and the text.
+pub(crate) fn encode(
+    inputs: &[PathBuf],
+    output: &Path,
+    input: &InputArgs,
+    rate: &RateArgs,
+    keep_skin: bool,
+) -> Result<(Value, String), Failure> {
+    let start = Instant::now();
+    let [source] = inputs else {
+        return Err(Failure::BadInput(format!(
+            "a .glb/.gltf output is made from one .glb or .gltf input, not {} inputs",
+            inputs.len()
+        )));
+    };
+    let ext = source
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    if !matches!(ext.as_deref(), Some("glb" | "gltf")) || source.is_dir() {
+        return Err(Failure::BadInput(format!(
+            "{}: a .glb/.gltf output is made from a .glb or .gltf input",
+            source.display()
+        )));
+    }
+    if rate.reorder {
+        return Err(Failure::BadInput(
+            "--reorder cannot be used for a glTF output: the extension binds vertices by their order"
+                .into(),
+        ));
+    }
+    let opts = AssetOptions {
+        encode: rate.options(),
+        animations: input.animations(),
+        fps: input.fps(),
+        keep_skin,
+    };
+    let (asset, report) = encode_asset(source, &opts).map_err(|e| failure(inputs, e))?;
+    let written = asset.write(output).map_err(|e| failure(inputs, e))?;
+    let elapsed = start.elapsed().as_secs_f64();
+    let value = report_json(source, output, &report, written, keep_skin, elapsed);
+    let text = report_lines(source, output, &report, written, elapsed).join("\n");
+    Ok((value, text))
+}
+
+fn failure(inputs: &[PathBuf], e: AssetError) -> Failure {
+    match e {
+        AssetError::Input(e) => Failure::from(e),
+        AssetError::Encode {
+            animation,
+            name,
+            error,
+        } => match about_inputs(inputs, error) {
+            Failure::BadInput(m) => {
+                Failure::BadInput(format!("animation {animation} \"{name}\": {m}"))
+            }
+            Failure::Other(m) => Failure::Other(format!("animation {animation} \"{name}\": {m}")),
+        },
+        AssetError::Unsupported { .. } => Failure::BadInput(e.to_string()),
+        AssetError::Write { .. } => Failure::Other(e.to_string()),
+    }
+}
+
+fn clip_json(c: &ClipReport) -> Value {
+    let bytes = c.encoded.bytes.len();
+    json!({
+        "index": c.index,
+        "name": c.name,
+        "frames": c.frames,
+        "rate": rate_fraction(c.rate),
+        "fps": c.rate.fps(),
+        "rate_rule": c.rate_rule.name(),
+        "start": c.start,
+        "duration": c.duration,
+        "vertices": c.vertices,
+        "bytes": bytes,
+        "bpfv": bpfv(bytes, c.vertices, c.frames),
+        "kg_percent": c.encoded.kg,
+        "edge_error": c.encoded.edge_error,
+        "clusters": c.encoded.basis_sizes.len(),
+        "buffer_view": c.buffer_view,
+        "primitives": c.bindings.iter().map(|b| json!({"mesh": b.mesh, "primitive": b.primitive,
+            "group": b.group, "node": b.node})).collect::<Vec<_>>(),
+    })
+}
+
+fn report_json(
+    input: &Path,
+    output: &Path,
+    r: &AssetReport,
+    written: usize,
+    keep_skin: bool,
+    elapsed: f64,
+) -> Value {
+    let d = &r.dropped;
+    json!({
+        "command": "encode_gltf",
+        "input": input,
+        "output": output,
+        "input_bytes": r.input_bytes,
+        "output_bytes": written,
+        "clips": r.clips.iter().map(clip_json).collect::<Vec<_>>(),
+        "dropped": {
+            "channels": d.channels.iter().map(|c| json!({"animation": c.animation, "node": c.node,
+                "path": c.path, "reason": c.reason})).collect::<Vec<_>>(),
+            "animations": d.animations.iter().map(|(i, n)| json!({"index": i, "name": n}))
+                .collect::<Vec<_>>(),
+            "skinned_nodes": d.skinned_nodes,
+            "skins": d.skins,
+            "attributes": d.attributes.iter().map(|a| json!({"mesh": a.mesh,
+                "primitive": a.primitive, "attribute": a.attribute})).collect::<Vec<_>>(),
+            "accessors": d.accessors,
+            "buffer_views": d.buffer_views,
+            "bytes": d.bytes,
+        },
+        "keep_skin": keep_skin,
+        "compacted": r.compacted,
+        "seconds": elapsed,
+        "threads": rayon::current_num_threads(),
+    })
+}
+
+fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+fn report_lines(
+    input: &Path,
+    output: &Path,
+    r: &AssetReport,
+    written: usize,
+    elapsed: f64,
+) -> Vec<String> {
+    let mut lines = vec![format!(
+        "{} -> {}: {} in {EXTENSION}, {} -> {} bytes, {elapsed:.2} s",
+        input.display(),
+        output.display(),
+        plural(r.clips.len(), "clip", "clips"),
+        r.input_bytes,
+        written
+    )];
+    for c in &r.clips {
+        let bytes = c.encoded.bytes.len();
+        let prims: Vec<String> = c
+            .bindings
+            .iter()
+            .map(|b| {
+                format!(
+                    "mesh {} primitive {} (node {})",
+                    b.mesh, b.primitive, b.node
+                )
+            })
+            .collect();
+        lines.push(format!(
+            "  clip {} \"{}\": {} frames at {} ({}), {} from {}, {} vertices -> {bytes} bytes ({:.4} bpfv), KG error {:.4} %, {}, bufferView {}, bound to {}",
+            c.index,
+            c.name,
+            c.frames,
+            rate_text(c.rate),
+            c.rate_rule.describe(),
+            seconds(c.duration),
+            seconds(c.start),
+            c.vertices,
+            bpfv(bytes, c.vertices, c.frames),
+            c.encoded.kg,
+            plural(c.encoded.basis_sizes.len(), "cluster", "clusters"),
+            c.buffer_view,
+            prims.join(", ")
+        ));
+    }
+    let d = &r.dropped;
+    if !d.channels.is_empty() {
+        let mut by: Vec<(usize, &str, usize)> = vec![];
+        for c in &d.channels {
+            match by
+                .iter_mut()
+                .find(|(a, why, _)| *a == c.animation && *why == c.reason)
+            {
+                Some(x) => x.2 += 1,
+                None => by.push((c.animation, c.reason, 1)),
+            }
+        }
+        let parts: Vec<String> = by
+            .iter()
+            .map(|(a, why, n)| {
+                format!(
+                    "animation {a}: {} ({why})",
+                    plural(*n, "channel", "channels")
+                )
+            })
+            .collect();
+        lines.push(format!("  dropped channels: {}", parts.join("; ")));
+    }
+    if !d.animations.is_empty() {
+        let names: Vec<String> = d
+            .animations
+            .iter()
+            .map(|(i, n)| format!("{i} \"{n}\""))
+            .collect();
+        lines.push(format!(
+            "  dropped animations (no channel left): {}",
+            names.join(", ")
+        ));
+    }
+    if !d.skinned_nodes.is_empty() || !d.skins.is_empty() || !d.attributes.is_empty() {
+        let attrs: Vec<String> = d
+            .attributes
+            .iter()
+            .map(|a| {
+                format!(
+                    "{} of mesh {} primitive {}",
+                    a.attribute, a.mesh, a.primitive
+                )
+            })
+            .collect();
+        lines.push(format!(
+            "  dropped skins: `skin` of nodes {:?}, skins {:?}, attributes {} (--keep-skin keeps them)",
+            d.skinned_nodes,
+            d.skins,
+            if attrs.is_empty() {
+                "none".to_string()
+            } else {
+                attrs.join(", ")
+            }
+        ));
+    }
+    if d.accessors > 0 || d.buffer_views > 0 {
+        lines.push(format!(
+            "  removed unused data: {}, {} ({} bytes)",
+            plural(d.accessors, "accessor", "accessors"),
+            plural(d.buffer_views, "buffer view", "buffer views"),
+            d.bytes
+        ));
+    }
+    if !r.compacted {
+        lines.push(
+            "  unused accessors and buffer views kept: the input uses extensions that may refer to them"
+                .into(),
+        );
+    }
+    lines
+}
