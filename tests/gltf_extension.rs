@@ -184,8 +184,8 @@ fn check_output(input: &Path, glb: &[u8], fps: Option<f64>) -> Checked {
                     let d: Vec<f64> = (0..3)
                         .map(|a| f64::from(anim.positions[at + a]) - m[3][a])
                         .collect();
-                    for r in 0..3 {
-                        let l = inv[r][0] * d[0] + inv[r][1] * d[1] + inv[r][2] * d[2];
+                    for (r, row) in inv.iter().enumerate() {
+                        let l = row[0] * d[0] + row[1] * d[1] + row[2] * d[2];
                         local.positions[at + r] = l as f32;
                     }
                 }

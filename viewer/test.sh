@@ -73,6 +73,18 @@ else
   echo "viewer/test.sh: Fox.glb checks skipped: $fox not found"
 fi
 
+# glTF in, glTF out (DYMESH_mesh_animation, docs/gltf-extension.md): Fox.glb and a fixture encoded
+# with every clip in the extension validate with 0 errors; the fox is smaller than its input.
+"$dymesh" encode "$root/tests/fixtures/three-primitives.glb" -o "$work/three-primitives-ext.glb" >/dev/null
+ext_files=("$work/three-primitives-ext.glb")
+if [ -f "$fox" ]; then
+  "$dymesh" encode "$fox" -o "$work/fox-ext.glb"
+  in_size=$(stat -c %s "$fox"); out_size=$(stat -c %s "$work/fox-ext.glb")
+  [ "$out_size" -lt "$in_size" ] || { echo "viewer/test.sh: fox-ext.glb ($out_size bytes) not smaller than Fox.glb ($in_size)" >&2; exit 1; }
+  ext_files+=("$work/fox-ext.glb")
+fi
+node validate.mjs "${ext_files[@]}"
+
 # The exported frames against the decoder (and the validator again, from Rust).
 DYMESH_CHICKEN_DYM="$work/$name.dym" cargo test --release -q -p dymesh --test gltf -- chicken_export_matches_decode
 

@@ -241,7 +241,7 @@ fn report_lines(
     }
     if d.accessors > 0 || d.buffer_views > 0 {
         lines.push(format!(
-            "  removed unused data: {}, {} ({} bytes)",
+            "  removed unused data: {}, {}, {} bytes of binary data nothing reads any more",
             plural(d.accessors, "accessor", "accessors"),
             plural(d.buffer_views, "buffer view", "buffer views"),
             d.bytes

@@ -79,6 +79,7 @@ fn every_command_matches_its_documented_schema() {
     let schemas = schemas();
     for c in [
         "encode",
+        "encode_gltf",
         "encode_batch",
         "decode",
         "info",
@@ -162,6 +163,29 @@ fn every_command_matches_its_documented_schema() {
             "--step",
         ]),
     ];
+    // glTF out: the fixture with both clips in the extension.
+    let asset = run(&[
+        "encode",
+        &fixture("three-primitives.glb"),
+        "-o",
+        &p("three.glb"),
+        "--clusters",
+        "1",
+    ]);
+    assert_eq!(asset["clips"].as_array().unwrap().len(), 2);
+    assert_eq!(asset["clips"][1]["name"], "Wave");
+    assert_eq!(asset["clips"][1]["frames"], 106);
+    assert_eq!(
+        asset["clips"][0]["primitives"][2],
+        serde_json::json!({"mesh": 1, "primitive": 0, "group": 2, "node": 2})
+    );
+    assert_eq!(asset["dropped"]["animations"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        asset["output_bytes"].as_u64().unwrap(),
+        std::fs::metadata(p("three.glb")).unwrap().len()
+    );
+    check(&schemas, &asset);
+    seen.push("encode_gltf".to_string());
     for v in &all {
         check(&schemas, v);
         seen.push(v["command"].as_str().unwrap().to_string());

@@ -6,7 +6,7 @@
 //! each mesh node, the rate rule of that module), moves the positions into
 //! the local space of each group's node (the inverse of the node's rest
 //! global matrix), encodes each clip into one `.dym` stream with the
-//! caller's [`Options`] (so each clip meets the rate-control target on its
+//! caller's [`Options`](crate::Options) (so each clip meets the rate-control target on its
 //! own), and writes the input asset back with everything it had, plus:
 //!
 //! - one `bufferView` per stream, appended to the one binary buffer of the
@@ -167,7 +167,8 @@ pub struct Dropped {
     pub accessors: usize,
     /// Buffer views removed.
     pub buffer_views: usize,
-    /// Binary bytes no longer stored (of the removed views).
+    /// Binary bytes no longer stored (of the removed views, and the parts
+    /// of kept views that no accessor reads any more).
     pub bytes: usize,
 }
 
@@ -356,7 +357,7 @@ pub fn encode_asset(
     let mut clips_json = vec![];
     let mut clips = vec![];
     for (which, anim, report, encoded) in baked {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let view = kept_views + clips.len();
@@ -950,7 +951,9 @@ fn rebuild_buffer(
             dropped.bytes += old.get("byteLength").and_then(Value::as_u64).unwrap_or(0) as usize;
         }
     }
+    let used = if compact { used_ranges(json) } else { vec![] };
     let mut bin = vec![];
+    let mut shifts = vec![];
     let Some(views) = json.get_mut("bufferViews").and_then(Value::as_array_mut) else {
         return Ok((bin, 0));
     };
@@ -963,16 +966,137 @@ fn rebuild_buffer(
             .get(buffer)
             .and_then(|b| b.get(offset..offset.checked_add(length)?))
             .ok_or_else(|| bad(path, format!("bufferView {i} lies outside its buffer")))?;
-        while bin.len() % 4 != offset % 4 {
+        // Only the bytes its accessors still read (from a multiple of 4, so
+        // that every accessor stays aligned).
+        let (lo, hi) = match used.get(i).copied().flatten() {
+            Some((lo, hi)) if hi <= length && lo < hi => (lo & !3, hi),
+            _ => (0, length),
+        };
+        dropped.bytes += length - (hi - lo);
+        shifts.push(lo);
+        while bin.len() % 4 != (offset + lo) % 4 {
             bin.push(0);
         }
         if let Some(o) = view.as_object_mut() {
             o.insert("buffer".into(), json!(0));
             o.insert("byteOffset".into(), json!(bin.len()));
+            o.insert("byteLength".into(), json!(hi - lo));
         }
-        bin.extend_from_slice(bytes);
+        bin.extend_from_slice(&bytes[lo..hi]);
     }
-    Ok((bin, views.len()))
+    let count = views.len();
+    if let Some(accessors) = json.get_mut("accessors").and_then(Value::as_array_mut) {
+        for a in accessors.iter_mut().filter_map(Value::as_object_mut) {
+            let Some(view) = a.get("bufferView").and_then(Value::as_u64) else {
+                continue;
+            };
+            let shift = shifts.get(view as usize).copied().unwrap_or(0);
+            if shift > 0 {
+                let at = a.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize;
+                a.insert("byteOffset".into(), json!(at - shift));
+            }
+        }
+    }
+    Ok((bin, count))
+}
+
+/// Bytes of one element of an accessor (matrix columns padded to 4 bytes).
+fn element_size(component_type: u64, kind: &str) -> Option<usize> {
+    let size = match component_type {
+        5120 | 5121 => 1,
+        5122 | 5123 => 2,
+        5125 | 5126 => 4,
+        _ => return None,
+    };
+    let (cols, rows) = match kind {
+        "SCALAR" => (1, 1),
+        "VEC2" => (1, 2),
+        "VEC3" => (1, 3),
+        "VEC4" => (1, 4),
+        "MAT2" => (2, 2),
+        "MAT3" => (3, 3),
+        "MAT4" => (4, 4),
+        _ => return None,
+    };
+    Some(if cols == 1 {
+        rows * size
+    } else {
+        cols * (rows * size).div_ceil(4) * 4
+    })
+}
+
+/// For each buffer view, the byte range its accessors read, or `None` when
+/// it is read whole (an image, a sparse part, an accessor this cannot size)
+/// or not by an accessor.
+fn used_ranges(json: &Value) -> Vec<Option<(usize, usize)>> {
+    let views = json.get("bufferViews").and_then(Value::as_array);
+    let n = views.map_or(0, Vec::len);
+    let mut range: Vec<Option<(usize, usize)>> = vec![None; n];
+    let mut whole = vec![false; n];
+    let as_index = |v: Option<&Value>| {
+        v.and_then(Value::as_u64)
+            .map(|x| x as usize)
+            .filter(|&x| x < n)
+    };
+    for image in json
+        .get("images")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+    {
+        if let Some(v) = as_index(image.get("bufferView")) {
+            whole[v] = true;
+        }
+    }
+    for a in json
+        .get("accessors")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+    {
+        if let Some(sparse) = a.get("sparse") {
+            for part in ["indices", "values"] {
+                if let Some(v) = as_index(sparse.get(part).and_then(|p| p.get("bufferView"))) {
+                    whole[v] = true;
+                }
+            }
+        }
+        let Some(v) = as_index(a.get("bufferView")) else {
+            continue;
+        };
+        let get = |k: &str| a.get(k).and_then(Value::as_u64);
+        let size = element_size(
+            get("componentType").unwrap_or(0),
+            a.get("type").and_then(Value::as_str).unwrap_or(""),
+        );
+        let stride = views
+            .and_then(|vs| vs.get(v))
+            .and_then(|x| x.get("byteStride"))
+            .and_then(Value::as_u64)
+            .map(|s| s as usize);
+        let count = get("count").unwrap_or(0) as usize;
+        let (Some(size), true) = (size, count > 0) else {
+            whole[v] = true;
+            continue;
+        };
+        let start = get("byteOffset").unwrap_or(0) as usize;
+        let end = (count - 1)
+            .checked_mul(stride.unwrap_or(size))
+            .and_then(|x| x.checked_add(start)?.checked_add(size));
+        let Some(end) = end else {
+            whole[v] = true;
+            continue;
+        };
+        range[v] = Some(match range[v] {
+            Some((lo, hi)) => (lo.min(start), hi.max(end)),
+            None => (start, end),
+        });
+    }
+    range
+        .into_iter()
+        .zip(whole)
+        .map(|(r, w)| if w { None } else { r })
+        .collect()
 }
 
 impl EncodedAsset {
@@ -980,11 +1104,11 @@ impl EncodedAsset {
     /// zeros, both to 4 bytes. `None` if it exceeds the 4 GiB a GLB holds.
     pub fn to_glb(&self) -> Option<Vec<u8>> {
         let mut j = serde_json::to_vec(&self.json).ok()?;
-        while j.len() % 4 != 0 {
+        while !j.len().is_multiple_of(4) {
             j.push(b' ');
         }
         let mut b = self.bin.clone();
-        while b.len() % 4 != 0 {
+        while !b.len().is_multiple_of(4) {
             b.push(0);
         }
         let total = 12 + 8 + j.len() + 8 + b.len();
