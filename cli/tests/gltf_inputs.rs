@@ -554,3 +554,71 @@ fn help_lists_every_input_format() {
         "{eval}"
     );
 }
+
+/// `encode IN.glb -o OUT.glb`: the report names the clip, its frames and
+/// what was dropped; --keep-skin keeps the skin; a non-glTF input, a list
+/// of animations for a .dym output and --keep-skin without a glTF output
+/// are refused.
+#[test]
+fn gltf_output_reports_clips_and_drops() {
+    let t = Tmp::new();
+    let input = fixture("clip-24fps.glb");
+    let out = dymesh(&["encode", &input, "-o", &t.p("sway.glb"), "--clusters", "1"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text =
+        String::from_utf8_lossy(&out.stderr).to_string() + &String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "1 clip in DYMESH_mesh_animation",
+        "clip 0 \"Sway\": 83 frames at 24 fps (the key rate), 3.4167 s",
+        "bound to mesh 0 primitive 0 (node 0)",
+        "dropped channels: animation 0: 5 channels (skin joint)",
+        "dropped animations (no channel left): 0 \"Sway\"",
+        "attributes JOINTS_0 of mesh 0 primitive 0, WEIGHTS_0 of mesh 0 primitive 0",
+    ] {
+        assert!(text.contains(needle), "lacks {needle:?}: {text}");
+    }
+    let v = json(&[
+        "encode",
+        &input,
+        "-o",
+        &t.p("keep.gltf"),
+        "--clusters",
+        "1",
+        "--keep-skin",
+    ]);
+    assert_eq!(v["keep_skin"], true);
+    assert!(v["dropped"]["attributes"].as_array().unwrap().is_empty());
+    assert!(Path::new(&t.p("keep.bin")).exists());
+    let err = refused(&[
+        "encode",
+        &fixture("bowtie.obj"),
+        &fixture("bowtie.pc2"),
+        "-o",
+        &t.p("b.glb"),
+    ]);
+    assert!(
+        err.contains("a .glb/.gltf output is made from one .glb or .gltf input"),
+        "{err}"
+    );
+    let err = refused(&[
+        "encode",
+        &input,
+        "--animation",
+        "0,0",
+        "-o",
+        &t.p("two.dym"),
+    ]);
+    assert!(
+        err.contains("one animation is encoded into a .dym file"),
+        "{err}"
+    );
+    let err = refused(&["encode", &input, "--keep-skin", "-o", &t.p("k.dym")]);
+    assert!(
+        err.contains("--keep-skin applies to a .glb or .gltf output"),
+        "{err}"
+    );
+}

@@ -993,7 +993,7 @@ fn rebuild_buffer(
             let shift = shifts.get(view as usize).copied().unwrap_or(0);
             if shift > 0 {
                 let at = a.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize;
-                a.insert("byteOffset".into(), json!(at - shift));
+                a.insert("byteOffset".into(), json!(at.saturating_sub(shift)));
             }
         }
     }
