@@ -7,7 +7,7 @@
 mod args;
 mod commands;
 mod failure;
-mod gltf_asset;
+mod gltf_output;
 mod gltf_report;
 mod progress;
 

@@ -29,7 +29,8 @@
 //! | measuring | [`decode`], [`metrics`] | a .dym file / decoded frames | f32 frames; KG, STED, ... |
 //! | timing | [`timing`] | | [`StageTimes`] |
 //!
-//! Output formats (decoded point caches, OBJ frames, glTF export) are in
+//! Output formats (decoded point caches, OBJ frames, glTF export, glTF with
+//! the clips as `.dym` streams: `io::gltf_extension`) are in
 //! [`io`] too.
 
 pub mod animation;

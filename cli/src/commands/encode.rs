@@ -3,7 +3,7 @@
 
 use crate::args::{InputArgs, RateArgs};
 use crate::failure::{about_inputs, write_failed, Failure};
-use crate::gltf_asset;
+use crate::gltf_output;
 use crate::gltf_report;
 use crate::progress::{quiet, report, Stage};
 use clap::Args;
@@ -282,7 +282,7 @@ fn encode_in_pool(a: EncodeArgs) -> Result<(), Failure> {
     if !a.batch && is_gltf(&a.output) {
         check_single_output(&a.output)?;
         let (value, text) =
-            gltf_asset::encode(&a.inputs, &a.output, &a.input, &a.rate, a.keep_skin)?;
+            gltf_output::encode(&a.inputs, &a.output, &a.input, &a.rate, a.keep_skin)?;
         if a.json {
             println!("{value}");
         } else {
