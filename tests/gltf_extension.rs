@@ -510,3 +510,27 @@ fn bad_inputs_are_errors() {
         Err(AssetError::Unsupported { .. })
     ));
 }
+
+/// A `.gltf` input with its buffer in a side file (three-primitives.glb
+/// split into JSON and .bin here) gives the same output as the GLB.
+#[test]
+fn a_gltf_input_with_a_side_bin() {
+    let glb_path = fixture("three-primitives.glb");
+    let (mut json, bin) = chunks(&std::fs::read(&glb_path).unwrap());
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("three side.bin"), &bin).unwrap();
+    // A URI is percent-encoded; the gltf crate decodes it.
+    json["buffers"][0]["uri"] = Value::from("three%20side.bin");
+    let path = dir.path().join("three.gltf");
+    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    let opts = options(Some(vec![1]), false);
+    let (from_gltf, _) = encode_asset(&path, &opts).unwrap();
+    let (from_glb, _) = encode_asset(&glb_path, &opts).unwrap();
+    assert_eq!(from_gltf, from_glb);
+    let c = check_output(&path, &from_gltf.to_glb().unwrap(), None);
+    assert_eq!(c.clips[0].0, "Wave");
+    // Idle was not baked: it stays, whole.
+    let names: Vec<&str> = c.doc.animations().map(|a| a.name().unwrap()).collect();
+    assert_eq!(names, ["Idle"]);
+    assert_eq!(c.doc.animations().next().unwrap().channels().count(), 4);
+}
