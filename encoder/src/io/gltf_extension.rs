@@ -333,7 +333,9 @@ pub fn encode_asset(
         };
         let (anim, report) = gltf_import::sample(doc, &data, &import, path)?;
         let local = to_node_space(&anim, &report.sources, &globals)
-            .map_err(|node| unsupported(path, format!("node {node}'s transform is singular")))?;
+            .map_err(|node| unsupported(path, format!(
+                "node {node}'s rest transform cannot be inverted, or its inverse takes positions out of the f32 range"
+            )))?;
         let encoded = encode(&local, &opts.encode).map_err(|error| AssetError::Encode {
             animation: which,
             name: report.clip.name.clone(),
