@@ -1,12 +1,12 @@
-// The extension files the plugin's tests load, built with make-extension-glb.mjs
-// from streams the CLI encodes (until `dymesh encode in.glb -o out.glb` writes
-// them itself):
+// The extension files the plugin's tests load:
 //
-// - fox.glb: ../shared/data/Fox.glb (CC BY 4.0: low poly fox by PixelMannen,
-//   rigging and animation by @tomkranis, glTF conversion by @AsoboStudio and
-//   @scurest) with its three clips (`dymesh encode Fox.glb --animation N`) in
-//   the extension, bound to mesh 0 primitive 0, group 0, node 1; skin, joints
-//   and animations removed. fox-keep-skin.glb: the same, skin and animations kept.
+// - fox.glb: what `dymesh encode Fox.glb -o fox.glb` writes (the Rust writer):
+//   ../shared/data/Fox.glb (CC BY 4.0: low poly fox by PixelMannen, rigging
+//   and animation by @tomkranis, glTF conversion by @AsoboStudio and @scurest)
+//   with its three clips in the extension, bound to mesh 0 primitive 0,
+//   group 0, node 1; skin, joints and animations removed.
+//   fox-keep-skin.glb: the same with `--keep-skin`. foxClips are the streams
+//   of fox.glb's clips, taken from its buffer views.
 // - prims.glb: tests/fixtures/three-primitives.glb made node-local
 //   (--prepare-local: node Body and its parent at identity, their transform
 //   channels dropped), its two animations encoded, each bound to Body's two
@@ -61,19 +61,17 @@ async function build(dir) {
   await mkdir(dir, { recursive: true });
   const dymesh = cli();
   const encode = (input, n, out) => execFileSync(dymesh, ['encode', input, '--animation', String(n), '-o', out], { stdio: ['ignore', 'ignore', 'inherit'] });
-  const foxClips = [];
-  for (const n of [0, 1, 2]) {
-    const dym = path.join(dir, `fox-${n}.dym`);
-    encode(foxSource, n, dym);
-    foxClips.push({ animation: n, bytes: new Uint8Array(await readFile(dym)), path: dym });
-  }
-  const fox = readGlb(await readFile(foxSource));
-  const foxBinding = [{ mesh: 0, primitive: 0, group: 0, node: 1 }];
-  const out = { dir, fox: path.join(dir, 'fox.glb'), foxKeepSkin: path.join(dir, 'fox-keep-skin.glb'), prims: path.join(dir, 'prims.glb'), foxClips };
-  let m = await makeExtension(fox, foxClips, foxBinding);
-  await writeFile(out.fox, writeGlb(m.json, m.bin));
-  m = await makeExtension(fox, foxClips, foxBinding, { keepSkin: true });
-  await writeFile(out.foxKeepSkin, writeGlb(m.json, m.bin));
+  const out = { dir, fox: path.join(dir, 'fox.glb'), foxKeepSkin: path.join(dir, 'fox-keep-skin.glb'), prims: path.join(dir, 'prims.glb') };
+  const quiet = { stdio: ['ignore', 'ignore', 'inherit'] };
+  execFileSync(dymesh, ['-q', 'encode', foxSource, '-o', out.fox], quiet);
+  execFileSync(dymesh, ['-q', 'encode', foxSource, '--keep-skin', '-o', out.foxKeepSkin], quiet);
+  const written = readGlb(await readFile(out.fox));
+  out.foxClips = written.json.extensions.DYMESH_mesh_animation.clips.map((clip, animation) => {
+    const view = written.json.bufferViews[clip.bufferView];
+    const start = view.byteOffset || 0;
+    return { animation, bytes: new Uint8Array(written.bin.subarray(start, start + view.byteLength)) };
+  });
+  let m;
 
   const src = readGlb(await readFile(primsSource));
   const local = { json: prepareLocal(structuredClone(src.json), 1), bin: src.bin };
