@@ -128,7 +128,9 @@ def strip(text):
 
 
 def expand_use(tree):
-    """Expands a use tree `a::{b, c::{d, e}}` into paths."""
+    """Expands a use tree `a::{b, c::{d, e}}` into paths; `x as y` is kept
+    as `x@y` (so that a name ending in "as..." is not taken for an alias)."""
+    tree = re.sub(r"\s+as\s+", "@", tree)
     tree = re.sub(r"\s+", "", tree)
     m = re.match(r"^(.*?)\{(.*)\}$", tree)
     if not m:
@@ -183,7 +185,7 @@ def reexports(mods, codes):
         children = set(re.findall(r"\bmod\s+([a-z_][a-z0-9_]*)\s*;", code))
         for tree in re.findall(r"\bpub(?:\([a-z]+\))?\s+use\s+([^;]+);", code):
             for p in expand_use(tree):
-                alias = re.match(r"^(.*)as([A-Za-z_][A-Za-z0-9_]*)$", p)
+                alias = re.match(r"^(.*)@([A-Za-z_][A-Za-z0-9_]*)$", p)
                 item = alias.group(2) if alias else p.split("::")[-1]
                 path = alias.group(1) if alias else p
                 out[(m, item)] = (path, children)
@@ -222,7 +224,7 @@ def edges_of(mods):
         children = set(re.findall(r"\bmod\s+([a-z_][a-z0-9_]*)\s*;", code))
         paths = []
         for tree in re.findall(r"(?<!pub )(?<!\) )\buse\s+([^;]+);", code):
-            paths += [re.sub(r"as[A-Za-z_][A-Za-z0-9_]*$", "", p) for p in expand_use(tree)]
+            paths += [re.sub(r"@[A-Za-z_][A-Za-z0-9_]*$", "", p) for p in expand_use(tree)]
         body = re.sub(r"\buse\s+[^;]+;", "", code)
         body = re.sub(r"\bpub(?:\([a-z]+\))?\s+", "", body)
         paths += re.findall(r"\b(?:crate|super|self)(?:::[A-Za-z_][A-Za-z0-9_]*)+", body)
@@ -301,6 +303,16 @@ def self_test():
         "b/c.rs": "use super::shared::Shared;\nuse crate::Thing;\nfn h() { let c = '\"'; }\n",
     })
     assert good == [], good
+    # Regression: a module whose name ends in "as..." (`gltf_asset`) was
+    # read as an alias (`gltf_` as `set`), resolved to the crate root, and
+    # reported as a cycle.
+    named = crate({
+        "lib.rs": "mod gltf_asset;\nmod b;\npub fn f() { b::g(); }\n",
+        "b.rs": "use crate::gltf_asset;\nuse crate::gltf_asset::h as renamed;\n"
+                "pub fn g() { gltf_asset::h(); renamed(); }\n",
+        "gltf_asset.rs": "pub fn h() {}\n",
+    })
+    assert named == [], named
     print("module-cycles self-test: ok")
 
 
