@@ -251,17 +251,17 @@ test('the Vertices rule: a group whose vertex count is not the primitive\'s is r
   const glb = readGlb(await readFile(f.prims));
   glb.json.extensions[EXTENSION_NAME].clips[1].primitives[0].group = 1; // 401 vertices onto 405
   const bytes = writeGlb(glb.json, glb.bin);
-  await assert.rejects(load(bytes), (e) => {
+  await assert.rejects(load(bytes, { options: { strict: true } }), (e) => {
     assert.ok(e instanceof DymeshAnimationError, String(e));
     assert.match(e.message, /clip 1 'Wave': binding 0 .*group 1 'Body\/Cloth' has 401 vertices, the primitive's POSITION has 405 \(the extension's Vertices rule\)/);
     assert.equal(e.clip, 1);
     return true;
   });
-  // Not strict: the clip is left out, the rest loads.
+  // By default (not strict): the clip is left out, the rest loads.
   const warn = console.warn;
   console.warn = () => {};
   try {
-    const gltf = await load(bytes, { options: { strict: false } });
+    const gltf = await load(bytes);
     assert.deepEqual(gltf.animations.map((c) => c.name), ['Idle', 'Idle']);
     assert.equal(gltf.userData.dymesh.errors.length, 1);
     assert.equal(gltf.userData.dymesh.errors[0].clip, 1);
@@ -285,11 +285,11 @@ test('bad streams and bad extension objects give a DymeshAnimationError', { skip
     const g = { json: structuredClone(base.json), bin: Buffer.from(base.bin) };
     const pattern = make(g);
     const bytes = writeGlb(g.json, g.bin);
-    await assert.rejects(load(bytes), (e) => e instanceof DymeshAnimationError && pattern.test(`${e.code} ${e.message}`), name);
+    await assert.rejects(load(bytes, { options: { strict: true } }), (e) => e instanceof DymeshAnimationError && pattern.test(`${e.code} ${e.message}`), name);
     const warn = console.warn;
     console.warn = () => {};
     try {
-      const gltf = await load(bytes, { options: { strict: false } });
+      const gltf = await load(bytes);
       assert.equal(meshes(gltf).length, 1, `${name}: the scene still loads`);
       assert.ok(gltf.userData.dymesh.errors.length >= 1);
     } finally {

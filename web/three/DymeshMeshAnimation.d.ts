@@ -16,7 +16,7 @@ export interface DymeshMeshAnimationOptions {
   simd?: boolean;
   /** 'auto' (default): recompute normals per frame when the primitive has NORMAL and a lit, smooth-shaded material; 'always'; 'never'. */
   normals?: 'auto' | 'always' | 'never';
-  /** true (default): a clip the plugin refuses fails the load. false: the clip is left out, its error in `gltf.userData.dymesh.errors`. */
+  /** false (default): a clip the plugin refuses is left out, its error in `gltf.userData.dymesh.errors` (and console.warn), and the rest loads. true: it fails the load. */
   strict?: boolean;
 }
 

@@ -297,9 +297,10 @@ class Driver {
  * Options: `Dymesh` (the dymesh.js module to use; default ../dymesh.js),
  * `wasm`, `simd` (passed to Dymesh.decoder), `normals` ('auto': recompute
  * per frame when the primitive has NORMAL and a lit, smooth-shaded
- * material; 'always'; 'never'), `strict` (default true: a clip the plugin
- * refuses fails the load; false: the clip is left out, the error listed in
- * gltf.userData.dymesh.errors and logged with console.warn, the rest loads).
+ * material; 'always'; 'never'), `strict` (default false: a clip the plugin
+ * refuses is left out, its error listed in gltf.userData.dymesh.errors and
+ * logged with console.warn, and the rest of the asset loads; true: it fails
+ * the load).
  */
 export class DymeshMeshAnimationPlugin {
   constructor(parser, options = {}) {
@@ -315,7 +316,7 @@ export class DymeshMeshAnimationPlugin {
     const state = { clips: [], errors: [] };
     gltf.userData.dymesh = state;
     const fail = (error) => {
-      if (this.options.strict !== false) throw error;
+      if (this.options.strict === true) throw error;
       state.errors.push(error);
       console.warn(`THREE.GLTFLoader: ${EXTENSION_NAME}: ${error.message}`);
     };
