@@ -398,7 +398,8 @@ fn transformed_nodes_get_node_space_streams() {
     for a in attributes(&c.doc) {
         assert_eq!(a, ["POSITION", "NORMAL", "TEXCOORD_0"]);
     }
-    // Morph targets stay (the rest pose and other clients need them).
+    // The morph targets the streams replace are gone (no channel animates
+    // the weights any more), and the report says so.
     assert_eq!(
         c.doc
             .meshes()
@@ -409,8 +410,9 @@ fn transformed_nodes_get_node_space_streams() {
             .unwrap()
             .morph_targets()
             .count(),
-        2
+        0
     );
+    assert_eq!(report.dropped.morph_targets, vec![(0, 2)]);
     // .gltf with a side .bin: the same asset.
     let dir = tempfile::tempdir().unwrap();
     let gltf_path = dir.path().join("three.gltf");

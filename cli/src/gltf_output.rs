@@ -124,6 +124,8 @@ fn report_json(
             "skins": d.skins,
             "attributes": d.attributes.iter().map(|a| json!({"mesh": a.mesh,
                 "primitive": a.primitive, "attribute": a.attribute})).collect::<Vec<_>>(),
+            "morph_targets": d.morph_targets.iter().map(|&(mesh, targets)| json!({"mesh": mesh,
+                "targets": targets})).collect::<Vec<_>>(),
             "accessors": d.accessors,
             "buffer_views": d.buffer_views,
             "bytes": d.bytes,
@@ -237,6 +239,17 @@ fn report_lines(
             } else {
                 attrs.join(", ")
             }
+        ));
+    }
+    if !d.morph_targets.is_empty() {
+        let m: Vec<String> = d
+            .morph_targets
+            .iter()
+            .map(|&(mesh, targets)| format!("{targets} of mesh {mesh}"))
+            .collect();
+        lines.push(format!(
+            "  dropped morph targets (the streams replace them): {}",
+            m.join(", ")
         ));
     }
     if d.accessors > 0 || d.buffer_views > 0 {

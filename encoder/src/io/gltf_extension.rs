@@ -163,6 +163,10 @@ pub struct Dropped {
     pub skins: Vec<usize>,
     /// Skin attributes removed from primitives.
     pub attributes: Vec<DroppedAttribute>,
+    /// Meshes whose morph targets were removed (no channel left animates
+    /// their weights: the streams replace them), with the targets each
+    /// primitive had.
+    pub morph_targets: Vec<(usize, usize)>,
     /// Accessors removed (nothing referred to them any more).
     pub accessors: usize,
     /// Buffer views removed.
@@ -670,6 +674,7 @@ fn drop_replaced(
             root.remove("animations");
         }
     }
+    drop_baked_morph_targets(json, sources, dropped);
     if keep_skin {
         return;
     }
@@ -750,6 +755,58 @@ fn drop_replaced(
     if empty {
         if let Some(root) = json.as_object_mut() {
             root.remove("skins");
+        }
+    }
+}
+
+/// Removes the morph targets (and default weights, and their names) of the
+/// bound meshes whose weights no animation channel animates any more: the
+/// streams hold that motion, and a viewer without the extension shows the
+/// rest pose with the default weights of 0 (the targets are most of a
+/// morph-animated file's bytes).
+fn drop_baked_morph_targets(json: &mut Value, sources: &[GroupSource], dropped: &mut Dropped) {
+    let nodes: Vec<Value> = json
+        .get("nodes")
+        .and_then(Value::as_array)
+        .cloned()
+        .unwrap_or_default();
+    let animated: BTreeSet<u64> = json
+        .get("animations")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .filter_map(|a| a.get("channels").and_then(Value::as_array))
+        .flatten()
+        .filter_map(|c| c.get("target"))
+        .filter(|t| t.get("path").and_then(Value::as_str) == Some("weights"))
+        .filter_map(|t| t.get("node").and_then(Value::as_u64))
+        .filter_map(|n| nodes.get(n as usize)?.get("mesh")?.as_u64())
+        .collect();
+    let bound_meshes: BTreeSet<usize> = sources.iter().map(|s| s.mesh).collect();
+    let Some(meshes) = json.get_mut("meshes").and_then(Value::as_array_mut) else {
+        return;
+    };
+    for &m in &bound_meshes {
+        if animated.contains(&(m as u64)) {
+            continue;
+        }
+        let Some(mesh) = meshes.get_mut(m).and_then(Value::as_object_mut) else {
+            continue;
+        };
+        let mut count = 0;
+        if let Some(prims) = mesh.get_mut("primitives").and_then(Value::as_array_mut) {
+            for prim in prims.iter_mut().filter_map(Value::as_object_mut) {
+                if let Some(t) = prim.remove("targets") {
+                    count = count.max(t.as_array().map_or(0, Vec::len));
+                }
+            }
+        }
+        if count > 0 {
+            mesh.remove("weights");
+            if let Some(extras) = mesh.get_mut("extras").and_then(Value::as_object_mut) {
+                extras.remove("targetNames");
+            }
+            dropped.morph_targets.push((m, count));
         }
     }
 }
