@@ -100,15 +100,11 @@ fn mesh(c: &mut Cursor) -> (Vec<[u32; 3]>, Vec<[f32; 3]>) {
     }
 }
 
+/// Sorted canonical rotations: the format's one definition (a local copy
+/// that rotated to the first smallest corner disagreed with the decoder on
+/// a triangle with two equal corners, such as (13, 14, 13)).
 fn canonical(tris: impl Iterator<Item = [u32; 3]>) -> Vec<[u32; 3]> {
-    let mut v: Vec<[u32; 3]> = tris
-        .map(|t| {
-            let r = (0..3).min_by_key(|&i| t[i]).unwrap_or(0);
-            [t[r], t[(r + 1) % 3], t[(r + 2) % 3]]
-        })
-        .collect();
-    v.sort_unstable();
-    v
+    dymesh_encoder::animation::canonical_triangles(&tris.collect::<Vec<_>>())
 }
 
 fuzz_target!(|data: &[u8]| {
