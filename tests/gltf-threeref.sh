@@ -53,6 +53,7 @@ cases=(
   "$F/clip-24fps.glb 0 24"
   "$F/sparse-cubic.glb 0 30"
   "$F/morph-stress.glb 0 24"
+  "$F/morph-animal.glb 0 24"
 )
 fox="$shared/data/Fox.glb"
 if [ -f "$fox" ]; then

@@ -11,7 +11,11 @@
 // differ by more than 30 in R+G+B); playing moves the mesh; the texture loaded.
 // Then the same (positions of both bound primitives, the render against a
 // reference) for tests/fixtures/three-primitives.glb's Wave: two primitives
-// bound to two groups, lit, with per-frame normals.
+// bound to two groups, lit, with per-frame normals. Then tests/fixtures/morph-animal.glb
+// encoded by the CLI (a morph-animated creature like three.js's horse and
+// flamingo, its 14 baked targets dropped): positions at two frames, the two
+// renders differ, each matches the reference render (the same tolerance), the
+// texture loaded.
 // Saves a screenshot (the fox's Walk) to SHOT (default $DYMESH_VIEWER_SHOTS/viewer-fox-dymesh.png,
 // or out/): `node test-dymesh.mjs ../docs/img/viewer-fox-dymesh.png` refreshes the committed one.
 import http from 'node:http';
@@ -75,7 +79,7 @@ const maxDiff = (a, b) => {
 
 test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 180000, skip: why ?? false }, async () => {
   const f = await fixtures();
-  const server = await serve({ '/fox.glb': f.fox, '/prims.glb': f.prims });
+  const server = await serve({ '/fox.glb': f.fox, '/prims.glb': f.prims, '/morph.glb': f.morph });
   const profile = await mkdtemp(path.join(tmpdir(), 'dymesh-chromium-'));
   let browser = null;
   try {
@@ -181,6 +185,42 @@ test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 1800
     console.log(`# Wave: frames 20 and 70 differ in ${(100 * dw).toFixed(1)} % of the pixels`);
     assert.ok(dw > 0.002, 'Wave moves the character');
     await writeFile(path.join(path.dirname(shot), 'viewer-prims-dymesh.png'), shots[1]);
+
+    // A morph-animated asset (dense targets with normals, COLOR_0, TEXCOORD_0, a PNG texture):
+    // tests/fixtures/morph-animal.glb through `dymesh encode in.glb -o out.glb`.
+    await page.goto(`http://127.0.0.1:${server.address().port}/viewer/dymesh.html?src=/morph.glb&autoplay=0`);
+    const morph = await page.evaluate(() => window.dymeshViewer.ready);
+    console.log('# loaded', JSON.stringify(morph));
+    assert.deepEqual(morph.clips.map((c) => c.name), ['Gallop']);
+    assert.ok(morph.texture && morph.texture.width === 64 && morph.texture.height === 64, 'the 64x64 coat texture loaded');
+    assert.ok(morph.uv, 'TEXCOORD_0');
+    {
+      const c = morph.clips[0];
+      const d = await Dymesh.decoder(f.morphClips[0].bytes);
+      const rate = c.frameRate[0] / c.frameRate[1];
+      assert.equal(rate, 24);
+      // Frames 3 and 10: gallop poses half a cycle apart (the clip runs the 14 poses twice).
+      const mshots = [];
+      for (const k of [3, 10]) {
+        await page.evaluate((t) => window.dymeshViewer.setTime(t), k / rate);
+        const got = await page.evaluate(() => window.dymeshViewer.positions());
+        const want = d.decodeFrame(k);
+        assert.equal(maxDiff(got, want), 0, `Gallop frame ${k}: the decoder's positions`);
+        assert.equal((await page.evaluate(() => window.dymeshViewer.state())).frame, k);
+        const png = await render();
+        await page.evaluate((p) => window.dymeshViewer.showReference(p), Array.from(want));
+        const ref = await render();
+        await page.evaluate(() => window.dymeshViewer.clearReference());
+        const dr = diff(await pixels(page, png), await pixels(page, ref));
+        console.log(`# Gallop frame ${k}: ${(100 * dr).toFixed(3)} % of the pixels differ from the reference render`);
+        assert.ok(dr <= 0.001, `Gallop frame ${k}: the render matches the decoder's positions`);
+        mshots.push(png);
+      }
+      const dm = diff(await pixels(page, mshots[0]), await pixels(page, mshots[1]));
+      console.log(`# Gallop: frames 3 and 10 differ in ${(100 * dm).toFixed(1)} % of the pixels`);
+      assert.ok(dm > 0.002, 'Gallop moves the creature');
+      await writeFile(path.join(path.dirname(shot), 'viewer-morph-dymesh.png'), mshots[1]);
+    }
     assert.deepEqual(errors, []);
   } finally {
     if (browser) await browser.close();

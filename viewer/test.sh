@@ -84,6 +84,14 @@ if [ -f "$fox" ]; then
   [ "$out_size" -lt "$in_size" ] || { echo "viewer/test.sh: fox-ext.glb ($out_size bytes) not smaller than Fox.glb ($in_size)" >&2; exit 1; }
   ext_files+=("$work/fox-ext.glb")
 fi
+# A morph-animated asset like three.js's horse and flamingo (tests/fixtures/morph-animal.glb: 14 dense
+# targets with normals, COLOR_0, TEXCOORD_0, a texture): the baked targets are dropped, so the output
+# is at most 1/5 of the input.
+"$dymesh" encode "$root/tests/fixtures/morph-animal.glb" -o "$work/morph-animal-ext.glb"
+in_size=$(stat -c %s "$root/tests/fixtures/morph-animal.glb"); out_size=$(stat -c %s "$work/morph-animal-ext.glb")
+[ $((out_size * 5)) -le "$in_size" ] || { echo "viewer/test.sh: morph-animal-ext.glb ($out_size bytes) is more than 1/5 of morph-animal.glb ($in_size)" >&2; exit 1; }
+echo "morph-animal.glb: $in_size -> $out_size bytes"
+ext_files+=("$work/morph-animal-ext.glb")
 node validate.mjs "${ext_files[@]}"
 
 # The exported frames against the decoder (and the validator again, from Rust).

@@ -11,6 +11,11 @@
 //   (--prepare-local: node Body and its parent at identity, their transform
 //   channels dropped), its two animations encoded, each bound to Body's two
 //   primitives (groups 0 and 1); the Eyes group stays unbound.
+// - morph.glb: what `dymesh encode tests/fixtures/morph-animal.glb -o morph.glb`
+//   writes: a morph-animated creature (14 dense targets, COLOR_0, TEXCOORD_0,
+//   a PNG baseColorTexture) with its Gallop clip in the extension and the
+//   baked targets dropped. morphClips are its clips' streams, taken from its
+//   buffer views as foxClips are.
 //
 // The CLI: $DYMESH, else target/release/dymesh (`cargo build --release -p dymesh-cli`).
 import { execFileSync } from 'node:child_process';
@@ -25,6 +30,7 @@ const here = path.dirname(fileURLToPath(import.meta.url));
 export const root = path.resolve(here, '../..');
 export const foxSource = path.resolve(root, '../shared/data/Fox.glb');
 export const primsSource = path.join(root, 'tests/fixtures/three-primitives.glb');
+export const morphSource = path.join(root, 'tests/fixtures/morph-animal.glb');
 
 export function cli() {
   const p = process.env.DYMESH || path.join(process.env.CARGO_TARGET_DIR || path.join(root, 'target'), 'release/dymesh');
@@ -61,16 +67,18 @@ async function build(dir) {
   await mkdir(dir, { recursive: true });
   const dymesh = cli();
   const encode = (input, n, out) => execFileSync(dymesh, ['encode', input, '--animation', String(n), '-o', out], { stdio: ['ignore', 'ignore', 'inherit'] });
-  const out = { dir, fox: path.join(dir, 'fox.glb'), foxKeepSkin: path.join(dir, 'fox-keep-skin.glb'), prims: path.join(dir, 'prims.glb') };
+  const out = { dir, fox: path.join(dir, 'fox.glb'), foxKeepSkin: path.join(dir, 'fox-keep-skin.glb'), prims: path.join(dir, 'prims.glb'), morph: path.join(dir, 'morph.glb') };
   const quiet = { stdio: ['ignore', 'ignore', 'inherit'] };
   execFileSync(dymesh, ['-q', 'encode', foxSource, '-o', out.fox], quiet);
   execFileSync(dymesh, ['-q', 'encode', foxSource, '--keep-skin', '-o', out.foxKeepSkin], quiet);
-  const written = readGlb(await readFile(out.fox));
-  out.foxClips = written.json.extensions.DYMESH_mesh_animation.clips.map((clip, animation) => {
+  execFileSync(dymesh, ['-q', 'encode', morphSource, '-o', out.morph], quiet);
+  const streams = (written) => written.json.extensions.DYMESH_mesh_animation.clips.map((clip, animation) => {
     const view = written.json.bufferViews[clip.bufferView];
     const start = view.byteOffset || 0;
     return { animation, bytes: new Uint8Array(written.bin.subarray(start, start + view.byteLength)) };
   });
+  out.foxClips = streams(readGlb(await readFile(out.fox)));
+  out.morphClips = streams(readGlb(await readFile(out.morph)));
   let m;
 
   const src = readGlb(await readFile(primsSource));
