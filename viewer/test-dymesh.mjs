@@ -18,8 +18,7 @@
 // texture loaded.
 // Saves a screenshot (the fox's Walk) to SHOT (default $DYMESH_VIEWER_SHOTS/viewer-fox-dymesh.png,
 // or out/): `node test-dymesh.mjs ../docs/img/viewer-fox-dymesh.png` refreshes the committed one.
-import http from 'node:http';
-import { readFile, mkdir, writeFile, mkdtemp, rm } from 'node:fs/promises';
+import { mkdir, writeFile, mkdtemp, rm } from 'node:fs/promises';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -28,38 +27,17 @@ import test from 'node:test';
 import assert from 'node:assert/strict';
 import * as Dymesh from '../web/dymesh.js';
 import { cleanup, fixtures, missing } from '../web/test/fixtures.mjs';
+import { pixels, serve } from './test-util.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '..');
 const shot = path.resolve(process.argv[2] || path.join(process.env.DYMESH_VIEWER_SHOTS || path.join(here, 'out'), 'viewer-fox-dymesh.png'));
-const types = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.wasm': 'application/wasm', '.glb': 'model/gltf-binary', '.json': 'application/json' };
 const why = missing();
 if (why && process.env.CI === 'true') throw new Error(`test-dymesh: ${why}`);
 
-function serve(models) {
-  const server = http.createServer(async (req, res) => {
-    const url = new URL(req.url, 'http://x');
-    const model = models[url.pathname];
-    const p = model ?? path.join(root, path.normalize(decodeURIComponent(url.pathname)));
-    if (!model && !(p.startsWith(path.join(root, 'viewer') + path.sep) || p.startsWith(path.join(root, 'web') + path.sep))) { res.writeHead(403).end(); return; }
-    try {
-      const body = await readFile(p);
-      res.writeHead(200, { 'content-type': types[path.extname(p)] || 'application/octet-stream' }).end(body);
-    } catch { res.writeHead(404).end(); }
-  });
-  return new Promise((r) => server.listen(0, '127.0.0.1', () => r(server)));
-}
-
-async function pixels(page, png) {
-  return page.evaluate(async (b64) => {
-    const img = new Image();
-    img.src = 'data:image/png;base64,' + b64;
-    await img.decode();
-    const c = new OffscreenCanvas(img.width, img.height);
-    const g = c.getContext('2d');
-    g.drawImage(img, 0, 0);
-    return Array.from(g.getImageData(0, 0, img.width, img.height).data);
-  }, png.toString('base64'));
+function serveRepo(models) {
+  // The repository's root, with only viewer/ and web/ readable.
+  return serve({ base: root, allow: [path.join(root, 'viewer'), path.join(root, 'web')], models });
 }
 
 const diff = (p, q) => {
@@ -79,7 +57,7 @@ const maxDiff = (a, b) => {
 
 test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 180000, skip: why ?? false }, async () => {
   const f = await fixtures();
-  const server = await serve({ '/fox.glb': f.fox, '/prims.glb': f.prims, '/morph.glb': f.morph });
+  const server = await serveRepo({ '/fox.glb': f.fox, '/prims.glb': f.prims, '/morph.glb': f.morph });
   const profile = await mkdtemp(path.join(tmpdir(), 'dymesh-chromium-'));
   let browser = null;
   try {

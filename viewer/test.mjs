@@ -2,49 +2,23 @@
 // index.html?src=MODEL, steps to two frames, takes screenshots and checks
 // that the rendered mesh moved (pixel difference).
 // Usage: node test.mjs MODEL.glb [SCREENSHOT_DIR]
-import http from 'node:http';
-import { readFile, mkdir, writeFile, mkdtemp, rm } from 'node:fs/promises';
+import { mkdir, writeFile, mkdtemp, rm } from 'node:fs/promises';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 import test from 'node:test';
 import assert from 'node:assert/strict';
+import { pixels, serve } from './test-util.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const model = path.resolve(process.argv[2] || process.env.DYMESH_VIEWER_MODEL || '');
 const shots = path.resolve(process.argv[3] || process.env.DYMESH_VIEWER_SHOTS || path.join(here, 'out'));
-const types = { '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.glb': 'model/gltf-binary', '.gltf': 'model/gltf+json', '.json': 'application/json' };
 
-function serve() {
-  const server = http.createServer(async (req, res) => {
-    const url = new URL(req.url, 'http://x');
-    const p = url.pathname === '/model.glb' ? model : path.join(here, path.normalize(decodeURIComponent(url.pathname)));
-    if (!p.startsWith(here) && p !== model) { res.writeHead(403).end(); return; }
-    try {
-      const body = await readFile(p);
-      res.writeHead(200, { 'content-type': types[path.extname(p)] || 'application/octet-stream' }).end(body);
-    } catch { res.writeHead(404).end(); }
-  });
-  return new Promise((r) => server.listen(0, '127.0.0.1', () => r(server)));
-}
-
-// Decodes the screenshot's pixels in the page itself (no PNG library here).
-async function pixels(page, png) {
-  return page.evaluate(async (b64) => {
-    const img = new Image();
-    img.src = 'data:image/png;base64,' + b64;
-    await img.decode();
-    const c = new OffscreenCanvas(img.width, img.height);
-    const g = c.getContext('2d');
-    g.drawImage(img, 0, 0);
-    return Array.from(g.getImageData(0, 0, img.width, img.height).data);
-  }, png.toString('base64'));
-}
 
 test('viewer plays an exported glb and the mesh moves', { timeout: 120000 }, async () => {
   assert.ok(model && model !== path.resolve(''), 'give the .glb to play');
-  const server = await serve();
+  const server = await serve({ base: here, models: { '/model.glb': model } });
   const profile = await mkdtemp(path.join(tmpdir(), 'dymesh-chromium-'));
   let browser = null;
   try {

@@ -1,0 +1,42 @@
+// What the headless-Chromium tests share: a static file server and a
+// screenshot's pixels.
+import http from 'node:http';
+import { readFile } from 'node:fs/promises';
+import path from 'node:path';
+
+const types = {
+  '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.wasm': 'application/wasm',
+  '.glb': 'model/gltf-binary', '.gltf': 'model/gltf+json', '.json': 'application/json',
+};
+
+/**
+ * Serves on 127.0.0.1 (a free port) URL paths as files below `base`, only
+ * those below one of `allow` (default: `base` itself), and `models` (URL
+ * path -> file) besides; anything else is 403 or 404.
+ */
+export function serve({ base, allow = [base], models = {} }) {
+  const server = http.createServer(async (req, res) => {
+    const url = new URL(req.url, 'http://x');
+    const model = models[url.pathname];
+    const p = model ?? path.join(base, path.normalize(decodeURIComponent(url.pathname)));
+    if (!model && !allow.some((r) => p.startsWith(r + path.sep))) { res.writeHead(403).end(); return; }
+    try {
+      const body = await readFile(p);
+      res.writeHead(200, { 'content-type': types[path.extname(p)] || 'application/octet-stream' }).end(body);
+    } catch { res.writeHead(404).end(); }
+  });
+  return new Promise((r) => server.listen(0, '127.0.0.1', () => r(server)));
+}
+
+/** Decodes a PNG screenshot's RGBA pixels in the page itself (no PNG library here). */
+export async function pixels(page, png) {
+  return page.evaluate(async (b64) => {
+    const img = new Image();
+    img.src = 'data:image/png;base64,' + b64;
+    await img.decode();
+    const c = new OffscreenCanvas(img.width, img.height);
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0);
+    return Array.from(g.getImageData(0, 0, img.width, img.height).data);
+  }, png.toString('base64'));
+}
