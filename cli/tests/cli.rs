@@ -2,24 +2,9 @@
 //! statuses, messages, and no partial output on failure.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn dymesh(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dymesh"))
-        .args(args)
-        .output()
-        .expect("run dymesh")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = dymesh(args);
-    assert!(
-        out.status.success(),
-        "dymesh {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
+use common::*;
 
 fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_str(&ok(args)).expect("valid JSON")

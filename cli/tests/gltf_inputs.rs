@@ -10,24 +10,9 @@
 
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn dymesh(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dymesh"))
-        .args(args)
-        .output()
-        .expect("run dymesh")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = dymesh(args);
-    assert!(
-        out.status.success(),
-        "dymesh {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
+use common::*;
 
 fn json(args: &[&str]) -> Value {
     let mut a = args.to_vec();

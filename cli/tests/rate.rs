@@ -5,14 +5,10 @@
 //! with the input.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn dymesh(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dymesh"))
-        .args(args)
-        .output()
-        .expect("run dymesh")
-}
+use common::*;
+use std::process::Output;
 
 fn fixture(name: &str) -> String {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
