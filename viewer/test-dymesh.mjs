@@ -22,12 +22,11 @@ import { mkdir, writeFile, mkdtemp, rm } from 'node:fs/promises';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
 import test from 'node:test';
 import assert from 'node:assert/strict';
 import * as Dymesh from '../web/dymesh.js';
 import { cleanup, fixtures, missing } from '../web/test/fixtures.mjs';
-import { pixels, serve } from './test-util.mjs';
+import { launch, pixels, serve } from './test-util.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '..');
@@ -61,14 +60,7 @@ test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 1800
   const profile = await mkdtemp(path.join(tmpdir(), 'dymesh-chromium-'));
   let browser = null;
   try {
-    browser = await chromium.launchPersistentContext(profile, {
-      executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-      headless: true,
-      viewport: { width: 480, height: 360 },
-      args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-        '--disable-background-networking', '--disable-component-update', '--disable-sync',
-        '--enable-unsafe-swiftshader', '--use-angle=swiftshader'],
-    });
+    browser = await launch(profile, { width: 480, height: 360 });
     const page = await browser.newPage();
     const errors = [];
     page.on('pageerror', (e) => errors.push(String(e)));

@@ -1,6 +1,7 @@
-// What the headless-Chromium tests share: a static file server and a
-// screenshot's pixels.
+// What the headless-Chromium tests share: the browser, a static file
+// server and a screenshot's pixels.
 import http from 'node:http';
+import { chromium } from 'playwright-core';
 import { readFile } from 'node:fs/promises';
 import path from 'node:path';
 
@@ -39,4 +40,19 @@ export async function pixels(page, png) {
     g.drawImage(img, 0, 0);
     return Array.from(g.getImageData(0, 0, img.width, img.height).data);
   }, png.toString('base64'));
+}
+
+/**
+ * Debian's headless Chromium ($CHROMIUM to override) with software WebGL, on
+ * a fresh profile directory `profile`, pages of `viewport` size.
+ */
+export function launch(profile, viewport) {
+  return chromium.launchPersistentContext(profile, {
+    executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+    headless: true,
+    viewport,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync',
+      '--enable-unsafe-swiftshader', '--use-angle=swiftshader'],
+  });
 }

@@ -6,10 +6,9 @@ import { mkdir, writeFile, mkdtemp, rm } from 'node:fs/promises';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
 import test from 'node:test';
 import assert from 'node:assert/strict';
-import { pixels, serve } from './test-util.mjs';
+import { launch, pixels, serve } from './test-util.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const model = path.resolve(process.argv[2] || process.env.DYMESH_VIEWER_MODEL || '');
@@ -23,14 +22,7 @@ test('viewer plays an exported glb and the mesh moves', { timeout: 120000 }, asy
   let browser = null;
   try {
     // A fresh profile directory (--user-data-dir) for every run.
-    browser = await chromium.launchPersistentContext(profile, {
-      executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-      headless: true,
-      viewport: { width: 640, height: 480 },
-      args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-        '--disable-background-networking', '--disable-component-update', '--disable-sync',
-        '--enable-unsafe-swiftshader', '--use-angle=swiftshader'],
-    });
+    browser = await launch(profile, { width: 640, height: 480 });
     const page = await browser.newPage();
     const errors = [];
     page.on('pageerror', (e) => errors.push(String(e)));
