@@ -1,6 +1,6 @@
 //! Shared pieces of the dymesh benchmarks: the corpus location, 16-bit
 //! quantisation of an animation, and the peer codecs (meshoptimizer's vertex
-//! codec and zstd) run on it.
+//! codec, zstd, and the two chained as a glTF user ships them) run on it.
 //!
 //! The peers see the same animation as dymesh: each frame quantised to
 //! `bits` bits per axis over the whole animation's bounding box (16 in the
@@ -81,6 +81,66 @@ impl Quantised {
             step,
             q,
         }
+    }
+
+    /// Quantises `anim` to one grid step on every axis (a cube grid, as the
+    /// KG error weighs every axis alike), which must span the bounding box
+    /// in at most 65,536 values; `bits` reports how many bits the widest
+    /// axis needs.
+    pub fn uniform(anim: &Animation, step: f32) -> Quantised {
+        let (lo, hi) = anim.bounding_box();
+        let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0f32, f32::max);
+        let step = step.max(extent / 65535.0).max(f32::MIN_POSITIVE);
+        let levels = (extent as f64 / step as f64).ceil().min(65535.0);
+        let q = anim
+            .positions
+            .chunks_exact(3)
+            .flat_map(|p| {
+                let mut g = [0u16; 3];
+                for a in 0..3 {
+                    let t = ((p[a] - lo[a]) as f64 / step as f64).round();
+                    g[a] = t.clamp(0.0, levels) as u16;
+                }
+                g
+            })
+            .collect();
+        Quantised {
+            bits: (levels + 1.0).log2().ceil().max(1.0) as u32,
+            vertices: anim.vertex_count,
+            frames: anim.frame_count,
+            origin: lo,
+            step: [step; 3],
+            q,
+        }
+    }
+
+    /// The coarsest cube grid ([`Quantised::uniform`]) whose KG error, by
+    /// `kg`, is at most `target` (bisection on the step, 30 rounds); `None`
+    /// if even the finest 16-bit grid misses it.
+    pub fn coarsest_within(
+        anim: &Animation,
+        target: f64,
+        kg: impl Fn(&Quantised) -> f64,
+    ) -> Option<Quantised> {
+        let (lo, hi) = anim.bounding_box();
+        let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0f32, f32::max) as f64;
+        let (mut fine, mut coarse) = (extent / 65535.0, extent / 15.0);
+        let finest = Quantised::uniform(anim, fine as f32);
+        if kg(&finest) > target {
+            return None;
+        }
+        let mut best = finest;
+        for _ in 0..30 {
+            let mid = (fine * coarse).sqrt();
+            let q = Quantised::uniform(anim, mid as f32);
+            if kg(&q) <= target {
+                fine = mid;
+                best = q;
+            } else {
+                coarse = mid;
+            }
+        }
+        Some(best)
     }
 
     /// Frame `f`'s grid values.
@@ -167,6 +227,17 @@ pub enum PeerData {
         /// The compressed bytes.
         data: Vec<u8>,
     },
+    /// meshopt vertex buffers of the frame deltas, each behind its `u32`
+    /// little-endian length, all in one zstd frame: what a glTF user gets
+    /// from EXT_meshopt_compression morph frames served with zstd.
+    MeshoptZstd {
+        /// Compression level used.
+        level: i32,
+        /// Bytes the zstd frame decompresses to (a player's header field).
+        raw_len: u32,
+        /// The compressed bytes.
+        data: Vec<u8>,
+    },
 }
 
 impl PeerData {
@@ -175,6 +246,8 @@ impl PeerData {
         match self {
             PeerData::Meshopt { frames, .. } => frames.iter().map(Vec::len).sum(),
             PeerData::Zstd { data, .. } => data.len(),
+            // The decompressed length travels beside the stream.
+            PeerData::MeshoptZstd { data, .. } => data.len() + 4,
         }
     }
 }
@@ -194,6 +267,24 @@ pub fn meshopt_encode(q: &Quantised, delta: bool) -> PeerData {
 pub fn zstd_encode(q: &Quantised, level: i32) -> PeerData {
     let data = zstd::bulk::compress(&q.delta_bytes(), level).expect("zstd compresses");
     PeerData::Zstd { level, data }
+}
+
+/// meshopt `encode_vertex_buffer` of every frame delta, the frames
+/// length-prefixed and compressed together by zstd at `level`.
+pub fn meshopt_zstd_encode(q: &Quantised, level: i32) -> PeerData {
+    let mut raw = Vec::new();
+    for f in 0..q.frames {
+        let frame = meshopt::encode_vertex_buffer(&q.vertex_buffer(f, true))
+            .expect("meshopt encodes any vertex buffer");
+        raw.extend_from_slice(&(frame.len() as u32).to_le_bytes());
+        raw.extend_from_slice(&frame);
+    }
+    let data = zstd::bulk::compress(&raw, level).expect("zstd compresses");
+    PeerData::MeshoptZstd {
+        level,
+        raw_len: raw.len() as u32,
+        data,
+    }
 }
 
 /// `meshopt_decodeVertexBuffer` into a buffer the caller keeps, as
@@ -233,31 +324,25 @@ pub fn peer_decode(q: &Quantised, data: &PeerData, s: &mut Scratch, mut out: Opt
             s.frame.resize(v, [0; 4]);
             s.acc.resize(v, [0; 4]);
             for (f, enc) in frames.iter().enumerate() {
-                assert!(
-                    meshopt_decode_into(enc, &mut s.frame),
-                    "meshopt decode failed"
-                );
-                let cur = if *delta {
-                    if f == 0 {
-                        s.acc.copy_from_slice(&s.frame);
-                    } else {
-                        for (a, d) in s.acc.iter_mut().zip(&s.frame) {
-                            a[0] = a[0].wrapping_add(d[0]);
-                            a[1] = a[1].wrapping_add(d[1]);
-                            a[2] = a[2].wrapping_add(d[2]);
-                        }
-                    }
-                    &s.acc
-                } else {
-                    &s.frame
-                };
-                match out.as_deref_mut() {
-                    Some(o) => q.dequantise(cur, &mut o[f * v * 3..(f + 1) * v * 3]),
-                    None => {
-                        black_box(cur);
-                    }
-                }
+                meshopt_frame(q, enc, f, *delta, s, out.as_deref_mut());
             }
+        }
+        PeerData::MeshoptZstd { raw_len, data, .. } => {
+            s.frame.resize(v, [0; 4]);
+            s.acc.resize(v, [0; 4]);
+            let mut raw = std::mem::take(&mut s.raw);
+            raw.resize(*raw_len as usize, 0);
+            let n = zstd::bulk::decompress_to_buffer(data, &mut raw[..]).expect("zstd decodes");
+            assert_eq!(n, raw.len(), "zstd decoded a wrong size");
+            let mut rest = &raw[..];
+            for f in 0..q.frames {
+                let (len, tail) = rest.split_at(4);
+                let len = u32::from_le_bytes([len[0], len[1], len[2], len[3]]) as usize;
+                let (enc, tail) = tail.split_at(len);
+                meshopt_frame(q, enc, f, true, s, out.as_deref_mut());
+                rest = tail;
+            }
+            s.raw = raw;
         }
         PeerData::Zstd { data, .. } => {
             let total = q.q.len();
@@ -285,6 +370,44 @@ pub fn peer_decode(q: &Quantised, data: &PeerData, s: &mut Scratch, mut out: Opt
                     black_box(&s.grid);
                 }
             }
+        }
+    }
+}
+
+/// Decodes meshopt-encoded frame `f` into `s.frame`, adds it to the running
+/// sum when `delta`, and writes its `f32` positions to `out` (or only
+/// touches the integers without).
+fn meshopt_frame(
+    q: &Quantised,
+    enc: &[u8],
+    f: usize,
+    delta: bool,
+    s: &mut Scratch,
+    out: Option<&mut [f32]>,
+) {
+    let v = q.vertices;
+    assert!(
+        meshopt_decode_into(enc, &mut s.frame),
+        "meshopt decode failed"
+    );
+    let cur = if delta {
+        if f == 0 {
+            s.acc.copy_from_slice(&s.frame);
+        } else {
+            for (a, d) in s.acc.iter_mut().zip(&s.frame) {
+                a[0] = a[0].wrapping_add(d[0]);
+                a[1] = a[1].wrapping_add(d[1]);
+                a[2] = a[2].wrapping_add(d[2]);
+            }
+        }
+        &s.acc
+    } else {
+        &s.frame
+    };
+    match out {
+        Some(o) => q.dequantise(cur, &mut o[f * v * 3..(f + 1) * v * 3]),
+        None => {
+            black_box(cur);
         }
     }
 }
@@ -344,6 +467,7 @@ mod tests {
             meshopt_encode(&q, false),
             meshopt_encode(&q, true),
             zstd_encode(&q, 3),
+            meshopt_zstd_encode(&q, 3),
         ] {
             assert!(data.bytes() > 0);
             let mut out = vec![0f32; expect.len()];
@@ -352,6 +476,19 @@ mod tests {
             assert_eq!(out, expect);
             peer_decode(&q, &data, &mut scratch, None);
         }
+    }
+
+    #[test]
+    fn coarsest_grid_meets_the_target_and_a_coarser_one_misses() {
+        let anim = generate(&SynthParams::with_size(200, 6));
+        let kg = |q: &Quantised| kg_error(&anim, &q.dequantised());
+        let target = 0.1;
+        let q = Quantised::coarsest_within(&anim, target, kg).expect("reachable");
+        assert!(kg(&q) <= target);
+        assert!(q.bits < 16, "0.1 % needs far fewer than 16 bits");
+        let coarser = Quantised::uniform(&anim, q.step[0] * 1.05);
+        assert!(kg(&coarser) > target * 0.9, "the bisection stopped early");
+        assert!(Quantised::coarsest_within(&anim, 0.0, kg).is_none());
     }
 
     #[test]

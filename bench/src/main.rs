@@ -6,8 +6,8 @@
 //! ```
 
 use dymesh_bench::{
-    best_of, corpus_files, data_dir, log_log_slope, meshopt_encode, peak_rss_bytes, peer_decode,
-    reset_peak_rss, zstd_encode, PeerData, Quantised, Scratch,
+    best_of, corpus_files, data_dir, log_log_slope, meshopt_encode, meshopt_zstd_encode,
+    peak_rss_bytes, peer_decode, reset_peak_rss, zstd_encode, PeerData, Quantised, Scratch,
 };
 use dymesh_cli::bench::bench_file;
 use dymesh_cli::synth::{generate, SynthParams};
@@ -204,30 +204,46 @@ fn peers(flags: &Flags) -> ExitCode {
 
         // The peers: 16 bits per axis, and meshopt also at the coarsest grid
         // whose KG error is still at least dymesh's (equal or larger error).
+        // The practical peer, as glTF users run it (meshopt on frame deltas,
+        // then zstd -19), at the coarsest grid whose KG error is at most
+        // dymesh's (equal or smaller error).
+        let grid_kg = |b: u32| kg_error(&anim, &Quantised::new(&anim, b).dequantised());
         let mut grids = vec![16u32];
-        if let Some(b) = (8..16u32)
-            .rev()
-            .find(|&b| kg_error(&anim, &Quantised::new(&anim, b).dequantised()) >= dymesh_kg)
-        {
+        if let Some(b) = (8..16u32).rev().find(|&b| grid_kg(b) >= dymesh_kg) {
             grids.push(b);
         }
-        for &bits in &grids {
-            let q = Quantised::new(&anim, bits);
+        let practical =
+            Quantised::coarsest_within(&anim, dymesh_kg, |q| kg_error(&anim, &q.dequantised()));
+        let mut grids: Vec<(String, Quantised)> = grids
+            .into_iter()
+            .map(|b| (format!("{b}-bit"), Quantised::new(&anim, b)))
+            .collect();
+        if let Some(q) = practical {
+            grids.push((format!("step {:.3e} ({} bits)", q.step[0], q.bits), q));
+        }
+        for (grid, q) in &grids {
+            let practical = !grid.ends_with("-bit");
             let kg = kg_error(&anim, &q.dequantised());
-            let mut codecs: Vec<(String, Box<dyn Fn() -> PeerData>)> = vec![
-                (
-                    format!("meshopt {bits}-bit plain"),
-                    Box::new(|| meshopt_encode(&q, false)),
-                ),
-                (
-                    format!("meshopt {bits}-bit delta"),
-                    Box::new(|| meshopt_encode(&q, true)),
-                ),
-            ];
-            if bits == 16 {
+            let mut codecs: Vec<(String, Box<dyn Fn() -> PeerData>)> = Vec::new();
+            if practical {
                 codecs.push((
-                    format!("zstd -{ZSTD_LEVEL} {bits}-bit delta"),
-                    Box::new(|| zstd_encode(&q, ZSTD_LEVEL)),
+                    format!("meshopt+zstd -{ZSTD_LEVEL} delta, {grid}"),
+                    Box::new(|| meshopt_zstd_encode(q, ZSTD_LEVEL)),
+                ));
+            } else {
+                codecs.push((
+                    format!("meshopt {grid} plain"),
+                    Box::new(|| meshopt_encode(q, false)),
+                ));
+                codecs.push((
+                    format!("meshopt {grid} delta"),
+                    Box::new(|| meshopt_encode(q, true)),
+                ));
+            }
+            if q.bits == 16 && !practical {
+                codecs.push((
+                    format!("zstd -{ZSTD_LEVEL} {grid} delta"),
+                    Box::new(|| zstd_encode(q, ZSTD_LEVEL)),
                 ));
             }
             for (label, encode) in codecs {
@@ -237,14 +253,14 @@ fn peers(flags: &Flags) -> ExitCode {
                 let encode_s = t.elapsed().as_secs_f64();
                 let mut out = vec![0f32; v * f * 3];
                 let mut scratch = Scratch::default();
-                peer_decode(&q, &data, &mut scratch, Some(&mut out));
+                peer_decode(q, &data, &mut scratch, Some(&mut out));
                 let decoded_kg = kg_error(&anim, &out);
                 debug_assert!((decoded_kg - kg).abs() < 1e-9);
                 let full = best_of(flags.repeats, || {
-                    peer_decode(&q, &data, &mut scratch, Some(&mut out))
+                    peer_decode(q, &data, &mut scratch, Some(&mut out))
                 });
                 let codec_only =
-                    best_of(flags.repeats, || peer_decode(&q, &data, &mut scratch, None));
+                    best_of(flags.repeats, || peer_decode(q, &data, &mut scratch, None));
                 let vf = (v * f) as f64;
                 let mvf = vf / full.as_secs_f64() / 1e6;
                 rows.push(Row {
@@ -298,6 +314,16 @@ fn peers(flags: &Flags) -> ExitCode {
                 r.codec_only_mvf_per_s,
                 r.size_ratio_dymesh_over_peer,
                 r.speed_ratio_dymesh_over_peer
+            );
+        }
+        for r in rows.iter().filter(|r| r.codec.starts_with("meshopt+zstd")) {
+            println!(
+                "\n{}: {} (KG {:.4} %): {} bytes, {:.1} x dymesh's",
+                r.sequence,
+                r.codec,
+                r.kg_percent,
+                r.bytes,
+                1.0 / r.size_ratio_dymesh_over_peer
             );
         }
         for e in &extra {
