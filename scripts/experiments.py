@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Regenerates docs/experiments.md and its SVG plots: the thesis' clustering
+"""Regenerates docs/clustering-experiments.md and its SVG plots: the thesis' clustering
 studies (figs. 22-32) on chicken and horse-gallop, with dymesh.
 
     python3 scripts/experiments.py [--bin target/release/dymesh] [--quick]
@@ -182,8 +182,8 @@ def main():
             md.append(f"| {seq} | {c['bytes']} | {c['kg']:.4f} | {c['sted']:.5f} | {kg:.4f} | {r['bytes']} | "
                       f"{r['kg']:.4f} | {r['sted']:.5f} |")
     md += [""]
-    open(os.path.join(DOCS, "experiments.md"), "w").write("\n".join(md) + "\n")
-    print(f"wrote docs/experiments.md ({run.count} encodes)", file=sys.stderr)
+    open(os.path.join(DOCS, "clustering-experiments.md"), "w").write("\n".join(md) + "\n")
+    print(f"wrote docs/clustering-experiments.md ({run.count} encodes)", file=sys.stderr)
 
 
 if __name__ == "__main__":
