@@ -7,19 +7,104 @@ use crate::gltf_report::{rate_fraction, rate_text, seconds};
 use dymesh_encoder::io::gltf_extension::{
     encode_asset, AssetError, AssetOptions, AssetReport, ClipReport, EXTENSION,
 };
+use dymesh_encoder::io::gltf_fallback::{
+    add_fallback, FallbackError, FallbackOptions, FallbackReport,
+};
 use dymesh_encoder::metrics::bpfv;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Encodes `inputs` (one glTF) into the glTF `output`; returns the JSON
-/// report and the text.
+/// The morph-target fallback's flags.
+#[derive(clap::Args, Clone, Default)]
+pub(crate) struct FallbackArgs {
+    /// glTF output: also write each clip as morph targets and a weights animation (`morph`) that clients
+    /// without the extension play, at most 255 targets per mesh (docs/gltf-extension.md, Fallback).
+    #[arg(long, value_parser = ["morph"])]
+    fallback: Option<String>,
+    /// Largest KG error (percent) of the morph-target fallback against the decoded stream, per mesh and
+    /// clip (default 0.1).
+    #[arg(long)]
+    fallback_kg: Option<f64>,
+}
+
+impl FallbackArgs {
+    /// The fallback's options if one is asked for.
+    pub(crate) fn options(&self) -> Option<FallbackOptions> {
+        self.fallback.as_ref()?;
+        Some(fallback_options(self.fallback_kg))
+    }
+
+    /// Whether a fallback flag is given (they apply to a glTF output only).
+    pub(crate) fn given(&self) -> bool {
+        self.fallback.is_some() || self.fallback_kg.is_some()
+    }
+
+    /// `--fallback-kg` without `--fallback`.
+    pub(crate) fn kg_alone(&self) -> bool {
+        self.fallback.is_none() && self.fallback_kg.is_some()
+    }
+}
+
+/// The options of `--fallback-kg` (0.1 % without it).
+pub(crate) fn fallback_options(kg: Option<f64>) -> FallbackOptions {
+    match kg {
+        Some(kg) => FallbackOptions { kg },
+        None => FallbackOptions::default(),
+    }
+}
+
+/// A fallback error in the words of the command line: a target that
+/// cannot be met is exit status 1, the rest bad input.
+pub(crate) fn fallback_failure(e: FallbackError) -> Failure {
+    match e {
+        FallbackError::TooManyTargets { .. } => Failure::Other(e.to_string()),
+        _ => Failure::BadInput(e.to_string()),
+    }
+}
+
+/// The fallback's part of a JSON report.
+pub(crate) fn fallback_json(opts: &FallbackOptions, r: &FallbackReport) -> Value {
+    json!({
+        "kg_target": opts.kg,
+        "bytes": r.bytes,
+        "animations": r.animations,
+        "meshes": r.meshes.iter().map(|m| json!({"mesh": m.mesh, "targets": m.targets,
+            "frames": m.frames, "vertices": m.vertices, "kg_percent": m.kg_percent,
+            "max_abs": m.max_abs})).collect::<Vec<_>>(),
+    })
+}
+
+/// The fallback's report line.
+pub(crate) fn fallback_line(opts: &FallbackOptions, r: &FallbackReport) -> String {
+    let meshes: Vec<String> = r
+        .meshes
+        .iter()
+        .map(|m| {
+            format!(
+                "mesh {}: {} targets over {} frames, KG {:.4} % (max {:.3e}) against the stream",
+                m.mesh, m.targets, m.frames, m.kg_percent, m.max_abs
+            )
+        })
+        .collect();
+    format!(
+        "  morph-target fallback (--fallback-kg {}): {}; {} bytes",
+        opts.kg,
+        meshes.join("; "),
+        r.bytes
+    )
+}
+
+/// Encodes `inputs` (one glTF) into the glTF `output`, with the
+/// morph-target fallback when `fallback` says so; returns the JSON report
+/// and the text.
 pub(crate) fn encode(
     inputs: &[PathBuf],
     output: &Path,
     input: &InputArgs,
     rate: &RateArgs,
     keep_skin: bool,
+    fallback: Option<FallbackOptions>,
 ) -> Result<(Value, String), Failure> {
     let start = Instant::now();
     let [source] = inputs else {
@@ -50,12 +135,22 @@ pub(crate) fn encode(
         fps: input.fps(),
         keep_skin,
     };
-    let (asset, report) = encode_asset(source, &opts).map_err(|e| failure(inputs, e))?;
+    let (mut asset, report) = encode_asset(source, &opts).map_err(|e| failure(inputs, e))?;
+    let fell = match &fallback {
+        Some(f) => Some((f, add_fallback(&mut asset, f).map_err(fallback_failure)?)),
+        None => None,
+    };
     let written = asset.write(output).map_err(|e| failure(inputs, e))?;
     let elapsed = start.elapsed().as_secs_f64();
-    let value = report_json(source, output, &report, written, keep_skin, elapsed);
-    let text = report_lines(source, output, &report, written, elapsed).join("\n");
-    Ok((value, text))
+    let mut value = report_json(source, output, &report, written, keep_skin, elapsed);
+    value["fallback"] = fell
+        .as_ref()
+        .map_or(Value::Null, |(o, r)| fallback_json(o, r));
+    let mut lines = report_lines(source, output, &report, written, elapsed);
+    if let Some((o, r)) = fell {
+        lines.push(fallback_line(o, &r));
+    }
+    Ok((value, lines.join("\n")))
 }
 
 fn failure(inputs: &[PathBuf], e: AssetError) -> Failure {

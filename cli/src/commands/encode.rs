@@ -67,6 +67,8 @@ pub struct EncodeArgs {
     /// without the extension).
     #[arg(long)]
     keep_skin: bool,
+    #[command(flatten)]
+    fallback: gltf_output::FallbackArgs,
 }
 
 /// Whether `path` names a glTF (`.glb`, `.gltf`, any case).
@@ -281,8 +283,19 @@ fn batch_message(group: &[PathBuf], f: &Failure) -> String {
 fn encode_in_pool(a: EncodeArgs) -> Result<(), Failure> {
     if !a.batch && is_gltf(&a.output) {
         check_single_output(&a.output)?;
-        let (value, text) =
-            gltf_output::encode(&a.inputs, &a.output, &a.input, &a.rate, a.keep_skin)?;
+        if a.fallback.kg_alone() {
+            return Err(Failure::BadInput(
+                "--fallback-kg applies with --fallback morph".into(),
+            ));
+        }
+        let (value, text) = gltf_output::encode(
+            &a.inputs,
+            &a.output,
+            &a.input,
+            &a.rate,
+            a.keep_skin,
+            a.fallback.options(),
+        )?;
         if a.json {
             println!("{value}");
         } else {
@@ -290,9 +303,9 @@ fn encode_in_pool(a: EncodeArgs) -> Result<(), Failure> {
         }
         return Ok(());
     }
-    if a.keep_skin {
+    if a.keep_skin || a.fallback.given() {
         return Err(Failure::BadInput(
-            "--keep-skin applies to a .glb or .gltf output".into(),
+            "--keep-skin, --fallback and --fallback-kg apply to a .glb or .gltf output".into(),
         ));
     }
     if !a.batch {

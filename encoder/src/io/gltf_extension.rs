@@ -263,10 +263,14 @@ fn unsupported(path: &Path, message: impl Into<String>) -> AssetError {
 }
 
 fn bad(path: &Path, message: impl Into<String>) -> AssetError {
-    AssetError::Input(InputError::BadHeader {
+    AssetError::Input(bad_input(path, message))
+}
+
+fn bad_input(path: &Path, message: impl Into<String>) -> InputError {
+    InputError::BadHeader {
         path: path.to_path_buf(),
         message: message.into(),
-    })
+    }
 }
 
 /// Reads `path` (`.glb` or `.gltf` with its buffers), bakes the clips
@@ -278,17 +282,7 @@ pub fn encode_asset(
 ) -> Result<(EncodedAsset, AssetReport), AssetError> {
     let bytes = read_file(path)?;
     let src = Source::parse(&bytes, path.parent(), path)?;
-    let mut json: Value = if bytes.starts_with(b"glTF") {
-        let glb = gltf::binary::Glb::from_slice(&bytes)
-            .map_err(|e| bad(path, format!("not a valid GLB: {e}")))?;
-        serde_json::from_slice(&glb.json)
-    } else {
-        serde_json::from_slice(&bytes)
-    }
-    .map_err(|e| bad(path, format!("glTF JSON: {e}")))?;
-    if !json.is_object() {
-        return Err(bad(path, "the glTF JSON is not an object"));
-    }
+    let mut json = read_json(&bytes, path)?;
     let used = string_list(&json, "extensionsUsed");
     if used.iter().any(|e| e == EXTENSION) {
         return Err(unsupported(
@@ -308,7 +302,7 @@ pub fn encode_asset(
             "the extension binds vertices by their order: reorder cannot be used",
         ));
     }
-    let compact = used.iter().all(|e| KNOWN_EXTENSIONS.contains(&e.as_str()));
+    let compact = compactable(&json);
     let data = src.data();
     let doc = &src.doc;
 
@@ -417,14 +411,8 @@ pub fn encode_asset(
             encoded,
         });
     }
+    set_one_buffer(&mut json, bin.len());
     let root = json.as_object_mut().expect("checked to be an object");
-    let mut buffer = match root.get("buffers").and_then(|b| b.get(0)) {
-        Some(Value::Object(b)) => b.clone(),
-        _ => Map::new(),
-    };
-    buffer.remove("uri");
-    buffer.insert("byteLength".into(), json!(bin.len()));
-    root.insert("buffers".into(), json!([buffer]));
     let extensions = root
         .entry("extensions")
         .or_insert_with(|| json!({}))
@@ -445,7 +433,61 @@ pub fn encode_asset(
     Ok((EncodedAsset { json, bin }, report))
 }
 
-fn string_list(json: &Value, key: &str) -> Vec<String> {
+/// The glTF JSON of a `.glb` or `.gltf` file's bytes, an object.
+pub(crate) fn read_json(bytes: &[u8], path: &Path) -> Result<Value, InputError> {
+    let json: Value = if bytes.starts_with(b"glTF") {
+        let glb = gltf::binary::Glb::from_slice(bytes)
+            .map_err(|e| bad_input(path, format!("not a valid GLB: {e}")))?;
+        serde_json::from_slice(&glb.json)
+    } else {
+        serde_json::from_slice(bytes)
+    }
+    .map_err(|e| bad_input(path, format!("glTF JSON: {e}")))?;
+    if !json.is_object() {
+        return Err(bad_input(path, "the glTF JSON is not an object"));
+    }
+    Ok(json)
+}
+
+/// Whether every extension the asset uses is one of [`KNOWN_EXTENSIONS`]
+/// (or [`EXTENSION`], whose views this crate knows), so that accessors and
+/// views nothing refers to can be removed.
+pub(crate) fn compactable(json: &Value) -> bool {
+    string_list(json, "extensionsUsed")
+        .iter()
+        .all(|e| KNOWN_EXTENSIONS.contains(&e.as_str()))
+}
+
+/// Copies every buffer view of `json` (compacted when `compact`, see
+/// [`rebuild_buffer`]) into one buffer, which becomes `buffers[0]` (no
+/// `uri`); returns it and the number of views.
+pub(crate) fn one_buffer(
+    json: &mut Value,
+    data: &[&[u8]],
+    compact: bool,
+    path: &Path,
+) -> Result<(Vec<u8>, usize), InputError> {
+    let (bin, views) = rebuild_buffer(json, data, compact, &mut Dropped::default(), path)?;
+    set_one_buffer(json, bin.len());
+    Ok((bin, views))
+}
+
+/// Makes `buffers` the one buffer of `len` bytes (the first buffer's other
+/// fields kept, its `uri` removed: the GLB blob or the writer's side file).
+fn set_one_buffer(json: &mut Value, len: usize) {
+    let Some(root) = json.as_object_mut() else {
+        return;
+    };
+    let mut buffer = match root.get("buffers").and_then(|b| b.get(0)) {
+        Some(Value::Object(b)) => b.clone(),
+        _ => Map::new(),
+    };
+    buffer.remove("uri");
+    buffer.insert("byteLength".into(), json!(len));
+    root.insert("buffers".into(), json!([buffer]));
+}
+
+pub(crate) fn string_list(json: &Value, key: &str) -> Vec<String> {
     json.get(key)
         .and_then(Value::as_array)
         .map(|a| {
@@ -456,7 +498,7 @@ fn string_list(json: &Value, key: &str) -> Vec<String> {
         .unwrap_or_default()
 }
 
-fn push(json: &mut Value, key: &str, item: Value) {
+pub(crate) fn push(json: &mut Value, key: &str, item: Value) {
     if let Some(root) = json.as_object_mut() {
         let list = root.entry(key).or_insert_with(|| json!([]));
         if !list.is_array() {
@@ -995,7 +1037,7 @@ fn rebuild_buffer(
     compact: bool,
     dropped: &mut Dropped,
     path: &Path,
-) -> Result<(Vec<u8>, usize), AssetError> {
+) -> Result<(Vec<u8>, usize), InputError> {
     let map = compact_list(json, "accessors", accessor_refs, compact);
     dropped.accessors = map.iter().filter(|m| m.is_none()).count();
     let before: Vec<Value> = json
@@ -1024,7 +1066,7 @@ fn rebuild_buffer(
         let bytes = data
             .get(buffer)
             .and_then(|b| b.get(offset..offset.checked_add(length)?))
-            .ok_or_else(|| bad(path, format!("bufferView {i} lies outside its buffer")))?;
+            .ok_or_else(|| bad_input(path, format!("bufferView {i} lies outside its buffer")))?;
         // Only the bytes its accessors still read (from a multiple of 4, so
         // that every accessor stays aligned).
         let (lo, hi) = match used.get(i).copied().flatten() {

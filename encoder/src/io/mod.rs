@@ -21,7 +21,8 @@
 //! [`gltf_export::export`] turns a .dym file into a glTF 2.0 asset that plays
 //! it with morph targets. [`gltf_extension::encode_asset`] turns an animated
 //! glTF into the same asset with its clips as `.dym` streams in the
-//! `DYMESH_mesh_animation` extension.
+//! `DYMESH_mesh_animation` extension; [`gltf_fallback`] adds the
+//! extension's morph-target fallback, or replaces the extension by it.
 //!
 //! This module is a facade: the shared pieces live in sibling files
 //! (`error`: [`InputError`]; `file`: reading, atomic writing; `cache`: what
@@ -32,6 +33,7 @@ mod error;
 mod file;
 pub mod gltf_export;
 pub mod gltf_extension;
+pub mod gltf_fallback;
 pub mod gltf_import;
 mod load;
 pub mod mdd;
