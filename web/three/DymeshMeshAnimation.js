@@ -325,15 +325,22 @@ export class DymeshMeshAnimationPlugin {
       return;
     }
     const targets = new Map();
+    // A clip's morph-target fallback (its `fallbackAnimation`, docs/gltf-extension.md "Fallback") is
+    // left out of gltf.animations once the clip itself loads: the stream plays instead, and the
+    // fallback's weights stay at the mesh's default 0. A clip that fails keeps its fallback.
+    const original = gltf.animations.length;
+    const replaced = new Set();
     for (let i = 0; i < ext.clips.length; i++) {
       try {
         const player = await this.loadClip(i, ext.clips[i], gltf, targets);
         state.clips.push(player);
         gltf.animations.push(player.clip);
+        if (isIndex(ext.clips[i].fallbackAnimation)) replaced.add(ext.clips[i].fallbackAnimation);
       } catch (e) {
         fail(e instanceof DymeshAnimationError ? e : new DymeshAnimationError(`clip ${i}: ${e.message}`, { clip: i, cause: e }));
       }
     }
+    for (let i = original - 1; i >= 0; i--) if (replaced.has(i)) gltf.animations.splice(i, 1);
   }
 
   async loadClip(index, def, gltf, targets) {

@@ -738,3 +738,98 @@ pub fn plain_asset(
         },
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A mesh of `v` vertices at rest at the origin whose frames are `f(frame, coordinate)`.
+    fn mesh(frames: usize, v: usize, f: impl Fn(usize, usize) -> f64) -> BoundMesh {
+        BoundMesh {
+            primitives: vec![(0, v)],
+            rest: vec![0.0; 3 * v],
+            instances: vec![Instance {
+                clip: 0,
+                node: 0,
+                frames: (0..frames * 3 * v)
+                    .map(|i| f(i / (3 * v), i % (3 * v)))
+                    .collect(),
+            }],
+        }
+    }
+
+    /// A pseudo-random number in [-1, 1) (splitmix64: the test is deterministic).
+    fn noise(i: usize) -> f64 {
+        let mut z = (i as u64)
+            .wrapping_add(1)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        ((z >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    #[test]
+    fn a_rank_3_motion_takes_3_targets_and_is_reproduced() {
+        let m = mesh(40, 50, |f, j| {
+            let t = f as f64 / 7.0;
+            t.sin() * noise(j)
+                + (2.0 * t).cos() * noise(j + 1000)
+                + (t / 3.0).cos() * noise(j + 2000)
+        });
+        let fit = fit(0, &m, 0.1).unwrap();
+        assert_eq!(fit.targets.len(), 3);
+        assert!(fit.kg_percent < 1e-4, "{}", fit.kg_percent);
+        // The weights times the targets give the frames back.
+        let k = 3;
+        for (r, frame) in m.instances[0].frames.chunks_exact(150).enumerate() {
+            for (j, x) in frame.iter().enumerate() {
+                let p: f32 = (0..k)
+                    .map(|c| fit.weights[r * k + c] * fit.targets[c][j])
+                    .sum();
+                assert!((f64::from(p) - x).abs() < 1e-4, "frame {r} coordinate {j}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_still_mesh_takes_no_target() {
+        let fit = fit(0, &mesh(10, 4, |_, _| 0.0), 0.1).unwrap();
+        assert!(fit.targets.is_empty());
+        assert_eq!(fit.kg_percent, 0.0);
+    }
+
+    #[test]
+    fn noise_over_300_frames_is_refused_with_the_reason() {
+        // 300 independent frames of 100 vertices: rank 300, of which 255
+        // targets leave the 45 smallest singular values out: a few percent.
+        let m = mesh(300, 100, |f, j| noise(f * 1000 + j));
+        let e = match fit(7, &m, 0.1) {
+            Err(e) => e,
+            Ok(fit) => panic!("{} targets", fit.targets.len()),
+        };
+        let FallbackError::TooManyTargets {
+            mesh,
+            frames,
+            targets,
+            kg_percent,
+            target_kg,
+        } = e.clone()
+        else {
+            panic!("{e}")
+        };
+        assert_eq!(
+            (mesh, frames, targets, target_kg),
+            (7, 300, MAX_TARGETS, 0.1)
+        );
+        assert!(kg_percent > 1.0 && kg_percent < 100.0, "{kg_percent}");
+        let text = e.to_string();
+        assert!(
+            text.contains("mesh 7") && text.contains("255") && text.contains("--fallback-kg"),
+            "{text}"
+        );
+        // A target above what 255 targets give is met with at most 255.
+        let ok = fit(7, &m, kg_percent * 1.01).unwrap();
+        assert!(ok.targets.len() <= MAX_TARGETS && ok.kg_percent <= kg_percent * 1.01);
+    }
+}
