@@ -56,13 +56,15 @@ fn validate(files: &[PathBuf]) {
     }
 }
 
+/// A node and the frames of its mesh's positions.
+type NodeFrames = (usize, Vec<Vec<f32>>);
+
 /// One glTF animation as a client plays it at its keyframes: per node, the
 /// positions `POSITION + sum_k w_k T_k` (f32) of its mesh's primitives, back to back.
 struct Played {
     name: String,
     duration: f32,
-    /// (node, frames of positions).
-    nodes: Vec<(usize, Vec<Vec<f32>>)>,
+    nodes: Vec<NodeFrames>,
 }
 
 fn play(glb: &[u8]) -> Vec<Played> {
@@ -144,7 +146,7 @@ fn kg(want: &[Vec<f32>], got: &[Vec<f32>]) -> f64 {
 
 /// Each clip of `ext` (the extension's JSON and buffer) decoded: name and,
 /// per binding node, the frames of its primitives' vertices.
-fn streams(ext: &EncodedAsset) -> Vec<(String, Vec<(usize, Vec<Vec<f32>>)>)> {
+fn streams(ext: &EncodedAsset) -> Vec<(String, Vec<NodeFrames>)> {
     let clips = ext.json["extensions"][EXTENSION]["clips"]
         .as_array()
         .unwrap();
@@ -156,7 +158,7 @@ fn streams(ext: &EncodedAsset) -> Vec<(String, Vec<(usize, Vec<Vec<f32>>)>)> {
             let len = view["byteLength"].as_u64().unwrap() as usize;
             let d = decode_all(&ext.bin[at..at + len]).unwrap();
             let v = d.info.vertex_count as usize;
-            let mut nodes: Vec<(usize, Vec<Vec<f32>>)> = vec![];
+            let mut nodes: Vec<NodeFrames> = vec![];
             let mut bindings: Vec<&Value> = c["primitives"].as_array().unwrap().iter().collect();
             bindings.sort_by_key(|b| (b["node"].as_u64(), b["primitive"].as_u64()));
             for b in bindings {
