@@ -186,6 +186,49 @@ fn every_command_matches_its_documented_schema() {
     );
     check(&schemas, &asset);
     seen.push("encode_gltf".to_string());
+    assert!(asset["fallback"].is_null());
+    // The same with the morph-target fallback, then exported as a plain
+    // glTF (the fallback computed again at --fallback-kg).
+    let with = run(&[
+        "encode",
+        &fixture("three-primitives.glb"),
+        "-o",
+        &p("three-fb.glb"),
+        "--clusters",
+        "1",
+        "--fallback",
+        "morph",
+    ]);
+    check(&schemas, &with);
+    let fb = &with["fallback"];
+    assert_eq!(fb["kg_target"], 0.1);
+    assert_eq!(fb["meshes"].as_array().unwrap().len(), 2);
+    for m in fb["meshes"].as_array().unwrap() {
+        let t = m["targets"].as_u64().unwrap();
+        assert!((1..=255).contains(&t), "{m}");
+        assert!(m["kg_percent"].as_f64().unwrap() <= 0.1, "{m}");
+    }
+    let plain = run(&[
+        "export",
+        &p("three-fb.glb"),
+        "-o",
+        &p("three-plain.gltf"),
+        "--fallback-kg",
+        "0.05",
+    ]);
+    check(&schemas, &plain);
+    seen.push("export_gltf".to_string());
+    assert_eq!(plain["fallback"]["kg_target"], 0.05);
+    assert_eq!(plain["container"], "gltf");
+    assert!(plain["removed_bytes"].as_u64().unwrap() > 0);
+    for m in plain["fallback"]["meshes"].as_array().unwrap() {
+        assert!(m["kg_percent"].as_f64().unwrap() <= 0.05, "{m}");
+    }
+    let text = std::fs::read_to_string(p("three-plain.gltf")).unwrap();
+    assert!(
+        !text.contains("DYMESH_mesh_animation"),
+        "the extension is gone"
+    );
     for v in &all {
         check(&schemas, v);
         seen.push(v["command"].as_str().unwrap().to_string());

@@ -70,7 +70,7 @@ fn export_asset(a: &ExportArgs, start: Instant) -> Result<(), Failure> {
     if a.json {
         println!(
             "{}",
-            json!({"command": "export", "input": a.input, "output": a.output, "form": "fallback",
+            json!({"command": "export_gltf", "input": a.input, "output": a.output,
                    "container": if Container::for_path(&a.output) == Container::Glb { "glb" } else { "gltf" },
                    "bytes": written, "fallback": gltf_output::fallback_json(&opts, &report.fallback),
                    "removed_bytes": report.removed_bytes, "compacted": report.compacted,

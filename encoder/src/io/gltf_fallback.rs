@@ -653,6 +653,54 @@ fn kg_denominator(frames: &[f64], cols: usize) -> f64 {
     sum.sqrt()
 }
 
+/// Removes a fallback [`add_fallback`] wrote before (each clip's
+/// `fallbackAnimation`, and the morph targets and default weights of the
+/// meshes those animations move), so that [`plain_asset`] writes its own
+/// at the KG asked for. Their accessors stay until the buffer is compacted.
+fn strip_fallback(json: &mut Value) {
+    let Some(clips) = json
+        .pointer_mut(&format!("/extensions/{EXTENSION}/clips"))
+        .and_then(Value::as_array_mut)
+    else {
+        return;
+    };
+    let mut gone: Vec<usize> = clips
+        .iter_mut()
+        .filter_map(|c| c.as_object_mut()?.remove("fallbackAnimation")?.as_u64())
+        .map(|a| a as usize)
+        .collect();
+    gone.sort_unstable();
+    gone.dedup();
+    let mut meshes = vec![];
+    if let Some(anims) = json.get_mut("animations").and_then(Value::as_array_mut) {
+        let count = anims.len();
+        for &a in gone.iter().rev().filter(|&&a| a < count) {
+            let anim = anims.remove(a);
+            for ch in anim["channels"].as_array().into_iter().flatten() {
+                if ch["target"]["path"] == "weights" {
+                    meshes.extend(ch["target"]["node"].as_u64());
+                }
+            }
+        }
+    }
+    let meshes: Vec<u64> = meshes
+        .iter()
+        .filter_map(|&n| json["nodes"][n as usize]["mesh"].as_u64())
+        .collect();
+    for m in meshes {
+        if let Some(mesh) = json["meshes"].get_mut(m as usize) {
+            if let Some(o) = mesh.as_object_mut() {
+                o.remove("weights");
+            }
+            for prim in mesh["primitives"].as_array_mut().into_iter().flatten() {
+                if let Some(p) = prim.as_object_mut() {
+                    p.remove("targets");
+                }
+            }
+        }
+    }
+}
+
 /// What [`plain_asset`] wrote and removed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlainReport {
@@ -704,6 +752,7 @@ pub fn plain_asset(
     }
     let (bin, _) = gltf_extension::one_buffer(&mut json, &src.data(), false, path)
         .map_err(PlainError::Input)?;
+    strip_fallback(&mut json);
     let mut asset = EncodedAsset { json, bin };
     let fallback = add_fallback(&mut asset, opts).map_err(PlainError::Fallback)?;
     let json = &mut asset.json;
