@@ -92,6 +92,15 @@ in_size=$(stat -c %s "$root/tests/fixtures/morph-animal.glb"); out_size=$(stat -
 [ $((out_size * 5)) -le "$in_size" ] || { echo "viewer/test.sh: morph-animal-ext.glb ($out_size bytes) is more than 1/5 of morph-animal.glb ($in_size)" >&2; exit 1; }
 echo "morph-animal.glb: $in_size -> $out_size bytes"
 ext_files+=("$work/morph-animal-ext.glb")
+# The morph-target fallback (docs/gltf-extension.md, Fallback): beside the extension, and as the plain
+# glTF `dymesh export` makes of an extension file.
+"$dymesh" encode "$root/tests/fixtures/morph-animal.glb" -o "$work/morph-animal-fallback.glb" --fallback morph >/dev/null
+"$dymesh" export "$work/morph-animal-ext.glb" -o "$work/morph-animal-plain.glb" >/dev/null
+ext_files+=("$work/morph-animal-fallback.glb" "$work/morph-animal-plain.glb")
+if [ -f "$fox" ]; then
+  "$dymesh" export "$work/fox-ext.glb" -o "$work/fox-plain.glb" >/dev/null
+  ext_files+=("$work/fox-plain.glb")
+fi
 node validate.mjs "${ext_files[@]}"
 
 # The exported frames against the decoder (and the validator again, from Rust).
