@@ -273,6 +273,14 @@ fn a_second_fallback_or_an_asset_without_the_extension_is_refused() {
     assert!(e.to_string().contains("KG target"), "{e}");
     let e = plain_asset(&fixture("morph-animal.glb"), &FallbackOptions::default()).unwrap_err();
     assert!(e.to_string().contains("does not use the extension"), "{e}");
+    // A kept skin would move the baked positions again.
+    let opts = AssetOptions {
+        keep_skin: true,
+        ..AssetOptions::default()
+    };
+    let (mut skinned, _) = encode_asset(&fixture("clip-24fps.glb"), &opts).unwrap();
+    let e = add_fallback(&mut skinned, &FallbackOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("keeps its skin"), "{e}");
 }
 
 /// `dymesh export` of an extension file: the asset whole, the extension

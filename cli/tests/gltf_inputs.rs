@@ -606,4 +606,28 @@ fn gltf_output_reports_clips_and_drops() {
         err.contains("--keep-skin applies to a .glb or .gltf output"),
         "{err}"
     );
+    let err = refused(&["encode", &input, "--fallback", "morph", "-o", &t.p("f.dym")]);
+    assert!(
+        err.contains("--fallback and --fallback-kg apply to a .glb or .gltf output"),
+        "{err}"
+    );
+    let err = refused(&["encode", &input, "--fallback-kg", "1", "-o", &t.p("f.glb")]);
+    assert!(
+        err.contains("--fallback-kg applies with --fallback morph"),
+        "{err}"
+    );
+    let err = refused(&["export", &input, "-o", &t.p("plain.glb")]);
+    assert!(err.contains("does not use the extension"), "{err}");
+    let err = refused(&[
+        "export",
+        &t.p("a.dym"),
+        "--fallback-kg",
+        "1",
+        "-o",
+        &t.p("a.glb"),
+    ]);
+    assert!(
+        err.contains("--fallback-kg applies to a .glb/.gltf input"),
+        "{err}"
+    );
 }

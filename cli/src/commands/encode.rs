@@ -303,9 +303,14 @@ fn encode_in_pool(a: EncodeArgs) -> Result<(), Failure> {
         }
         return Ok(());
     }
-    if a.keep_skin || a.fallback.given() {
+    if a.keep_skin {
         return Err(Failure::BadInput(
-            "--keep-skin, --fallback and --fallback-kg apply to a .glb or .gltf output".into(),
+            "--keep-skin applies to a .glb or .gltf output".into(),
+        ));
+    }
+    if a.fallback.given() {
+        return Err(Failure::BadInput(
+            "--fallback and --fallback-kg apply to a .glb or .gltf output".into(),
         ));
     }
     if !a.batch {

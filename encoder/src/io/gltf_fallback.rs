@@ -127,15 +127,28 @@ impl fmt::Display for FallbackError {
             } => write!(
                 f,
                 "morph-target fallback: mesh {mesh} moves through {frames} frames that {targets} morph targets \
-                 (the most a WebGL2 client is guaranteed to show is {MAX_TARGETS}) reproduce only within KG \
-                 {kg_percent:.4} %, above the {target_kg} % asked for: give a larger --fallback-kg \
-                 (at least {kg_percent:.4}), fewer clips (--animation), or no fallback"
+                 (at most {MAX_TARGETS}: the most a WebGL2 client is guaranteed to show) reproduce only within \
+                 KG {} %, above the {target_kg} % asked for: give a larger --fallback-kg (at least {}), fewer \
+                 clips (--animation), or no fallback",
+                significant(*kg_percent),
+                significant(*kg_percent)
             ),
         }
     }
 }
 
 impl std::error::Error for FallbackError {}
+
+/// `x` with 3 significant digits (at least 4 decimals), rounded up so that
+/// a target of that value is met.
+fn significant(x: f64) -> String {
+    if !(x.is_finite() && x > 0.0) {
+        return format!("{x}");
+    }
+    let decimals = (2 - x.log10().floor() as i32).max(4) as usize;
+    let scale = 10f64.powi(decimals as i32);
+    format!("{:.*}", decimals, (x * scale).ceil() / scale)
+}
 
 fn ext_err(m: impl Into<String>) -> FallbackError {
     FallbackError::Extension(m.into())
