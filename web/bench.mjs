@@ -9,10 +9,17 @@
 //   node bench.mjs /tmp/chicken.dym chicken.pc2
 //
 // dymesh: `decodeFrame(f, out)` of every frame into one reused Float32Array
-// (the API a player calls: the decode and the copy out of wasm memory), best
-// of N passes; one random frame, the median of 2,000 single decodes, against
-// the per-frame average of the best pass; setup (`Dymesh.decoder(bytes)`:
-// header, CRCs, chunk decoding, the triangles), best of 5.
+// (the API a player calls: the decode and the copy out of wasm memory, as
+// meshopt's decodeVertexBuffer copies its output out of its memory), and,
+// as a separate "zero-copy" row, `decodeFrameView(f)` (the decode only: a
+// view of the module's output, valid until the next call); one random
+// frame, the median of 2,000 single decodes, against the per-frame average
+// of the best pass; setup (`Dymesh.decoder(bytes)`: header, CRCs, chunk
+// decoding, the triangles), best of 5.
+//
+// Every timed pass decodes all frames once; the passes of all rows take
+// turns, round after round (N rounds), and each row keeps its best pass, so
+// that a change of load on a shared machine hits every row alike.
 //
 // meshoptimizer: each original frame quantised over the animation's bounding
 // box (as bench/src/lib.rs's Quantised: 16 bits, and the finest grid whose KG
@@ -44,15 +51,6 @@ if (!dymPath || !pc2Path || !(repeats >= 1)) {
 }
 
 const now = () => performance.now();
-const best = (n, f) => {
-  let t = Infinity;
-  for (let i = 0; i < n; i++) {
-    const s = now();
-    f();
-    t = Math.min(t, now() - s);
-  }
-  return t;
-};
 const median = (xs) => {
   const s = xs.slice().sort((a, b) => a - b);
   return s[s.length >> 1];
@@ -88,6 +86,8 @@ function kgError(anim, decoded) {
 const file = new Uint8Array(readFileSync(dymPath));
 const anim = readPc2(pc2Path);
 const rows = [];
+// The timed passes: { row, pass, codecOnly? }, run in turns at the end.
+const timed = [];
 let dymeshKg = null;
 for (const build of ['simd', 'portable']) {
   const options = { wasm: new URL(build === 'simd' ? './dymesh-simd.wasm' : './dymesh.wasm', import.meta.url) };
@@ -105,8 +105,11 @@ for (const build of ['simd', 'portable']) {
   const all = () => {
     for (let f = 0; f < frames; f++) d.decodeFrame(f, out);
   };
+  const allViews = () => {
+    for (let f = 0; f < frames; f++) d.decodeFrameView(f);
+  };
   all();
-  const ms = best(repeats, all);
+  allViews();
   let seed = 1;
   const random = [];
   for (let i = 0; i < 2000; i++) {
@@ -121,19 +124,21 @@ for (const build of ['simd', 'portable']) {
     for (let f = 0; f < frames; f++) decoded.set(d.decodeFrame(f, out), f * 3 * v);
     dymeshKg = kgError(anim, decoded);
   }
-  rows.push({
-    codec: `dymesh wasm ${build === 'simd' ? 'SIMD128' : 'portable'}`,
+  const name = `dymesh wasm ${build === 'simd' ? 'SIMD128' : 'portable'}`;
+  const row = {
+    codec: name,
     bytes: file.length,
     kg: dymeshKg,
-    ms,
-    mvfs: (v * frames) / ms / 1e3,
-    fps: (1e3 * frames) / ms,
     codecOnlyMvfs: null,
     randomUs: 1e3 * median(random),
-    averageUs: (1e3 * ms) / frames,
     setupMs: setup,
     memoryBytes: d.workBytes,
-  });
+  };
+  rows.push(row);
+  timed.push({ row, pass: all });
+  const view = { ...row, codec: `${name} zero-copy (decodeFrameView)`, randomUs: null, setupMs: null, memoryBytes: null };
+  rows.push(view);
+  timed.push({ row: view, pass: allViews });
 }
 
 // ---- meshoptimizer -------------------------------------------------------------
@@ -229,21 +234,16 @@ if (meshopt) {
         }
       };
       decode(true)();
-      const ms = best(repeats, decode(true));
-      const codecMs = best(repeats, decode(false));
-      rows.push({
+      const row = {
         codec: `meshopt ${g.bits}-bit ${delta ? 'delta' : 'plain'}`,
         bytes: encoded.reduce((n, e) => n + e.length, 0),
         kg: g.kg,
-        ms,
-        mvfs: (v * frames) / ms / 1e3,
-        fps: (1e3 * frames) / ms,
-        codecOnlyMvfs: (v * frames) / codecMs / 1e3,
         randomUs: null,
-        averageUs: (1e3 * ms) / frames,
         setupMs: null,
         memoryBytes: null,
-      });
+      };
+      rows.push(row);
+      timed.push({ row, pass: decode(true) }, { row, pass: decode(false), codecOnly: true });
     }
   }
 }
@@ -277,28 +277,48 @@ if (meshopt && dymeshKg !== null) {
     const all = new Float32Array(positions.length);
     decodeAll(encoded, all);
     const kg = kgError(anim, all);
-    const ms = best(repeats, () => decodeAll(encoded));
-    return {
+    const row = {
       codec: `meshopt exp ${mode} ${bits}-bit${note}`,
       bytes: encoded.reduce((n, e) => n + e.length, 0),
       kg,
-      ms,
-      mvfs: (v * frames) / ms / 1e3,
-      fps: (1e3 * frames) / ms,
       codecOnlyMvfs: null,
       randomUs: null,
-      averageUs: (1e3 * ms) / frames,
       setupMs: null,
       memoryBytes: null,
     };
+    return { row, pass: () => decodeAll(encoded) };
   };
   for (const mode of ['SharedComponent', 'SharedVector']) {
     for (let bits = 8; bits <= 23; bits++) {
       const finer = measure(bits + 1, mode, ' (KG below dymesh: reference only)');
-      if (finer.kg >= dymeshKg) continue;
-      rows.push(measure(bits, mode, ''), finer);
+      if (finer.row.kg >= dymeshKg) continue;
+      const at = measure(bits, mode, '');
+      rows.push(at.row, finer.row);
+      timed.push(at, finer);
       break;
     }
+  }
+}
+
+// The rounds: every pass once per round, in turn.
+for (const t of timed) t.best = Infinity;
+for (let r = 0; r < repeats; r++) {
+  for (const t of timed) {
+    const s = now();
+    t.pass();
+    t.best = Math.min(t.best, now() - s);
+  }
+}
+for (const { row, best: ms, codecOnly } of timed) {
+  if (codecOnly) {
+    row.codecOnlyMvfs = (anim.vertices * anim.frames) / ms / 1e3;
+  } else {
+    Object.assign(row, {
+      ms,
+      mvfs: (anim.vertices * anim.frames) / ms / 1e3,
+      fps: (1e3 * anim.frames) / ms,
+      averageUs: (1e3 * ms) / anim.frames,
+    });
   }
 }
 
@@ -311,7 +331,7 @@ if (json) {
 } else {
   const simd = rows[0];
   const f = (x, d) => (x === null ? '' : x.toFixed(d));
-  console.log(`${anim.vertices} vertices x ${anim.frames} frames; best of ${repeats}; ${machine}`);
+  console.log(`${anim.vertices} vertices x ${anim.frames} frames; best of ${repeats} rounds (every row's pass once a round, in turn); ${machine}`);
   console.log('| codec | bytes | KG % | all frames ms | M vf/s (f32 out) | frames/s | M vf/s codec only | dymesh SIMD128 speed / this |');
   console.log('|---|---:|---:|---:|---:|---:|---:|---:|');
   for (const r of rows) {

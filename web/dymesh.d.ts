@@ -106,6 +106,13 @@ export class Decoder {
   frameTime(frame: number): number | null;
   /** Decodes frame `frame` as x, y, z per vertex into `out` (3 * vertexCount values; a new array if omitted) and returns it. */
   decodeFrame(frame: number, out?: Float32Array, options?: FrameOptions): Float32Array;
+  /**
+   * As `decodeFrame` without the copy: a view of the module's own output
+   * (3 * vertexCount values, the same array while the memory stays), valid
+   * until the next decode call on this decoder, detached if the memory grows
+   * (the first `decodeGrid`). Copy it (`.slice()`) to keep it.
+   */
+  decodeFrameView(frame: number, options?: FrameOptions): Float32Array;
   /** As `decodeFrame`, as the integer grid positions. */
   decodeGrid(frame: number, out?: Int32Array, options?: FrameOptions): Int32Array;
   /** Unit area-weighted vertex normals of a decoded frame, into `out` (a new array if omitted); (0, 0, 0) for a vertex in no triangle with area. */

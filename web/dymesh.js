@@ -142,6 +142,8 @@ export class Decoder {
   #x;
   #trapped = false;
   #scratch = null;
+  /** Views of the module's outputs by output number, made again when the memory grows. */
+  #views = [];
 
   /** Use `decoder(bytes)`; this takes a dymesh module instance's exports. */
   constructor(exports, bytes) {
@@ -213,6 +215,21 @@ export class Decoder {
     return this.#decode(frame, out ?? new Float32Array(3 * this.vertexCount), Float32Array, OUT_POSITIONS, 0, options);
   }
 
+  /**
+   * As `decodeFrame`, without the copy: decodes frame `frame` and returns a
+   * Float32Array of 3 * vertexCount values that views the module's own
+   * output (the same array object each time while the memory stays the
+   * same). The view holds this frame until the next decode call on this
+   * decoder (`decodeFrame`, `decodeFrameView`, `decodeGrid`), which
+   * overwrites it, and is detached (length 0) if the module's memory grows
+   * (`decodeGrid`'s first call grows it): read or upload it at once, or copy
+   * it (`.slice()`) to keep it.
+   */
+  decodeFrameView(frame, options = {}) {
+    this.#run(frame, 0, options);
+    return this.#output(OUT_POSITIONS, Float32Array);
+  }
+
   /** As `decodeFrame`, into an Int32Array: the integer grid positions. */
   decodeGrid(frame, out, options = {}) {
     return this.#decode(frame, out ?? new Int32Array(3 * this.vertexCount), Int32Array, OUT_GRID, 1, options);
@@ -272,14 +289,29 @@ export class Decoder {
     if (out.length < n) {
       this.#fail(10, `output buffer too small: ${n} elements needed, ${out.length} given`);
     }
+    this.#run(frame, grid, options);
+    out.set(this.#output(output, Type));
+    return out;
+  }
+
+  /** A frame output of the module (`OUT_POSITIONS`, `OUT_GRID`) as a view of its memory. */
+  #output(output, Type) {
+    const buffer = this.#x.memory.buffer;
+    const v = this.#views[output];
+    if (v !== undefined && v.buffer === buffer) return v;
+    const view = new Type(buffer, this.#x.dym_output(output), 3 * this.vertexCount);
+    this.#views[output] = view;
+    return view;
+  }
+
+  /** Decodes a frame into the module's output (`grid` 1: the integer one). */
+  #run(frame, grid, options) {
     this.#frame(frame);
     const c = options.components ?? ALL_COMPONENTS;
     if (!Number.isInteger(c) || c < 0) throw new TypeError('dymesh: components must be an integer >= 0');
     const components = Math.min(c, ALL_COMPONENTS) | 0;
     const x = this.#x;
     this.#check(this.#call(() => x.dym_decode(frame, components, grid)));
-    out.set(new Type(x.memory.buffer, x.dym_output(output), n));
-    return out;
   }
 
   /**

@@ -8,7 +8,7 @@ use crate::codec::format::limits::MAX_BASIS;
 use crate::codec::format::{Chunk, Header};
 use crate::codec::packing::unpack;
 use crate::codec::triangles::{canonical, MemberCursor, TriangleModels};
-use crate::kernel::{self, half, pair, Block, Rows, LANES, MAX_PAIRS};
+use crate::kernel::{self, coef_word, half, pair, Block, FEW_PAIRS, LANES, MAX_PAIRS};
 use crate::layout::{regions, ClusterRecord, Layout, GROUP_WORDS};
 use crate::setup::{cluster_of_slot, slot_value, Setup};
 use crate::{Error, Info};
@@ -87,7 +87,7 @@ impl<'a> Decoder<'a> {
             let j = slot - r.first_slot as usize;
             let coef = &self.work[l.coef.start + r.coefs as usize..];
             for (k, v) in values[..n].iter_mut().enumerate() {
-                *v = half(coef[(k / 2) * r.slots as usize + j], k);
+                *v = half(coef[coef_word((n + 1) / 2, k / 2, j)], k);
             }
             (c, n)
         };
@@ -321,11 +321,23 @@ impl<'a> Decoder<'a> {
     fn reconstruct(&self, f: usize, components: usize, mut write: impl FnMut(Block<'_>, &[i32])) {
         let l = &self.layout;
         let w = &*self.work;
-        let mut rows: Rows = [[0; MAX_PAIRS]; 3];
+        // The frame's basis rows of a cluster, per axis: of the size that the
+        // largest basis needs (setup checked every basis against the
+        // header's), zeroed once a frame; most files need the small size.
+        let mut few = [[0i32; FEW_PAIRS]; 3];
+        let mut many;
+        let mut rows: [&mut [i32]; 3] = if self.info.max_basis as usize <= 2 * FEW_PAIRS {
+            let [x, y, z] = &mut few;
+            [x, y, z]
+        } else {
+            many = [[0i32; MAX_PAIRS]; 3];
+            let [x, y, z] = &mut many;
+            [x, y, z]
+        };
         for c in 0..self.info.cluster_count as usize {
             let rec = l.record(w, c);
             let used = (rec.basis_size as usize).min(components);
-            let pairs = (used + 1) / 2;
+            let pairs = ((used + 1) / 2).min(rows[0].len());
             for (axis, row) in rows.iter_mut().enumerate() {
                 let r = 3 * f + axis;
                 for (p, word) in row[..pairs].iter_mut().enumerate() {
@@ -342,17 +354,15 @@ impl<'a> Decoder<'a> {
             let mean = [means[0], means[1], means[2]];
             let shift = rec.shift;
             let m = rec.vertices as usize;
-            let pm = rec.slots as usize;
+            let all_pairs = (rec.basis_size as usize + 1) / 2;
             let coef = &w[l.coef.start + rec.coefs as usize..];
-            let output = &w[l.output.start + rec.first_slot as usize..][..pm];
+            let output = &w[l.output.start + rec.first_slot as usize..][..rec.slots as usize];
+            let block_rows = [&rows[0][..pairs], &rows[1][..pairs], &rows[2][..pairs]];
             let mut first = 0;
             while first < m {
                 let block = Block {
-                    coef,
-                    pm,
-                    first,
-                    pairs,
-                    rows: &rows,
+                    coef: &coef[coef_word(all_pairs, 0, first)..],
+                    rows: block_rows,
                     mean,
                     shift,
                 };

@@ -3,7 +3,9 @@
 //!
 //! Coefficients are stored as 16-bit pairs, one 32-bit word per vertex and
 //! pair of components (`C_2p` in the low half, `C_2p+1` in the high half),
-//! pair-major within a cluster: word `p * pm + slot`. A frame's basis row is
+//! block-major within a cluster ([`coef_word`]): each block of [`LANES`]
+//! slots holds its pairs one after the other, `LANES` words each, so a
+//! kernel step reads one contiguous run of words. A frame's basis row is
 //! laid out the same way, one word per pair. Every product of two 16-bit
 //! values is exact in 32 bits and the sum wraps in two's complement, so any
 //! order of summation gives the same bits: the SSE2 path (`pmaddwd`, through
@@ -23,8 +25,19 @@ pub const LANES: usize = 8;
 /// Most pairs of components in one cluster (`MAX_BASIS / 2`).
 pub const MAX_PAIRS: usize = (MAX_BASIS as usize + 1) / 2;
 
-/// One frame's basis rows of one cluster, per axis, as 16-bit pairs.
-pub type Rows = [[i32; MAX_PAIRS]; 3];
+/// Pairs of components that a small basis has at most: a file whose
+/// largest basis has at most `2 * FEW_PAIRS` vectors (most files) decodes
+/// with basis rows of this size, which a frame zeroes in a few stores,
+/// instead of [`MAX_PAIRS`] (6 kB a frame).
+pub const FEW_PAIRS: usize = 32;
+
+/// Where pair `p` of slot `slot` lies among the coefficient words of a
+/// cluster with `pairs` pairs per slot (its basis size, halved up): block
+/// after block of `LANES` slots, and within a block pair after pair.
+#[inline(always)]
+pub fn coef_word(pairs: usize, p: usize, slot: usize) -> usize {
+    (slot / LANES) * (pairs * LANES) + p * LANES + slot % LANES
+}
 
 /// `lo(a) * lo(b) + hi(a) * hi(b)` of two words of 16-bit pairs.
 // With a SIMD kernel only the tests call the portable definitions.
@@ -58,21 +71,17 @@ pub fn half(word: i32, k: usize) -> i32 {
     }
 }
 
-/// One kernel step: slots `first..first + LANES` of a cluster whose
-/// coefficient pairs are `coef` (`pairs` of them per slot, `pm` slots per
-/// pair), in the frame whose basis rows are `rows`.
+/// One kernel step: a block of `LANES` slots of a cluster, whose first
+/// `pairs` coefficient pairs (`pairs` the length of the rows) are `coef`'s
+/// first `pairs * LANES` words, in the frame whose basis rows are `rows`.
 #[derive(Clone, Copy)]
 pub struct Block<'a> {
-    /// The cluster's coefficient pair words (and anything after them).
+    /// The block's coefficient pair words, `LANES` per pair ([`coef_word`]),
+    /// and anything after them.
     pub coef: &'a [i32],
-    /// Slots per pair: the stride between a slot's pairs.
-    pub pm: usize,
-    /// First slot of the block.
-    pub first: usize,
-    /// Pairs of components in use (the level of detail).
-    pub pairs: usize,
-    /// The frame's basis rows of the cluster.
-    pub rows: &'a Rows,
+    /// The frame's basis rows of the cluster, per axis, as 16-bit pairs:
+    /// one word per pair of components in use (the level of detail).
+    pub rows: [&'a [i32]; 3],
     /// The cluster's mean in this frame.
     pub mean: [i32; 3],
     /// The cluster's reconstruction shift.
@@ -80,6 +89,15 @@ pub struct Block<'a> {
 }
 
 impl<'a> Block<'a> {
+    /// The coefficient words in use (`LANES` per pair) and the basis rows,
+    /// per axis, all of one length: the pairs in use.
+    #[inline(always)]
+    pub fn words(&self) -> (&'a [i32], [&'a [i32]; 3]) {
+        let [x, y, z] = self.rows;
+        let n = x.len().min(y.len()).min(z.len());
+        (&self.coef[..n * LANES], [&x[..n], &y[..n], &z[..n]])
+    }
+
     /// The grid positions of the block's slots, per axis.
     #[inline]
     pub fn grid(&self) -> [[i32; LANES]; 3] {
@@ -102,7 +120,13 @@ impl<'a> Block<'a> {
 
     /// [`Block::grid`] as `f32` positions ([`to_f32`]), fused where the
     /// kernel is SIMD.
-    #[cfg_attr(all(feature = "simd", target_arch = "x86_64"), allow(dead_code))]
+    #[cfg_attr(
+        any(
+            all(feature = "simd", target_arch = "x86_64"),
+            all(target_arch = "wasm32", target_feature = "simd128")
+        ),
+        allow(dead_code)
+    )]
     #[inline]
     pub fn f32(&self, grid: ([f32; 3], f32)) -> [[f32; LANES]; 3] {
         #[cfg(all(feature = "simd", target_arch = "x86_64"))]
@@ -132,7 +156,14 @@ impl<'a> Block<'a> {
         {
             sse2::write_f32(self, out, slots, grid)
         }
-        #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
+        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+        {
+            simd128::write_f32(self, out, slots, grid)
+        }
+        #[cfg(not(any(
+            all(feature = "simd", target_arch = "x86_64"),
+            all(target_arch = "wasm32", target_feature = "simd128")
+        )))]
         {
             scatter(out, slots, &self.f32(grid))
         }
@@ -148,11 +179,10 @@ impl<'a> Block<'a> {
     )]
     pub fn portable_grid(&self) -> [[i32; LANES]; 3] {
         let mut acc = [[0i32; LANES]; 3];
-        let words = self.coef[self.first..].chunks(self.pm).take(self.pairs);
-        for (p, words) in words.enumerate() {
-            let words = &words[..LANES];
+        let (words, rows) = self.words();
+        for (p, words) in words.chunks_exact(LANES).enumerate() {
             for (axis, acc) in acc.iter_mut().enumerate() {
-                let b = self.rows[axis][p];
+                let b = rows[axis][p];
                 for (a, &w) in acc.iter_mut().zip(words) {
                     *a = a.wrapping_add(madd(w, b));
                 }
@@ -225,13 +255,13 @@ mod sse2 {
     #[inline(always)]
     pub fn grid(b: &Block<'_>) -> [m128i; 6] {
         let mut acc = [zeroed_m128i(); 6];
-        let pairs = b.pairs.min(b.rows[0].len());
-        for p in 0..pairs {
-            let w = &b.coef[p * b.pm + b.first..][..LANES];
+        let (words, [rx, ry, rz]) = b.words();
+        let rows = rx.iter().zip(ry).zip(rz);
+        for (w, ((&x, &y), &z)) in words.chunks_exact(LANES).zip(rows) {
             let c0 = m128i::from([w[0], w[1], w[2], w[3]]);
             let c1 = m128i::from([w[4], w[5], w[6], w[7]]);
-            for axis in 0..3 {
-                let r = set_splat_i32_m128i(b.rows[axis][p]);
+            for (axis, &row) in [x, y, z].iter().enumerate() {
+                let r = set_splat_i32_m128i(row);
                 acc[2 * axis] = add_i32_m128i(acc[2 * axis], mul_i16_horizontal_add_m128i(c0, r));
                 acc[2 * axis + 1] =
                     add_i32_m128i(acc[2 * axis + 1], mul_i16_horizontal_add_m128i(c1, r));
@@ -325,13 +355,13 @@ mod simd128 {
     #[inline(always)]
     pub fn grid(b: &Block<'_>) -> [v128; 6] {
         let mut acc = [i32x4_splat(0); 6];
-        let pairs = b.pairs.min(b.rows[0].len());
-        for p in 0..pairs {
-            let w = &b.coef[p * b.pm + b.first..][..LANES];
+        let (words, [rx, ry, rz]) = b.words();
+        let rows = rx.iter().zip(ry).zip(rz);
+        for (w, ((&x, &y), &z)) in words.chunks_exact(LANES).zip(rows) {
             let c0 = i32x4(w[0], w[1], w[2], w[3]);
             let c1 = i32x4(w[4], w[5], w[6], w[7]);
-            for axis in 0..3 {
-                let r = i32x4_splat(b.rows[axis][p]);
+            for (axis, &row) in [x, y, z].iter().enumerate() {
+                let r = i32x4_splat(row);
                 acc[2 * axis] = i32x4_add(acc[2 * axis], i32x4_dot_i16x8(c0, r));
                 acc[2 * axis + 1] = i32x4_add(acc[2 * axis + 1], i32x4_dot_i16x8(c1, r));
             }
@@ -414,6 +444,46 @@ mod simd128 {
         }
         out
     }
+
+    /// Four vertices' x, y, z as three vectors of consecutive xyz triples
+    /// (`x0 y0 z0 x1`, `y1 z1 x2 y2`, `z2 x3 y3 z3`): a lane permutation of
+    /// each axis, so that every output lane sits where its value is, then
+    /// blends. Every intermediate vector is used whole (LLVM would mark an
+    /// unused lane undefined and emit an `i8x16.shuffle` that V8 lowers to
+    /// byte shuffles instead of one `pshufd` or `pblendw`).
+    #[inline(always)]
+    fn interleave(x: v128, y: v128, z: v128) -> [v128; 3] {
+        let x = i32x4_shuffle::<0, 3, 2, 1>(x, x); // x0 x3 x2 x1
+        let y = i32x4_shuffle::<1, 0, 3, 2>(y, y); // y1 y0 y3 y2
+        let z = i32x4_shuffle::<2, 1, 0, 3>(z, z); // z2 z1 z0 z3
+        let p = i32x4_shuffle::<0, 5, 2, 3>(x, y); // x0 y0 x2 x1
+        let q = i32x4_shuffle::<0, 5, 2, 3>(y, z); // y1 z1 y3 y2
+        let r = i32x4_shuffle::<0, 5, 2, 3>(z, x); // z2 x3 z0 z3
+        [
+            i32x4_shuffle::<0, 1, 6, 3>(p, r), // x0 y0 z0 x1
+            i32x4_shuffle::<0, 1, 6, 3>(q, p), // y1 z1 x2 y2
+            i32x4_shuffle::<0, 1, 6, 3>(r, q), // z2 x3 y3 z3
+        ]
+    }
+
+    /// [`Block::write_f32`] on SIMD128.
+    #[inline(always)]
+    pub fn write_f32(b: &Block<'_>, out: &mut [[f32; 3]], slots: &[i32], grid: ([f32; 3], f32)) {
+        let f = positions(b, grid);
+        if let Some(dst) = super::consecutive(out, slots) {
+            for half in 0..2 {
+                let [a, b, c] = interleave(f[half], f[2 + half], f[4 + half]);
+                let (a, b, c) = (f32s(a), f32s(b), f32s(c));
+                let d = &mut dst[4 * half..4 * half + 4];
+                d[0] = [a[0], a[1], a[2]];
+                d[1] = [a[3], b[0], b[1]];
+                d[2] = [b[2], b[3], c[0]];
+                d[3] = [c[1], c[2], c[3]];
+            }
+            return;
+        }
+        super::scatter(out, slots, &lanes(f, f32s))
+    }
 }
 
 #[cfg(test)]
@@ -431,9 +501,9 @@ mod tests {
             seed ^= seed << 17;
             seed
         };
-        let pm = 2 * LANES;
+        let slots = 2 * LANES;
         for pairs in [0usize, 1, 2, 7, 40, MAX_PAIRS] {
-            let mut coef = std::vec![0i32; pairs.max(1) * pm];
+            let mut coef = std::vec![0i32; pairs.max(1) * slots];
             for w in coef.iter_mut() {
                 let r = next();
                 let lo = (r % 65535) as i32 - 32767;
@@ -454,11 +524,8 @@ mod tests {
                 for first in [0, LANES] {
                     let mean = [next() as i32, -5, 1 << 20];
                     let block = Block {
-                        coef: &coef,
-                        pm,
-                        first,
-                        pairs,
-                        rows: &rows,
+                        coef: &coef[coef_word(pairs, 0, first)..],
+                        rows: [&rows[0][..pairs], &rows[1][..pairs], &rows[2][..pairs]],
                         mean,
                         shift,
                     };
@@ -501,9 +568,8 @@ mod tests {
     #[test]
     fn kernel_is_the_shared_reconstruction() {
         use crate::codec::reconstruction::reconstruct;
-        let pm = LANES;
         let pairs = 3;
-        let coef: std::vec::Vec<i32> = (0..pairs * pm)
+        let coef: std::vec::Vec<i32> = (0..pairs * LANES)
             .map(|i| pair(i as i32 * 977 - 9000, 32767 - i as i32 * 1231))
             .collect();
         let mut rows = [[0i32; MAX_PAIRS]; 3];
@@ -514,23 +580,40 @@ mod tests {
         }
         let block = Block {
             coef: &coef,
-            pm,
-            first: 0,
-            pairs,
-            rows: &rows,
+            rows: [&rows[0][..pairs], &rows[1][..pairs], &rows[2][..pairs]],
             mean: [5, -70_000, 1 << 24],
             shift: 13,
         };
         let grid = block.grid();
         for j in 0..LANES {
             let c: std::vec::Vec<i32> = (0..2 * pairs)
-                .map(|k| half(coef[k / 2 * pm + j], k))
+                .map(|k| half(coef[coef_word(pairs, k / 2, j)], k))
                 .collect();
             for a in 0..3 {
                 let b: std::vec::Vec<i32> =
                     (0..2 * pairs).map(|k| half(rows[a][k / 2], k)).collect();
                 assert_eq!(grid[a][j], reconstruct(block.mean[a], &c, &b, block.shift));
             }
+        }
+    }
+
+    /// The block-major coefficient layout puts each of a cluster's
+    /// `pairs * slots` words in one place, a block's pairs one contiguous run.
+    #[test]
+    fn coef_words_are_a_block_major_bijection() {
+        for pairs in [1usize, 2, 5] {
+            let slots = 3 * LANES;
+            let mut seen = std::vec![false; pairs * slots];
+            for slot in 0..slots {
+                for p in 0..pairs {
+                    let w = coef_word(pairs, p, slot);
+                    assert!(!seen[w], "pairs {pairs} slot {slot} pair {p}");
+                    seen[w] = true;
+                    let block = slot - slot % LANES;
+                    assert_eq!(w, coef_word(pairs, 0, block) + p * LANES + slot % LANES);
+                }
+            }
+            assert!(seen.iter().all(|&s| s));
         }
     }
 

@@ -20,7 +20,7 @@ use crate::codec::groups;
 use crate::codec::packing::{pack, packed_words, value_width};
 use crate::codec::series::{code_series, Series, SeriesModels, TemporalPredictor, MAX_BASIS_VALUE};
 use crate::codec::vertex_map::{self, VertexMapCounts, VertexMapOut};
-use crate::kernel::{half, pair, LANES};
+use crate::kernel::{coef_word, half, pair, LANES};
 use crate::layout::{regions, ClusterRecord, Component, Layout, GROUP_WORDS};
 use crate::Error;
 
@@ -637,12 +637,12 @@ impl<'f, 'w> ConnectivitySink for CoefficientSink<'f, 'w> {
         let slot_of = |head: &[i32], x: u32| slot_value(head[l.slot.start + x as usize]);
         let c = cluster_of_slot(head, l, k, own);
         let mut record = l.record(head, c as usize);
-        let (n, first, pm, base) = (
+        let (n, first, base) = (
             record.basis_size as usize,
             record.first_slot as i32,
-            record.slots as usize,
             record.coefs as usize,
         );
+        let pairs = (n + 1) / 2;
         let last = record.cursor;
         let refs = References::resolve(
             prediction,
@@ -662,7 +662,7 @@ impl<'f, 'w> ConnectivitySink for CoefficientSink<'f, 'w> {
                 |k| predicted[k / 64] >> (k % 64) & 1 != 0,
                 |x, k| {
                     let j = (slot_of(head, x) - first) as usize;
-                    half(coef[base + (k / 2) * pm + j], k)
+                    half(coef[base + coef_word(pairs, k / 2, j)], k)
                 },
                 &mut values[..n],
             );
@@ -671,9 +671,9 @@ impl<'f, 'w> ConnectivitySink for CoefficientSink<'f, 'w> {
             }
         }
         let j = (own - first) as usize;
-        for p in 0..(n + 1) / 2 {
+        for p in 0..pairs {
             let high = if 2 * p + 1 < n { values[2 * p + 1] } else { 0 };
-            coef[base + p * pm + j] = pair(values[2 * p], high);
+            coef[base + coef_word(pairs, p, j)] = pair(values[2 * p], high);
         }
         record.cursor = id + 1;
         l.set_record(head, c as usize, record);

@@ -162,3 +162,43 @@ test('no stale output: a frame is the same after any other frame and into any pr
     }
   }
 });
+
+test('decodeFrameView: the frame without the copy, the same bits, valid until the next decode call', async () => {
+  for (const v of vectors()) {
+    for (const build of Object.keys(BUILDS)) {
+      const d = await open(v.bytes, build);
+      const bits = (a) => Array.from(new Uint32Array(a.buffer, a.byteOffset, a.length));
+      const n = 3 * d.vertexCount;
+      let view = null;
+      for (let f = 0; f < d.frameCount; f++) {
+        for (const components of [undefined, 1]) {
+          const options = components === undefined ? {} : { components };
+          const want = d.decodeFrame(f, undefined, options);
+          const got = d.decodeFrameView(f, options);
+          assert.equal(got.length, n);
+          assert.deepEqual(bits(got), bits(want), `${v.name} ${build} frame ${f}`);
+          // The same view each time while the memory stays.
+          if (view !== null) assert.equal(got, view);
+          view = got;
+        }
+      }
+      // The next decode call overwrites the view's frame.
+      const last = d.frameCount - 1;
+      const first = bits(d.decodeFrame(0));
+      d.decodeFrameView(0);
+      d.decodeFrame(last);
+      assert.deepEqual(bits(view), bits(d.decodeFrame(last)));
+      // decodeGrid's first call grows the memory: the old view is detached,
+      // a new one holds the frame.
+      d.decodeGrid(0);
+      const fresh = d.decodeFrameView(0);
+      if (n > 0) {
+        assert.equal(view.length, 0, `${v.name}: the old view is detached`);
+        assert.notEqual(fresh, view);
+      }
+      assert.deepEqual(bits(fresh), first);
+      assert.throws(() => d.decodeFrameView(d.frameCount), { name: 'DymeshError', code: 'DYMESH_FRAME_OUT_OF_RANGE' });
+      assert.throws(() => d.decodeFrameView(0, { components: -1 }), TypeError);
+    }
+  }
+});

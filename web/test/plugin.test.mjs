@@ -169,6 +169,48 @@ test('Fox: update(t) without a mixer; the clip started last owns the mesh; the c
   survey.stop();
 });
 
+test('a clip whose start is not 0: the AnimationClip runs from the extension\'s start (tau = t - start)', { skip }, async () => {
+  const f = await fixtures();
+  const base = readGlb(await readFile(f.fox));
+  const frames = await allFrames(f.foxClips[0].bytes);
+  const n = frames.length;
+  for (const start of [2.5, -1.25]) {
+    const g = { json: structuredClone(base.json), bin: Buffer.from(base.bin) };
+    g.json.extensions[EXTENSION_NAME].clips[0].start = start;
+    const gltf = await load(writeGlb(g.json, g.bin), { options: { strict: true } });
+    const [mesh] = meshes(gltf);
+    const clip = gltf.animations[0];
+    const survey = dymeshAnimations(gltf)[0];
+    // The clip lasts the extension's duration (not start + duration) and keeps its start.
+    assert.ok(Math.abs(clip.duration - FOX[0].duration) < 1e-4, `start ${start}: duration ${clip.duration}`);
+    assert.equal(survey.start, start);
+    // The mixer: clip time tau shows frame tau * rate, whatever the start.
+    const mixer = new THREE.AnimationMixer(gltf.scene);
+    const action = mixer.clipAction(clip).play();
+    for (const k of [0, 1, 10, n - 2]) {
+      mixer.setTime(k / 24);
+      assert.equal(maxDiff(mesh.geometry.attributes.position.array, frames[k]), 0, `start ${start}: clip time ${k}/24 shows frame ${k}`);
+      mixer.setTime((k + 0.5) / 24);
+      const want = expected(frames, k + 0.5, 0, 1728);
+      assert.ok(maxDiff(mesh.geometry.attributes.position.array, want) < 1e-4, `start ${start}: frame ${k} + 0.5`);
+    }
+    action.stop();
+    mixer.update(0);
+    // On the extension's own timeline t: update(t - start) shows s = (t - start) * rate,
+    // clamped to the clip (frame 0 before start, the last frame after start + duration).
+    for (const k of [0, 7, 40, n - 1]) {
+      const t = start + k / 24;
+      survey.update(t - survey.start);
+      assert.equal(maxDiff(mesh.geometry.attributes.position.array, frames[k]), 0, `start ${start}: t = ${t} s shows frame ${k}`);
+    }
+    survey.update(start - 0.5 - survey.start);
+    assert.equal(maxDiff(mesh.geometry.attributes.position.array, frames[0]), 0, `start ${start}: before the start, frame 0`);
+    survey.update(start + clip.duration + 1 - survey.start);
+    assert.equal(maxDiff(mesh.geometry.attributes.position.array, frames[n - 1]), 0, `start ${start}: after the end, the last frame`);
+    survey.stop();
+  }
+});
+
 test('Fox with the skin kept: a SkinnedMesh drawn without its skin while a clip plays', { skip }, async () => {
   const f = await fixtures();
   const gltf = await load(await readFile(f.foxKeepSkin));

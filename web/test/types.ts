@@ -13,10 +13,11 @@ export async function play(bytes: Uint8Array, t: number): Promise<[Float32Array,
   const duration: number | null = d.duration;
   const f = Math.min(d.frameCount - 1, Math.round(((t - start) * rate.numerator) / rate.denominator));
   const positions = d.decodeFrame(f, new Float32Array(3 * d.vertexCount), { components: d.maxComponents });
+  const view: Float32Array = d.decodeFrameView(f, { components: 0 });
   const grid: Int32Array = d.decodeGrid(f);
   const time: number | null = d.frameTime(f);
   const indices: Uint32Array = d.triangles;
-  void [first, duration, grid, time, indices, d.simd, d.keepsOrder, d.workBytes, d.clusterCount];
+  void [first, duration, view, grid, time, indices, d.simd, d.keepsOrder, d.workBytes, d.clusterCount];
   return [positions, d.normals(positions)];
 }
 
