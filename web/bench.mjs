@@ -19,7 +19,9 @@
 //
 // Every timed pass decodes all frames once; the passes of all rows take
 // turns, round after round (N rounds), and each row keeps its best pass, so
-// that a change of load on a shared machine hits every row alike.
+// that a change of load on a shared machine hits every row alike; each row
+// has its best wall time and its best CPU time (the process's own, which
+// leaves out the waits for a core on a loaded machine).
 //
 // meshoptimizer: each original frame quantised over the animation's bounding
 // box (as bench/src/lib.rs's Quantised: 16 bits, and the finest grid whose KG
@@ -88,6 +90,8 @@ const anim = readPc2(pc2Path);
 const rows = [];
 // The timed passes: { row, pass, codecOnly? }, run in turns at the end.
 const timed = [];
+// The dymesh rows' random-frame measurements, run after the rounds.
+const randoms = [];
 let dymeshKg = null;
 for (const build of ['simd', 'portable']) {
   const options = { wasm: new URL(build === 'simd' ? './dymesh-simd.wasm' : './dymesh.wasm', import.meta.url) };
@@ -110,15 +114,19 @@ for (const build of ['simd', 'portable']) {
   };
   all();
   allViews();
-  let seed = 1;
-  const random = [];
-  for (let i = 0; i < 2000; i++) {
-    seed = (Math.imul(seed, 1103515245) + 12345) >>> 0;
-    const f = seed % frames;
-    const s = now();
-    d.decodeFrame(f, out);
-    random.push(now() - s);
-  }
+  // One random frame, after the rounds (the module has tiered up by then).
+  const randomFrame = () => {
+    let seed = 1;
+    const random = [];
+    for (let i = 0; i < 2000; i++) {
+      seed = (Math.imul(seed, 1103515245) + 12345) >>> 0;
+      const f = seed % frames;
+      const s = now();
+      d.decodeFrame(f, out);
+      random.push(now() - s);
+    }
+    return 1e3 * median(random);
+  };
   if (dymeshKg === null && d.keepsOrder) {
     const decoded = new Float32Array(anim.positions.length);
     for (let f = 0; f < frames; f++) decoded.set(d.decodeFrame(f, out), f * 3 * v);
@@ -130,12 +138,13 @@ for (const build of ['simd', 'portable']) {
     bytes: file.length,
     kg: dymeshKg,
     codecOnlyMvfs: null,
-    randomUs: 1e3 * median(random),
+    randomUs: null,
     setupMs: setup,
     memoryBytes: d.workBytes,
   };
   rows.push(row);
   timed.push({ row, pass: all });
+  randoms.push({ row, randomFrame });
   const view = { ...row, codec: `${name} zero-copy (decodeFrameView)`, randomUs: null, setupMs: null, memoryBytes: null };
   rows.push(view);
   timed.push({ row: view, pass: allViews });
@@ -301,20 +310,31 @@ if (meshopt && dymeshKg !== null) {
 }
 
 // The rounds: every pass once per round, in turn.
-for (const t of timed) t.best = Infinity;
+// A pass's wall time, and its CPU time (process.cpuUsage: the time the
+// process ran, which leaves out the time it waited for a core while other
+// work had it; the figure to compare on a loaded machine).
+for (const t of timed) {
+  t.best = Infinity;
+  t.bestCpu = Infinity;
+}
 for (let r = 0; r < repeats; r++) {
   for (const t of timed) {
+    const c = process.cpuUsage();
     const s = now();
     t.pass();
     t.best = Math.min(t.best, now() - s);
+    const u = process.cpuUsage(c);
+    t.bestCpu = Math.min(t.bestCpu, (u.user + u.system) / 1e3);
   }
 }
-for (const { row, best: ms, codecOnly } of timed) {
+for (const { row, randomFrame } of randoms) row.randomUs = randomFrame();
+for (const { row, best: ms, bestCpu: cpuMs, codecOnly } of timed) {
   if (codecOnly) {
     row.codecOnlyMvfs = (anim.vertices * anim.frames) / ms / 1e3;
   } else {
     Object.assign(row, {
       ms,
+      cpuMs,
       mvfs: (anim.vertices * anim.frames) / ms / 1e3,
       fps: (1e3 * anim.frames) / ms,
       averageUs: (1e3 * ms) / anim.frames,
@@ -332,10 +352,10 @@ if (json) {
   const simd = rows[0];
   const f = (x, d) => (x === null ? '' : x.toFixed(d));
   console.log(`${anim.vertices} vertices x ${anim.frames} frames; best of ${repeats} rounds (every row's pass once a round, in turn); ${machine}`);
-  console.log('| codec | bytes | KG % | all frames ms | M vf/s (f32 out) | frames/s | M vf/s codec only | dymesh SIMD128 speed / this |');
-  console.log('|---|---:|---:|---:|---:|---:|---:|---:|');
+  console.log('| codec | bytes | KG % | all frames ms | M vf/s (f32 out) | frames/s | M vf/s codec only | dymesh SIMD128 speed / this | CPU ms | the same in CPU time |');
+  console.log('|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|');
   for (const r of rows) {
-    console.log(`| ${r.codec} | ${r.bytes} | ${f(r.kg, 4)} | ${f(r.ms, 3)} | ${f(r.mvfs, 1)} | ${f(r.fps, 0)} | ${f(r.codecOnlyMvfs, 1)} | ${f(r.ms / simd.ms, 2)} |`);
+    console.log(`| ${r.codec} | ${r.bytes} | ${f(r.kg, 4)} | ${f(r.ms, 3)} | ${f(r.mvfs, 1)} | ${f(r.fps, 0)} | ${f(r.codecOnlyMvfs, 1)} | ${f(r.ms / simd.ms, 2)} | ${f(r.cpuMs, 3)} | ${f(r.cpuMs / simd.cpuMs, 2)} |`);
   }
   for (const r of rows.filter((x) => x.randomUs !== null)) {
     console.log(`${r.codec}: setup ${f(r.setupMs, 2)} ms, random frame ${f(r.randomUs, 2)} us median against ${f(r.averageUs, 2)} us average (${f(r.randomUs / r.averageUs, 2)}), working memory ${r.memoryBytes} bytes`);

@@ -3,7 +3,8 @@
 //!
 //! After setup the memory holds the cluster records, each basis component's
 //! place in its cluster's bit-packed rows, the means, the bases, the
-//! coefficients as 16-bit pairs grouped by cluster, per coded vertex its
+//! coefficients as 16-bit pairs grouped by cluster (block-major within a
+//! cluster, [`crate::kernel::coef_word`]), per coded vertex its
 //! slot and per slot its output index; with welded vertices, the member
 //! lists and the duplicates a frame copies; with a group table, where each
 //! group is. Nothing of size O(T) is kept: the connectivity
