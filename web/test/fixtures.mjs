@@ -5,7 +5,9 @@
 //   and animation by @tomkranis, glTF conversion by @AsoboStudio and @scurest)
 //   with its three clips in the extension, bound to mesh 0 primitive 0,
 //   group 0, node 1; skin, joints and animations removed.
-//   fox-keep-skin.glb: the same with `--keep-skin`. foxClips are the streams
+//   fox-keep-skin.glb: the same with `--keep-skin`; fox-fallback.glb: the same
+//   with `--fallback morph` (each clip also as morph targets and a weights
+//   animation, its `fallbackAnimation`). foxClips are the streams
 //   of fox.glb's clips, taken from its buffer views.
 // - prims.glb: tests/fixtures/three-primitives.glb made node-local
 //   (--prepare-local: node Body and its parent at identity, their transform
@@ -67,10 +69,11 @@ async function build(dir) {
   await mkdir(dir, { recursive: true });
   const dymesh = cli();
   const encode = (input, n, out) => execFileSync(dymesh, ['encode', input, '--animation', String(n), '-o', out], { stdio: ['ignore', 'ignore', 'inherit'] });
-  const out = { dir, fox: path.join(dir, 'fox.glb'), foxKeepSkin: path.join(dir, 'fox-keep-skin.glb'), prims: path.join(dir, 'prims.glb'), morph: path.join(dir, 'morph.glb') };
+  const out = { dir, fox: path.join(dir, 'fox.glb'), foxKeepSkin: path.join(dir, 'fox-keep-skin.glb'), foxFallback: path.join(dir, 'fox-fallback.glb'), prims: path.join(dir, 'prims.glb'), morph: path.join(dir, 'morph.glb') };
   const quiet = { stdio: ['ignore', 'ignore', 'inherit'] };
   execFileSync(dymesh, ['-q', 'encode', foxSource, '-o', out.fox], quiet);
   execFileSync(dymesh, ['-q', 'encode', foxSource, '--keep-skin', '-o', out.foxKeepSkin], quiet);
+  execFileSync(dymesh, ['-q', 'encode', foxSource, '--fallback', 'morph', '-o', out.foxFallback], quiet);
   execFileSync(dymesh, ['-q', 'encode', morphSource, '-o', out.morph], quiet);
   const streams = (written) => written.json.extensions.DYMESH_mesh_animation.clips.map((clip, animation) => {
     const view = written.json.bufferViews[clip.bufferView];

@@ -340,6 +340,39 @@ test('bad streams and bad extension objects give a DymeshAnimationError', { skip
   }
 });
 
+test('a morph-target fallback plays without the plugin and is left out with it', { skip }, async () => {
+  const f = await fixtures();
+  const bytes = await readFile(f.foxFallback);
+  const ext = readGlb(bytes).json.extensions[EXTENSION_NAME];
+  const fallbacks = ext.clips.map((c) => c.fallbackAnimation);
+  assert.ok(fallbacks.every((i) => Number.isInteger(i)), 'every clip names its fallback');
+
+  // Without the plugin: the fallback's weights animations, one per clip, on a morphed mesh.
+  const plain = await load(bytes, { plugin: false });
+  assert.deepEqual(plain.animations.map((c) => c.name), FOX.map((c) => c.name));
+  const [plainMesh] = meshes(plain);
+  const targets = plainMesh.geometry.morphAttributes.position?.length ?? 0;
+  assert.ok(targets > 0 && targets <= 255, `${targets} morph targets`);
+  const mixer = new THREE.AnimationMixer(plain.scene);
+  mixer.clipAction(plain.animations[1]).play();
+  mixer.update(0.3);
+  assert.ok(plainMesh.morphTargetInfluences.some((w) => w !== 0), 'the fallback moves the mesh');
+
+  // With it: the three extension clips only, and the fallback weights stay at 0 while a clip plays.
+  const gltf = await load(bytes);
+  assert.deepEqual(gltf.userData.dymesh.errors, []);
+  assert.deepEqual(gltf.animations.map((c) => c.name), FOX.map((c) => c.name));
+  assert.ok(gltf.animations.every((c) => c.userData.dymesh?.extension === EXTENSION_NAME));
+  const [mesh] = meshes(gltf);
+  const frames = await allFrames(f.foxClips[1].bytes);
+  const m = new THREE.AnimationMixer(gltf.scene);
+  m.clipAction(gltf.animations[1]).play();
+  m.update(0);
+  assert.ok((mesh.morphTargetInfluences ?? []).every((w) => w === 0), 'fallback weights at 0');
+  const shown = mesh.geometry.attributes.position.array;
+  assert.equal(maxDiff(shown, frames[0]), 0, 'the stream plays frame 0');
+});
+
 test('a file without the extension loads as without the plugin', { skip }, async () => {
   const bytes = await readFile(foxSource);
   const a = await load(bytes);
