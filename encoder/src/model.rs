@@ -11,7 +11,7 @@ use crate::error::{EncodeError, Reached, Unreachable};
 use crate::options::Target;
 use crate::pca::Pca;
 use crate::prepare::Prepared;
-use crate::quantize::{quantize, QuantCluster, QuantParams};
+use crate::quantize::{quantize_centred, QuantCluster, QuantParams};
 use crate::ratecontrol::{self, Candidate, Effort, Goal, Hint, Measured, Outcome, RateModel};
 use crate::timing::Stage;
 use dymesh_decoder::codec::format::{TimeBase, CHUNK_COUNT, FLAG_KEEPS_ORDER};
@@ -54,8 +54,9 @@ pub struct Model<'p> {
     labels: Vec<u32>,
     /// Input vertices of each cluster.
     members: Vec<Vec<u32>>,
-    /// Trajectories (grid units) of each cluster's members, row-major.
-    rows: Vec<Vec<f64>>,
+    /// Trajectories (grid units) of each cluster's members minus the
+    /// cluster's mean, row-major: what every candidate build quantises.
+    centred: Vec<Vec<f64>>,
     pcas: Vec<Pca>,
     /// Total squared deviation of each cluster's trajectories from its mean.
     energies: Vec<f64>,
@@ -104,17 +105,16 @@ impl<'p> Model<'p> {
                     .collect()
             };
             let (rows, pcas): (Vec<Vec<f64>>, Vec<Pca>) = fitted.into_iter().unzip();
-            let energies = rows
-                .par_iter()
+            let centred: Vec<Vec<f64>> = rows
+                .into_par_iter()
                 .zip(&pcas)
-                .map(|(r, p)| {
+                .map(|(r, p)| crate::quantize::centre(&r, &p.mean))
+                .collect();
+            let energies = centred
+                .par_iter()
+                .map(|r| {
                     r.chunks_exact(dim)
-                        .map(|t| {
-                            t.iter()
-                                .zip(&p.mean)
-                                .map(|(x, m)| (x - m) * (x - m))
-                                .sum::<f64>()
-                        })
+                        .map(|t| t.iter().map(|x| x * x).sum::<f64>())
                         .sum()
                 })
                 .collect();
@@ -122,7 +122,7 @@ impl<'p> Model<'p> {
                 prep,
                 labels,
                 members,
-                rows,
+                centred,
                 pcas,
                 energies,
             }
@@ -174,9 +174,9 @@ impl<'p> Model<'p> {
         let clusters: Vec<QuantCluster> = self
             .pcas
             .par_iter()
-            .zip(&self.rows)
+            .zip(&self.centred)
             .zip(params)
-            .map(|((pca, rows), p)| quantize(pca, rows, frames, p))
+            .map(|((pca, centred), p)| quantize_centred(pca, centred, frames, p))
             .collect::<Result<_, _>>()
             .ok()?;
         let v = prep.anim.vertex_count;

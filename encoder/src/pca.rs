@@ -42,7 +42,7 @@ impl Pca {
         let s = DMatrix::<f64>::from_fn(n, dim, |i, j| rows[i * dim + j] - mean[j]);
         let keep = max_basis.min(dim).min(n);
         let solve = |g: DMatrix<f64>| {
-            let give_up = g.nrows() / 8;
+            let give_up = g.nrows() / 3;
             leading_eigen_or_all(&g, tail, min_basis.min(keep), give_up)
         };
         let (basis, eigenvalues) = if dim <= n {

@@ -76,6 +76,31 @@ pub fn quantize(
     frames: usize,
     p: &QuantParams,
 ) -> Result<QuantCluster, Unrepresentable> {
+    quantize_centred(pca, &centre(rows, &pca.mean), frames, p)
+}
+
+/// The trajectories `rows` (row-major, `mean.len()` values each) minus
+/// `mean`: what [`quantize_centred`] takes, computed once per cluster by a
+/// caller that quantises it many times.
+pub fn centre(rows: &[f64], mean: &[f64]) -> Vec<f64> {
+    let mut out = rows.to_vec();
+    for r in out.chunks_exact_mut(mean.len().max(1)) {
+        for (x, m) in r.iter_mut().zip(mean) {
+            *x -= m;
+        }
+    }
+    out
+}
+
+/// [`quantize`] of the trajectories minus the PCA's mean (`centred`, as
+/// [`centre`] gives them): the rate control quantises each cluster many
+/// times, at many steps, and centres its trajectories once.
+pub fn quantize_centred(
+    pca: &Pca,
+    centred: &[f64],
+    frames: usize,
+    p: &QuantParams,
+) -> Result<QuantCluster, Unrepresentable> {
     let n = p.basis_size.min(pca.basis.len());
     let max_b = pca
         .basis
@@ -101,7 +126,7 @@ pub fn quantize(
             .floor()
             .clamp(0.0, MAX_SHIFT as f64) as u32;
         let retry = loop {
-            match quantize_with_shift(pca, rows, frames, p, n, sigma, shift) {
+            match quantize_with_shift(pca, centred, frames, p, n, sigma, shift) {
                 Ok(q) if q.worst_sum() <= i64::from(i32::MAX) => return Ok(q),
                 Ok(_) | Err(Overflow::Basis) if shift > 0 => shift -= 1,
                 Ok(_) => return Err(Unrepresentable),
@@ -136,7 +161,7 @@ const RCOND: f64 = 1e-9;
 
 fn quantize_with_shift(
     pca: &Pca,
-    rows: &[f64],
+    centred: &[f64],
     frames: usize,
     p: &QuantParams,
     n: usize,
@@ -144,7 +169,7 @@ fn quantize_with_shift(
     shift: u32,
 ) -> Result<QuantCluster, Overflow> {
     let dim = 3 * frames;
-    let members = rows.len() / dim;
+    let members = centred.len() / dim;
     let scale = sigma * (shift as f64).exp2();
     let max_value = f64::from(MAX_BASIS_VALUE);
     let mut basis = vec![0i32; dim * n];
@@ -204,13 +229,24 @@ fn quantize_with_shift(
     let mean_predictor = best_predictor(&mean_q, frames);
     let mean: Vec<i32> = mean_q.iter().map(|q| q * mean_step as i32).collect();
 
-    // Coefficients: least squares against the dequantised basis.
+    // Coefficients: least squares against the dequantised basis. The
+    // trajectories minus the quantised mean are `centred + offset`, with
+    // `offset` the PCA's mean minus the quantised one; their products with
+    // the basis come from one matrix product on `centred` as it lies in
+    // memory (each trajectory a column), without a copy.
     let coefs = if n == 0 {
         Vec::new()
     } else {
         let bt = DMatrix::<f64>::from_fn(dim, n, |j, k| basis[j * n + k] as f64 / scale);
-        let s = DMatrix::<f64>::from_fn(members, dim, |i, j| rows[i * dim + j] - mean[j] as f64);
-        let c = least_squares(&bt, &s);
+        let offset = nalgebra::DVector::<f64>::from_fn(dim, |j, _| pca.mean[j] - mean[j] as f64);
+        let x = nalgebra::DMatrixView::<f64>::from_slice(centred, dim, members);
+        let btt = bt.transpose();
+        let mut proj = &btt * x; // n x members
+        let shifted = &btt * offset;
+        for mut col in proj.column_iter_mut() {
+            col += &shifted;
+        }
+        let c = least_squares(&bt, proj);
         let limit = f64::from(MAX_COEF);
         let largest = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         if !largest.is_finite() {
@@ -222,13 +258,9 @@ fn quantize_with_shift(
                 needed: (largest / (limit - 1.0)).max(sigma * (1.0 + 1e-9)),
             });
         }
-        let mut out = Vec::with_capacity(members * n);
-        for i in 0..members {
-            for k in 0..n {
-                out.push((c[(i, k)] / sigma).round() as i32);
-            }
-        }
-        out
+        // `c` is `n x members`, column-major: each member's coefficients
+        // lie together, in the order they are stored.
+        c.iter().map(|x| (x / sigma).round() as i32).collect()
     };
     Ok(QuantCluster {
         n,
@@ -244,20 +276,23 @@ fn quantize_with_shift(
     })
 }
 
-/// The coefficients (`members x n`) that best reconstruct the rows of `s`
-/// from the columns of `bt` (`dim x n`): the normal equations by Cholesky
-/// while the columns are clearly independent; otherwise (a column that
-/// quantised to zero, two that quantised alike) by the pseudo-inverse,
-/// which gives a missing direction no weight instead of an arbitrary one.
-fn least_squares(bt: &DMatrix<f64>, s: &DMatrix<f64>) -> DMatrix<f64> {
+/// The coefficients (`n x members`, a column per member) that best
+/// reconstruct the members from the columns of `bt` (`dim x n`), given the
+/// products of the members with those columns (`proj`, `n x members`): the
+/// normal equations by Cholesky while the columns are clearly independent;
+/// otherwise (a column that quantised to zero, two that quantised alike) by
+/// the pseudo-inverse, which gives a missing direction no weight instead of
+/// an arbitrary one.
+fn least_squares(bt: &DMatrix<f64>, proj: DMatrix<f64>) -> DMatrix<f64> {
     let gram = bt.transpose() * bt;
-    let proj = s * bt; // members x n
     let largest = gram.diagonal().iter().fold(0.0f64, |m, x| m.max(*x));
     if let Some(ch) = gram.clone().cholesky() {
         let l = ch.l_dirty();
         let smallest = (0..l.nrows()).fold(f64::INFINITY, |m, i| m.min(l[(i, i)] * l[(i, i)]));
         if smallest > RCOND * largest {
-            return ch.solve(&proj.transpose()).transpose();
+            let mut c = proj;
+            ch.solve_mut(&mut c);
+            return c;
         }
     }
     let eig = nalgebra::SymmetricEigen::new(gram);
@@ -273,7 +308,7 @@ fn least_squares(bt: &DMatrix<f64>, s: &DMatrix<f64>) -> DMatrix<f64> {
             },
         ));
     let pinv = &eig.eigenvectors * inverse * eig.eigenvectors.transpose();
-    proj * pinv
+    pinv * proj
 }
 
 impl QuantCluster {
@@ -310,6 +345,20 @@ impl QuantCluster {
     }
 }
 
+/// Residual magnitudes below this have their cost `log2(1 + r)` from a
+/// table (the same values the function gives: only faster).
+const LOG_TABLE: usize = 1 << 12;
+
+/// `log2(1 + r)`, from the table when `r` is in it.
+fn cost_of(r: u64) -> f64 {
+    static TABLE: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| (0..LOG_TABLE).map(|r| (1.0 + r as f64).log2()).collect());
+    match table.get(r as usize) {
+        Some(&c) if r < LOG_TABLE as u64 => c,
+        _ => (1.0 + r as f64).log2(),
+    }
+}
+
 /// The time predictor with the smallest estimated residual cost.
 fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
     let mut best = (f64::INFINITY, TemporalPredictor::Zero);
@@ -319,8 +368,7 @@ fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
         for axis in 0..3 {
             for f in 0..frames {
                 hist[f] = series[3 * f + axis];
-                let r = (hist[f] as i64 - p.predict(&hist, f)).unsigned_abs() as f64;
-                cost += (1.0 + r).log2();
+                cost += cost_of((hist[f] as i64 - p.predict(&hist, f)).unsigned_abs());
             }
         }
         if cost < best.0 {
