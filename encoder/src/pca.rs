@@ -42,7 +42,7 @@ impl Pca {
         let s = DMatrix::<f64>::from_fn(n, dim, |i, j| rows[i * dim + j] - mean[j]);
         let keep = max_basis.min(dim).min(n);
         let solve = |g: DMatrix<f64>| {
-            let give_up = g.nrows() / 3;
+            let give_up = g.nrows() / 8;
             leading_eigen_or_all(&g, tail, min_basis.min(keep), give_up)
         };
         let (basis, eigenvalues) = if dim <= n {
@@ -327,22 +327,47 @@ fn sorted_eigen(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     (vals.into_iter().map(|l| l.max(0.0)).collect(), vecs)
 }
 
+/// Order from which the dense eigen problem goes to `faer` (a blocked
+/// tridiagonalisation and divide and conquer: on chicken's 1,200 x 1,200
+/// global Gram matrix several times faster than nalgebra's
+/// `SymmetricEigen`); smaller ones stay with nalgebra, whose results the
+/// tests and the small-matrix paths were written against.
+const FAER_FROM: usize = 192;
+
+/// Eigenvectors (as the columns of a matrix) of a symmetric matrix, in any
+/// order: nalgebra's solver below [`FAER_FROM`], faer's (sequential, so
+/// the same for any thread count) from it, or nalgebra's if faer fails.
+fn eigenvectors(g: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = g.nrows();
+    if n >= FAER_FROM {
+        let a = faer::Mat::<f64>::from_fn(n, n, |i, j| g[(i, j)]);
+        if let Ok(eig) = a.self_adjoint_eigen(faer::Side::Lower) {
+            let u = eig.U();
+            let vecs = DMatrix::from_fn(n, n, |i, j| u[(i, j)]);
+            if vecs.iter().all(|x| x.is_finite()) {
+                return vecs;
+            }
+        }
+    }
+    SymmetricEigen::new(g.clone()).eigenvectors
+}
+
 /// Eigenvalues and eigenvectors of a symmetric matrix, by decreasing value.
 fn eigen_pairs(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
-    let eig = SymmetricEigen::new(g.clone());
+    let eigenvectors = eigenvectors(&g);
     // nalgebra's SymmetricEigen can pair an eigenvalue with another one's
     // vector (nalgebra issue 1109; seen here on two components of 8.2e8
     // and 7.2e8 beside one of 4e14). The vectors are right: each one's
     // value is its own Rayleigh quotient, one matrix product.
-    let gv = &g * &eig.eigenvectors;
-    let values: Vec<f64> = (0..eig.eigenvalues.len())
-        .map(|i| eig.eigenvectors.column(i).dot(&gv.column(i)))
+    let gv = &g * &eigenvectors;
+    let values: Vec<f64> = (0..eigenvectors.ncols())
+        .map(|i| eigenvectors.column(i).dot(&gv.column(i)))
         .collect();
     let mut order: Vec<usize> = (0..values.len()).collect();
     order.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
     let vals = order.iter().map(|&i| values[i]).collect();
-    let vecs = DMatrix::from_fn(eig.eigenvectors.nrows(), order.len(), |r, c| {
-        eig.eigenvectors[(r, order[c])]
+    let vecs = DMatrix::from_fn(eigenvectors.nrows(), order.len(), |r, c| {
+        eigenvectors[(r, order[c])]
     });
     (vals, vecs)
 }
