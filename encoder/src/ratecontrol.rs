@@ -292,13 +292,16 @@ fn kg_per_edge(m: &Measured) -> Option<f64> {
 /// error `plan` times `step_scale`. For a KG goal, nothing is built if
 /// truncation alone misses the target; an edge goal is measured at least
 /// once (its KG plan is an estimate), and the KG error it steers by follows
-/// each measurement.
+/// each measurement. `built` is a file of these sizes already built, with
+/// its step (an [`estimate`]'s): taken instead of building it again when
+/// the first step is that one.
 fn tune<M: RateModel>(
     model: &M,
     sizes: &[usize],
     goal: Goal,
     plan: f64,
     step_scale: f64,
+    mut built: Option<(f64, Vec<u8>)>,
 ) -> Result<Tune, M::Error> {
     let kg_pca = model.truncation_kg(sizes);
     let mut out = Tune::default();
@@ -311,7 +314,11 @@ fn tune<M: RateModel>(
     let mut step = model.step_for_quantization_kg(sizes, q_goal) * step_scale;
     let mut last: Option<Vec<u8>> = None;
     for round in 0..12 {
-        let Some(bytes) = model.build(sizes, step) else {
+        let reused = match built.take() {
+            Some((at, bytes)) if round == 0 && at.to_bits() == step.to_bits() => Some(bytes),
+            _ => None,
+        };
+        let Some(bytes) = reused.or_else(|| model.build(sizes, step)) else {
             break;
         };
         if last.as_ref() == Some(&bytes) {
@@ -368,19 +375,24 @@ fn tune<M: RateModel>(
     Ok(out)
 }
 
-/// The size of the file that basis sizes `sizes` give at the step the
-/// calibrated noise model picks for the KG error `plan`, without decoding
-/// it; `usize::MAX` if truncation alone misses it or the format cannot hold
-/// the file.
-fn estimate<M: RateModel>(model: &M, sizes: &[usize], plan: f64, step_scale: f64) -> usize {
+/// The file that basis sizes `sizes` give at the step the calibrated noise
+/// model picks for the KG error `plan`, not decoded, with that step; `None`
+/// if truncation alone misses `plan` or the format cannot hold the file.
+fn estimate<M: RateModel>(
+    model: &M,
+    sizes: &[usize],
+    plan: f64,
+    step_scale: f64,
+) -> Option<(f64, Vec<u8>)> {
     let kg_pca = model.truncation_kg(sizes);
-    match quantization_goal(kg_pca, plan) {
-        None => usize::MAX,
-        Some(q_goal) => {
-            let step = model.step_for_quantization_kg(sizes, q_goal) * step_scale;
-            model.build(sizes, step).map_or(usize::MAX, |b| b.len())
-        }
-    }
+    let q_goal = quantization_goal(kg_pca, plan)?;
+    let step = model.step_for_quantization_kg(sizes, q_goal) * step_scale;
+    model.build(sizes, step).map(|b| (step, b))
+}
+
+/// The size of an [`estimate`]'s file (`usize::MAX` for none).
+fn estimated_len(e: &Option<(f64, Vec<u8>)>) -> usize {
+    e.as_ref().map_or(usize::MAX, |(_, b)| b.len())
 }
 
 fn finish<M: RateModel>(
@@ -422,7 +434,7 @@ pub fn search<M: RateModel>(
             Some(n) => model.max_sizes().iter().map(|&m| n.min(m)).collect(),
             None => vec![0; model.cluster_count()],
         };
-        let t = tune(model, &sizes, goal, plan, hint.step_scale)?;
+        let t = tune(model, &sizes, goal, plan, hint.step_scale, None)?;
         if let Some(best) = t.best {
             return Ok(Outcome::Met(finish(model, best, None, plan, hint)));
         }
@@ -493,17 +505,25 @@ fn search_levels<M: RateModel>(
 
     // Compass search on the estimated size: steps of `d` levels, halved
     // when neither neighbour improves.
+    // The estimated sizes, and the files behind them (the first file the
+    // tuning of a level builds is its estimate's: it is not built twice).
     let mut estimated: BTreeMap<usize, usize> = BTreeMap::new();
-    let estimate_many = |ls: Vec<usize>, estimated: &mut BTreeMap<usize, usize>| {
+    let mut files: BTreeMap<usize, (f64, Vec<u8>)> = BTreeMap::new();
+    let mut estimate_many = |ls: Vec<usize>, estimated: &mut BTreeMap<usize, usize>| {
         let todo: Vec<usize> = ls
             .into_iter()
             .filter(|l| !estimated.contains_key(l))
             .collect();
-        let sizes: Vec<usize> = todo
+        let built: Vec<Option<(f64, Vec<u8>)>> = todo
             .par_iter()
             .map(|&l| estimate(model, &sizes_of(l), plan, hint.step_scale))
             .collect();
-        estimated.extend(todo.into_iter().zip(sizes));
+        for (l, e) in todo.into_iter().zip(built) {
+            estimated.insert(l, estimated_len(&e));
+            if let Some(e) = e {
+                files.insert(l, e);
+            }
+        }
     };
     let best_estimated = |estimated: &BTreeMap<usize, usize>| {
         estimated
@@ -548,7 +568,7 @@ fn search_levels<M: RateModel>(
     order.sort_unstable();
     let mut chosen = None;
     for &(_, l) in &order {
-        let t = tune(model, &sizes_of(l), goal, plan, hint.step_scale)?;
+        let t = tune(model, &sizes_of(l), goal, plan, hint.step_scale, files.remove(&l))?;
         closest = Closest::closer(closest, t.closest, goal);
         if let Some(c) = t.best {
             chosen = Some((l, c));
@@ -559,7 +579,7 @@ fn search_levels<M: RateModel>(
         Some(x) => x,
         None => {
             // Nothing estimated can reach the target: the finest level.
-            let t = tune(model, &sizes_of(last), goal, plan, hint.step_scale)?;
+            let t = tune(model, &sizes_of(last), goal, plan, hint.step_scale, None)?;
             closest = Closest::closer(closest, t.closest, goal);
             match t.best {
                 Some(t) => (last, t),
@@ -588,7 +608,7 @@ fn search_levels<M: RateModel>(
             let scale = best.step_scale;
             let results: Vec<Result<Tune, M::Error>> = around
                 .par_iter()
-                .map(|&l| tune(model, &sizes_of(l), goal, plan, scale))
+                .map(|&l| tune(model, &sizes_of(l), goal, plan, scale, None))
                 .collect();
             let mut moved = false;
             for (l, r) in around.into_iter().zip(results) {
