@@ -532,7 +532,13 @@ fn search_levels<M: RateModel>(
             .map(|(l, _)| *l)
             .unwrap_or(start)
     };
-    let mut d = (start / 24).max(1);
+    // A full search starts with long steps; an estimate (what judges a
+    // clustering, from the level the last search chose) with unit steps,
+    // which reach the best estimated level in fewer builds when it is near.
+    let mut d = match effort {
+        Effort::Full => (start / 24).max(1),
+        Effort::Estimate => 1,
+    };
     let neighbours = |at: usize, d: usize| -> Vec<usize> {
         [at.saturating_sub(d).max(first), (at + d).min(last)]
             .into_iter()
