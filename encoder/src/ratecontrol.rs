@@ -574,7 +574,14 @@ fn search_levels<M: RateModel>(
     order.sort_unstable();
     let mut chosen = None;
     for &(_, l) in &order {
-        let t = tune(model, &sizes_of(l), goal, plan, hint.step_scale, files.remove(&l))?;
+        let t = tune(
+            model,
+            &sizes_of(l),
+            goal,
+            plan,
+            hint.step_scale,
+            files.remove(&l),
+        )?;
         closest = Closest::closer(closest, t.closest, goal);
         if let Some(c) = t.best {
             chosen = Some((l, c));
