@@ -1107,6 +1107,74 @@ mod tests {
         assert_eq!(r.err().as_deref(), Some("does not decode"));
     }
 
+    /// A [`Fake`] that records every file it builds.
+    struct Counting {
+        fake: Fake,
+        built: std::sync::Mutex<Vec<(Vec<usize>, u64)>>,
+    }
+
+    impl RateModel for Counting {
+        type Error = String;
+        fn cluster_count(&self) -> usize {
+            self.fake.cluster_count()
+        }
+        fn max_sizes(&self) -> Vec<usize> {
+            self.fake.max_sizes()
+        }
+        fn levels(&self) -> Vec<f64> {
+            self.fake.levels()
+        }
+        fn sizes_at(&self, threshold: f64) -> Vec<usize> {
+            self.fake.sizes_at(threshold)
+        }
+        fn truncation_kg(&self, sizes: &[usize]) -> f64 {
+            self.fake.truncation_kg(sizes)
+        }
+        fn step_for_quantization_kg(&self, sizes: &[usize], kg: f64) -> f64 {
+            self.fake.step_for_quantization_kg(sizes, kg)
+        }
+        fn kg_per_edge_error(&self) -> f64 {
+            self.fake.kg_per_edge_error()
+        }
+        fn build(&self, sizes: &[usize], step: f64) -> Option<Vec<u8>> {
+            self.built
+                .lock()
+                .unwrap()
+                .push((sizes.to_vec(), step.to_bits()));
+            self.fake.build(sizes, step)
+        }
+        fn measure(&self, bytes: &[u8]) -> Result<Measured, String> {
+            self.fake.measure(bytes)
+        }
+    }
+
+    #[test]
+    fn an_estimate_search_builds_no_file_twice() {
+        // The tuning of the chosen level starts from its estimate's file.
+        for target in [0.05, 0.1, 0.3] {
+            let m = Counting {
+                fake: Fake::new(0.0),
+                built: Default::default(),
+            };
+            let s = search(
+                &m,
+                Goal::Kg(target),
+                None,
+                Effort::Estimate,
+                Hint::default(),
+            )
+            .unwrap()
+            .met()
+            .expect("reachable");
+            let mut built = m.built.into_inner().unwrap();
+            let all = built.len();
+            built.sort();
+            built.dedup();
+            assert_eq!(built.len(), all, "{target}: a file built twice");
+            assert!(s.candidate.measured.kg <= target);
+        }
+    }
+
     #[test]
     fn search_is_the_same_for_any_thread_count() {
         let m = Fake::new(0.0);
