@@ -7,6 +7,8 @@
 //! sets it to the chicken encoded with `--kg 0.1`); without it, a 40-frame
 //! excerpt of chicken is encoded here (when ../shared/data is present).
 
+mod common;
+
 use dymesh_cli::synth;
 use dymesh_encoder::io::gltf_export::{
     self as export, Container, ExportOptions, Form, Interpolation,
@@ -114,35 +116,6 @@ fn opts(form: Form, container: Container) -> ExportOptions {
     }
 }
 
-fn viewer_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../viewer")
-}
-
-/// Runs the Khronos validator on `files` if it is installed.
-fn validate(files: &[PathBuf]) {
-    let dir = viewer_dir();
-    if !dir.join("node_modules/gltf-validator").exists() {
-        println!("validator skipped: run viewer/test.sh (npm ci) to install it");
-        return;
-    }
-    let out = std::process::Command::new("node")
-        .arg(dir.join("validate.mjs"))
-        .args(files)
-        .output()
-        .expect("node runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}");
-    assert!(
-        out.status.success(),
-        "validator: {stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    for line in stdout.lines() {
-        let report: serde_json::Value = serde_json::from_str(line).unwrap();
-        assert_eq!(report["errors"], 0, "{line}");
-    }
-}
-
 fn check_file(dym: &[u8], name: &str) {
     let dir = tempfile::tempdir().unwrap();
     let mut files = vec![];
@@ -163,7 +136,7 @@ fn check_file(dym: &[u8], name: &str) {
         std::fs::write(&path, &out.bytes).unwrap();
         files.push(path);
     }
-    validate(&files);
+    common::validate(&files, false);
 }
 
 #[test]
@@ -201,8 +174,10 @@ fn conformance_vectors_export() {
 }
 
 fn chicken_excerpt() -> Option<Animation> {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data");
-    let full = io::load_animation(&[data.join("chicken.obj"), data.join("chicken.pc2")]).ok()?;
+    // The corpus, or None (a skip that fails under CI=true).
+    let data = dymesh::corpus_dir()?;
+    let full = io::load_animation(&[data.join("chicken.obj"), data.join("chicken.pc2")])
+        .expect("the corpus's chicken loads");
     let v = full.vertex_count;
     let keep: Vec<usize> = (0..full.frame_count).step_by(10).collect();
     let mut positions = Vec::with_capacity(keep.len() * v * 3);
@@ -226,7 +201,6 @@ fn chicken_export_matches_decode() {
         return;
     }
     let Some(anim) = chicken_excerpt() else {
-        println!("skipped: ../shared/data not found");
         return;
     };
     let o = Options {
@@ -434,7 +408,7 @@ fn skinned_gltf_encodes_and_decodes() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("strip.glb");
     std::fs::write(&path, glb(&s.json, &s.bin)).unwrap();
-    validate(std::slice::from_ref(&path));
+    common::validate(std::slice::from_ref(&path), false);
     // Keyframes every 0.5 s (2 fps) are sparse: sampled at 30 fps by
     // default, 31 frames over the second, so that the slerp between them is
     // kept; the frames at 0.5 s and 1 s are those at the keys.

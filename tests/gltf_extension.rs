@@ -8,6 +8,8 @@
 //! when present; tests/fixtures always. The Khronos validator runs on the
 //! outputs when viewer/node_modules is installed (viewer/test.sh).
 
+mod common;
+
 use dymesh_encoder::io::gltf_extension::{encode_asset, AssetError, AssetOptions, EXTENSION};
 use dymesh_encoder::io::gltf_import::{self, ImportOptions};
 use dymesh_encoder::{decode_all, metrics, Animation, Options, Target};
@@ -229,27 +231,6 @@ fn attributes(doc: &gltf::Document) -> Vec<Vec<String>> {
         .collect()
 }
 
-/// Runs the validator on `files` when it is installed.
-fn validate(files: &[PathBuf]) {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("viewer");
-    if !dir.join("node_modules/gltf-validator").exists() {
-        println!("validator skipped: run viewer/test.sh (npm ci) to install it");
-        return;
-    }
-    let out = std::process::Command::new("node")
-        .arg(dir.join("validate.mjs"))
-        .args(files)
-        .output()
-        .expect("node runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}");
-    assert!(out.status.success(), "validator: {stdout}");
-    for line in stdout.lines() {
-        let report: Value = serde_json::from_str(line).unwrap();
-        assert_eq!(report["errors"], 0, "{line}");
-    }
-}
-
 fn fox() -> Option<PathBuf> {
     let path = dymesh::corpus_dir()?.join("Fox.glb");
     if !path.is_file() {
@@ -323,7 +304,7 @@ fn fox_keeps_its_look_and_gets_three_clips() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("fox.glb");
     asset.write(&out).unwrap();
-    validate(&[out]);
+    common::validate(&[out], false);
 }
 
 /// --keep-skin: one clip baked (Walk); skin, JOINTS/WEIGHTS and the joints'
@@ -349,7 +330,7 @@ fn fox_keep_skin_keeps_the_skin_and_the_other_clips() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("fox-keep.glb");
     asset.write(&out).unwrap();
-    validate(&[out]);
+    common::validate(&[out], false);
 }
 
 /// three-primitives.glb: nodes with translation and rotation (Character >
@@ -424,7 +405,7 @@ fn transformed_nodes_get_node_space_streams() {
     let glb_path = dir.path().join("three.glb");
     asset.write(&glb_path).unwrap();
     assert_eq!(std::fs::read(&glb_path).unwrap(), glb);
-    validate(&[glb_path, gltf_path]);
+    common::validate(&[glb_path, gltf_path], false);
 }
 
 /// The largest distance between a world-space sample and the stream's

@@ -9,6 +9,8 @@
 //! 4.0: low poly fox by PixelMannen, rigging and animation by @tomkranis,
 //! glTF conversion by @AsoboStudio and @scurest) when present.
 
+mod common;
+
 use dymesh_encoder::io::gltf_extension::{encode_asset, AssetOptions, EncodedAsset, EXTENSION};
 use dymesh_encoder::io::gltf_fallback::{
     add_fallback, plain_asset, FallbackOptions, FallbackReport, MAX_TARGETS,
@@ -32,28 +34,6 @@ fn encoded(path: &Path) -> EncodedAsset {
         ..AssetOptions::default()
     };
     encode_asset(path, &opts).unwrap().0
-}
-
-/// Runs the validator on `files` when it is installed (as tests/gltf_extension.rs).
-fn validate(files: &[PathBuf]) {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("viewer");
-    if !dir.join("node_modules/gltf-validator").exists() {
-        println!("validator skipped: run viewer/test.sh (npm ci) to install it");
-        return;
-    }
-    let out = std::process::Command::new("node")
-        .arg(dir.join("validate.mjs"))
-        .args(files)
-        .output()
-        .expect("node runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}");
-    assert!(out.status.success(), "validator: {stdout}");
-    for line in stdout.lines() {
-        let report: Value = serde_json::from_str(line).unwrap();
-        assert_eq!(report["errors"], 0, "{line}");
-        assert_eq!(report["warnings"], 0, "{line}");
-    }
 }
 
 /// A node and the frames of its mesh's positions.
@@ -258,7 +238,7 @@ fn morph_animal_fallback_within_its_target() {
     let files = [dir.path().join("loose.glb"), dir.path().join("tight.gltf")];
     loose.write(&files[0]).unwrap();
     tight.write(&files[1]).unwrap();
-    validate(&files);
+    common::validate(&files, true);
 }
 
 #[test]
@@ -339,7 +319,7 @@ fn check_plain(source: &Path, durations: &[(&str, f32)], attributes: &[&str]) {
         check_played(&ext, &glb, &report.fallback, 0.1),
         durations.len()
     );
-    validate(&[out]);
+    common::validate(&[out], true);
 }
 
 #[test]
