@@ -61,26 +61,7 @@ impl Quantised {
                 step[a] = (extent / levels) as f32;
             }
         }
-        let q = anim
-            .positions
-            .chunks_exact(3)
-            .flat_map(|p| {
-                let mut g = [0u16; 3];
-                for a in 0..3 {
-                    let t = ((p[a] - lo[a]) as f64 / step[a] as f64).round();
-                    g[a] = t.clamp(0.0, levels) as u16;
-                }
-                g
-            })
-            .collect();
-        Quantised {
-            bits,
-            vertices: anim.vertex_count,
-            frames: anim.frame_count,
-            origin: lo,
-            step,
-            q,
-        }
+        Quantised::on_grid(anim, bits, lo, step, levels)
     }
 
     /// Quantises `anim` to one grid step on every axis (a cube grid, as the
@@ -92,24 +73,36 @@ impl Quantised {
         let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0f32, f32::max);
         let step = step.max(extent / 65535.0).max(f32::MIN_POSITIVE);
         let levels = (extent as f64 / step as f64).ceil().min(65535.0);
+        let bits = (levels + 1.0).log2().ceil().max(1.0) as u32;
+        Quantised::on_grid(anim, bits, lo, [step; 3], levels)
+    }
+
+    /// `anim` rounded to the grid `origin + step * g`, `g` in `0..=levels`.
+    fn on_grid(
+        anim: &Animation,
+        bits: u32,
+        origin: [f32; 3],
+        step: [f32; 3],
+        levels: f64,
+    ) -> Quantised {
         let q = anim
             .positions
             .chunks_exact(3)
             .flat_map(|p| {
                 let mut g = [0u16; 3];
                 for a in 0..3 {
-                    let t = ((p[a] - lo[a]) as f64 / step as f64).round();
+                    let t = ((p[a] - origin[a]) as f64 / step[a] as f64).round();
                     g[a] = t.clamp(0.0, levels) as u16;
                 }
                 g
             })
             .collect();
         Quantised {
-            bits: (levels + 1.0).log2().ceil().max(1.0) as u32,
+            bits,
             vertices: anim.vertex_count,
             frames: anim.frame_count,
-            origin: lo,
-            step: [step; 3],
+            origin,
+            step,
             q,
         }
     }
