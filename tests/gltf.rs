@@ -15,7 +15,7 @@ use dymesh_encoder::io::gltf_export::{
 };
 use dymesh_encoder::io::gltf_import::{self, ImportOptions};
 use dymesh_encoder::{decode_all, encode, io, metrics, Animation, ClusterCount, Options, Target};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Frames of a glTF as the morph sum gives them at each keyframe, in f64,
 /// read with the `gltf` crate from the file's bytes.
@@ -154,15 +154,13 @@ fn synthetic_export_is_exact_and_valid() {
 
 #[test]
 fn conformance_vectors_export() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/vectors");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/vectors");
     for name in [
         "tube-cube-clusters4.dym",
         "torus-clusters6-reorder.dym",
         "parts-one-frame.dym",
     ] {
-        let Ok(dym) = std::fs::read(dir.join(name)) else {
-            continue;
-        };
+        let dym = std::fs::read(dir.join(name)).expect("a committed conformance vector");
         for form in [Form::Pca, Form::Frames] {
             let out = export::export(&dym, &opts(form, Container::Glb)).unwrap();
             if decode_all(&dym).unwrap().info.frame_count > 1 {
