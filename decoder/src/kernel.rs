@@ -223,6 +223,21 @@ fn consecutive<'o, T>(out: &'o mut [[T; 3]], slots: &[i32]) -> Option<&'o mut [[
     out.get_mut(first..first + LANES)?.try_into().ok()
 }
 
+/// Stores four vertices given as three vectors of consecutive xyz triples
+/// (`x0 y0 z0 x1`, `y1 z1 x2 y2`, `z2 x3 y3 z3`: what the SIMD kernels'
+/// `interleave` makes of three axis vectors) to `d[0..4]`.
+#[cfg(any(
+    all(feature = "simd", target_arch = "x86_64"),
+    all(target_arch = "wasm32", target_feature = "simd128")
+))]
+#[inline(always)]
+fn store_triples(d: &mut [[f32; 3]], [a, b, c]: [[f32; 4]; 3]) {
+    d[0] = [a[0], a[1], a[2]];
+    d[1] = [a[3], b[0], b[1]];
+    d[2] = [b[2], b[3], c[0]];
+    d[3] = [c[1], c[2], c[3]];
+}
+
 /// Grid positions as `origin + step * grid` in `f32`, exactly as
 /// [`crate::Info::grid_to_f32`] computes them (one rounding for the
 /// conversion, one for the product, one for the sum).
@@ -325,12 +340,8 @@ mod sse2 {
         let f = positions(b, grid);
         if let Some(dst) = super::consecutive(out, slots) {
             for half in 0..2 {
-                let [a, b, c] = interleave(f[half], f[2 + half], f[4 + half]);
-                let d = &mut dst[4 * half..4 * half + 4];
-                d[0] = [a[0], a[1], a[2]];
-                d[1] = [a[3], b[0], b[1]];
-                d[2] = [b[2], b[3], c[0]];
-                d[3] = [c[1], c[2], c[3]];
+                let triples = interleave(f[half], f[2 + half], f[4 + half]);
+                super::store_triples(&mut dst[4 * half..4 * half + 4], triples);
             }
             return;
         }
@@ -473,12 +484,10 @@ mod simd128 {
         if let Some(dst) = super::consecutive(out, slots) {
             for half in 0..2 {
                 let [a, b, c] = interleave(f[half], f[2 + half], f[4 + half]);
-                let (a, b, c) = (f32s(a), f32s(b), f32s(c));
-                let d = &mut dst[4 * half..4 * half + 4];
-                d[0] = [a[0], a[1], a[2]];
-                d[1] = [a[3], b[0], b[1]];
-                d[2] = [b[2], b[3], c[0]];
-                d[3] = [c[1], c[2], c[3]];
+                super::store_triples(
+                    &mut dst[4 * half..4 * half + 4],
+                    [f32s(a), f32s(b), f32s(c)],
+                );
             }
             return;
         }

@@ -136,30 +136,34 @@ impl<'a> ErrorAccumulator<'a> {
 }
 
 fn kg_denominator(anim: &Animation) -> f64 {
-    let v = anim.vertex_count;
     (0..anim.frame_count)
         .into_par_iter()
-        .map(|f| {
-            let frame = anim.frame(f);
-            let mut c = [0.0f64; 3];
-            for p in frame.chunks_exact(3) {
-                for a in 0..3 {
-                    c[a] += p[a] as f64;
-                }
-            }
-            for x in &mut c {
-                *x /= v as f64;
-            }
-            frame
-                .chunks_exact(3)
-                .map(|p| (0..3).map(|a| (p[a] as f64 - c[a]).powi(2)).sum::<f64>())
-                .sum::<f64>()
-        })
+        .map(|f| centroid_deviation_sq(anim.frame(f)))
         .collect::<Vec<f64>>()
         // In frame order, whatever the thread count.
         .iter()
         .sum::<f64>()
         .sqrt()
+}
+
+/// `||X - E(X)||^2` of one frame of xyz positions: the squared distance of
+/// every position from the frame's centroid, the frame's share of the KG
+/// error's denominator (`||B - E(B)||_F^2` summed over frames).
+pub fn centroid_deviation_sq<T: Copy + Into<f64>>(frame: &[T]) -> f64 {
+    let n = (frame.len() / 3).max(1) as f64;
+    let mut c = [0.0f64; 3];
+    for p in frame.chunks_exact(3) {
+        for a in 0..3 {
+            c[a] += p[a].into();
+        }
+    }
+    for x in &mut c {
+        *x /= n;
+    }
+    frame
+        .chunks_exact(3)
+        .map(|p| (0..3).map(|a| (p[a].into() - c[a]).powi(2)).sum::<f64>())
+        .sum()
 }
 
 /// Average edge length over all frames (world units): every distinct edge

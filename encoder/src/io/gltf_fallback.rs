@@ -26,6 +26,7 @@ use super::file::read_file;
 use super::gltf_extension::{self, EncodedAsset, EXTENSION};
 use super::gltf_import::Source;
 use crate::decode::decode_all;
+use crate::metrics::centroid_deviation_sq;
 use nalgebra::{DMatrix, SymmetricEigen};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -648,22 +649,11 @@ fn kg_percent(residual: f64, denominator: f64) -> f64 {
 /// `||X - E(X)||_F` of frame-major positions of `cols / 3` vertices: each
 /// position replaced by its frame's centroid.
 fn kg_denominator(frames: &[f64], cols: usize) -> f64 {
-    let mut sum = 0.0;
-    for frame in frames.chunks_exact(cols.max(3)) {
-        let n = (cols / 3) as f64;
-        let mut c = [0.0; 3];
-        for p in frame.chunks_exact(3) {
-            for a in 0..3 {
-                c[a] += p[a] / n;
-            }
-        }
-        for p in frame.chunks_exact(3) {
-            for a in 0..3 {
-                sum += (p[a] - c[a]).powi(2);
-            }
-        }
-    }
-    sum.sqrt()
+    frames
+        .chunks_exact(cols.max(3))
+        .map(centroid_deviation_sq)
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// Removes a fallback [`add_fallback`] wrote before (each clip's
