@@ -327,19 +327,22 @@ fn sorted_eigen(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     (vals.into_iter().map(|l| l.max(0.0)).collect(), vecs)
 }
 
-/// Order from which the dense eigen problem goes to `faer` (a blocked
+/// Order from which the dense eigen problem goes to `faer` (with the
+/// `faer` feature, on by default; a blocked
 /// tridiagonalisation and divide and conquer: on chicken's 1,200 x 1,200
 /// global Gram matrix several times faster than nalgebra's
 /// `SymmetricEigen`); smaller ones stay with nalgebra, whose results the
 /// tests and the small-matrix paths were written against.
+#[cfg(feature = "faer")]
 const FAER_FROM: usize = 192;
 
 /// Eigenvectors (as the columns of a matrix) of a symmetric matrix, in any
 /// order: nalgebra's solver below [`FAER_FROM`], faer's (sequential, so
 /// the same for any thread count) from it, or nalgebra's if faer fails.
 fn eigenvectors(g: &DMatrix<f64>) -> DMatrix<f64> {
-    let n = g.nrows();
-    if n >= FAER_FROM {
+    #[cfg(feature = "faer")]
+    if g.nrows() >= FAER_FROM {
+        let n = g.nrows();
         let a = faer::Mat::<f64>::from_fn(n, n, |i, j| g[(i, j)]);
         if let Ok(eig) = a.self_adjoint_eigen(faer::Side::Lower) {
             let u = eig.U();
