@@ -32,7 +32,7 @@
 /**
  * The .dym format version this library decodes (`dymesh_format_version()`).
  */
-#define DYMESH_FORMAT_VERSION 3
+#define DYMESH_FORMAT_VERSION 4
 
 /**
  * Number of chunks a file may have (the length of `dymesh_info::chunk_tags`
@@ -271,7 +271,10 @@ typedef struct dymesh_info {
    */
   double start_time;
   /**
-   * `int32_t` words of working memory `dymesh_decoder_init` needs.
+   * `int32_t` words of working memory `dymesh_decoder_init` needs
+   * (FORMAT.md section 8), the adaptive models of the entropy decoder
+   * included (up to 73 kB from format 4), so that decoding keeps a small
+   * stack.
    */
   uint64_t work_words;
   /**

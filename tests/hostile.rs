@@ -253,7 +253,9 @@ fn a_header_claiming_2_pow_31_vertices_is_refused_from_the_header() {
 fn basis_steps_beyond_16_bits_are_corrupt() {
     use dymesh_decoder::codec::format::{tag, Chunk};
     use dymesh_decoder::codec::packing::packed_words;
-    use dymesh_decoder::codec::series::{code_series, Series, SeriesModels, TemporalPredictor};
+    use dymesh_decoder::codec::series::{
+        code_series, Series, SeriesModels, TemporalPredictor, SERIES_MODEL_WORDS,
+    };
     use dymesh_encoder::bitstream::range::RangeEncoder;
     let bytes = sample_file();
     let info = Info::parse(&bytes).unwrap();
@@ -273,7 +275,8 @@ fn basis_steps_beyond_16_bits_are_corrupt() {
     for step in [1u32 << 31, u32::MAX, 32768] {
         // Every column zero with this step: one bit per column and row.
         let mut basi = RangeEncoder::new();
-        let mut models = SeriesModels::default();
+        let mut model_words = vec![0i32; SERIES_MODEL_WORDS];
+        let mut models = SeriesModels::new(&mut model_words);
         let mut history = vec![0i32; frames];
         let mut words = 0;
         for &n in &sizes {

@@ -12,6 +12,8 @@
 //! declares. The layout depends on the header's counts alone ([`Sizes`]), so
 //! the caller can be told its size before decoding anything.
 
+use crate::codec::coefficients::coef_model_words;
+use crate::codec::series::SERIES_MODEL_WORDS;
 use crate::kernel::LANES;
 use core::ops::Range;
 
@@ -39,6 +41,8 @@ pub(crate) struct Sizes {
     pub basis_words: usize,
     /// Words of the connectivity decoder's border and stack.
     pub scratch_words: usize,
+    /// Components of the largest basis (`max_basis`).
+    pub max_basis: usize,
 }
 
 /// Words per group in [`Layout::groups`]: its name's offset in the GRUP
@@ -80,6 +84,9 @@ pub(crate) struct Layout {
     pub coef: Range<usize>,
     /// The setup's temporaries, inside `coef`.
     pub temp: Temporaries,
+    /// The adaptive models of the stream being decoded: MEAN's, then
+    /// BASI's, then COEF's ([`model_words`]).
+    pub models: Range<usize>,
     /// Words in all.
     pub total: usize,
 }
@@ -138,6 +145,7 @@ impl Layout {
             + 1;
         let t = Self::temporaries_of(s)?;
         let coef = take(coef_bound.max(t.scratch.end))?;
+        let models = take(model_words(s.max_basis))?;
         let o = coef.start;
         let shift = |r: Range<usize>| o + r.start..o + r.end;
         let temp = Temporaries {
@@ -159,6 +167,7 @@ impl Layout {
             groups,
             coef,
             temp,
+            models,
             total: at,
         })
     }
@@ -199,6 +208,12 @@ impl Layout {
     pub fn set_component(&self, work: &mut [i32], k: usize, c: Component) {
         c.write(&mut work[self.components.start + k * Component::WORDS..]);
     }
+}
+
+/// Words of the model region: the larger of a series' models (MEAN, BASI)
+/// and the coefficients' for this `max_basis`.
+pub(crate) fn model_words(max_basis: usize) -> usize {
+    SERIES_MODEL_WORDS.max(coef_model_words(max_basis))
 }
 
 /// The words of `ranges` (sorted, not overlapping) as separate mutable

@@ -13,7 +13,7 @@
 use crate::codec::clusters::{code_label, label_reference, ClusterModels, MAX_SHIFT};
 use crate::codec::coefficients::{code_coefficients, CoefficientModels, References};
 use crate::codec::connectivity::{self, ConnectivitySink, Prediction};
-use crate::codec::entropy::{BitCoder, BitModel, RangeDecoder};
+use crate::codec::entropy::{BitModel, RangeDecoder};
 use crate::codec::format::limits::MAX_BASIS;
 use crate::codec::format::{Chunk, Header};
 use crate::codec::groups;
@@ -151,15 +151,22 @@ impl<'a> Setup<'a> {
         Ok((clus, models))
     }
 
-    /// The memory before the coefficient region, and in the temporaries'
-    /// scratch, one series' history (F words) and one basis column (3F
-    /// words).
-    fn column_scratch(&mut self) -> (&mut [i32], &mut [i32], &mut [i32]) {
+    /// The memory before the coefficient region, in the temporaries'
+    /// scratch one series' history (F words) and one basis column (3F
+    /// words), and the model region.
+    fn column_scratch(&mut self) -> (&mut [i32], &mut [i32], &mut [i32], &mut [i32]) {
         let frames = self.header.frame_count as usize;
-        let (head, temp) = self.work.split_at_mut(self.layout.coef.start);
-        let at = self.layout.temp.scratch.start - self.layout.coef.start;
+        let l = self.layout;
+        let (head, temp) = self.work.split_at_mut(l.coef.start);
+        let (temp, models) = temp.split_at_mut(l.models.start - l.coef.start);
+        let at = l.temp.scratch.start - l.coef.start;
         let (history, column) = temp[at..].split_at_mut(frames);
-        (head, history, &mut column[..3 * frames])
+        (
+            head,
+            history,
+            &mut column[..3 * frames],
+            &mut models[..l.models.len()],
+        )
     }
 
     /// MEAN: each cluster's mean trajectory, in grid units.
@@ -167,8 +174,8 @@ impl<'a> Setup<'a> {
         let (h, l) = (self.header, self.layout);
         let frames = h.frame_count as usize;
         let mut mean = RangeDecoder::new(h.chunk(self.file, Chunk::Mean)?);
-        let mut models = SeriesModels::default();
-        let (head, history, _) = self.column_scratch();
+        let (head, history, _, models) = self.column_scratch();
+        let mut models = SeriesModels::new(models);
         for c in 0..h.cluster_count as usize {
             let at = l.means.start + l.record(head, c).means as usize;
             let series = Series {
@@ -193,8 +200,9 @@ impl<'a> Setup<'a> {
     fn basis_widths(&mut self) -> Result<(), Error> {
         let (h, l) = (self.header, self.layout);
         let rows = 3 * h.frame_count as usize;
-        let mut bases = Bases::new(h.chunk(self.file, Chunk::Basi)?);
-        let (head, history, column) = self.column_scratch();
+        let chunk = h.chunk(self.file, Chunk::Basi)?;
+        let (head, history, column, models) = self.column_scratch();
+        let mut bases = Bases::new(chunk, models);
         let mut packed = 0usize;
         for c in 0..h.cluster_count as usize {
             let mut record = l.record(head, c);
@@ -233,8 +241,9 @@ impl<'a> Setup<'a> {
     fn pack_bases(&mut self) -> Result<(), Error> {
         let (h, l) = (self.header, self.layout);
         let rows = 3 * h.frame_count as usize;
-        let mut bases = Bases::new(h.chunk(self.file, Chunk::Basi)?);
-        let (head, history, column) = self.column_scratch();
+        let chunk = h.chunk(self.file, Chunk::Basi)?;
+        let (head, history, column, models) = self.column_scratch();
+        let mut bases = Bases::new(chunk, models);
         for c in 0..h.cluster_count as usize {
             let record = l.record(head, c);
             let row_bits = record.row_bits as usize;
@@ -401,19 +410,20 @@ impl<'a> Setup<'a> {
         let (h, l) = (self.header, self.layout);
         let conn = h.chunk(self.file, Chunk::Conn)?;
         let (head, rest) = self.work.split_at_mut(l.border.start);
-        let (border, coef) = rest.split_at_mut(l.coef.start - l.border.start);
+        let (border, rest) = rest.split_at_mut(l.coef.start - l.border.start);
+        let (coef, models) = rest.split_at_mut(l.models.start - l.coef.start);
         let mut sink = CoefficientSink {
             head,
             coef,
             layout: l,
             decoder: RangeDecoder::new(h.chunk(self.file, Chunk::Coef)?),
-            models: CoefficientModels::default(),
+            models: CoefficientModels::new(models, h.max_basis as usize),
             cluster_count: h.cluster_count,
             next_id: 0,
             predicted: [0u64; FLAG_WORDS],
         };
         for comp in 0..h.max_basis as usize {
-            let bit = sink.decoder.bit(&mut sink.models.predicted, 0);
+            let bit = sink.models.code_predicted(&mut sink.decoder, false);
             sink.predicted[comp / 64] |= u64::from(bit) << (comp % 64);
         }
         connectivity::decode(conn, &h.connectivity, border, &mut sink)?;
@@ -466,16 +476,17 @@ fn sort_pairs_by_slot(pairs: &mut [i32], buffer: &mut [i32]) {
 }
 
 /// The BASI stream, one basis column at a time.
-struct Bases<'f> {
+struct Bases<'f, 'w> {
     decoder: RangeDecoder<'f>,
-    models: SeriesModels,
+    models: SeriesModels<'w>,
 }
 
-impl<'f> Bases<'f> {
-    fn new(chunk: &'f [u8]) -> Self {
+impl<'f, 'w> Bases<'f, 'w> {
+    /// Starts decoding `chunk`, with fresh models in `models`.
+    fn new(chunk: &'f [u8], models: &'w mut [i32]) -> Self {
         Bases {
             decoder: RangeDecoder::new(chunk),
-            models: SeriesModels::default(),
+            models: SeriesModels::new(models),
         }
     }
 
@@ -585,7 +596,7 @@ struct CoefficientSink<'f, 'w> {
     coef: &'w mut [i32],
     layout: &'w Layout,
     decoder: RangeDecoder<'f>,
-    models: CoefficientModels,
+    models: CoefficientModels<'w>,
     cluster_count: u32,
     next_id: u32,
     predicted: [u64; FLAG_WORDS],

@@ -10,7 +10,7 @@ use dymesh_decoder::{ChunkEntry, ConnectivityCounts, Error, Info};
 #[rustfmt::skip]
 const FILE: [u8; 163] = [
     0x44, 0x59, 0x4d, 0x53, // magic
-    0x03, 0x01, // version 3, flags KEEPS_ORDER (no blocks: a manifold, indexed file of one group without time)
+    0x04, 0x01, // version 4, flags KEEPS_ORDER (no blocks: a manifold, indexed file of one group without time)
     0x06, 0x00, // chunk_count 6
     0xe8, 0x03, 0x00, 0x00, // vertex_count 1000
     0xc6, 0x07, 0x00, 0x00, // triangle_count 1990
@@ -34,7 +34,7 @@ const FILE: [u8; 163] = [
     0x42, 0x41, 0x53, 0x49, 0x02, 0x00, 0x00, 0x00, 0x9f, 0x68, 0xdd, 0x00, // BASI: length 2, crc 0x00dd689f
     0x4d, 0x45, 0x41, 0x4e, 0x01, 0x00, 0x00, 0x00, 0x8d, 0xef, 0x02, 0xd2, // MEAN: length 1, crc 0xd202ef8d
     0x43, 0x4f, 0x45, 0x46, 0x04, 0x00, 0x00, 0x00, 0x38, 0xfb, 0x28, 0x78, // COEF: length 4, crc 0x7828fb38
-    0x7d, 0x47, 0x3e, 0x37, // header crc 0x373e477d
+    0x33, 0x5f, 0x47, 0xed, // header crc 0xed475f33
     0x00, 0x12, 0x34, 0x56, 0x78, // CONN
     0x00, 0x01, 0x02, // CLUS
     0x00, 0xab, // BASI
@@ -49,7 +49,7 @@ fn tag(name: &[u8; 4]) -> u32 {
 #[test]
 fn a_literal_header_parses_to_its_fields() {
     let i = Info::parse(&FILE).unwrap();
-    assert_eq!((i.version, i.flags, i.keeps_order()), (3, 1, true));
+    assert_eq!((i.version, i.flags, i.keeps_order()), (4, 1, true));
     assert_eq!(
         (i.geometry_vertex_count(), i.group_count(), i.frame_rate()),
         (1000, 1, None)
@@ -104,12 +104,15 @@ fn a_literal_header_parses_to_its_fields() {
     assert_eq!(i.check_chunks(&FILE), Ok(()));
     // FORMAT.md section 8's working memory, with L = 8 (C = G = V, E = 0,
     // no group table): 11 K + 2 basis_total + (G + 7 K) + C + 3F K +
-    // basis_words + 4 BE + 2 SD + max(coef, V + 2 G + 1 + max(V + 1, 4F)),
-    // coef = floor((8000 + 7 * 24 + 1000 + 7 * 3) / 2) + 1.
+    // basis_words + 4 BE + 2 SD + max(coef, V + 2 G + 1 + max(V + 1, 4F))
+    // + models, coef = floor((8000 + 7 * 24 + 1000 + 7 * 3) / 2) + 1,
+    // models = max(127 + 24 * 128, 1 + min(max_basis, 24) * 6 * 128).
     let coef = (8000 + 7 * 24 + 1000 + 7 * 3) / 2 + 1;
     let temporaries = 1000 + 2000 + 1 + 1001;
-    let words = 33 + 48 + 1021 + 1000 + 270 + 700 + 320 + 10 + usize::max(coef, temporaries);
-    assert_eq!(coef, 4595);
+    let models = usize::max(127 + 24 * 128, 1 + 10 * 6 * 128);
+    let words =
+        33 + 48 + 1021 + 1000 + 270 + 700 + 320 + 10 + usize::max(coef, temporaries) + models;
+    assert_eq!((coef, models), (4595, 7681));
     assert_eq!(i.work_words(), words);
     assert_eq!(i.work_bytes(), 4 * words);
     // Section 2: origin + step * g in f32.
@@ -155,7 +158,7 @@ fn headers_are_refused_from_their_bytes_alone() {
     b[0] = b'd';
     assert_eq!(parse(&b), Some(Error::BadMagic));
     // Any other version, before its CRC is looked at.
-    for version in [0u8, 1, 2, 4, 255] {
+    for version in [0u8, 1, 2, 3, 5, 255] {
         let mut b = FILE;
         b[4] = version;
         assert_eq!(parse(&b), Some(Error::UnsupportedVersion { version }));

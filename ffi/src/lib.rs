@@ -35,7 +35,7 @@ pub const DYMESH_VERSION_MINOR: u32 = 3;
 pub const DYMESH_VERSION_PATCH: u32 = 0;
 
 /// The .dym format version this library decodes (`dymesh_format_version()`).
-pub const DYMESH_FORMAT_VERSION: u32 = 3;
+pub const DYMESH_FORMAT_VERSION: u32 = 4;
 
 /// Number of chunks a file may have (the length of `dymesh_info::chunk_tags`
 /// and `dymesh_info::chunk_sizes`; a chunk the file does not store has size 0).
@@ -248,7 +248,10 @@ pub struct DymeshInfo {
     /// `f` is at `start_time + f * frame_rate_denominator /
     /// frame_rate_numerator`.
     pub start_time: f64,
-    /// `int32_t` words of working memory `dymesh_decoder_init` needs.
+    /// `int32_t` words of working memory `dymesh_decoder_init` needs
+    /// (FORMAT.md section 8), the adaptive models of the entropy decoder
+    /// included (up to 73 kB from format 4), so that decoding keeps a small
+    /// stack.
     pub work_words: u64,
     /// The same in bytes (`4 * work_words`).
     pub work_bytes: u64,

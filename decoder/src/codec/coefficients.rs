@@ -1,16 +1,34 @@
 //! Coefficient prediction and coding (the COEF chunk, FORMAT.md section 8):
 //! each vertex's PCA coefficients are predicted from earlier vertices of its
 //! own cluster along the connectivity traversal (thesis eq. 2.44), and the
-//! residuals coded with a context per component index.
+//! residuals coded with a context per component index and the magnitude of
+//! the vertex's last two residuals.
 //!
 //! The encoder codes with these same functions, so the two sides cannot
 //! disagree on a prediction.
 
 use crate::codec::connectivity::Prediction;
-use crate::codec::entropy::{BitCoder, BitModel, SIntModel};
+use crate::codec::entropy::{
+    code_sint_in, fresh_words, BitCoder, BitStore, RecentMagnitudes, WordModel, MAGNITUDE_BUCKETS,
+    SINT_BITS,
+};
 
-/// Coefficient residual contexts: component `k` uses `min(k, COEF_CONTEXTS - 1)`.
-pub const COEF_CONTEXTS: usize = 24;
+/// Component contexts of the coefficient residuals: component `k` uses
+/// `min(k, COEF_COMPONENT_CONTEXTS - 1)`.
+pub const COEF_COMPONENT_CONTEXTS: usize = 24;
+
+/// Words of the coefficient models ([`CoefficientModels`]) of a file whose
+/// largest basis has `max_basis` components: the `predicted` bit, then one
+/// SInt model per residual context `(min(k, 23), bucket)` that a component
+/// `k < max_basis` can use.
+pub const fn coef_model_words(max_basis: usize) -> usize {
+    let components = if max_basis < COEF_COMPONENT_CONTEXTS {
+        max_basis
+    } else {
+        COEF_COMPONENT_CONTEXTS
+    };
+    1 + components * MAGNITUDE_BUCKETS * SINT_BITS
+}
 
 /// Largest magnitude of a quantised coefficient: coefficients are 16-bit,
 /// so that the reconstruction is a sum of exact 32-bit products.
@@ -90,36 +108,47 @@ impl References {
     }
 }
 
-/// The adaptive models of the coefficient stream.
-#[derive(Clone)]
-pub struct CoefficientModels {
-    /// Per component: whether it is predicted at all.
-    pub predicted: BitModel,
-    /// Residuals per context.
-    pub residual: [SIntModel; COEF_CONTEXTS],
+/// The adaptive models of the coefficient stream, kept as words
+/// ([`WordModel`]): the `predicted` bit at word 0, then residual context
+/// `x = min(k, 23) x 6 + bucket` at `1 + x SINT_BITS`
+/// ([`coef_model_words`] of them). The decoder keeps them in its working
+/// memory, the encoder in a vector.
+pub struct CoefficientModels<'a> {
+    words: &'a mut [i32],
 }
 
-impl Default for CoefficientModels {
-    fn default() -> Self {
-        CoefficientModels {
-            predicted: BitModel::new(),
-            residual: [SIntModel::new(); COEF_CONTEXTS],
-        }
+impl<'a> CoefficientModels<'a> {
+    /// Fresh models in `words`, which holds at least
+    /// [`coef_model_words`]`(max_basis)` words.
+    pub fn new(words: &'a mut [i32], max_basis: usize) -> Self {
+        let words = &mut words[..coef_model_words(max_basis)];
+        fresh_words(words);
+        CoefficientModels { words }
+    }
+
+    /// Codes whether a component is predicted (the flags that precede the
+    /// vertices).
+    pub fn code_predicted<C: BitCoder>(&mut self, c: &mut C, predicted: bool) -> bool {
+        WordModel(&mut self.words[..1]).bit(c, 0, predicted as u32) != 0
     }
 }
 
 /// Codes the coefficient vector `out` (holding the values when encoding) of
 /// one vertex: residuals against the prediction from `refs`, for the
-/// components whose bit in `predicted` is set, else against zero.
+/// components whose bit in `predicted` is set, else against zero, with
+/// context `(min(k, 23), bucket of the vertex's last two residuals)`.
+/// `out` is at most as long as the `max_basis` the models were made for.
 /// Returns `false` on a value out of range.
 pub fn code_coefficients<C: BitCoder>(
     c: &mut C,
-    models: &mut CoefficientModels,
+    models: &mut CoefficientModels<'_>,
     refs: References,
     predicted: impl Fn(usize) -> bool,
     coef: impl Fn(u32, usize) -> i32,
     out: &mut [i32],
 ) -> bool {
+    let residuals = &mut models.words[1..];
+    let mut recent = RecentMagnitudes::new();
     for (k, slot) in out.iter_mut().enumerate() {
         let pred = if predicted(k) {
             refs.predict(k, &coef)
@@ -127,7 +156,10 @@ pub fn code_coefficients<C: BitCoder>(
             0
         };
         let residual = (i64::from(*slot) - pred).clamp(i32::MIN as i64, i32::MAX as i64) as i32;
-        let r = models.residual[k.min(COEF_CONTEXTS - 1)].code(c, residual);
+        let ctx = k.min(COEF_COMPONENT_CONTEXTS - 1) * MAGNITUDE_BUCKETS + recent.bucket();
+        let model = &mut residuals[ctx * SINT_BITS..][..SINT_BITS];
+        let r = code_sint_in(c, &mut WordModel(model), residual);
+        recent.push(k == 0, r);
         let value = pred.wrapping_add(i64::from(r));
         if value.abs() > i64::from(MAX_COEF) {
             return false;

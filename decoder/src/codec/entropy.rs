@@ -44,6 +44,22 @@ impl BitModel {
         u32::from(self.p0)
     }
 
+    /// The model as one word: `p0 | count << 16`.
+    #[inline(always)]
+    pub const fn to_word(self) -> i32 {
+        self.p0 as i32 | (self.count as i32) << 16
+    }
+
+    /// The model stored by [`BitModel::to_word`]. Any word gives a model
+    /// that codes without overflow (`p0` masked to 15 bits, the count to 6).
+    #[inline(always)]
+    pub fn from_word(w: i32) -> BitModel {
+        BitModel {
+            p0: (w & 0x7fff) as u16,
+            count: ((w >> 16) & 0x3f) as u8,
+        }
+    }
+
     /// Learns from one coded bit.
     pub fn update(&mut self, bit: u32) {
         let n = u32::from(self.count);
@@ -113,6 +129,76 @@ pub fn code_raw<C: BitCoder>(c: &mut C, value: u32, bits: u32) -> u32 {
     }
 }
 
+/// Where the adaptive bits of a [`UIntModel`] or [`SIntModel`] are kept: in
+/// the model's own arrays, or as one `i32` word per bit in a slice (the
+/// decoder's working memory, [`WordModel`]). Both codings go through the
+/// same functions ([`code_uint_in`], [`code_sint_in`]), so they cannot
+/// differ.
+pub trait BitStore {
+    /// Codes one bit with adaptive bit number `i` of the model.
+    fn bit<C: BitCoder>(&mut self, c: &mut C, i: usize, bit: u32) -> u32;
+}
+
+/// Adaptive bits of a [`UIntModel`]: `len[0..31]`, then `mant[l][node]` at
+/// `31 + 3 l + node`.
+pub const UINT_BITS: usize = 31 + 3 * 32;
+/// Adaptive bits of a [`SIntModel`]: the magnitude's, then the sign at
+/// [`UINT_BITS`].
+pub const SINT_BITS: usize = UINT_BITS + 1;
+
+/// Codes `value` with the UInt model whose bits are in `s` (adaptive
+/// Exp-Golomb, FORMAT.md section 3).
+#[inline(always)]
+pub fn code_uint_in<C: BitCoder, S: BitStore + ?Sized>(c: &mut C, s: &mut S, value: u32) -> u32 {
+    let u = value.wrapping_add(1).max(1);
+    let len = 32 - u.leading_zeros(); // 1..=32
+    let mut l = 1u32;
+    while l < 32 {
+        if s.bit(c, (l - 1) as usize, (len > l) as u32) == 0 {
+            break;
+        }
+        l += 1;
+    }
+    let ctx = 31 + 3 * (l - 1) as usize;
+    let rest = l - 1; // bits below the leading one
+    let mut out = 1u32;
+    let modelled = rest.min(2);
+    let mut node = 0usize;
+    for i in 0..modelled {
+        let bit = (u >> (rest - 1 - i)) & 1;
+        let b = s.bit(c, ctx + node, bit);
+        node = 1 + b as usize;
+        out = (out << 1) | b;
+    }
+    let raw = rest - modelled;
+    let low = code_raw(c, u, raw);
+    let out = if raw == 0 { out } else { (out << raw) | low };
+    out - 1
+}
+
+/// Codes `value` with the SInt model whose bits are in `s`: the magnitude,
+/// then a sign bit (bit [`UINT_BITS`]).
+#[inline(always)]
+pub fn code_sint_in<C: BitCoder, S: BitStore + ?Sized>(c: &mut C, s: &mut S, value: i32) -> i32 {
+    let m = code_uint_in(c, s, value.unsigned_abs());
+    if m == 0 {
+        return 0;
+    }
+    if m > 1 << 31 {
+        c.corrupt();
+        return 0;
+    }
+    let negative = s.bit(c, UINT_BITS, (value < 0) as u32);
+    if negative != 0 {
+        (m as i32).wrapping_neg()
+    } else if m == 1 << 31 {
+        c.corrupt();
+        0
+    } else {
+        m as i32
+    }
+}
+
 /// Adaptive Exp-Golomb code for unsigned integers up to `u32::MAX - 1`:
 /// the bit length `L` of `value + 1` in adaptive unary, then the two bits
 /// below its leading one with contexts per `L`, then the rest raw.
@@ -128,6 +214,18 @@ impl Default for UIntModel {
     }
 }
 
+impl BitStore for UIntModel {
+    #[inline(always)]
+    fn bit<C: BitCoder>(&mut self, c: &mut C, i: usize, bit: u32) -> u32 {
+        let m = if i < 31 {
+            &mut self.len[i]
+        } else {
+            &mut self.mant[(i - 31) / 3][(i - 31) % 3]
+        };
+        c.bit(m, bit)
+    }
+}
+
 impl UIntModel {
     /// A fresh model.
     pub const fn new() -> Self {
@@ -139,30 +237,7 @@ impl UIntModel {
 
     /// Codes `value` (encoder) or decodes one (decoder).
     pub fn code<C: BitCoder>(&mut self, c: &mut C, value: u32) -> u32 {
-        let u = value.wrapping_add(1).max(1);
-        let len = 32 - u.leading_zeros(); // 1..=32
-        let mut l = 1u32;
-        while l < 32 {
-            if c.bit(&mut self.len[(l - 1) as usize], (len > l) as u32) == 0 {
-                break;
-            }
-            l += 1;
-        }
-        let ctx = &mut self.mant[(l - 1) as usize];
-        let rest = l - 1; // bits below the leading one
-        let mut out = 1u32;
-        let modelled = rest.min(2);
-        let mut node = 0usize;
-        for i in 0..modelled {
-            let bit = (u >> (rest - 1 - i)) & 1;
-            let b = c.bit(&mut ctx[node], bit);
-            node = 1 + b as usize;
-            out = (out << 1) | b;
-        }
-        let raw = rest - modelled;
-        let low = code_raw(c, u, raw);
-        let out = if raw == 0 { out } else { (out << raw) | low };
-        out - 1
+        code_uint_in(c, self, value)
     }
 }
 
@@ -171,6 +246,17 @@ impl UIntModel {
 pub struct SIntModel {
     magnitude: UIntModel,
     sign: BitModel,
+}
+
+impl BitStore for SIntModel {
+    #[inline(always)]
+    fn bit<C: BitCoder>(&mut self, c: &mut C, i: usize, bit: u32) -> u32 {
+        if i == UINT_BITS {
+            c.bit(&mut self.sign, bit)
+        } else {
+            self.magnitude.bit(c, i, bit)
+        }
+    }
 }
 
 impl SIntModel {
@@ -184,23 +270,67 @@ impl SIntModel {
 
     /// Codes `value` (encoder) or decodes one (decoder).
     pub fn code<C: BitCoder>(&mut self, c: &mut C, value: i32) -> i32 {
-        let m = self.magnitude.code(c, value.unsigned_abs());
-        if m == 0 {
-            return 0;
-        }
-        if m > 1 << 31 {
-            c.corrupt();
-            return 0;
-        }
-        let negative = c.bit(&mut self.sign, (value < 0) as u32);
-        if negative != 0 {
-            (m as i32).wrapping_neg()
-        } else if m == 1 << 31 {
-            c.corrupt();
-            0
-        } else {
-            m as i32
-        }
+        code_sint_in(c, self, value)
+    }
+}
+
+/// A model kept as one `i32` word per adaptive bit ([`BitModel::to_word`]):
+/// a UInt model takes [`UINT_BITS`] words, a SInt model [`SINT_BITS`]. The
+/// decoder keeps its large model tables so, in its working memory.
+pub struct WordModel<'a>(pub &'a mut [i32]);
+
+impl BitStore for WordModel<'_> {
+    #[inline(always)]
+    fn bit<C: BitCoder>(&mut self, c: &mut C, i: usize, bit: u32) -> u32 {
+        let w = &mut self.0[i];
+        let mut m = BitModel::from_word(*w);
+        let b = c.bit(&mut m, bit);
+        *w = m.to_word();
+        b
+    }
+}
+
+/// Resets `words` to fresh models (every adaptive bit at probability one
+/// half).
+pub fn fresh_words(words: &mut [i32]) {
+    words.fill(BitModel::new().to_word());
+}
+
+/// Residual magnitude buckets of a context ([`RecentMagnitudes`]).
+pub const MAGNITUDE_BUCKETS: usize = 6;
+
+/// The residual context of formats 4 and later: the magnitude of the two
+/// residuals just coded in the same run (a series' axis along time, a
+/// vertex's components), `m = |r(i-1)| + |r(i-2)|`, with `m = 0` before the
+/// first residual and `m = 2 |r(0)|` before the second. Its bucket is the
+/// bit length of `m`, at most 5: `0`, `1`, `2..=3`, `4..=7`, `8..=15`,
+/// `16..` (FORMAT.md section 3).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RecentMagnitudes {
+    last: u32,
+    before: u32,
+}
+
+impl RecentMagnitudes {
+    /// At the start of a run: `m = 0`.
+    pub const fn new() -> Self {
+        RecentMagnitudes { last: 0, before: 0 }
+    }
+
+    /// The bucket of `m`, in `0..MAGNITUDE_BUCKETS`.
+    #[inline(always)]
+    pub fn bucket(&self) -> usize {
+        let m = u64::from(self.last) + u64::from(self.before);
+        ((64 - m.leading_zeros()) as usize).min(MAGNITUDE_BUCKETS - 1)
+    }
+
+    /// Learns the residual just coded. The first of a run stands for both
+    /// (so that `m = 2 |r(0)|` next).
+    #[inline(always)]
+    pub fn push(&mut self, first: bool, residual: i32) {
+        let r = residual.unsigned_abs();
+        self.before = if first { r } else { self.last };
+        self.last = r;
     }
 }
 
@@ -303,5 +433,46 @@ impl<'a> BitCoder for RangeDecoder<'a> {
 
     fn corrupt(&mut self) {
         self.corrupt = true;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The worked example of FORMAT.md section 3 (*Recent magnitude*).
+    #[test]
+    fn recent_magnitude_buckets_follow_the_example() {
+        let mut recent = RecentMagnitudes::new();
+        let mut buckets = [0usize; 6];
+        for (i, &r) in [0, -3, 1, 0, 20].iter().enumerate() {
+            buckets[i] = recent.bucket();
+            recent.push(i == 0, r);
+        }
+        buckets[5] = recent.bucket();
+        assert_eq!(buckets, [0, 0, 2, 3, 1, 5]);
+        // The first residual stands for both: m = 2 |r(0)|.
+        let mut recent = RecentMagnitudes::new();
+        recent.push(true, -4);
+        assert_eq!(recent.bucket(), 4); // m = 8
+                                        // Extreme magnitudes do not overflow.
+        recent.push(false, i32::MIN);
+        recent.push(false, i32::MIN);
+        assert_eq!(recent.bucket(), MAGNITUDE_BUCKETS - 1);
+    }
+
+    /// A model survives its word form, and any word decodes to a usable
+    /// model.
+    #[test]
+    fn bit_models_round_trip_through_words() {
+        let mut m = BitModel::new();
+        for bit in [0, 0, 1, 0, 1, 1, 1, 0, 0, 0, 0, 0] {
+            m.update(bit);
+            assert_eq!(BitModel::from_word(m.to_word()), m);
+        }
+        for w in [0, -1, i32::MIN, i32::MAX, 0x7fff_0000] {
+            let m = BitModel::from_word(w);
+            assert!(m.p0() < 1 << PROB_BITS);
+        }
     }
 }

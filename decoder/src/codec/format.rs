@@ -18,7 +18,7 @@ use core::fmt;
 
 /// The format version this decoder reads; files of any other version, older
 /// or newer, are refused with [`Error::UnsupportedVersion`].
-pub const FORMAT_VERSION: u8 = 3;
+pub const FORMAT_VERSION: u8 = 4;
 
 /// The four magic bytes at the start of every file.
 pub const MAGIC: [u8; 4] = *b"DYMS";
@@ -831,7 +831,10 @@ impl Header {
         Some(self.frame_time(self.frame_count.saturating_sub(1))? - self.start_time()?)
     }
 
-    /// Words (`i32`) of working memory [`crate::Decoder::new`] needs.
+    /// Words (`i32`) of working memory [`crate::Decoder::new`] needs
+    /// (FORMAT.md section 8). It includes the adaptive models of the
+    /// stream being decoded (from format 4: up to 73 kB for the coefficient
+    /// contexts), so that the decoder's stack stays a few kB.
     pub fn work_words(&self) -> usize {
         self.layout().map(|l| l.total).unwrap_or(usize::MAX)
     }
@@ -869,6 +872,7 @@ impl Header {
             coefficients: self.coefficient_count as usize,
             basis_words: self.basis_words as usize,
             scratch_words: scratch_words(&self.connectivity)?,
+            max_basis: self.max_basis as usize,
         })
     }
 
@@ -960,7 +964,7 @@ mod tests {
         );
         // Byte for byte where FORMAT.md puts the fields.
         let word = |at: usize| u32::from_le_bytes(file[at..at + 4].try_into().unwrap());
-        assert_eq!(&file[..8], b"DYMS\x03\x01\x06\x00");
+        assert_eq!(&file[..8], b"DYMS\x04\x01\x06\x00");
         assert_eq!(
             [word(8), word(36), word(48), word(52)],
             [70_001, 29, 83, 98_765]

@@ -4,10 +4,22 @@
 //! with its own step and predicted along time with one of the
 //! [`TemporalPredictor`]s.
 
-use crate::codec::entropy::{code_uniform, BitCoder, SIntModel, UIntModel};
+use crate::codec::entropy::{
+    code_sint_in, code_uint_in, code_uniform, fresh_words, BitCoder, RecentMagnitudes, WordModel,
+    MAGNITUDE_BUCKETS, SINT_BITS, UINT_BITS,
+};
 
-/// Basis residual contexts: component index `k` uses `min(k, BASIS_CONTEXTS - 1)`.
-pub const BASIS_CONTEXTS: usize = 16;
+/// Component contexts of the basis residuals: component `k` uses
+/// `min(k, BASIS_COMPONENT_CONTEXTS - 1)` (a mean series, 0).
+pub const BASIS_COMPONENT_CONTEXTS: usize = 4;
+
+/// Residual contexts of a series' models: component context times
+/// magnitude bucket ([`RecentMagnitudes`]).
+pub const SERIES_CONTEXTS: usize = BASIS_COMPONENT_CONTEXTS * MAGNITUDE_BUCKETS;
+
+/// Words of a series' model table ([`SeriesModels`]): the step's UInt
+/// model, then one SInt model per residual context.
+pub const SERIES_MODEL_WORDS: usize = UINT_BITS + SERIES_CONTEXTS * SINT_BITS;
 
 /// The time predictors of COBRA, plus "none" and "previous value".
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -65,21 +77,20 @@ impl TemporalPredictor {
     }
 }
 
-/// The adaptive models of a basis or mean stream.
-#[derive(Clone)]
-pub struct SeriesModels {
-    /// Quantisation step multipliers (minus one).
-    pub step: UIntModel,
-    /// Residuals, per context.
-    pub residual: [SIntModel; BASIS_CONTEXTS],
+/// The adaptive models of a basis or mean stream, kept as words
+/// ([`WordModel`]): [`SERIES_MODEL_WORDS`] of them, the step model first,
+/// then residual context `x` at `UINT_BITS + x SINT_BITS`. The decoder
+/// keeps them in its working memory, the encoder in a vector.
+pub struct SeriesModels<'a> {
+    words: &'a mut [i32],
 }
 
-impl Default for SeriesModels {
-    fn default() -> Self {
-        SeriesModels {
-            step: UIntModel::new(),
-            residual: [SIntModel::new(); BASIS_CONTEXTS],
-        }
+impl<'a> SeriesModels<'a> {
+    /// Fresh models in `words`, which holds at least [`SERIES_MODEL_WORDS`].
+    pub fn new(words: &'a mut [i32]) -> Self {
+        let words = &mut words[..SERIES_MODEL_WORDS];
+        fresh_words(words);
+        SeriesModels { words }
     }
 }
 
@@ -102,13 +113,14 @@ pub struct Series<'a> {
 
 /// Codes one quantised vector of `3 * frames` values: its step multiplier,
 /// its predictor and the residuals of each axis along time, with residual
-/// context `ctx`. `history` is scratch of `frames` values. When decoding,
-/// the values are written multiplied by the step. Returns the step, or
-/// `None` on a value out of range.
+/// context `(min(component, 3), bucket of the axis' last two residuals)`.
+/// `history` is scratch of `frames` values. When decoding, the values are
+/// written multiplied by the step. Returns the step, or `None` on a value
+/// out of range.
 pub fn code_series<C: BitCoder>(
     c: &mut C,
-    models: &mut SeriesModels,
-    ctx: usize,
+    models: &mut SeriesModels<'_>,
+    component: usize,
     (step, predictor): (u32, TemporalPredictor),
     series: Series<'_>,
     history: &mut [i32],
@@ -118,11 +130,17 @@ pub fn code_series<C: BitCoder>(
         stride,
         frames,
     } = series;
-    let step = i64::from(models.step.code(c, step.wrapping_sub(1))) + 1;
+    let (step_model, residuals) = models.words.split_at_mut(UINT_BITS);
+    let step = i64::from(code_uint_in(
+        c,
+        &mut WordModel(step_model),
+        step.wrapping_sub(1),
+    )) + 1;
     let code = code_uniform(c, predictor as u32, PREDICTOR_COUNT);
     let predictor = TemporalPredictor::from_code(code)?;
-    let model = &mut models.residual[ctx.min(BASIS_CONTEXTS - 1)];
+    let base = component.min(BASIS_COMPONENT_CONTEXTS - 1) * MAGNITUDE_BUCKETS;
     for axis in 0..3 {
+        let mut recent = RecentMagnitudes::new();
         for f in 0..frames {
             let at = (3 * f + axis) * stride;
             let pred = predictor.predict(history, f);
@@ -132,8 +150,11 @@ pub fn code_series<C: BitCoder>(
             } else {
                 i64::from(values[at]) / step
             };
-            let residual = value - pred;
-            let r = model.code(c, residual.clamp(i32::MIN as i64, i32::MAX as i64) as i32);
+            let residual = (value - pred).clamp(i32::MIN as i64, i32::MAX as i64) as i32;
+            let ctx = base + recent.bucket();
+            let model = &mut residuals[ctx * SINT_BITS..][..SINT_BITS];
+            let r = code_sint_in(c, &mut WordModel(model), residual);
+            recent.push(f == 0, r);
             let value = pred.wrapping_add(i64::from(r));
             let scaled = value.wrapping_mul(step);
             if value.abs() > MAX_VALUE || scaled.abs() > MAX_VALUE {

@@ -560,22 +560,46 @@ fn predict(p: u32, x: &[i64], f: usize) -> (usize, i64) {
     (order, value)
 }
 
-/// One chunk's series models: the step, then residuals by context.
+/// The magnitude bucket of FORMAT.md section 3: `m` = 0, 1, 2..=3,
+/// 4..=7, 8..=15, 16 and more give 0 to 5.
+fn bucket(m: u64) -> usize {
+    match m {
+        0 => 0,
+        1 => 1,
+        2..=3 => 2,
+        4..=7 => 3,
+        8..=15 => 4,
+        _ => 5,
+    }
+}
+
+/// The magnitude `m` before residual `i` of a run whose earlier residuals
+/// are `r[..i]`: 0, then `2 |r(0)|`, then `|r(i-1)| + |r(i-2)|`.
+fn recent_magnitude(r: &[i64], i: usize) -> u64 {
+    match i {
+        0 => 0,
+        1 => 2 * r[0].unsigned_abs(),
+        _ => r[i - 1].unsigned_abs() + r[i - 2].unsigned_abs(),
+    }
+}
+
+/// One chunk's series models: the step, then residuals by context
+/// `min(k, 3) x 6 + bucket`.
 struct SeriesModels {
     step: UIntModel,
-    residual: [SIntModel; 16],
+    residual: [SIntModel; 24],
 }
 
 impl SeriesModels {
     fn new() -> SeriesModels {
         SeriesModels {
             step: UIntModel::new(),
-            residual: [SIntModel::new(); 16],
+            residual: [SIntModel::new(); 24],
         }
     }
 
-    /// Codes `s` with residual context `ctx`; `chunk` names the chunk in the
-    /// paths.
+    /// Codes `s` with component context `ctx` (0 to 3); `chunk` names the
+    /// chunk in the paths.
     fn code(
         &mut self,
         e: &mut RangeEncoder,
@@ -594,11 +618,15 @@ impl SeriesModels {
         }
         for a in 0..3 {
             let x: Vec<i64> = (0..frames).map(|f| s.q[3 * f + a]).collect();
+            let mut r = Vec::new();
             for f in 0..frames {
                 let (order, pred) = predict(s.predictor, &x, f);
                 reach(paths, &format!("{chunk}-order-{order}"));
                 let residual = i32::try_from(x[f] - pred).expect("residual fits 32 bits");
-                self.residual[ctx].code(e, residual);
+                let b = bucket(recent_magnitude(&r, f));
+                reach(paths, &format!("{chunk}-bucket-{b}"));
+                self.residual[ctx * 6 + b].code(e, residual);
+                r.push(i64::from(residual));
             }
         }
     }
@@ -967,10 +995,10 @@ impl Vector {
                     "{}: 16-bit basis",
                     self.name
                 );
-                if kk >= 15 {
-                    reach(&mut paths, "BASI-context-15");
+                if kk >= 3 {
+                    reach(&mut paths, "BASI-context-3");
                 }
-                basi_models.code(&mut basi, s, kk.min(15), "BASI", &mut paths);
+                basi_models.code(&mut basi, s, kk.min(3), "BASI", &mut paths);
                 row_bits += width(&s.q);
             }
             basis_words += (3 * f as u64 * row_bits).div_ceil(32);
@@ -979,7 +1007,7 @@ impl Vector {
         // COEF (section 8).
         let mut coef = RangeEncoder::new();
         let mut predicted_model = BitModel::new();
-        let mut residual = [SIntModel::new(); 24];
+        let mut residual = vec![SIntModel::new(); 24 * 6];
         for (kk, &p) in self.predicted.iter().enumerate() {
             coef.bit(&mut predicted_model, u32::from(p));
             reach(&mut paths, &format!("predicted-{}", u8::from(p)));
@@ -992,6 +1020,7 @@ impl Vector {
             let c = labels[id];
             let refs = resolve(*p, &labels, c, last_in[c as usize], &mut paths);
             let value = |a: u32, kk: usize| self.coefficients[a as usize][kk];
+            let mut r = Vec::new();
             for (kk, &x) in self.coefficients[id].iter().enumerate() {
                 let pred = if self.predicted[kk] {
                     match refs {
@@ -1012,7 +1041,10 @@ impl Vector {
                 if kk >= 23 {
                     reach(&mut paths, "COEF-context-23");
                 }
-                residual[kk.min(23)].code(&mut coef, (x - pred) as i32);
+                let b = bucket(recent_magnitude(&r, kk));
+                reach(&mut paths, &format!("COEF-bucket-{b}"));
+                residual[kk.min(23) * 6 + b].code(&mut coef, (x - pred) as i32);
+                r.push(x - pred);
             }
             last_in[c as usize] = Some(id as u32);
         }

@@ -4,14 +4,18 @@
 
 use super::range::RangeEncoder;
 use crate::quantize::QuantCluster;
-use dymesh_decoder::codec::series::{code_series, Series, SeriesModels};
+use dymesh_decoder::codec::series::{code_series, Series, SeriesModels, SERIES_MODEL_WORDS};
 
 /// The BASI and MEAN chunks of `clusters`.
 pub fn chunks(clusters: &[QuantCluster], frames: usize) -> (Vec<u8>, Vec<u8>) {
     let mut basi = RangeEncoder::new();
     let mut mean = RangeEncoder::new();
-    let mut bmodels = SeriesModels::default();
-    let mut mmodels = SeriesModels::default();
+    let (mut bwords, mut mwords) = (
+        vec![0i32; SERIES_MODEL_WORDS],
+        vec![0i32; SERIES_MODEL_WORDS],
+    );
+    let mut bmodels = SeriesModels::new(&mut bwords);
+    let mut mmodels = SeriesModels::new(&mut mwords);
     let mut history = vec![0i32; frames];
     for c in clusters {
         let mut m = c.mean.clone();

@@ -2,8 +2,10 @@
 //! predicted along the traversal (thesis eq. 2.44) with the decoder's own
 //! predictor and models.
 
-use super::range::{BitCoder, RangeEncoder};
-use dymesh_decoder::codec::coefficients::{code_coefficients, CoefficientModels, References};
+use super::range::RangeEncoder;
+use dymesh_decoder::codec::coefficients::{
+    code_coefficients, coef_model_words, CoefficientModels, References,
+};
 use dymesh_decoder::codec::connectivity::Prediction;
 
 /// The connectivity traversal with the clustering: what the coefficient
@@ -60,9 +62,10 @@ pub fn chunk<'a>(
     coef_of: impl Fn(usize) -> &'a [i32],
 ) -> Vec<u8> {
     let mut coef = RangeEncoder::new();
-    let mut models = CoefficientModels::default();
+    let mut words = vec![0i32; coef_model_words(predicted.len())];
+    let mut models = CoefficientModels::new(&mut words, predicted.len());
     for &p in predicted {
-        coef.bit(&mut models.predicted, p as u32);
+        models.code_predicted(&mut coef, p);
     }
     t.for_each_vertex(|row, refs| {
         let mut values = coef_of(row).to_vec();
