@@ -12,8 +12,7 @@
 //! declares. The layout depends on the header's counts alone ([`Sizes`]), so
 //! the caller can be told its size before decoding anything.
 
-use crate::codec::coefficients::coef_model_words;
-use crate::codec::series::SERIES_MODEL_WORDS;
+use crate::codec::contexts::{coef_model_words, SERIES_MODEL_WORDS};
 use crate::kernel::LANES;
 use core::ops::Range;
 

@@ -8,27 +8,11 @@
 //! disagree on a prediction.
 
 use crate::codec::connectivity::Prediction;
+pub use crate::codec::contexts::{coef_model_words, COEF_COMPONENT_CONTEXTS};
 use crate::codec::entropy::{
     code_sint_in, fresh_words, BitCoder, BitStore, RecentMagnitudes, WordModel, MAGNITUDE_BUCKETS,
     SINT_BITS,
 };
-
-/// Component contexts of the coefficient residuals: component `k` uses
-/// `min(k, COEF_COMPONENT_CONTEXTS - 1)`.
-pub const COEF_COMPONENT_CONTEXTS: usize = 24;
-
-/// Words of the coefficient models ([`CoefficientModels`]) of a file whose
-/// largest basis has `max_basis` components: the `predicted` bit, then one
-/// SInt model per residual context `(min(k, 23), bucket)` that a component
-/// `k < max_basis` can use.
-pub const fn coef_model_words(max_basis: usize) -> usize {
-    let components = if max_basis < COEF_COMPONENT_CONTEXTS {
-        max_basis
-    } else {
-        COEF_COMPONENT_CONTEXTS
-    };
-    1 + components * MAGNITUDE_BUCKETS * SINT_BITS
-}
 
 /// Largest magnitude of a quantised coefficient: coefficients are 16-bit,
 /// so that the reconstruction is a sum of exact 32-bit products.

@@ -15,6 +15,7 @@
 pub mod clusters;
 pub mod coefficients;
 pub mod connectivity;
+pub mod contexts;
 pub mod crc;
 pub mod entropy;
 pub mod format;

@@ -4,22 +4,11 @@
 //! with its own step and predicted along time with one of the
 //! [`TemporalPredictor`]s.
 
+pub use crate::codec::contexts::{BASIS_COMPONENT_CONTEXTS, SERIES_CONTEXTS, SERIES_MODEL_WORDS};
 use crate::codec::entropy::{
     code_sint_in, code_uint_in, code_uniform, fresh_words, BitCoder, RecentMagnitudes, WordModel,
     MAGNITUDE_BUCKETS, SINT_BITS, UINT_BITS,
 };
-
-/// Component contexts of the basis residuals: component `k` uses
-/// `min(k, BASIS_COMPONENT_CONTEXTS - 1)` (a mean series, 0).
-pub const BASIS_COMPONENT_CONTEXTS: usize = 4;
-
-/// Residual contexts of a series' models: component context times
-/// magnitude bucket ([`RecentMagnitudes`]).
-pub const SERIES_CONTEXTS: usize = BASIS_COMPONENT_CONTEXTS * MAGNITUDE_BUCKETS;
-
-/// Words of a series' model table ([`SeriesModels`]): the step's UInt
-/// model, then one SInt model per residual context.
-pub const SERIES_MODEL_WORDS: usize = UINT_BITS + SERIES_CONTEXTS * SINT_BITS;
 
 /// The time predictors of COBRA, plus "none" and "previous value".
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
