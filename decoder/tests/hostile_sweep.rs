@@ -1,0 +1,155 @@
+//! Every hand-made vector (`vectors/*.dym`) and every conformance vector of
+//! the workspace (`../tests/vectors/*.dym`, when the crate is built inside
+//! its repository) cut at every length, with every bit flipped, with random
+//! chunk bodies behind valid CRCs and with random header fields: each gives
+//! a typed error or a valid decode within bounds, never a panic.
+//!
+//! This is the decoder's own hostile-input sweep. It needs nothing but the
+//! decoder, so CI runs it in the debug profile with overflow checks and
+//! debug assertions (`cargo test -p dymesh-decoder`) without building the
+//! encoder; `tests/hostile.rs` of the workspace runs the same kinds of
+//! edits on files the encoder makes.
+
+mod common;
+
+use common::{checked, reseal};
+use dymesh_decoder::codec::format::{table_offset, FIXED_HEADER_BYTES};
+use dymesh_decoder::{Error, Info};
+use std::path::{Path, PathBuf};
+
+/// The `.dym` files of `dir`, sorted by name.
+fn dym_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().map_or(false, |x| x == "dym"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// The files swept: the crate's hand-made vectors, and the workspace's
+/// conformance vectors when the workspace is there (a published crate has
+/// only its own).
+fn samples() -> Vec<(String, Vec<u8>)> {
+    let own = common::vectors("");
+    let mut files = dym_files(&own);
+    assert!(
+        files.len() >= 5,
+        "hand-made vectors missing in {}",
+        own.display()
+    );
+    let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/vectors");
+    if workspace.is_dir() {
+        files.extend(dym_files(&workspace));
+    } else {
+        eprintln!(
+            "note: {} is not here (a published crate): sweeping the hand-made vectors only",
+            workspace.display()
+        );
+    }
+    files
+        .into_iter()
+        .map(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            (name, std::fs::read(&p).unwrap())
+        })
+        .collect()
+}
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+#[test]
+fn every_sample_decodes() {
+    for (name, bytes) in samples() {
+        assert_eq!(checked(&bytes, &|| name.clone()), Ok(true), "{name}");
+    }
+}
+
+#[test]
+fn every_truncation_and_every_extra_byte_is_an_error() {
+    for (name, bytes) in samples() {
+        for cut in 0..bytes.len() {
+            assert!(
+                checked(&bytes[..cut], &|| format!("{name} cut at {cut}")).is_err(),
+                "{name}: prefix of {cut} bytes decoded"
+            );
+        }
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert_eq!(
+            checked(&longer, &|| format!("{name} + 1 byte")),
+            Err(Error::TrailingBytes),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn every_bit_flip_is_detected() {
+    for (name, bytes) in samples() {
+        let mut b = bytes.clone();
+        for bit in 0..bytes.len() * 8 {
+            b[bit / 8] ^= 1 << (bit % 8);
+            let what = || format!("{name} with bit {bit} flipped");
+            assert!(checked(&b, &what).is_err(), "{}: went unnoticed", what());
+            b[bit / 8] ^= 1 << (bit % 8);
+        }
+    }
+}
+
+#[test]
+fn random_chunk_bodies_behind_valid_crcs_never_panic() {
+    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let mut outcomes = [0usize; 2];
+    for (name, bytes) in samples() {
+        let head = Info::parse(&bytes).unwrap().header_bytes();
+        for round in 0..400 {
+            let mut b = bytes.clone();
+            for _ in 0..1 + rng.below(4) {
+                let at = head + rng.below(b.len() - head);
+                match rng.below(3) {
+                    0 => b[at] ^= 1 << rng.below(8),
+                    1 => b[at] = rng.next() as u8,
+                    _ => b[at] = 0,
+                }
+            }
+            reseal(&mut b);
+            let r = checked(&b, &|| format!("{name}, round {round}: {b:?}"));
+            outcomes[r.is_ok() as usize] += 1;
+        }
+    }
+    // Most random edits are caught as corrupt data.
+    assert!(outcomes[0] > outcomes[1], "{outcomes:?}");
+}
+
+#[test]
+fn random_header_fields_never_panic() {
+    let mut rng = Rng(12345);
+    for (name, bytes) in samples() {
+        // The fixed fields and the blocks the flags add.
+        let fields = table_offset(bytes[5]).max(FIXED_HEADER_BYTES);
+        for round in 0..400 {
+            let mut b = bytes.clone();
+            let at = 5 + rng.below(fields - 5);
+            b[at] = rng.next() as u8;
+            if rng.below(2) == 0 {
+                let at = 5 + rng.below(fields - 5);
+                b[at] ^= 1 << rng.below(8);
+            }
+            reseal(&mut b);
+            let _ = checked(&b, &|| format!("{name}, round {round}: {b:?}"));
+        }
+    }
+}
