@@ -421,6 +421,7 @@ impl<'a> Setup<'a> {
             cluster_count: h.cluster_count,
             next_id: 0,
             predicted: [0u64; FLAG_WORDS],
+            values: [0i32; MAX_BASIS as usize],
         };
         for comp in 0..h.max_basis as usize {
             let bit = sink.models.code_predicted(&mut sink.decoder, false);
@@ -600,6 +601,9 @@ struct CoefficientSink<'f, 'w> {
     cluster_count: u32,
     next_id: u32,
     predicted: [u64; FLAG_WORDS],
+    /// One vertex's coefficients: scratch that the decoding overwrites
+    /// (zeroed once, not per vertex).
+    values: [i32; MAX_BASIS as usize],
 }
 
 /// The slot of a coded vertex from its slot word (an alias's is negated).
@@ -662,7 +666,7 @@ impl<'f, 'w> ConnectivitySink for CoefficientSink<'f, 'w> {
             if last > 0 { Some(last - 1) } else { None },
         );
         let coef = &mut *self.coef;
-        let mut values = [0i32; MAX_BASIS as usize];
+        let values = &mut self.values;
         let predicted = &self.predicted;
         {
             let coef = &*coef;

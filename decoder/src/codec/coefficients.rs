@@ -10,8 +10,8 @@
 use crate::codec::connectivity::Prediction;
 pub use crate::codec::contexts::{coef_model_words, COEF_COMPONENT_CONTEXTS};
 use crate::codec::entropy::{
-    code_sint_in, fresh_words, BitCoder, BitStore, RecentMagnitudes, WordModel, MAGNITUDE_BUCKETS,
-    SINT_BITS,
+    code_sint_in, fresh_words, BitCoder, BitStore, RecentMagnitudes, SIntWords, WordModel,
+    MAGNITUDE_BUCKETS,
 };
 
 /// Largest magnitude of a quantised coefficient: coefficients are 16-bit,
@@ -122,7 +122,8 @@ impl<'a> CoefficientModels<'a> {
 /// components whose bit in `predicted` is set, else against zero, with
 /// context `(min(k, 23), bucket of the vertex's last two residuals)`.
 /// `out` is at most as long as the `max_basis` the models were made for.
-/// Returns `false` on a value out of range.
+/// Returns `false` on a value out of range (or an `out` longer than that).
+/// When decoding, what `out` holds on entry is ignored.
 pub fn code_coefficients<C: BitCoder>(
     c: &mut C,
     models: &mut CoefficientModels<'_>,
@@ -139,10 +140,19 @@ pub fn code_coefficients<C: BitCoder>(
         } else {
             0
         };
-        let residual = (i64::from(*slot) - pred).clamp(i32::MIN as i64, i32::MAX as i64) as i32;
+        // The decoder ignores the value it is given: `out` holds no value.
+        let residual = if C::DECODES {
+            0
+        } else {
+            (i64::from(*slot) - pred).clamp(i32::MIN as i64, i32::MAX as i64) as i32
+        };
         let ctx = k.min(COEF_COMPONENT_CONTEXTS - 1) * MAGNITUDE_BUCKETS + recent.bucket();
-        let model = &mut residuals[ctx * SINT_BITS..][..SINT_BITS];
-        let r = code_sint_in(c, &mut WordModel(model), residual);
+        // The table holds every context of a component below `max_basis`.
+        let mut model = match SIntWords::of(residuals, ctx) {
+            Some(model) => model,
+            None => return false,
+        };
+        let r = code_sint_in(c, &mut model, residual);
         recent.push(k == 0, r);
         let value = pred.wrapping_add(i64::from(r));
         if value.abs() > i64::from(MAX_COEF) {

@@ -86,6 +86,16 @@ pub trait BitCoder {
     const DECODES: bool = false;
     /// Codes one bit with an adaptive model, which is updated.
     fn bit(&mut self, model: &mut BitModel, bit: u32) -> u32;
+    /// Codes one bit with the adaptive model kept as `word`
+    /// ([`BitModel::to_word`]), which is updated: [`BitCoder::bit`] on the
+    /// model the word holds.
+    #[inline(always)]
+    fn bit_word(&mut self, word: &mut i32, bit: u32) -> u32 {
+        let mut m = BitModel::from_word(*word);
+        let b = self.bit(&mut m, bit);
+        *word = m.to_word();
+        b
+    }
     /// Codes `value` in `0..n` with equal probabilities, `1 <= n <= 65536`.
     fn uniform16(&mut self, value: u32, n: u32) -> u32;
     /// Marks the stream as corrupt (a decoded value outside its range).
@@ -282,13 +292,35 @@ pub struct WordModel<'a>(pub &'a mut [i32]);
 impl BitStore for WordModel<'_> {
     #[inline(always)]
     fn bit<C: BitCoder>(&mut self, c: &mut C, i: usize, bit: u32) -> u32 {
-        let w = &mut self.0[i];
-        let mut m = BitModel::from_word(*w);
-        let b = c.bit(&mut m, bit);
-        *w = m.to_word();
-        b
+        c.bit_word(&mut self.0[i], bit)
     }
 }
+
+/// The words of one SInt model ([`SINT_BITS`] of them, [`WordModel`]'s
+/// layout) as a fixed-size table: the bit index is masked into the table
+/// (every index a SInt coding uses is below [`SINT_BITS`], a power of two),
+/// so no bit of a residual pays a bounds check.
+pub struct SIntWords<'a>(pub &'a mut [i32; SINT_BITS]);
+
+impl<'a> SIntWords<'a> {
+    /// Model `ctx` of a table of SInt models laid end to end, or `None` past
+    /// its end.
+    #[inline(always)]
+    pub fn of(table: &'a mut [i32], ctx: usize) -> Option<Self> {
+        let start = ctx.checked_mul(SINT_BITS)?;
+        let words = table.get_mut(start..start.checked_add(SINT_BITS)?)?;
+        words.try_into().ok().map(SIntWords)
+    }
+}
+
+impl BitStore for SIntWords<'_> {
+    #[inline(always)]
+    fn bit<C: BitCoder>(&mut self, c: &mut C, i: usize, bit: u32) -> u32 {
+        c.bit_word(&mut self.0[i % SINT_BITS], bit)
+    }
+}
+
+const _: () = assert!(SINT_BITS.is_power_of_two());
 
 /// Resets `words` to fresh models (every adaptive bit at probability one
 /// half).
@@ -417,6 +449,30 @@ impl<'a> BitCoder for RangeDecoder<'a> {
         bit
     }
 
+    /// [`BitModel::update`] on the word itself, without building the model
+    /// (the same probabilities and counts: `p0` in the low 15 bits, the count
+    /// in bits 16..22).
+    #[inline(always)]
+    fn bit_word(&mut self, word: &mut i32, _bit: u32) -> u32 {
+        let w = *word as u32;
+        let p = w & (PROB_ONE - 1);
+        let n = (w >> 16) & 0x3f;
+        let shift = (31 - (n + 2).leading_zeros()).min(MAX_SHIFT);
+        let bound = (self.range >> PROB_BITS) * p;
+        let (bit, p) = if self.code < bound {
+            self.range = bound;
+            (0, p + ((PROB_ONE - p) >> shift))
+        } else {
+            self.code -= bound;
+            self.range -= bound;
+            (1, p - (p >> shift))
+        };
+        let n = n + u32::from(n < 62);
+        *word = (p | n << 16) as i32;
+        self.normalize();
+        bit
+    }
+
     fn uniform16(&mut self, _value: u32, n: u32) -> u32 {
         let n = n.clamp(1, 1 << 16);
         let r = self.range / n;
@@ -459,6 +515,34 @@ mod tests {
         recent.push(false, i32::MIN);
         recent.push(false, i32::MIN);
         assert_eq!(recent.bucket(), MAGNITUDE_BUCKETS - 1);
+    }
+
+    /// The decoder's word update ([`RangeDecoder::bit_word`]) decodes the
+    /// same bits and leaves the same words as the model it stands for, from
+    /// any word (valid or not).
+    #[test]
+    fn word_coding_is_the_model_coding() {
+        let data: [u8; 64] = core::array::from_fn(|i| if i == 0 { 0 } else { (i * 37 + 11) as u8 });
+        let mut a = RangeDecoder::new(&data);
+        let mut b = RangeDecoder::new(&data);
+        let mut words = [
+            BitModel::new().to_word(),
+            0,
+            -1,
+            0x3f_7fff,
+            0x0040_0001,
+            12345,
+        ];
+        let mut models = words.map(BitModel::from_word);
+        for i in 0..400 {
+            let j = i % words.len();
+            let x = a.bit_word(&mut words[j], 0);
+            let y = b.bit(&mut models[j], 0);
+            assert_eq!(x, y, "bit {i}");
+            assert_eq!(BitModel::from_word(words[j]), models[j], "bit {i}");
+            assert_eq!(words[j], models[j].to_word(), "bit {i}");
+        }
+        assert_eq!((a.range, a.code, a.pos), (b.range, b.code, b.pos));
     }
 
     /// A model survives its word form, and any word decodes to a usable

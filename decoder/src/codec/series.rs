@@ -6,8 +6,8 @@
 
 pub use crate::codec::contexts::{BASIS_COMPONENT_CONTEXTS, SERIES_CONTEXTS, SERIES_MODEL_WORDS};
 use crate::codec::entropy::{
-    code_sint_in, code_uint_in, code_uniform, fresh_words, BitCoder, RecentMagnitudes, WordModel,
-    MAGNITUDE_BUCKETS, SINT_BITS, UINT_BITS,
+    code_sint_in, code_uint_in, code_uniform, fresh_words, BitCoder, RecentMagnitudes, SIntWords,
+    WordModel, MAGNITUDE_BUCKETS, UINT_BITS,
 };
 
 /// The time predictors of COBRA, plus "none" and "previous value".
@@ -139,10 +139,14 @@ pub fn code_series<C: BitCoder>(
             } else {
                 i64::from(values[at]) / step
             };
-            let residual = (value - pred).clamp(i32::MIN as i64, i32::MAX as i64) as i32;
-            let ctx = base + recent.bucket();
-            let model = &mut residuals[ctx * SINT_BITS..][..SINT_BITS];
-            let r = code_sint_in(c, &mut WordModel(model), residual);
+            let residual = if C::DECODES {
+                0
+            } else {
+                (value - pred).clamp(i32::MIN as i64, i32::MAX as i64) as i32
+            };
+            // The table holds every context (SERIES_MODEL_WORDS).
+            let mut model = SIntWords::of(residuals, base + recent.bucket())?;
+            let r = code_sint_in(c, &mut model, residual);
             recent.push(f == 0, r);
             let value = pred.wrapping_add(i64::from(r));
             let scaled = value.wrapping_mul(step);
