@@ -32,13 +32,13 @@
 /**
  * The .dym format version this library decodes (`dymesh_format_version()`).
  */
-#define DYMESH_FORMAT_VERSION 4
+#define DYMESH_FORMAT_VERSION 5
 
 /**
  * Number of chunks a file may have (the length of `dymesh_info::chunk_tags`
  * and `dymesh_info::chunk_sizes`; a chunk the file does not store has size 0).
  */
-#define DYMESH_CHUNK_COUNT 8
+#define DYMESH_CHUNK_COUNT 9
 
 /**
  * Largest value `dymesh_decoder_size()` returns on any target: a buffer of
@@ -113,6 +113,11 @@ enum dymesh_result
    * The frame index is not below the frame count.
    */
   DYMESH_FRAME_OUT_OF_RANGE = 11,
+  /**
+   * The frame is in a temporal segment other than the one the decoder
+   * holds (format 5): `dymesh_decoder_seek` loads it.
+   */
+  DYMESH_SEGMENT_NOT_LOADED = 12,
   /**
    * A required pointer argument is NULL.
    */
@@ -288,7 +293,8 @@ typedef struct dymesh_info {
   /**
    * Each chunk's four-character tag as a little-endian `uint32_t`, in
    * file order ("CONN", "VMAP", "TRIS", "GRUP", "CLUS", "BASI", "MEAN",
-   * "COEF").
+   * "COEF", "SEGT"; a file of several segments stores SEGT and its
+   * segments' CLUS, BASI, MEAN and COEF after it, length 0 here).
    */
   uint32_t chunk_tags[DYMESH_CHUNK_COUNT];
   /**
@@ -296,6 +302,18 @@ typedef struct dymesh_info {
    * file does not store).
    */
   uint32_t chunk_sizes[DYMESH_CHUNK_COUNT];
+  /**
+   * Temporal segments (format 5): 1 for a file of one segment. In a
+   * file of several, `cluster_count`, `basis_total`,
+   * `coefficient_count` and `max_basis` are maxima over the segments,
+   * and a frame decodes once its segment is loaded
+   * (`dymesh_decoder_seek`).
+   */
+  uint32_t segment_count;
+  /**
+   * Most frames of a segment (the frame count for one segment).
+   */
+  uint32_t segment_frames;
 } dymesh_info;
 
 /**
@@ -530,9 +548,13 @@ dymesh_result dymesh_decoder_triangles(struct dymesh_decoder *decoder,
  * Reads the handle only: several threads may decode frames of one handle
  * at once (but not while `dymesh_decoder_triangles` runs).
  *
+ * In a file of several temporal segments the frame must be in the
+ * segment loaded (`dymesh_decoder_seek`; the first after init).
+ *
  * Errors: `DYMESH_NULL_POINTER` (a NULL `out` with `out_len` 0 is
  * `DYMESH_OUTPUT_TOO_SMALL`), `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
- * `DYMESH_FRAME_OUT_OF_RANGE`, `DYMESH_OUTPUT_TOO_SMALL`.
+ * `DYMESH_FRAME_OUT_OF_RANGE`, `DYMESH_OUTPUT_TOO_SMALL`,
+ * `DYMESH_SEGMENT_NOT_LOADED`.
  *
  * # Safety
  * `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
@@ -559,6 +581,25 @@ dymesh_result dymesh_decoder_frame_lod(const struct dymesh_decoder *decoder,
                                        uint32_t components,
                                        int32_t *out,
                                        size_t out_len);
+
+/**
+ * Loads the temporal segment that holds frame `frame` into the decoder's
+ * working memory (format 5), if it holds another: then that segment's
+ * frames decode. Reads the segment table and that segment's bytes only.
+ * Nothing to do in a file of one segment. Needs exclusive use of the
+ * handle; the frames of the segment held may be decoded concurrently
+ * between seeks. A segment that fails to load (its checksum, its data)
+ * leaves no frame decodable until a seek succeeds, unless its checksum
+ * failed (then the segment held stays).
+ *
+ * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`,
+ * `DYMESH_NOT_INITIALISED`, `DYMESH_FRAME_OUT_OF_RANGE`, or the decoder's
+ * error for bad data.
+ *
+ * # Safety
+ * `decoder` must be NULL or a handle from `dymesh_decoder_init`.
+ */
+dymesh_result dymesh_decoder_seek(struct dymesh_decoder *decoder, uint32_t frame);
 
 /**
  * Decodes frame `frame` as positions `grid_origin + grid_step * grid`, in

@@ -12,7 +12,7 @@
 
 use dymesh::reseal;
 use dymesh_decoder::codec::format::{
-    header_bytes, table_offset, tag, Chunk, FLAG_GROUPS, FLAG_MESH,
+    header_bytes, table_offset, tag, Chunk, FLAG_GROUPS, FLAG_MESH, FLAG_SEGMENTS,
 };
 use dymesh_decoder::{Decoder, Error, Info};
 use rayon::prelude::*;
@@ -80,16 +80,6 @@ fn decode_everything(bytes: &[u8]) -> Result<bool, Error> {
         assert!(group.vertices().end <= info.vertex_count);
         assert!(group.triangles().end <= info.triangle_count);
     }
-    for c in 0..info.cluster_count {
-        assert!(dec.cluster(c).unwrap().basis_size() <= info.max_basis);
-    }
-    let mut seen = vec![false; v];
-    dec.for_each_vertex(|out, c, values| {
-        let n = dec.cluster(c).map(|c| c.basis_size() as usize);
-        assert!(c < info.cluster_count && Some(values.len()) == n);
-        assert!(!std::mem::replace(&mut seen[out as usize], true));
-    });
-    assert!(seen.iter().all(|&s| s));
     let frames = if info.frame_count as usize * v <= 1 << 20 {
         info.frame_count
     } else {
@@ -99,6 +89,23 @@ fn decode_everything(bytes: &[u8]) -> Result<bool, Error> {
     let mut coarse = vec![[0i32; 3]; v];
     let mut pos = vec![[0f32; 3]; v];
     for f in 0..frames {
+        // Each temporal segment's model, as it is loaded (format 5).
+        let first = !dec.segment().frames().contains(&f) || f == 0;
+        dec.seek(f)?;
+        if first {
+            let clusters = dec.segment().cluster_count;
+            assert!(clusters <= info.cluster_count);
+            for c in 0..clusters {
+                assert!(dec.cluster(c).unwrap().basis_size() <= info.max_basis);
+            }
+            let mut seen = vec![false; v];
+            dec.for_each_vertex(|out, c, values| {
+                let n = dec.cluster(c).map(|c| c.basis_size() as usize);
+                assert!(c < clusters && Some(values.len()) == n);
+                assert!(!std::mem::replace(&mut seen[out as usize], true));
+            });
+            assert!(seen.iter().all(|&s| s));
+        }
         dec.decode_frame(f, &mut grid)?;
         dec.decode_frame_f32(f, &mut pos)?;
         dec.decode_frame_lod(f, 0, &mut coarse)?;
@@ -140,7 +147,10 @@ fn flip_positions(file: &[u8]) -> Vec<usize> {
 fn header_len(file: &[u8]) -> usize {
     let flags = file[5];
     let groups = if flags & FLAG_GROUPS != 0 {
-        let at = table_offset(flags) - 4 - if flags & 8 != 0 { 16 } else { 0 };
+        let at = table_offset(flags)
+            - 4
+            - if flags & 8 != 0 { 16 } else { 0 }
+            - if flags & FLAG_SEGMENTS != 0 { 8 } else { 0 };
         file.get(at..at + 4)
             .map_or(0, |b| u32::from_le_bytes(b.try_into().unwrap()))
     } else {
@@ -164,7 +174,7 @@ fn expected_error(file: &[u8], at: usize, flipped: &[u8]) -> Error {
             version: flipped[4],
         };
     }
-    if at == 5 && flipped[5] & !0x0f != 0 {
+    if at == 5 && flipped[5] & !0x1f != 0 {
         return Error::InvalidHeader;
     }
     if at < header_len(file) {
@@ -178,9 +188,13 @@ fn expected_error(file: &[u8], at: usize, flipped: &[u8]) -> Error {
         };
     }
     let info = Info::parse(file).unwrap();
+    // The global chunks, then each temporal segment's (format 5), whose
+    // CRCs are checked when the segment is loaded.
+    let segments = (0..info.segment_count).flat_map(|s| info.segment(file, s).unwrap().chunks);
     let chunk = info
         .chunks
-        .iter()
+        .into_iter()
+        .chain(segments)
         .find(|c| (c.offset as usize..(c.offset + c.length) as usize).contains(&at))
         .expect("every byte after the header is in a chunk");
     Error::ChecksumMismatch { chunk: chunk.tag }
@@ -301,10 +315,18 @@ fn declared_scratch_and_basis_words_are_enforced() {
                     Decoder::new(&edited, &mut work).map(|_| ())
                 }
             };
-            let expected_chunk = if at == 52 { tag(b"BASI") } else { tag(b"CONN") };
+            // A segmented file's basis_words is a maximum over the segment
+            // table's (format 5): below a segment's is a corrupt table,
+            // above all of them only more memory.
+            let expected_chunk = match (at, info.is_segmented()) {
+                (52, true) => tag(b"SEGT"),
+                (52, false) => tag(b"BASI"),
+                _ => tag(b"CONN"),
+            };
             match r {
                 Err(Error::InvalidHeader) => {}
                 Err(Error::Corrupt { chunk }) if chunk == expected_chunk => {}
+                Ok(()) if at == 52 && delta > 0 && info.is_segmented() => {}
                 other => panic!("{name}: field at {at} {delta:+}: {other:?}"),
             }
             checked += 1;

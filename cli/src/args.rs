@@ -101,6 +101,9 @@ pub(crate) struct RateArgs {
     /// Bits of the quantisation grid over the animation's largest extent.
     #[arg(long, default_value = "20")]
     grid_bits: u32,
+    /// Most frames of a temporal segment: longer animations are split into segments of near-equal length, each with its own PCA, encoded in parallel.
+    #[arg(long, default_value_t = Options::DEFAULT_SEGMENT_FRAMES)]
+    segment_frames: usize,
 }
 
 impl RateArgs {
@@ -121,6 +124,7 @@ impl RateArgs {
             basis_size: self.basis,
             reorder: self.reorder,
             grid_bits: self.grid_bits,
+            segment_frames: self.segment_frames,
         }
     }
 }

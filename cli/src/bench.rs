@@ -79,12 +79,13 @@ pub fn bench_file(bytes: &[u8], repeats: usize) -> Result<BenchReport, Error> {
         setup = setup.min(dt);
     }
 
-    let dec = Decoder::new(bytes, &mut work)?;
+    let mut dec = Decoder::new(bytes, &mut work)?;
     let mut all = vec![[0f32; 3]; v * f];
     let mut decode_all = Duration::MAX;
     for _ in 0..repeats {
         let t = Instant::now();
         for (frame, out) in all.chunks_exact_mut(v.max(1)).enumerate() {
+            dec.seek(frame as u32)?;
             dec.decode_frame_f32(frame as u32, out)?;
         }
         let dt = t.elapsed();
@@ -105,6 +106,8 @@ pub fn bench_file(bytes: &[u8], repeats: usize) -> Result<BenchReport, Error> {
         state ^= state >> 27;
         let frame = (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 32) % f.max(1) as u64;
         let t = Instant::now();
+        // A frame of another segment loads it first (the latency counts it).
+        dec.seek(frame as u32)?;
         dec.decode_frame_f32(frame as u32, &mut one)?;
         let dt = t.elapsed();
         black_box(&one);

@@ -57,6 +57,7 @@ fn flag_message(e: OptionError) -> String {
             Options::GRID_BITS.start(),
             Options::GRID_BITS.end()
         ),
+        OptionError::SegmentFrames => "--segment-frames must be at least 1".into(),
     }
 }
 

@@ -5,7 +5,7 @@
 use crate::codec::connectivity::{self, ConnectivitySink, Prediction};
 use crate::codec::entropy::RangeDecoder;
 use crate::codec::format::limits::MAX_BASIS;
-use crate::codec::format::{Chunk, Header};
+use crate::codec::format::{Chunk, Header, Segment};
 use crate::codec::packing::unpack;
 use crate::codec::triangles::{canonical, MemberCursor, TriangleModels};
 use crate::kernel::{self, coef_word, half, pair, Block, FEW_PAIRS, LANES, MAX_PAIRS};
@@ -22,13 +22,29 @@ pub struct Decoder<'a> {
     file: &'a [u8],
     work: &'a mut [i32],
     layout: Layout,
+    /// The segment whose model the working memory holds.
+    segment: Segment,
 }
 
 impl<'a> Decoder<'a> {
-    /// Checks the header and every chunk's CRC, then decodes the
-    /// permutation, cluster table, bases, means and coefficients into
-    /// `work`, which must hold at least `Info::work_words()` words.
+    /// Checks the header and the global chunks' CRCs, then decodes the
+    /// vertex map and the first segment's cluster table, bases, means and
+    /// coefficients (after checking their CRCs) into `work`, which must
+    /// hold at least `Info::work_words()` words. A file of one segment
+    /// (every file before format 5, and every file of at most
+    /// `--segment-frames` frames) is then decoded whole.
     pub fn new(file: &'a [u8], work: &'a mut [i32]) -> Result<Decoder<'a>, Error> {
+        Decoder::with_segment(file, work, 0)
+    }
+
+    /// [`Decoder::new`] with segment `segment` loaded instead of the first:
+    /// reads the header, the global chunks, the segment table and that
+    /// segment's bytes only (FORMAT.md section 1.1).
+    pub fn with_segment(
+        file: &'a [u8],
+        work: &'a mut [i32],
+        segment: u32,
+    ) -> Result<Decoder<'a>, Error> {
         let info = Header::parse(file)?;
         let layout = info.layout().ok_or(Error::InvalidHeader)?;
         if work.len() < layout.total {
@@ -38,19 +54,68 @@ impl<'a> Decoder<'a> {
             });
         }
         info.check_chunks(file)?;
-        let setup = Setup {
-            header: &info,
-            file,
-            layout: &layout,
-            work: &mut *work,
-        };
-        setup.run()?;
-        Ok(Decoder {
+        let segment = info.segment(file, segment)?;
+        let mut decoder = Decoder {
             info,
             file,
             work,
             layout,
-        })
+            segment,
+        };
+        decoder.load(segment)?;
+        Ok(decoder)
+    }
+
+    /// Sets the working memory up for `segment`: checks its chunks' CRCs
+    /// and decodes the vertex map, the group table and its model.
+    fn load(&mut self, segment: Segment) -> Result<(), Error> {
+        segment.check_chunks(self.file)?;
+        let setup = Setup {
+            header: &self.info,
+            segment: &segment,
+            file: self.file,
+            layout: &self.layout,
+            work: &mut *self.work,
+        };
+        let done = setup.run();
+        // A failed load leaves no segment that decodes.
+        self.segment = if done.is_ok() {
+            segment
+        } else {
+            Segment {
+                frame_count: 0,
+                cluster_count: 0,
+                ..segment
+            }
+        };
+        done
+    }
+
+    /// Loads segment `segment` (`segment < Info::segment_count`) into the
+    /// working memory, in place of the one held: the frames
+    /// [`Segment::frames`] then decode. Reads the segment table and that
+    /// segment's bytes only.
+    pub fn load_segment(&mut self, segment: u32) -> Result<(), Error> {
+        if segment == self.segment.index && self.segment.frame_count > 0 {
+            return Ok(());
+        }
+        let s = self.info.segment(self.file, segment)?;
+        self.load(s)
+    }
+
+    /// Makes frame `frame` decodable: loads its segment if the decoder
+    /// holds another one (nothing to do in a file of one segment).
+    pub fn seek(&mut self, frame: u32) -> Result<(), Error> {
+        if self.segment.frames().contains(&frame) {
+            return Ok(());
+        }
+        let s = self.info.segment_of_frame(self.file, frame)?;
+        self.load(s)
+    }
+
+    /// The segment the working memory holds: the frames that decode now.
+    pub fn segment(&self) -> &Segment {
+        &self.segment
     }
 
     /// The header's information.
@@ -58,16 +123,17 @@ impl<'a> Decoder<'a> {
         &self.info
     }
 
-    /// The PCA model of cluster `cluster`, or `None` if the file has no such
-    /// cluster (`cluster >= Info::cluster_count`).
+    /// The PCA model of cluster `cluster` of the segment held, or `None` if
+    /// it has no such cluster (`cluster >= Segment::cluster_count`; a file
+    /// of one segment has `Info::cluster_count`).
     pub fn cluster(&self, cluster: u32) -> Option<Cluster<'_>> {
-        if cluster >= self.info.cluster_count {
+        if cluster >= self.segment.cluster_count {
             return None;
         }
         Some(Cluster {
             work: self.work,
             layout: &self.layout,
-            rows: 3 * self.info.frame_count,
+            rows: 3 * self.segment.frame_count,
             record: self.layout.record(self.work, cluster as usize),
         })
     }
@@ -81,7 +147,7 @@ impl<'a> Decoder<'a> {
         let l = &self.layout;
         let mut values = [0i32; MAX_BASIS as usize];
         let coefficients = |slot: usize, values: &mut [i32; MAX_BASIS as usize]| {
-            let c = cluster_of_slot(self.work, l, self.info.cluster_count, slot as i32);
+            let c = cluster_of_slot(self.work, l, self.segment.cluster_count, slot as i32);
             let r = l.record(self.work, c as usize);
             let n = r.basis_size as usize;
             let j = slot - r.first_slot as usize;
@@ -91,7 +157,7 @@ impl<'a> Decoder<'a> {
             }
             (c, n)
         };
-        for c in 0..self.info.cluster_count {
+        for c in 0..self.segment.cluster_count {
             let r = l.record(self.work, c as usize);
             for j in 0..r.vertices as usize {
                 let slot = r.first_slot as usize + j;
@@ -245,8 +311,8 @@ impl<'a> Decoder<'a> {
         components: u32,
         out: &mut [[i32; 3]],
     ) -> Result<(), Error> {
-        self.check_frame(frame, out.len())?;
-        self.reconstruct(frame as usize, components as usize, |block, slots| {
+        let f = self.check_frame(frame, out.len())?;
+        self.reconstruct(f, components as usize, |block, slots| {
             kernel::scatter(out, slots, &block.grid())
         });
         self.copy_duplicates(out);
@@ -272,9 +338,9 @@ impl<'a> Decoder<'a> {
         components: u32,
         out: &mut [[f32; 3]],
     ) -> Result<(), Error> {
-        self.check_frame(frame, out.len())?;
+        let f = self.check_frame(frame, out.len())?;
         let grid = (self.info.grid_origin, self.info.grid_step);
-        self.reconstruct(frame as usize, components as usize, |block, slots| {
+        self.reconstruct(f, components as usize, |block, slots| {
             block.write_f32(out, slots, grid)
         });
         self.copy_duplicates(out);
@@ -294,7 +360,8 @@ impl<'a> Decoder<'a> {
         }
     }
 
-    /// Checks a frame request; returns the vertex count.
+    /// Checks a frame request; returns the frame's index in the segment
+    /// held.
     fn check_frame(&self, frame: u32, out_len: usize) -> Result<usize, Error> {
         let info = &self.info;
         if frame >= info.frame_count {
@@ -310,7 +377,13 @@ impl<'a> Decoder<'a> {
                 given: out_len,
             });
         }
-        Ok(v)
+        if !self.segment.frames().contains(&frame) {
+            return Err(Error::SegmentNotLoaded {
+                frame,
+                loaded: self.segment.index,
+            });
+        }
+        Ok((frame - self.segment.first_frame) as usize)
     }
 
     /// Reconstructs every vertex of frame `f` with at most `components`
@@ -326,7 +399,7 @@ impl<'a> Decoder<'a> {
         // header's), zeroed once a frame; most files need the small size.
         let mut few = [[0i32; FEW_PAIRS]; 3];
         let mut many;
-        let mut rows: [&mut [i32]; 3] = if self.info.max_basis as usize <= 2 * FEW_PAIRS {
+        let mut rows: [&mut [i32]; 3] = if self.segment.max_basis as usize <= 2 * FEW_PAIRS {
             let [x, y, z] = &mut few;
             [x, y, z]
         } else {
@@ -334,7 +407,7 @@ impl<'a> Decoder<'a> {
             let [x, y, z] = &mut many;
             [x, y, z]
         };
-        for c in 0..self.info.cluster_count as usize {
+        for c in 0..self.segment.cluster_count as usize {
             let rec = l.record(w, c);
             let used = (rec.basis_size as usize).min(components);
             let pairs = ((used + 1) / 2).min(rows[0].len());

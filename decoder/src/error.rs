@@ -57,6 +57,14 @@ pub enum Error {
         /// The number of frames.
         frame_count: u32,
     },
+    /// The frame is in a temporal segment other than the one the decoder
+    /// holds: [`crate::Decoder::seek`] loads it.
+    SegmentNotLoaded {
+        /// The requested frame.
+        frame: u32,
+        /// The segment the decoder holds.
+        loaded: u32,
+    },
 }
 
 impl fmt::Display for Error {
@@ -90,6 +98,11 @@ impl fmt::Display for Error {
                 f,
                 "frame {} out of range (the file has {} frames)",
                 frame, frame_count
+            ),
+            Error::SegmentNotLoaded { frame, loaded } => write!(
+                f,
+                "frame {} is not in the segment loaded (segment {}): seek to it first",
+                frame, loaded
             ),
         }
     }

@@ -15,7 +15,7 @@ use crate::codec::coefficients::{code_coefficients, CoefficientModels, Reference
 use crate::codec::connectivity::{self, ConnectivitySink, Prediction};
 use crate::codec::entropy::{BitModel, RangeDecoder};
 use crate::codec::format::limits::MAX_BASIS;
-use crate::codec::format::{Chunk, Header};
+use crate::codec::format::{Chunk, Header, Segment};
 use crate::codec::groups;
 use crate::codec::packing::{pack, packed_words, value_width};
 use crate::codec::series::{code_series, Series, SeriesModels, TemporalPredictor, MAX_BASIS_VALUE};
@@ -31,6 +31,9 @@ const FLAG_WORDS: usize = (MAX_BASIS as usize + 63) / 64;
 /// `layout.total` words).
 pub(crate) struct Setup<'a> {
     pub header: &'a Header,
+    /// The segment whose model is set up (the file's one, or one of its
+    /// temporal segments): its frames, counts and chunks.
+    pub segment: &'a Segment,
     pub file: &'a [u8],
     pub layout: &'a Layout,
     pub work: &'a mut [i32],
@@ -119,15 +122,16 @@ impl<'a> Setup<'a> {
     /// record, with where its means and components go. Returns the stream,
     /// whose labels follow during the first traversal.
     fn cluster_table(&mut self) -> Result<(RangeDecoder<'a>, ClusterModels), Error> {
-        let (h, l) = (self.header, self.layout);
-        let rows = 3 * h.frame_count as usize;
-        let mut clus = RangeDecoder::new(h.chunk(self.file, Chunk::Clus)?);
+        let (g, l) = (self.segment, self.layout);
+        let rows = 3 * g.frame_count as usize;
+        let mut clus = RangeDecoder::new(g.chunk(self.file, Chunk::Clus)?);
         let mut models = ClusterModels::default();
         let mut components = 0usize;
         let mut max_basis = 0u32;
-        for c in 0..h.cluster_count as usize {
+        let component_words = g.basis_total as usize * Component::WORDS;
+        for c in 0..g.cluster_count as usize {
             let (n, shift) = models.record(&mut clus, 0, 0);
-            if n > h.max_basis || shift > MAX_SHIFT {
+            if n > g.max_basis || shift > MAX_SHIFT {
                 return Err(Chunk::Clus.corrupt());
             }
             max_basis = max_basis.max(n);
@@ -141,11 +145,11 @@ impl<'a> Setup<'a> {
             l.set_record(self.work, c, record);
             // Checked at every cluster: the sum may not pass basis_total.
             components += n as usize;
-            if components * Component::WORDS > l.components.len() {
+            if components * Component::WORDS > component_words {
                 return Err(Chunk::Clus.corrupt());
             }
         }
-        if components * Component::WORDS != l.components.len() || max_basis != h.max_basis {
+        if components * Component::WORDS != component_words || max_basis != g.max_basis {
             return Err(Chunk::Clus.corrupt());
         }
         Ok((clus, models))
@@ -155,7 +159,7 @@ impl<'a> Setup<'a> {
     /// scratch one series' history (F words) and one basis column (3F
     /// words), and the model region.
     fn column_scratch(&mut self) -> (&mut [i32], &mut [i32], &mut [i32], &mut [i32]) {
-        let frames = self.header.frame_count as usize;
+        let frames = self.segment.frame_count as usize;
         let l = self.layout;
         let (head, temp) = self.work.split_at_mut(l.coef.start);
         let (temp, models) = temp.split_at_mut(l.models.start - l.coef.start);
@@ -171,12 +175,12 @@ impl<'a> Setup<'a> {
 
     /// MEAN: each cluster's mean trajectory, in grid units.
     fn means(&mut self) -> Result<(), Error> {
-        let (h, l) = (self.header, self.layout);
-        let frames = h.frame_count as usize;
-        let mut mean = RangeDecoder::new(h.chunk(self.file, Chunk::Mean)?);
+        let (g, l) = (self.segment, self.layout);
+        let frames = g.frame_count as usize;
+        let mut mean = RangeDecoder::new(g.chunk(self.file, Chunk::Mean)?);
         let (head, history, _, models) = self.column_scratch();
         let mut models = SeriesModels::new(models);
-        for c in 0..h.cluster_count as usize {
+        for c in 0..g.cluster_count as usize {
             let at = l.means.start + l.record(head, c).means as usize;
             let series = Series {
                 values: &mut head[at..][..3 * frames],
@@ -198,13 +202,14 @@ impl<'a> Setup<'a> {
     /// rows, and each cluster's row size and place in the basis region,
     /// which is zeroed for packing.
     fn basis_widths(&mut self) -> Result<(), Error> {
-        let (h, l) = (self.header, self.layout);
-        let rows = 3 * h.frame_count as usize;
-        let chunk = h.chunk(self.file, Chunk::Basi)?;
+        let (g, l) = (self.segment, self.layout);
+        let rows = 3 * g.frame_count as usize;
+        let basis_words = g.basis_words as usize;
+        let chunk = g.chunk(self.file, Chunk::Basi)?;
         let (head, history, column, models) = self.column_scratch();
         let mut bases = Bases::new(chunk, models);
         let mut packed = 0usize;
-        for c in 0..h.cluster_count as usize {
+        for c in 0..g.cluster_count as usize {
             let mut record = l.record(head, c);
             let mut row_bits = 0u32;
             for k in 0..record.basis_size as usize {
@@ -220,7 +225,7 @@ impl<'a> Setup<'a> {
             }
             // The cluster's rows follow the previous cluster's.
             let words = packed_words(rows, row_bits as usize);
-            if packed + words > l.basis.len() {
+            if packed + words > basis_words {
                 return Err(Chunk::Basi.corrupt());
             }
             head[l.basis.start + packed..][..words].fill(0);
@@ -229,7 +234,7 @@ impl<'a> Setup<'a> {
             l.set_record(head, c, record);
             packed += words;
         }
-        if packed != l.basis.len() || !bases.finish() {
+        if packed != basis_words || !bases.finish() {
             return Err(Chunk::Basi.corrupt());
         }
         Ok(())
@@ -239,12 +244,12 @@ impl<'a> Setup<'a> {
     /// its cluster's rows, so that one frame's row of a cluster is a few
     /// adjacent words.
     fn pack_bases(&mut self) -> Result<(), Error> {
-        let (h, l) = (self.header, self.layout);
-        let rows = 3 * h.frame_count as usize;
-        let chunk = h.chunk(self.file, Chunk::Basi)?;
+        let (g, l) = (self.segment, self.layout);
+        let rows = 3 * g.frame_count as usize;
+        let chunk = g.chunk(self.file, Chunk::Basi)?;
         let (head, history, column, models) = self.column_scratch();
         let mut bases = Bases::new(chunk, models);
-        for c in 0..h.cluster_count as usize {
+        for c in 0..g.cluster_count as usize {
             let record = l.record(head, c);
             let row_bits = record.row_bits as usize;
             for k in 0..record.basis_size as usize {
@@ -281,7 +286,7 @@ impl<'a> Setup<'a> {
             labels,
             clus,
             same,
-            cluster_count: h.cluster_count,
+            cluster_count: self.segment.cluster_count,
             next_id: 0,
             next_geometry: 0,
         };
@@ -299,11 +304,11 @@ impl<'a> Setup<'a> {
     /// against the header in 64 bits, so that no count wraps on a 32-bit
     /// target.
     fn slots(&mut self) -> Result<(), Error> {
-        let (h, l) = (self.header, self.layout);
+        let l = self.layout;
         let mut slot = 0u64;
         let mut coef_words = 0u64;
         let mut coefficients = 0u64;
-        for c in 0..h.cluster_count as usize {
+        for c in 0..self.segment.cluster_count as usize {
             let mut record = l.record(self.work, c);
             let (n, m) = (u64::from(record.basis_size), u64::from(record.cursor));
             let slots = (m + LANES as u64 - 1) / LANES as u64 * LANES as u64;
@@ -317,7 +322,7 @@ impl<'a> Setup<'a> {
             coef_words += (n + 1) / 2 * slots;
             coefficients += n * m;
         }
-        if coefficients != u64::from(h.coefficient_count)
+        if coefficients != u64::from(self.segment.coefficient_count)
             || slot > l.output.len() as u64
             || coef_words > l.coef.len() as u64
         {
@@ -392,7 +397,7 @@ impl<'a> Setup<'a> {
         for pair in duplicates.chunks_exact_mut(2) {
             pair[1] = labels[pair[1] as usize];
         }
-        for c in 0..h.cluster_count as usize {
+        for c in 0..self.segment.cluster_count as usize {
             let mut record = l.record(records, c);
             record.cursor = 0;
             l.set_record(records, c, record);
@@ -416,13 +421,13 @@ impl<'a> Setup<'a> {
             head,
             coef,
             layout: l,
-            decoder: RangeDecoder::new(h.chunk(self.file, Chunk::Coef)?),
-            models: CoefficientModels::new(models, h.max_basis as usize),
-            cluster_count: h.cluster_count,
+            decoder: RangeDecoder::new(self.segment.chunk(self.file, Chunk::Coef)?),
+            models: CoefficientModels::new(models, self.segment.max_basis as usize),
+            cluster_count: self.segment.cluster_count,
             next_id: 0,
             predicted: [0u64; FLAG_WORDS],
         };
-        for comp in 0..h.max_basis as usize {
+        for comp in 0..self.segment.max_basis as usize {
             let bit = sink.models.code_predicted(&mut sink.decoder, false);
             sink.predicted[comp / 64] |= u64::from(bit) << (comp % 64);
         }

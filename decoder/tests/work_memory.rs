@@ -6,13 +6,14 @@
 use dymesh_decoder::{Decoder, Info};
 use std::path::PathBuf;
 
-/// FORMAT.md section 8, "Working memory", with `L = 8`.
+/// FORMAT.md section 8, "Working memory", with `L = 8`; `F` is the most
+/// frames of a segment (section 1.1: the frame count for one segment).
 fn formula(i: &Info) -> u64 {
     let l = 8;
     let (v, k, f) = (
         u64::from(i.vertex_count),
         u64::from(i.cluster_count),
-        u64::from(i.frame_count),
+        u64::from(i.segment_frames),
     );
     let c = &i.connectivity;
     let (coded, g) = (

@@ -61,18 +61,23 @@ pub fn decode_all(bytes: &[u8]) -> Result<Decoded, Error> {
     };
     let v = info.vertex_count as usize;
     let mut positions = vec![0f32; v * 3 * info.frame_count as usize];
-    let dec = &dec;
-    positions
-        .par_chunks_mut(v * 3)
-        .enumerate()
-        .try_for_each(|(f, out)| {
-            let mut frame = vec![[0f32; 3]; v];
-            dec.decode_frame_f32(f as u32, &mut frame)?;
-            for (o, p) in out.chunks_exact_mut(3).zip(&frame) {
-                o.copy_from_slice(p);
-            }
-            Ok::<(), Error>(())
-        })?;
+    // Segment by segment, each one's frames in parallel.
+    for s in 0..info.segment_count {
+        dec.load_segment(s)?;
+        let frames = dec.segment().frames();
+        let dec = &dec;
+        positions[frames.start as usize * v * 3..frames.end as usize * v * 3]
+            .par_chunks_mut(v * 3)
+            .enumerate()
+            .try_for_each(|(i, out)| {
+                let mut frame = vec![[0f32; 3]; v];
+                dec.decode_frame_f32(frames.start + i as u32, &mut frame)?;
+                for (o, p) in out.chunks_exact_mut(3).zip(&frame) {
+                    o.copy_from_slice(p);
+                }
+                Ok::<(), Error>(())
+            })?;
+    }
     Ok(Decoded {
         info,
         triangles: tris,

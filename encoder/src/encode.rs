@@ -15,29 +15,148 @@
 //! the first change that it verified meets the target, if any does.
 
 use crate::animation::Animation;
+use crate::bitstream::container::{self, Header, SegmentBody};
 use crate::cluster::{self, ClusterInput, ClusterOptions, Method};
 use crate::error::{Change, EncodeError, Reached, Suggestion, Unreachable};
+use crate::metrics::ErrorAccumulator;
 use crate::model::{goal, verified, Encoded, Model};
 use crate::options::{ClusterCount, Options};
 use crate::prepare::Prepared;
+use crate::ratecontrol::Measured;
 use crate::ratecontrol::{self, Effort, Hint, Outcome, RateModel, Searched};
 use crate::refine::refine;
 use crate::timing::{Stage, StageTimes};
+use dymesh_decoder::codec::format::{Chunk, TimeBase};
 use dymesh_decoder::limits::MAX_CLUSTERS;
+use rayon::prelude::*;
+use std::ops::Range;
 
 /// Encodes `anim` as `opts` asks.
 pub fn encode(anim: &Animation, opts: &Options) -> Result<Encoded, EncodeError> {
     Ok(encode_timed(anim, opts)?.0)
 }
 
-/// [`encode`], and where it spent its time.
+/// [`encode`], and where it spent its time (for a file of several
+/// segments, summed over them).
 pub fn encode_timed(
     anim: &Animation,
     opts: &Options,
 ) -> Result<(Encoded, StageTimes), EncodeError> {
+    if anim.frame_count > opts.segment_frames && opts.segment_frames > 0 {
+        return encode_segmented(anim, opts);
+    }
     let prep = Prepared::new(anim, opts)?;
     let encoded = encode_prepared(&prep, opts)?;
     Ok((encoded, prep.stage_times()))
+}
+
+/// The frame ranges of the temporal segments of `frames` frames with at
+/// most `most` each: `ceil(frames / most)` segments of near-equal length
+/// (the first `frames % count` one frame longer).
+pub fn segment_ranges(frames: usize, most: usize) -> Vec<Range<usize>> {
+    let count = frames.div_ceil(most.max(1)).max(1);
+    let (base, extra) = (frames / count, frames % count);
+    let mut at = 0;
+    (0..count)
+        .map(|i| {
+            let n = base + usize::from(i < extra);
+            at += n;
+            at - n..at
+        })
+        .collect()
+}
+
+/// Frames `range` of `anim` as an animation of their own.
+fn frames_of(anim: &Animation, range: Range<usize>) -> Animation {
+    let per_frame = 3 * anim.vertex_count;
+    Animation {
+        vertex_count: anim.vertex_count,
+        frame_count: range.len(),
+        positions: anim.positions[range.start * per_frame..range.end * per_frame].to_vec(),
+        triangles: anim.triangles.clone(),
+        groups: anim.groups.clone(),
+        time: anim.time,
+    }
+}
+
+/// Encodes an animation longer than `opts.segment_frames` as temporal
+/// segments (format 5): the mesh is coded once (welded on the whole
+/// trajectories) on one grid over every frame; each segment is encoded on
+/// its own, in parallel, with the whole pipeline (clustering, PCA, rate
+/// control), to the target against its own frames. A KG target met by
+/// every segment is met by the file: its squared error and its squared
+/// denominator `||B - E(B)||^2` are both sums over frames. The file
+/// assembled is decoded and measured against the whole input like any
+/// other.
+fn encode_segmented(
+    anim: &Animation,
+    opts: &Options,
+) -> Result<(Encoded, StageTimes), EncodeError> {
+    opts.check()?;
+    // Validates the animation and codes the mesh once.
+    let whole = Prepared::global_mesh(anim, opts)?;
+    let (mesh, grid) = (&whole.0, whole.1);
+    let ranges = segment_ranges(anim.frame_count, opts.segment_frames);
+    let done: Vec<(Encoded, StageTimes)> = ranges
+        .par_iter()
+        .map(|r| {
+            let part = frames_of(anim, r.clone());
+            let prep = Prepared::for_segment(&part, opts, mesh.clone(), grid)?;
+            let e = encode_prepared(&prep, opts)?;
+            Ok((e, prep.stage_times()))
+        })
+        .collect::<Result<_, EncodeError>>()?;
+    let bodies: Vec<SegmentBody> = done
+        .iter()
+        .map(|(e, _)| SegmentBody::of_file(&e.bytes))
+        .collect::<Option<_>>()
+        .ok_or(EncodeError::Internal(dymesh_decoder::Error::InvalidHeader))?;
+    let first = &done[0].0.bytes;
+    let info = Header::parse(first).map_err(EncodeError::Internal)?;
+    let global = |c: Chunk| {
+        let e = &info.chunks[c.index()];
+        &first[e.offset as usize..][..e.length as usize]
+    };
+    let globals = [Chunk::Conn, Chunk::Vmap, Chunk::Tris, Chunk::Grup].map(global);
+    let mut header = info;
+    header.time = anim.time.map(|t| TimeBase {
+        rate_numerator: t.rate.numerator,
+        rate_denominator: t.rate.denominator,
+        start: t.start,
+    });
+    let bytes = container::write_segmented(&header, globals, &bodies);
+    let mut times = StageTimes::default();
+    for (_, t) in &done {
+        times.add(t);
+    }
+    let (e0, _) = &done[0];
+    let encoded = Encoded {
+        bytes,
+        segment_frames: ranges.iter().map(|r| r.len()).collect(),
+        ..e0.clone()
+    };
+    let order = opts.reorder.then_some(&mesh.input_of_output[..]);
+    let report = ErrorAccumulator::new(anim)
+        .measure(&encoded.bytes, order)
+        .map_err(EncodeError::Internal)?;
+    let measured = Measured {
+        kg: report.kg_percent,
+        edge: report.edge_error,
+    };
+    if !goal(opts.target).met(&measured) {
+        return Err(EncodeError::Unverified {
+            target: opts.target,
+            measured: goal(opts.target).error(&measured),
+        });
+    }
+    Ok((
+        Encoded {
+            kg: measured.kg,
+            edge_error: measured.edge,
+            ..encoded
+        },
+        times,
+    ))
 }
 
 /// Clusters the vertices as `opts` asks (`clusters` of them, before repair),

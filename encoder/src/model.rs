@@ -44,6 +44,10 @@ pub struct Encoded {
     /// eq. 3.6; see [`crate::metrics::ErrorReport`]) of the file, measured
     /// the same way.
     pub edge_error: f64,
+    /// Frames of each temporal segment (one entry for a file of one
+    /// segment). For a file of several, `basis_sizes`, `cluster_sizes`,
+    /// `labels` and `coef_step` are its first segment's.
+    pub segment_frames: Vec<usize>,
 }
 
 /// A clustering with each cluster's PCA: built into files many times by the
@@ -244,6 +248,7 @@ impl<'p> Model<'p> {
             basi,
             mean,
             coef,
+            Vec::new(),
         ];
         Some(container::write(&header, &chunks))
     }
@@ -260,6 +265,7 @@ impl<'p> Model<'p> {
             coef_step: c.step,
             kg: c.measured.kg,
             edge_error: c.measured.edge,
+            segment_frames: vec![self.frames()],
         }
     }
 

@@ -67,6 +67,12 @@ pub struct Options {
     pub reorder: bool,
     /// Bits of the quantisation grid over the largest extent of the animation.
     pub grid_bits: u32,
+    /// Most frames of a temporal segment (format 5): a longer animation is
+    /// split into `ceil(F / segment_frames)` segments of near-equal length,
+    /// each with its own clustering and PCA, encoded independently (and in
+    /// parallel). The default, [`Options::DEFAULT_SEGMENT_FRAMES`], keeps
+    /// the corpus (48 and 400 frames) one segment.
+    pub segment_frames: usize,
 }
 
 impl Default for Options {
@@ -82,6 +88,7 @@ impl Default for Options {
             basis_size: None,
             reorder: false,
             grid_bits: 20,
+            segment_frames: Options::DEFAULT_SEGMENT_FRAMES,
         }
     }
 }
@@ -89,6 +96,13 @@ impl Default for Options {
 impl Options {
     /// The grid sizes the format and the f32 output support.
     pub const GRID_BITS: RangeInclusive<u32> = 8..=24;
+
+    /// The default [`Options::segment_frames`]: 512 frames (about 20 s at
+    /// 25 fps). Every frame of a segment shares its basis, so a longer
+    /// segment amortises its bases over more frames; past a few hundred
+    /// frames the motion changes and the PCA needs more components per
+    /// frame than a new basis costs (BENCHMARKS.md, "Temporal segments").
+    pub const DEFAULT_SEGMENT_FRAMES: usize = 512;
 
     /// Checks that every option is in its range.
     pub fn check(&self) -> Result<(), OptionError> {
@@ -116,6 +130,9 @@ impl Options {
         if !Self::GRID_BITS.contains(&self.grid_bits) {
             return Err(OptionError::GridBits(self.grid_bits));
         }
+        if self.segment_frames == 0 {
+            return Err(OptionError::SegmentFrames);
+        }
         Ok(())
     }
 }
@@ -140,6 +157,8 @@ pub enum OptionError {
     DistanceNorm(f64),
     /// Grid bits outside [`Options::GRID_BITS`](Options::GRID_BITS).
     GridBits(u32),
+    /// Segments of 0 frames.
+    SegmentFrames,
 }
 
 impl fmt::Display for OptionError {
@@ -162,6 +181,7 @@ impl fmt::Display for OptionError {
                 Options::GRID_BITS.start(),
                 Options::GRID_BITS.end()
             ),
+            OptionError::SegmentFrames => f.write_str("a segment must have at least 1 frame"),
         }
     }
 }

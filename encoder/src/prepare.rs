@@ -90,14 +90,52 @@ impl<'a> Prepared<'a> {
     /// Checks the options, validates the animation, codes the connectivity
     /// and computes the global PCA.
     pub fn new(anim: &'a Animation, opts: &Options) -> Result<Prepared<'a>, EncodeError> {
+        Prepared::with_mesh(anim, opts, None)
+    }
+
+    /// [`Prepared::new`] for one temporal segment of a longer animation:
+    /// `anim` holds the segment's frames, `mesh` and `grid` are the whole
+    /// animation's (welded on its whole trajectories, its grid over all its
+    /// frames), so that every segment codes the same global chunks on the
+    /// same grid.
+    pub(crate) fn for_segment(
+        anim: &'a Animation,
+        opts: &Options,
+        mesh: CodedMesh,
+        grid: Grid,
+    ) -> Result<Prepared<'a>, EncodeError> {
+        Prepared::with_mesh(anim, opts, Some((mesh, grid)))
+    }
+
+    /// Validates `anim` and codes its mesh and grid once for all its
+    /// segments ([`Prepared::for_segment`]).
+    pub(crate) fn global_mesh(
+        anim: &Animation,
+        opts: &Options,
+    ) -> Result<(CodedMesh, Grid), EncodeError> {
+        validate(anim)?;
+        let mesh = mesh::code(anim, !opts.reorder)?;
+        Ok((mesh, Grid::fit(anim, opts.grid_bits)))
+    }
+
+    fn with_mesh(
+        anim: &'a Animation,
+        opts: &Options,
+        given: Option<(CodedMesh, Grid)>,
+    ) -> Result<Prepared<'a>, EncodeError> {
         opts.check()?;
         validate(anim)?;
         let clock = Clock::default();
         let keeps_order = !opts.reorder;
         let input = anim;
-        let mesh = clock.timed(Stage::Connectivity, || mesh::code(input, keeps_order))?;
+        let (mesh, grid) = match given {
+            Some(g) => g,
+            None => (
+                clock.timed(Stage::Connectivity, || mesh::code(input, keeps_order))?,
+                Grid::fit(input, opts.grid_bits),
+            ),
+        };
         let anim = mesh.geometry(input);
-        let grid = Grid::fit(input, opts.grid_bits);
         // Finite coordinates can still span more than f32 holds (-3e38 to
         // 3e38: an infinite step) or so little that the step underflows.
         if !grid.step.is_normal() {

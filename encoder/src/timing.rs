@@ -41,6 +41,21 @@ pub struct StageTimes {
     pub files_decoded: u64,
 }
 
+impl StageTimes {
+    /// Adds `other`'s times and counts (the segments of one file).
+    pub fn add(&mut self, other: &StageTimes) {
+        self.connectivity += other.connectivity;
+        self.global_pca += other.global_pca;
+        self.clustering += other.clustering;
+        self.cluster_pca += other.cluster_pca;
+        self.rate_search += other.rate_search;
+        self.entropy_coding += other.entropy_coding;
+        self.decoding += other.decoding;
+        self.files_built += other.files_built;
+        self.files_decoded += other.files_decoded;
+    }
+}
+
 /// A timed stage of the encoder (see [`StageTimes`]).
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Stage {

@@ -196,6 +196,18 @@ const CASES: &[Case] = &[
         args: &["--clusters", "2", "--fps", "24"],
         skip: None,
     },
+    // Temporal segments (format 5): three segments of 12 frames, each with
+    // its own clustering and PCA, over one mesh and grid.
+    Case {
+        name: "tube-cube-segments3.dym",
+        shape: Shape::TubeCube {
+            around: 10,
+            along: 8,
+        },
+        frames: 36,
+        args: &["--clusters", "2", "--segment-frames", "12", "--fps", "24"],
+        skip: None,
+    },
     Case {
         name: "parts-groups-reorder.dym",
         shape: Shape::Parts { cubes: 2, sheet: 5 },
@@ -499,6 +511,8 @@ fn describe(name: &str, bytes: &[u8]) -> String {
         hex(h.finalize())
     };
     for f in 0..info.frame_count {
+        // A file of several temporal segments loads each one in turn.
+        d.seek(f).unwrap();
         d.decode_frame(f, &mut grid).unwrap();
         writeln!(s, "frame {} {}", f, hash_grid(&grid)).unwrap();
     }

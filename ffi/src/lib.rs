@@ -35,11 +35,11 @@ pub const DYMESH_VERSION_MINOR: u32 = 3;
 pub const DYMESH_VERSION_PATCH: u32 = 0;
 
 /// The .dym format version this library decodes (`dymesh_format_version()`).
-pub const DYMESH_FORMAT_VERSION: u32 = 4;
+pub const DYMESH_FORMAT_VERSION: u32 = 5;
 
 /// Number of chunks a file may have (the length of `dymesh_info::chunk_tags`
 /// and `dymesh_info::chunk_sizes`; a chunk the file does not store has size 0).
-pub const DYMESH_CHUNK_COUNT: usize = 8;
+pub const DYMESH_CHUNK_COUNT: usize = 9;
 
 /// Largest value `dymesh_decoder_size()` returns on any target: a buffer of
 /// this many bytes always holds a decoder handle.
@@ -85,6 +85,9 @@ pub enum DymeshResult {
     DymeshOutputTooSmall = 10,
     /// The frame index is not below the frame count.
     DymeshFrameOutOfRange = 11,
+    /// The frame is in a temporal segment other than the one the decoder
+    /// holds (format 5): `dymesh_decoder_seek` loads it.
+    DymeshSegmentNotLoaded = 12,
     /// A required pointer argument is NULL.
     DymeshNullPointer = 100,
     /// A caller buffer other than an output array is too small: the decoder
@@ -108,7 +111,7 @@ pub enum DymeshResult {
 }
 
 /// Every result code, in order.
-const ALL_RESULTS: [DymeshResult; 19] = [
+const ALL_RESULTS: [DymeshResult; 20] = [
     DymeshResult::DymeshOk,
     DymeshResult::DymeshBadMagic,
     DymeshResult::DymeshUnsupportedVersion,
@@ -121,6 +124,7 @@ const ALL_RESULTS: [DymeshResult; 19] = [
     DymeshResult::DymeshWorkTooSmall,
     DymeshResult::DymeshOutputTooSmall,
     DymeshResult::DymeshFrameOutOfRange,
+    DymeshResult::DymeshSegmentNotLoaded,
     DymeshResult::DymeshNullPointer,
     DymeshResult::DymeshBufferTooSmall,
     DymeshResult::DymeshNotInitialised,
@@ -151,6 +155,9 @@ impl DymeshResult {
             DymeshResult::DymeshWorkTooSmall => "working memory too small",
             DymeshResult::DymeshOutputTooSmall => "output buffer too small",
             DymeshResult::DymeshFrameOutOfRange => "frame index out of range",
+            DymeshResult::DymeshSegmentNotLoaded => {
+                "frame not in the segment loaded (dymesh_decoder_seek loads it)"
+            }
             DymeshResult::DymeshNullPointer => "a required pointer argument is NULL",
             DymeshResult::DymeshBufferTooSmall => "decoder handle storage too small",
             DymeshResult::DymeshNotInitialised => "decoder handle not initialised",
@@ -181,6 +188,7 @@ impl From<Error> for DymeshResult {
             Error::WorkTooSmall { .. } => DymeshResult::DymeshWorkTooSmall,
             Error::OutputTooSmall { .. } => DymeshResult::DymeshOutputTooSmall,
             Error::FrameOutOfRange { .. } => DymeshResult::DymeshFrameOutOfRange,
+            Error::SegmentNotLoaded { .. } => DymeshResult::DymeshSegmentNotLoaded,
             _ => DymeshResult::DymeshUnknownError,
         }
     }
@@ -259,11 +267,20 @@ pub struct DymeshInfo {
     pub file_size: u64,
     /// Each chunk's four-character tag as a little-endian `uint32_t`, in
     /// file order ("CONN", "VMAP", "TRIS", "GRUP", "CLUS", "BASI", "MEAN",
-    /// "COEF").
+    /// "COEF", "SEGT"; a file of several segments stores SEGT and its
+    /// segments' CLUS, BASI, MEAN and COEF after it, length 0 here).
     pub chunk_tags: [u32; DYMESH_CHUNK_COUNT],
     /// Each chunk's length in bytes, in the same order (0 for a chunk the
     /// file does not store).
     pub chunk_sizes: [u32; DYMESH_CHUNK_COUNT],
+    /// Temporal segments (format 5): 1 for a file of one segment. In a
+    /// file of several, `cluster_count`, `basis_total`,
+    /// `coefficient_count` and `max_basis` are maxima over the segments,
+    /// and a frame decodes once its segment is loaded
+    /// (`dymesh_decoder_seek`).
+    pub segment_count: u32,
+    /// Most frames of a segment (the frame count for one segment).
+    pub segment_frames: u32,
 }
 
 impl From<&Info> for DymeshInfo {
@@ -305,6 +322,8 @@ impl From<&Info> for DymeshInfo {
             file_size: i.file_size,
             chunk_tags,
             chunk_sizes,
+            segment_count: i.segment_count,
+            segment_frames: i.segment_frames,
         }
     }
 }
@@ -751,9 +770,13 @@ pub unsafe extern "C" fn dymesh_decoder_triangles(
 /// Reads the handle only: several threads may decode frames of one handle
 /// at once (but not while `dymesh_decoder_triangles` runs).
 ///
+/// In a file of several temporal segments the frame must be in the
+/// segment loaded (`dymesh_decoder_seek`; the first after init).
+///
 /// Errors: `DYMESH_NULL_POINTER` (a NULL `out` with `out_len` 0 is
 /// `DYMESH_OUTPUT_TOO_SMALL`), `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
-/// `DYMESH_FRAME_OUT_OF_RANGE`, `DYMESH_OUTPUT_TOO_SMALL`.
+/// `DYMESH_FRAME_OUT_OF_RANGE`, `DYMESH_OUTPUT_TOO_SMALL`,
+/// `DYMESH_SEGMENT_NOT_LOADED`.
 ///
 /// # Safety
 /// `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
@@ -789,6 +812,33 @@ pub unsafe extern "C" fn dymesh_decoder_frame_lod(
         let h = handle(decoder)?;
         let out = triples(out, out_len)?;
         h.decoder.decode_frame_lod(frame, components, out)?;
+        Ok(())
+    })
+}
+
+/// Loads the temporal segment that holds frame `frame` into the decoder's
+/// working memory (format 5), if it holds another: then that segment's
+/// frames decode. Reads the segment table and that segment's bytes only.
+/// Nothing to do in a file of one segment. Needs exclusive use of the
+/// handle; the frames of the segment held may be decoded concurrently
+/// between seeks. A segment that fails to load (its checksum, its data)
+/// leaves no frame decodable until a seek succeeds, unless its checksum
+/// failed (then the segment held stays).
+///
+/// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`,
+/// `DYMESH_NOT_INITIALISED`, `DYMESH_FRAME_OUT_OF_RANGE`, or the decoder's
+/// error for bad data.
+///
+/// # Safety
+/// `decoder` must be NULL or a handle from `dymesh_decoder_init`.
+#[no_mangle]
+pub unsafe extern "C" fn dymesh_decoder_seek(
+    decoder: *mut DymeshDecoder,
+    frame: u32,
+) -> DymeshResult {
+    guard(|| {
+        handle(decoder)?;
+        (*decoder).decoder.seek(frame)?;
         Ok(())
     })
 }
@@ -872,6 +922,10 @@ mod tests {
             Error::FrameOutOfRange {
                 frame: 2,
                 frame_count: 1,
+            },
+            Error::SegmentNotLoaded {
+                frame: 2,
+                loaded: 0,
             },
         ];
         for (i, e) in errors.iter().enumerate() {

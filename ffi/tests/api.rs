@@ -76,6 +76,7 @@ fn header_declares_exactly_the_tested_functions() {
         "dymesh_decoder_frame_lod",
         "dymesh_decoder_frame_f32",
         "dymesh_decoder_frame_f32_lod",
+        "dymesh_decoder_seek",
     ];
     tested.sort_unstable();
     assert_eq!(declared, tested);
@@ -86,7 +87,7 @@ fn versions_and_sizes() {
     assert_eq!(dymesh_version(), 0x0000_0300); // 0.3.0
     let s = unsafe { CStr::from_ptr(dymesh_version_string()) };
     assert_eq!(s.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
-    assert_eq!(dymesh_format_version(), 4);
+    assert_eq!(dymesh_format_version(), 5);
     assert!(dymesh_decoder_size() <= DYMESH_DECODER_MAX_SIZE);
     assert!(dymesh_decoder_align() <= DYMESH_DECODER_MAX_ALIGN);
     assert!(dymesh_decoder_align().is_power_of_two());
@@ -200,7 +201,7 @@ fn info_read_and_work_words() {
     assert_eq!(info.work_words, words as u64);
     assert_eq!(info.work_bytes, 4 * words as u64);
     assert_eq!(info.file_size, VECTOR.len() as u64);
-    assert_eq!(info.version, 4);
+    assert_eq!(info.version, 5);
     assert!(info.cluster_count > 1);
     assert_eq!(info.keeps_order, 1);
     assert_eq!(&info.chunk_tags[0].to_le_bytes(), b"CONN");
@@ -608,4 +609,59 @@ fn a_file_without_triangles_takes_an_empty_null_triangle_array() {
 
 fn info_words() -> usize {
     info().work_words as usize
+}
+
+/// Format 5: a file of three temporal segments decodes every frame once
+/// `dymesh_decoder_seek` has loaded its segment; a frame of another
+/// segment is `DYMESH_SEGMENT_NOT_LOADED`, and a bad handle or frame is
+/// refused.
+#[test]
+fn seek_loads_the_segment_of_a_frame() {
+    const SEGMENTED: &[u8] = include_bytes!("../../tests/vectors/tube-cube-segments3.dym");
+    let mut info = DymeshInfo::default();
+    let r = unsafe { dymesh_info_read(SEGMENTED.as_ptr(), SEGMENTED.len(), &mut info) };
+    assert_eq!(r, DymeshOk);
+    assert_eq!(
+        (info.segment_count, info.segment_frames, info.frame_count),
+        (3, 12, 36)
+    );
+    let mut mem = handle_mem();
+    let mut work = vec![0i32; info.work_words as usize];
+    let mut d = null_mut();
+    let r = unsafe {
+        dymesh_decoder_init(
+            mem.as_mut_ptr().cast(),
+            mem.len() * 8,
+            SEGMENTED.as_ptr(),
+            SEGMENTED.len(),
+            work.as_mut_ptr(),
+            work.len(),
+            &mut d,
+        )
+    };
+    assert_eq!(r, DymeshOk);
+    let n = 3 * info.vertex_count as usize;
+    let mut out = vec![0i32; n];
+    assert_eq!(
+        unsafe { dymesh_decoder_frame(d, 11, out.as_mut_ptr(), n) },
+        DymeshOk
+    );
+    assert_eq!(
+        unsafe { dymesh_decoder_frame(d, 12, out.as_mut_ptr(), n) },
+        DymeshSegmentNotLoaded
+    );
+    for f in [12u32, 35, 0, 24] {
+        assert_eq!(unsafe { dymesh_decoder_seek(d, f) }, DymeshOk);
+        assert_eq!(
+            unsafe { dymesh_decoder_frame(d, f, out.as_mut_ptr(), n) },
+            DymeshOk
+        );
+    }
+    assert_eq!(unsafe { dymesh_decoder_seek(d, 36) }, DymeshFrameOutOfRange);
+    assert_eq!(
+        unsafe { dymesh_decoder_seek(null_mut(), 0) },
+        DymeshNullPointer
+    );
+    assert_eq!(unsafe { dymesh_decoder_deinit(d) }, DymeshOk);
+    assert_eq!(unsafe { dymesh_decoder_seek(d, 0) }, DymeshNotInitialised);
 }

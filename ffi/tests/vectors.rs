@@ -126,18 +126,31 @@ fn every_vector_matches_the_manifest_through_the_c_abi() {
             }
             "frame" => {
                 let mut g = vec![0i32; v];
+                // A file of several segments: load the frame's (format 5).
+                assert_eq!(
+                    unsafe { dymesh_decoder_seek(d, num(1)) },
+                    DymeshResult::DymeshOk
+                );
                 let r = unsafe { dymesh_decoder_frame(d, num(1), g.as_mut_ptr(), v) };
                 assert_eq!(r, DymeshResult::DymeshOk, "{}", name);
                 (hash32(&g, |x| x as u32), f[2])
             }
             "lod" => {
                 let mut g = vec![0i32; v];
+                assert_eq!(
+                    unsafe { dymesh_decoder_seek(d, num(2)) },
+                    DymeshResult::DymeshOk
+                );
                 let r = unsafe { dymesh_decoder_frame_lod(d, num(2), num(1), g.as_mut_ptr(), v) };
                 assert_eq!(r, DymeshResult::DymeshOk, "{}", name);
                 (hash32(&g, |x| x as u32), f[3])
             }
             "f32" => {
                 let mut p = vec![0f32; v];
+                assert_eq!(
+                    unsafe { dymesh_decoder_seek(d, num(1)) },
+                    DymeshResult::DymeshOk
+                );
                 let r = unsafe { dymesh_decoder_frame_f32(d, num(1), p.as_mut_ptr(), v) };
                 assert_eq!(r, DymeshResult::DymeshOk, "{}", name);
                 (hash32(&p, f32::to_bits), f[2])

@@ -18,7 +18,7 @@ use core::fmt;
 
 /// The format version this decoder reads; files of any other version, older
 /// or newer, are refused with [`Error::UnsupportedVersion`].
-pub const FORMAT_VERSION: u8 = 4;
+pub const FORMAT_VERSION: u8 = 5;
 
 /// The four magic bytes at the start of every file.
 pub const MAGIC: [u8; 4] = *b"DYMS";
@@ -31,9 +31,18 @@ pub const fn tag(name: &[u8; 4]) -> u32 {
 /// The tag that [`Error::ChecksumMismatch`] names for the header's own CRC.
 pub const HEADER_TAG: u32 = tag(b"HEAD");
 
-/// Most chunks in a file: the six every file has, and TRIS and GRUP, which
-/// only files that need them carry ([`Chunk::is_present`]).
-pub const CHUNK_COUNT: usize = 8;
+/// Most chunk table entries: CONN, VMAP, TRIS, GRUP, CLUS, BASI, MEAN,
+/// COEF and SEGT; which a file stores follows its flags
+/// ([`Chunk::is_present`]).
+pub const CHUNK_COUNT: usize = 9;
+
+/// The tag of the segment table chunk (FORMAT.md section 1.1).
+pub const SEGT_TAG: u32 = tag(b"SEGT");
+
+/// Words of one segment table entry: frame count, cluster count, basis
+/// total, coefficient count, max basis, basis words, then length and CRC of
+/// its CLUS, BASI, MEAN and COEF.
+pub const SEGMENT_ENTRY_WORDS: usize = 14;
 
 /// The chunks of a file, in the order they are stored. CONN, VMAP, CLUS,
 /// BASI, MEAN and COEF are in every file; TRIS and GRUP only where the
@@ -58,6 +67,9 @@ pub enum Chunk {
     Mean,
     /// PCA coefficients (section 8).
     Coef,
+    /// Segment table (section 1.1): only in a file with [`FLAG_SEGMENTS`],
+    /// whose CLUS, BASI, MEAN and COEF are then per segment, after it.
+    Segt,
 }
 
 impl Chunk {
@@ -71,7 +83,11 @@ impl Chunk {
         Chunk::Basi,
         Chunk::Mean,
         Chunk::Coef,
+        Chunk::Segt,
     ];
+
+    /// The chunks a segment holds (one segment's model), in storage order.
+    pub const SEGMENT: [Chunk; 4] = [Chunk::Clus, Chunk::Basi, Chunk::Mean, Chunk::Coef];
 
     /// Its position in [`Header::chunks`] (every chunk has one, present or not).
     pub const fn index(self) -> usize {
@@ -89,6 +105,7 @@ impl Chunk {
             Chunk::Basi => b"BASI",
             Chunk::Mean => b"MEAN",
             Chunk::Coef => b"COEF",
+            Chunk::Segt => b"SEGT",
         }
     }
 
@@ -103,13 +120,18 @@ impl Chunk {
     }
 
     /// Whether a file with these header `flags` and `named_groups` group
-    /// table entries stores this chunk: TRIS with [`FLAG_MESH`] or more than
-    /// one group, GRUP with [`FLAG_GROUPS`], the others always.
+    /// table entries lists this chunk in its chunk table: TRIS with
+    /// [`FLAG_MESH`] or more than one group, GRUP with [`FLAG_GROUPS`];
+    /// with [`FLAG_SEGMENTS`] SEGT, and CLUS, BASI, MEAN and COEF not (they
+    /// are in the segments); CONN and VMAP always.
     pub const fn is_present(self, flags: u8, named_groups: u32) -> bool {
+        let segmented = flags & FLAG_SEGMENTS != 0;
         match self {
             Chunk::Tris => flags & FLAG_MESH != 0 || named_groups > 1,
             Chunk::Grup => flags & FLAG_GROUPS != 0,
-            _ => true,
+            Chunk::Segt => segmented,
+            Chunk::Clus | Chunk::Basi | Chunk::Mean | Chunk::Coef => !segmented,
+            Chunk::Conn | Chunk::Vmap => true,
         }
     }
 }
@@ -128,7 +150,11 @@ pub const FLAG_MESH: u8 = 2;
 pub const FLAG_GROUPS: u8 = 4;
 /// Header flag: the time block (frame rate and start time) follows.
 pub const FLAG_TIME: u8 = 8;
-const KNOWN_FLAGS: u8 = FLAG_KEEPS_ORDER | FLAG_MESH | FLAG_GROUPS | FLAG_TIME;
+/// Header flag (format 5): the segment block (segment count, most frames
+/// of a segment) follows, the chunk table ends with SEGT, and each
+/// segment's CLUS, BASI, MEAN and COEF follow the chunks.
+pub const FLAG_SEGMENTS: u8 = 16;
+const KNOWN_FLAGS: u8 = FLAG_KEEPS_ORDER | FLAG_MESH | FLAG_GROUPS | FLAG_TIME | FLAG_SEGMENTS;
 
 /// Bytes of the optional header blocks that `flags` switch on.
 pub const fn block_bytes(flags: u8) -> usize {
@@ -141,6 +167,9 @@ pub const fn block_bytes(flags: u8) -> usize {
     }
     if flags & FLAG_TIME != 0 {
         n += 16;
+    }
+    if flags & FLAG_SEGMENTS != 0 {
+        n += 8;
     }
     n
 }
@@ -175,6 +204,24 @@ pub fn reseal(bytes: &mut [u8]) {
         let e = table + 12 * i;
         let len = u32::from_le_bytes(bytes[e + 4..e + 8].try_into().unwrap()) as usize;
         let stop = offset.saturating_add(len).min(bytes.len());
+        let tag = u32::from_le_bytes(bytes[e..e + 4].try_into().unwrap());
+        if tag == SEGT_TAG && flags & FLAG_SEGMENTS != 0 {
+            // The segments' chunks follow the table: their CRCs first.
+            let (head, tail) = bytes.split_at_mut(stop);
+            let table = &mut head[offset.min(stop)..];
+            let mut at = 0usize;
+            for entry in table.chunks_exact_mut(4 * SEGMENT_ENTRY_WORDS) {
+                for k in 0..4 {
+                    let w = 4 * (6 + 2 * k);
+                    let n = u32::from_le_bytes(entry[w..w + 4].try_into().unwrap()) as usize;
+                    let from = at.min(tail.len());
+                    let to = at.saturating_add(n).min(tail.len());
+                    let c = super::crc::crc32(&tail[from..to]);
+                    entry[w + 4..w + 8].copy_from_slice(&c.to_le_bytes());
+                    at = at.saturating_add(n);
+                }
+            }
+        }
         let crc = super::crc::crc32(&bytes[offset.min(stop)..stop]);
         bytes[e + 8..e + 12].copy_from_slice(&crc.to_le_bytes());
         offset = stop;
@@ -301,6 +348,78 @@ impl fmt::Debug for ChunkEntry {
     }
 }
 
+/// One temporal segment of a file (format 5, FORMAT.md section 1.1): its
+/// frames and its own cluster PCA model (CLUS, BASI, MEAN and COEF), which
+/// the decoder loads into the working memory on its own. A file without
+/// [`FLAG_SEGMENTS`] is one segment, its header's counts and chunks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Segment {
+    /// Its place in the segment table.
+    pub index: u32,
+    /// Its first frame in the file.
+    pub first_frame: u32,
+    /// Its frames.
+    pub frame_count: u32,
+    /// Its clusters.
+    pub cluster_count: u32,
+    /// Sum of its clusters' basis sizes.
+    pub basis_total: u32,
+    /// Sum over geometry vertices of their cluster's basis size.
+    pub coefficient_count: u32,
+    /// Its largest basis.
+    pub max_basis: u32,
+    /// Words of its bit-packed bases.
+    pub basis_words: u32,
+    /// Its CLUS, BASI, MEAN and COEF chunks ([`Chunk::SEGMENT`] order),
+    /// offsets from the start of the file.
+    pub chunks: [ChunkEntry; 4],
+}
+
+impl Segment {
+    /// Its frames in the file.
+    pub fn frames(&self) -> core::ops::Range<u32> {
+        self.first_frame..self.first_frame + self.frame_count
+    }
+
+    /// Its bytes in the file: its four chunks, back to back.
+    pub fn byte_range(&self) -> core::ops::Range<usize> {
+        let start = self.chunks[0].offset as usize;
+        let end = self.chunks[3].offset as usize + self.chunks[3].length as usize;
+        start..end
+    }
+
+    /// The entry of chunk `chunk` (one of [`Chunk::SEGMENT`]).
+    pub(crate) fn entry(&self, chunk: Chunk) -> &ChunkEntry {
+        let i = match chunk {
+            Chunk::Clus => 0,
+            Chunk::Basi => 1,
+            Chunk::Mean => 2,
+            _ => 3,
+        };
+        &self.chunks[i]
+    }
+
+    /// The bytes of its chunk `chunk` (one of [`Chunk::SEGMENT`]).
+    pub(crate) fn chunk<'a>(&self, file: &'a [u8], chunk: Chunk) -> Result<&'a [u8], Error> {
+        let e = self.entry(chunk);
+        let start = e.offset as usize;
+        let end = start
+            .checked_add(e.length as usize)
+            .ok_or(Error::Truncated)?;
+        file.get(start..end).ok_or(Error::Truncated)
+    }
+
+    /// Checks its four chunks' CRC-32s against the bytes of `file`.
+    pub fn check_chunks(&self, file: &[u8]) -> Result<(), Error> {
+        for c in Chunk::SEGMENT {
+            if crc32(self.chunk(file, c)?) != self.entry(c).crc {
+                return Err(Error::ChecksumMismatch { chunk: c.tag() });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Everything the header tells, read without decoding anything: the fields
 /// of FORMAT.md section 1 and the chunk table, checked against the limits,
 /// and what follows from them (the file size, the working memory needed).
@@ -365,6 +484,13 @@ pub struct Header {
     pub chunks: [ChunkEntry; CHUNK_COUNT],
     /// Total file size the header declares.
     pub file_size: u64,
+    /// Temporal segments (format 5): 1 for a file without
+    /// [`FLAG_SEGMENTS`], whose one segment is its CLUS, BASI, MEAN and COEF
+    /// chunks.
+    pub segment_count: u32,
+    /// Most frames of a segment: what sizes the working memory (the frame
+    /// count for a file of one segment).
+    pub segment_frames: u32,
 }
 
 // Encoder-side: not part of the decoder's public `Info`.
@@ -393,6 +519,8 @@ impl Default for Header {
             grid_step: 0.0,
             chunks: [ChunkEntry::default(); CHUNK_COUNT],
             file_size: 0,
+            segment_count: 1,
+            segment_frames: 0,
         };
         let empty: [&[u8]; CHUNK_COUNT] = [&[]; CHUNK_COUNT];
         // Empty chunks always fit.
@@ -514,6 +642,10 @@ impl Header {
             t.start = f64::from_bits(u64::from(hi) << 32 | u64::from(lo));
             self.time = Some(t);
         }
+        if self.flags & FLAG_SEGMENTS != 0 {
+            io.word(&mut self.segment_count)?;
+            io.word(&mut self.segment_frames)?;
+        }
         let (flags, groups) = (self.flags, self.named_groups);
         for (e, chunk) in self.chunks.iter_mut().zip(Chunk::ALL) {
             if chunk.is_present(flags, groups) {
@@ -528,7 +660,7 @@ impl Header {
     /// The flags that describe this header's counts: [`FLAG_KEEPS_ORDER`]
     /// as set, the block flags from what the blocks would hold.
     fn derived_flags(&self) -> u8 {
-        let mut f = self.flags & FLAG_KEEPS_ORDER;
+        let mut f = self.flags & (FLAG_KEEPS_ORDER | FLAG_SEGMENTS);
         if self.connectivity.vertex_count != self.vertex_count
             || self.alias_count != 0
             || self.side_triangle_count != 0
@@ -643,8 +775,18 @@ impl Header {
                 return Err(Error::InvalidHeader);
             }
         }
+        if h.flags & FLAG_SEGMENTS == 0 {
+            h.segment_count = 1;
+            h.segment_frames = h.frame_count;
+        }
         h.file_size = offset;
         h.validate()?;
+        if h.flags & FLAG_SEGMENTS != 0 {
+            h.file_size += h.check_segment_table(bytes)?;
+            if h.file_size > u64::from(u32::MAX) {
+                return Err(Chunk::Segt.corrupt());
+            }
+        }
         if (bytes.len() as u64) < h.file_size {
             return Err(Error::Truncated);
         }
@@ -731,6 +873,22 @@ impl Header {
             };
             offset += u64::from(length);
         }
+        if self.flags & FLAG_SEGMENTS != 0 {
+            let table = bodies[Chunk::Segt.index()];
+            for entry in table.chunks(4 * SEGMENT_ENTRY_WORDS) {
+                let word = |i: usize| {
+                    entry
+                        .get(4 * i..4 * i + 4)
+                        .map_or(0, |b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                };
+                for k in 0..4 {
+                    offset += u64::from(word(6 + 2 * k));
+                }
+            }
+        } else {
+            self.segment_count = 1;
+            self.segment_frames = self.frame_count;
+        }
         if offset > u64::from(u32::MAX) {
             return Err(Error::InvalidHeader);
         }
@@ -762,13 +920,19 @@ impl Header {
             && self.cluster_count >= 1
             && self.cluster_count <= MAX_CLUSTERS
             && u64::from(self.cluster_count) <= geometry
+            && self.segment_count >= 1
+            && self.segment_count <= self.frame_count
+            && self.segment_frames >= 1
+            && self.segment_frames <= self.frame_count
+            && (self.flags & FLAG_SEGMENTS != 0
+                || (self.segment_count == 1 && self.segment_frames == self.frame_count))
             && self.max_basis <= MAX_BASIS
-            && self.max_basis <= 3 * self.frame_count
+            && self.max_basis <= 3 * self.segment_frames
             && u64::from(self.basis_total)
                 <= u64::from(self.max_basis) * u64::from(self.cluster_count)
             && u64::from(self.coefficient_count) <= u64::from(self.max_basis) * geometry
             && u64::from(self.basis_words)
-                <= u64::from(self.basis_total) * (u64::from(self.frame_count) * 3 / 2 + 1)
+                <= u64::from(self.basis_total) * (u64::from(self.segment_frames) * 3 / 2 + 1)
             && self.grid_step.is_finite()
             && self.grid_step > 0.0
             && self.grid_origin.iter().all(|x| x.is_finite());
@@ -867,7 +1031,7 @@ impl Header {
             extras: self.vertex_count.checked_sub(geometry)? as usize,
             groups: self.named_groups as usize,
             clusters: self.cluster_count as usize,
-            frames: self.frame_count as usize,
+            frames: self.segment_frames as usize,
             components: self.basis_total as usize,
             coefficients: self.coefficient_count as usize,
             basis_words: self.basis_words as usize,
@@ -885,6 +1049,153 @@ impl Header {
             .checked_add(e.length as usize)
             .ok_or(Error::Truncated)?;
         file.get(start..end).ok_or(Error::Truncated)
+    }
+
+    /// True for a file of several temporal segments ([`FLAG_SEGMENTS`]).
+    pub fn is_segmented(&self) -> bool {
+        self.flags & FLAG_SEGMENTS != 0
+    }
+
+    /// The segment table's bytes (SEGT), empty for a file of one segment.
+    fn segment_table<'a>(&self, file: &'a [u8]) -> Result<&'a [u8], Error> {
+        if !self.is_segmented() {
+            return Ok(&[]);
+        }
+        self.chunk(file, Chunk::Segt)
+    }
+
+    /// Reads the segment table of `file` (checked by [`Header::parse`]) up
+    /// to segment `s`: segment `s` with its frames and where its chunks
+    /// are, or `None` past the table. Reads only the table.
+    fn walk_segments(
+        &self,
+        file: &[u8],
+        mut stop: impl FnMut(&Segment) -> bool,
+    ) -> Result<Segment, Error> {
+        if !self.is_segmented() {
+            let mut chunks = [ChunkEntry::default(); 4];
+            for (e, c) in chunks.iter_mut().zip(Chunk::SEGMENT) {
+                *e = self.chunks[c.index()];
+            }
+            let seg = Segment {
+                index: 0,
+                first_frame: 0,
+                frame_count: self.frame_count,
+                cluster_count: self.cluster_count,
+                basis_total: self.basis_total,
+                coefficient_count: self.coefficient_count,
+                max_basis: self.max_basis,
+                basis_words: self.basis_words,
+                chunks,
+            };
+            return if stop(&seg) {
+                Ok(seg)
+            } else {
+                Err(Chunk::Segt.corrupt())
+            };
+        }
+        let table = self.segment_table(file)?;
+        let segt = &self.chunks[Chunk::Segt.index()];
+        let mut offset = u64::from(segt.offset) + u64::from(segt.length);
+        let mut first = 0u32;
+        for (i, entry) in table.chunks_exact(4 * SEGMENT_ENTRY_WORDS).enumerate() {
+            let mut r = Reader::new(entry);
+            let mut w = [0u32; SEGMENT_ENTRY_WORDS];
+            for x in &mut w {
+                *x = r.u32()?;
+            }
+            let mut chunks = [ChunkEntry::default(); 4];
+            for (k, (e, c)) in chunks.iter_mut().zip(Chunk::SEGMENT).enumerate() {
+                *e = ChunkEntry {
+                    tag: c.tag(),
+                    offset: u32::try_from(offset).map_err(|_| Chunk::Segt.corrupt())?,
+                    length: w[6 + 2 * k],
+                    crc: w[7 + 2 * k],
+                };
+                offset += u64::from(e.length);
+            }
+            let seg = Segment {
+                index: i as u32,
+                first_frame: first,
+                frame_count: w[0],
+                cluster_count: w[1],
+                basis_total: w[2],
+                coefficient_count: w[3],
+                max_basis: w[4],
+                basis_words: w[5],
+                chunks,
+            };
+            if stop(&seg) {
+                return Ok(seg);
+            }
+            first = first.saturating_add(w[0]);
+        }
+        Err(Chunk::Segt.corrupt())
+    }
+
+    /// Segment `s` of `file` (`s < segment_count`), from the segment table
+    /// alone; [`Error::Corrupt`] (SEGT) for a segment the table does not
+    /// have.
+    pub fn segment(&self, file: &[u8], s: u32) -> Result<Segment, Error> {
+        self.walk_segments(file, |seg| seg.index == s)
+    }
+
+    /// The segment that holds frame `frame` (`frame < frame_count`).
+    pub fn segment_of_frame(&self, file: &[u8], frame: u32) -> Result<Segment, Error> {
+        if frame >= self.frame_count {
+            return Err(Error::FrameOutOfRange {
+                frame,
+                frame_count: self.frame_count,
+            });
+        }
+        self.walk_segments(file, |seg| seg.frames().contains(&frame))
+    }
+
+    /// Checks the segment table (SEGT) of a segmented file against the
+    /// header: its CRC, its length (one entry per segment), every entry's
+    /// counts within its own limits and the header's maxima, the frame
+    /// counts summing to the file's. Returns the bytes of all segments.
+    fn check_segment_table(&self, bytes: &[u8]) -> Result<u64, Error> {
+        let e = &self.chunks[Chunk::Segt.index()];
+        let table = self.chunk(bytes, Chunk::Segt)?;
+        if crc32(table) != e.crc {
+            return Err(Error::ChecksumMismatch { chunk: SEGT_TAG });
+        }
+        let corrupt = Chunk::Segt.corrupt();
+        if table.len() as u64 != u64::from(self.segment_count) * 4 * SEGMENT_ENTRY_WORDS as u64 {
+            return Err(corrupt);
+        }
+        let geometry = u64::from(self.geometry_vertex_count());
+        let mut frames = 0u64;
+        let mut total = 0u64;
+        let mut bad = false;
+        let last = self.walk_segments(bytes, |s| {
+            let (k, n, f) = (
+                u64::from(s.cluster_count),
+                u64::from(s.max_basis),
+                u64::from(s.frame_count),
+            );
+            let ok = s.frame_count >= 1
+                && s.frame_count <= self.segment_frames
+                && s.cluster_count >= 1
+                && s.cluster_count <= self.cluster_count
+                && s.basis_total <= self.basis_total
+                && s.coefficient_count <= self.coefficient_count
+                && s.max_basis <= self.max_basis
+                && s.basis_words <= self.basis_words
+                && n <= 3 * f
+                && u64::from(s.basis_total) <= n * k
+                && u64::from(s.coefficient_count) <= n * geometry
+                && u64::from(s.basis_words) <= u64::from(s.basis_total) * (3 * f / 2 + 1);
+            bad |= !ok;
+            frames += f;
+            total += s.chunks.iter().map(|c| u64::from(c.length)).sum::<u64>();
+            bad || s.index + 1 == self.segment_count
+        })?;
+        if bad || last.index + 1 != self.segment_count || frames != u64::from(self.frame_count) {
+            return Err(corrupt);
+        }
+        Ok(total)
     }
 
     /// Checks every stored chunk's CRC-32 against the bytes of `file`.
@@ -955,7 +1266,7 @@ mod tests {
     /// size of format 2's header.
     #[test]
     fn header_round_trips_through_its_bytes() {
-        let (parsed, file) = round_trip(sample(), [7, 0, 0, 0, 19, 1, 300, 5]);
+        let (parsed, file) = round_trip(sample(), [7, 0, 0, 0, 19, 1, 300, 5, 0]);
         assert_eq!(parsed.header_bytes(), 72 + 6 * 12 + 4);
         assert_eq!(parsed.chunk_count(), 6);
         assert_eq!(
@@ -964,7 +1275,7 @@ mod tests {
         );
         // Byte for byte where FORMAT.md puts the fields.
         let word = |at: usize| u32::from_le_bytes(file[at..at + 4].try_into().unwrap());
-        assert_eq!(&file[..8], b"DYMS\x04\x01\x06\x00");
+        assert_eq!(&file[..8], b"DYMS\x05\x01\x06\x00");
         assert_eq!(
             [word(8), word(36), word(48), word(52)],
             [70_001, 29, 83, 98_765]
@@ -1002,7 +1313,7 @@ mod tests {
             rate_denominator: 1001,
             start: -0.125,
         });
-        let (parsed, file) = round_trip(h, [7, 3, 2, 9, 19, 1, 300, 5]);
+        let (parsed, file) = round_trip(h, [7, 3, 2, 9, 19, 1, 300, 5, 0]);
         assert_eq!(
             parsed.flags,
             FLAG_KEEPS_ORDER | FLAG_MESH | FLAG_GROUPS | FLAG_TIME
@@ -1018,7 +1329,7 @@ mod tests {
         assert_eq!([word(72), word(76), word(80), word(84)], [60_017, 13, 5, 3]);
         assert_eq!([word(88), word(92)], [30_000, 1001]);
         // Unknown flags and a zero rate are refused.
-        for (at, value) in [(5usize, 0x1fu8), (88, 0)] {
+        for (at, value) in [(5usize, 0x2fu8), (88, 0)] {
             let mut bad = file.clone();
             bad[at] = value;
             if at == 88 {
@@ -1029,6 +1340,69 @@ mod tests {
             bad[n - 4..n].copy_from_slice(&crc.to_le_bytes());
             assert_eq!(Header::parse(&bad), Err(Error::InvalidHeader));
         }
+    }
+
+    /// A file of two segments: the segment block, a chunk table of the
+    /// globals and SEGT, each segment's counts and chunks where the table
+    /// puts them, and a file size that counts the segments.
+    #[test]
+    fn segmented_header_round_trips() {
+        let mut h = sample();
+        h.flags |= FLAG_SEGMENTS;
+        h.segment_count = 2;
+        h.segment_frames = 251;
+        let entries: [[u32; SEGMENT_ENTRY_WORDS]; 2] = [
+            [251, 17, 411, 1_234_567, 57, 98_765, 3, 0, 4, 0, 5, 0, 6, 0],
+            [50, 9, 200, 1_000_000, 40, 10_000, 1, 0, 1, 0, 2, 0, 2, 0],
+        ];
+        let segment_bytes: u32 = entries.iter().map(|e| e[6] + e[8] + e[10] + e[12]).sum();
+        let mut bodies: std::vec::Vec<std::vec::Vec<u8>> =
+            std::vec![std::vec![0u8; 0]; CHUNK_COUNT];
+        bodies[Chunk::Conn.index()] = std::vec![1; 7];
+        bodies[Chunk::Vmap.index()] = std::vec![2; 3];
+        let mut tail = std::vec::Vec::new();
+        let mut table = std::vec::Vec::new();
+        for mut e in entries {
+            for k in 0..4 {
+                let chunk: std::vec::Vec<u8> = (0..e[6 + 2 * k]).map(|i| i as u8 + 1).collect();
+                e[7 + 2 * k] = crc32(&chunk);
+                tail.extend_from_slice(&chunk);
+            }
+            table.extend(e.iter().flat_map(|w| w.to_le_bytes()));
+        }
+        bodies[Chunk::Segt.index()] = table;
+        let refs: [&[u8]; CHUNK_COUNT] = core::array::from_fn(|i| bodies[i].as_slice());
+        h.set_chunks(refs).unwrap();
+        assert_eq!(h.chunk_count(), 3);
+        let mut file = std::vec![0u8; h.header_bytes()];
+        h.write_into(&mut file).unwrap();
+        for b in &bodies {
+            file.extend_from_slice(b);
+        }
+        file.extend_from_slice(&tail);
+        assert_eq!(h.header_bytes(), 72 + 8 + 3 * 12 + 4);
+        assert_eq!(h.file_size, file.len() as u64);
+        let parsed = Header::parse(&file).unwrap();
+        assert_eq!(parsed, h);
+        assert_eq!(
+            parsed.file_size,
+            parsed.header_bytes() as u64 + 10 + 112 + u64::from(segment_bytes)
+        );
+        let word = |at: usize| u32::from_le_bytes(file[at..at + 4].try_into().unwrap());
+        assert_eq!(file[5], FLAG_KEEPS_ORDER | FLAG_SEGMENTS);
+        assert_eq!([word(72), word(76)], [2, 251]);
+        assert_eq!(word(80 + 24), SEGT_TAG);
+        let s = parsed.segment(&file, 1).unwrap();
+        assert_eq!(
+            (s.first_frame, s.frame_count, s.cluster_count),
+            (251, 50, 9)
+        );
+        assert_eq!(s.byte_range().end, file.len());
+        assert_eq!(s.check_chunks(&file), Ok(()));
+        assert_eq!(parsed.segment_of_frame(&file, 250).unwrap().index, 0);
+        assert_eq!(parsed.segment_of_frame(&file, 251).unwrap().index, 1);
+        assert_eq!(parsed.layout().unwrap().means.len(), 3 * 251 * 17);
+        assert!(parsed.segment(&file, 2).is_err());
     }
 
     /// `Info`'s `Debug` names each chunk by its tag.

@@ -57,7 +57,7 @@ pub fn decode_everything(bytes: &[u8]) -> Result<bool, Error> {
     for c in 0..info.cluster_count {
         let cluster = dec.cluster(c).expect("every cluster below the count");
         assert!(cluster.basis_size() <= info.max_basis);
-        assert_eq!(cluster.mean().len(), 3 * info.frame_count as usize);
+        assert_eq!(cluster.mean().len(), 3 * dec.segment().frame_count as usize);
         for k in 0..cluster.basis_size() {
             assert!(cluster.basis_value(0, k).is_some());
         }
@@ -74,6 +74,7 @@ pub fn decode_everything(bytes: &[u8]) -> Result<bool, Error> {
     let mut grid = vec![[0i32; 3]; v];
     let mut pos = vec![[0f32; 3]; v];
     for f in 0..frames {
+        dec.seek(f)?;
         dec.decode_frame(f, &mut grid)?;
         dec.decode_frame_f32(f, &mut pos)?;
         for (g, p) in grid.iter().zip(&pos) {

@@ -786,6 +786,7 @@ fn cluster_sizes_overflowing_32_bits() -> HostileFile {
         empty.clone(),
         empty.clone(),
         empty,
+        Vec::new(), // SEGT: not stored (one segment)
     ];
     HostileFile {
         name: "clus-sum-overflow.dym",

@@ -1077,6 +1077,7 @@ impl Vector {
                 basi.finish(),
                 mean.finish(),
                 coef.finish(),
+                Vec::new(), // SEGT: not stored (one segment)
             ],
         );
 

@@ -221,6 +221,14 @@ impl PcaModel {
     /// Decodes `bytes` and reads the model out of the decoder.
     pub fn new(bytes: &[u8]) -> Result<PcaModel, ExportError> {
         let info = Info::parse(bytes)?;
+        if info.is_segmented() {
+            // One model per segment: not one set of morph targets.
+            return Err(ExportError::Options(format!(
+                "the file has {} temporal segments, each with its own PCA model: \
+                 glTF export needs a file of one segment (encode with --segment-frames {} or more)",
+                info.segment_count, info.frame_count
+            )));
+        }
         let mut work = vec![0i32; info.work_words()];
         let v = info.vertex_count as usize;
         let frames = info.frame_count as usize;

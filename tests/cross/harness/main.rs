@@ -129,7 +129,8 @@ fn decode(kind: &str, f: &[&str], mut d: Decoder, info: &Info) -> Option<(String
         }
         ("frame", 3) => {
             let mut g = vec![[0i32; 3]; v];
-            let got = match d.decode_frame(num(1)?, &mut g) {
+            let frame = num(1)?;
+            let got = match d.seek(frame).and_then(|_| d.decode_frame(frame, &mut g)) {
                 Ok(()) => hash_i32(&g),
                 Err(e) => format!("error {}", e),
             };
@@ -137,7 +138,11 @@ fn decode(kind: &str, f: &[&str], mut d: Decoder, info: &Info) -> Option<(String
         }
         ("lod", 4) => {
             let mut g = vec![[0i32; 3]; v];
-            let got = match d.decode_frame_lod(num(2)?, num(1)?, &mut g) {
+            let frame = num(2)?;
+            let got = match d
+                .seek(frame)
+                .and_then(|_| d.decode_frame_lod(frame, num(1)?, &mut g))
+            {
                 Ok(()) => hash_i32(&g),
                 Err(e) => format!("error {}", e),
             };
@@ -185,7 +190,8 @@ fn decode(kind: &str, f: &[&str], mut d: Decoder, info: &Info) -> Option<(String
         }
         ("f32", 3) => {
             let mut p = vec![[0f32; 3]; v];
-            let got = match d.decode_frame_f32(num(1)?, &mut p) {
+            let frame = num(1)?;
+            let got = match d.seek(frame).and_then(|_| d.decode_frame_f32(frame, &mut p)) {
                 Ok(()) => {
                     let mut h = Sha256::new();
                     for x in p.iter().flatten() {

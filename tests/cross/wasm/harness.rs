@@ -79,6 +79,7 @@ fn code(e: Error) -> i32 {
         Error::WorkTooSmall { .. } => 9,
         Error::OutputTooSmall { .. } => 10,
         Error::FrameOutOfRange { .. } => 11,
+        Error::SegmentNotLoaded { .. } => 12,
         _ => 198,
     })
 }
@@ -164,6 +165,12 @@ pub extern "C" fn decode(len: u32, what: u32, frame: u32, components: u32) -> i3
     };
     let info = *d.info();
     let (t, v) = (info.triangle_count as usize, info.vertex_count as usize);
+    // A file of several temporal segments: load the frame's.
+    if what != 0 {
+        if let Err(e) = d.seek(frame) {
+            return code(e);
+        }
+    }
     let r = unsafe {
         match what {
             0 => d.triangles(&mut TRIANGLES[..]).map(|_| 3 * t),

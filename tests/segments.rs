@@ -1,0 +1,308 @@
+//! Temporal segments (format 5): an animation longer than
+//! `--segment-frames` is split into segments of near-equal length, each
+//! with its own model; any frame decodes from the header, the global
+//! chunks, the segment table and its own segment; every malformed table is
+//! a typed error.
+
+use dymesh::reseal;
+use dymesh_cli::synth::{generate, SynthParams};
+use dymesh_decoder::codec::format::{Chunk, FLAG_SEGMENTS, SEGMENT_ENTRY_WORDS, SEGT_TAG};
+use dymesh_decoder::{Decoder, Error, Info};
+use dymesh_encoder::encode::segment_ranges;
+use dymesh_encoder::metrics::kg_error;
+use dymesh_encoder::{decode_all, encode, Animation, ClusterCount, Options, Target};
+use std::sync::OnceLock;
+
+const TARGET: f64 = 0.5;
+
+fn animation() -> &'static Animation {
+    static ANIM: OnceLock<Animation> = OnceLock::new();
+    ANIM.get_or_init(|| {
+        generate(&SynthParams {
+            around: 16,
+            along: 10,
+            frames: 90,
+        })
+    })
+}
+
+fn options() -> Options {
+    Options {
+        target: Target::Kg(TARGET),
+        clusters: ClusterCount::Fixed(2),
+        refine_rounds: 1,
+        segment_frames: 32,
+        ..Options::default()
+    }
+}
+
+/// The three-segment file of [`animation`] (90 frames, at most 32 a
+/// segment: 30 + 30 + 30).
+fn segmented() -> &'static (Vec<u8>, f64) {
+    static FILE: OnceLock<(Vec<u8>, f64)> = OnceLock::new();
+    FILE.get_or_init(|| {
+        let e = encode(animation(), &options()).expect("encodes");
+        assert_eq!(e.segment_frames, vec![30, 30, 30]);
+        (e.bytes, e.kg)
+    })
+}
+
+#[test]
+fn segments_are_near_equal() {
+    let lens = |f, n| {
+        segment_ranges(f, n)
+            .iter()
+            .map(|r| r.len())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(lens(1000, 512), vec![500, 500]);
+    assert_eq!(lens(400, 512), vec![400]);
+    assert_eq!(lens(1025, 512), vec![342, 342, 341]);
+    assert_eq!(lens(7, 1), vec![1; 7]);
+    let r = segment_ranges(2003, 500);
+    assert_eq!(r.first().unwrap().start, 0);
+    assert_eq!(r.last().unwrap().end, 2003);
+    assert!(r.windows(2).all(|w| w[0].end == w[1].start));
+}
+
+/// The written file meets the KG target over all its frames (each segment
+/// met it against its own denominator), measured independently here.
+#[test]
+fn segmented_file_decodes_within_its_target() {
+    let (bytes, kg) = segmented();
+    let info = Info::parse(bytes).unwrap();
+    assert!(info.is_segmented());
+    assert_eq!(info.flags & FLAG_SEGMENTS, FLAG_SEGMENTS);
+    assert_eq!((info.segment_count, info.segment_frames), (3, 30));
+    assert_eq!(info.frame_count, 90);
+    let decoded = decode_all(bytes).unwrap();
+    let measured = kg_error(animation(), &decoded.positions);
+    assert!((measured - kg).abs() < 1e-9, "{measured} vs {kg}");
+    assert!(measured <= TARGET, "{measured}");
+    assert_eq!(
+        dymesh::canonical_triangles(&decoded.triangles),
+        dymesh::canonical_triangles(&animation().triangles)
+    );
+    // Segments have their own frames and models.
+    let mut first = 0;
+    for s in 0..3 {
+        let seg = info.segment(bytes, s).unwrap();
+        assert_eq!(seg.frames(), first..first + 30);
+        assert!(seg.cluster_count <= info.cluster_count);
+        assert!(seg.max_basis <= info.max_basis);
+        first += 30;
+    }
+    // The memory is one segment's: the same file as one segment needs more.
+    let whole = encode(
+        animation(),
+        &Options {
+            segment_frames: 90,
+            ..options()
+        },
+    )
+    .unwrap();
+    let one = Info::parse(&whole.bytes).unwrap();
+    assert!(!one.is_segmented());
+    assert_eq!(one.segment_count, 1);
+    assert!(info.work_words() < one.work_words());
+}
+
+/// Every frame decodes from the header, the global chunks, the segment
+/// table and its own segment: in a copy of the file whose other segments
+/// are garbage, each segment's frames decode exactly as in the clean file.
+#[test]
+fn a_frame_reads_only_its_segment() {
+    let (bytes, _) = segmented();
+    let info = Info::parse(bytes).unwrap();
+    let v = info.vertex_count as usize;
+    let reference = decode_all(bytes).unwrap().positions;
+    let segt = info.chunks[Chunk::Segt.index()];
+    let globals_end = (segt.offset + segt.length) as usize;
+    for s in 0..info.segment_count {
+        let seg = info.segment(bytes, s).unwrap();
+        let mine = seg.byte_range();
+        let mut garbled = bytes.clone();
+        let mut touched = 0usize;
+        for (i, b) in garbled.iter_mut().enumerate() {
+            if i >= globals_end && !mine.contains(&i) {
+                *b ^= 0x5a ^ (i as u8);
+            } else {
+                touched += 1;
+            }
+        }
+        // Header + globals + table + this segment only.
+        assert_eq!(touched, globals_end + mine.len());
+        assert!(touched < bytes.len());
+        let mut work = vec![0i32; info.work_words()];
+        let dec = Decoder::with_segment(&garbled, &mut work, s).unwrap();
+        let mut frame = vec![[0f32; 3]; v];
+        for f in seg.frames() {
+            dec.decode_frame_f32(f, &mut frame).unwrap();
+            let want = &reference[f as usize * v * 3..][..v * 3];
+            assert!(frame
+                .iter()
+                .flatten()
+                .zip(want)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+        // Loading a garbled segment is a typed error.
+        let other = (s + 1) % info.segment_count;
+        let mut work = vec![0i32; info.work_words()];
+        let mut dec = Decoder::with_segment(&garbled, &mut work, s).unwrap();
+        assert!(matches!(
+            dec.load_segment(other),
+            Err(Error::ChecksumMismatch { .. })
+        ));
+        // The CRCs are checked before the memory is touched: the segment
+        // held still decodes.
+        assert_eq!(dec.segment().index, s);
+        dec.decode_frame_f32(seg.first_frame, &mut frame).unwrap();
+    }
+}
+
+/// A frame of another segment is refused until the decoder seeks to it;
+/// seeking switches the segment in the same working memory.
+#[test]
+fn seek_switches_segments() {
+    let (bytes, _) = segmented();
+    let info = Info::parse(bytes).unwrap();
+    let v = info.vertex_count as usize;
+    let reference = decode_all(bytes).unwrap().positions;
+    let mut work = vec![0i32; info.work_words()];
+    let mut dec = Decoder::new(bytes, &mut work).unwrap();
+    let mut frame = vec![[0f32; 3]; v];
+    assert_eq!(
+        dec.decode_frame_f32(75, &mut frame),
+        Err(Error::SegmentNotLoaded {
+            frame: 75,
+            loaded: 0
+        })
+    );
+    for f in [75u32, 3, 89, 30, 29, 60, 0] {
+        dec.seek(f).unwrap();
+        assert_eq!(dec.segment().index, f / 30);
+        dec.decode_frame_f32(f, &mut frame).unwrap();
+        let want = &reference[f as usize * v * 3..][..v * 3];
+        assert!(frame
+            .iter()
+            .flatten()
+            .zip(want)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
+    assert_eq!(
+        dec.seek(90),
+        Err(Error::FrameOutOfRange {
+            frame: 90,
+            frame_count: 90
+        })
+    );
+    assert!(dec.load_segment(3).is_err());
+}
+
+/// Word `w` of segment table entry `s`.
+fn entry_at(info: &Info, s: usize, w: usize) -> usize {
+    info.chunks[Chunk::Segt.index()].offset as usize + 4 * (s * SEGMENT_ENTRY_WORDS + w)
+}
+
+fn set_word(bytes: &mut [u8], at: usize, value: u32) {
+    bytes[at..at + 4].copy_from_slice(&value.to_le_bytes());
+}
+
+fn word(bytes: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap())
+}
+
+/// Every malformed segment table is a typed error from the header parse
+/// (resealed, so that the table's checks and not its CRC see the edit).
+#[test]
+fn malformed_segment_tables_are_refused() {
+    let (bytes, _) = segmented();
+    let info = Info::parse(bytes).unwrap();
+    let corrupt = Err(Error::Corrupt { chunk: SEGT_TAG });
+    let edited = |s: usize, w: usize, f: &dyn Fn(u32) -> u32| {
+        let mut b = bytes.clone();
+        let at = entry_at(&info, s, w);
+        let v = f(word(&b, at));
+        set_word(&mut b, at, v);
+        reseal(&mut b);
+        Info::parse(&b).map(|_| ())
+    };
+    // Frame counts: zero, not summing to the header's, above the maximum.
+    assert_eq!(edited(1, 0, &|_| 0), corrupt);
+    assert_eq!(edited(1, 0, &|f| f - 1), corrupt);
+    assert_eq!(edited(2, 0, &|f| f + 1), corrupt);
+    // Counts above the header's maxima.
+    assert_eq!(edited(0, 1, &|_| info.cluster_count + 1), corrupt);
+    assert_eq!(edited(0, 2, &|_| info.basis_total + 1), corrupt);
+    assert_eq!(edited(0, 3, &|_| info.coefficient_count + 1), corrupt);
+    assert_eq!(edited(0, 4, &|_| info.max_basis + 1), corrupt);
+    assert_eq!(edited(0, 5, &|_| info.basis_words + 1), corrupt);
+    assert_eq!(edited(0, 1, &|_| 0), corrupt);
+    // A length past the end of the file, or short of it.
+    assert_eq!(edited(2, 12, &|n| n + 1), Err(Error::Truncated));
+    assert_eq!(edited(2, 12, &|n| n - 1), Err(Error::TrailingBytes));
+    assert_eq!(edited(1, 6, &|_| u32::MAX), corrupt);
+    // The table's own CRC, unsealed.
+    let mut b = bytes.clone();
+    let at = entry_at(&info, 0, 0);
+    b[at] ^= 1;
+    assert_eq!(
+        Info::parse(&b).map(|_| ()),
+        Err(Error::ChecksumMismatch { chunk: SEGT_TAG })
+    );
+    // A segment count that does not match the table's entries.
+    let count_at = 72 + dymesh_decoder::codec::format::block_bytes(info.flags) - 8;
+    for n in [2u32, 4] {
+        let mut b = bytes.clone();
+        set_word(&mut b, count_at, n);
+        reseal(&mut b);
+        assert_eq!(Info::parse(&b).map(|_| ()), corrupt, "count {n}");
+    }
+    // Zero segments, or more than frames: the header's limits.
+    for n in [0u32, 91] {
+        let mut b = bytes.clone();
+        set_word(&mut b, count_at, n);
+        reseal(&mut b);
+        assert_eq!(Info::parse(&b).map(|_| ()), Err(Error::InvalidHeader));
+    }
+    // A segment chunk's CRC is checked when the segment is loaded.
+    let seg = info.segment(bytes, 1).unwrap();
+    let mut b = bytes.clone();
+    b[seg.chunks[2].offset as usize] ^= 0x40;
+    assert!(Info::parse(&b).is_ok());
+    let mut work = vec![0i32; info.work_words()];
+    assert_eq!(
+        Decoder::with_segment(&b, &mut work, 1).map(|_| ()),
+        Err(Error::ChecksumMismatch {
+            chunk: Chunk::Mean.tag()
+        })
+    );
+    // Resealed, its decoder sees the edit: a typed error, or a decode.
+    reseal(&mut b);
+    let mut work = vec![0i32; info.work_words()];
+    let _ = Decoder::with_segment(&b, &mut work, 1).map(|_| ());
+    // Other versions are refused.
+    let mut b = bytes.clone();
+    b[4] = 4;
+    assert_eq!(
+        Info::parse(&b).map(|_| ()),
+        Err(Error::UnsupportedVersion { version: 4 })
+    );
+}
+
+/// A file of at most `segment_frames` frames is one segment in the
+/// layout of format 4 (flag clear, no table).
+#[test]
+fn short_animations_stay_one_segment() {
+    let anim = generate(&SynthParams {
+        around: 16,
+        along: 6,
+        frames: 20,
+    });
+    let e = encode(&anim, &options()).unwrap();
+    let info = Info::parse(&e.bytes).unwrap();
+    assert!(!info.is_segmented());
+    assert_eq!(info.chunk_count(), 6);
+    assert_eq!(info.segment_frames, 20);
+    assert_eq!(e.segment_frames, vec![20]);
+}
