@@ -231,6 +231,12 @@ pub fn run(a: InfoArgs) -> Result<(), Failure> {
             "  {} vertices, {} triangles, {} frames, {} cluster(s), basis sizes {:?}, vertices per cluster {:?}",
             info.vertex_count, info.triangle_count, info.frame_count, info.cluster_count, basis, cluster_sizes
         );
+        if info.is_segmented() {
+            report!(
+                "  temporal segments: {} of at most {} frames (the cluster count is the largest segment's; basis sizes and vertices per cluster are the first segment's)",
+                info.segment_count, info.segment_frames
+            );
+        }
         if info.extra_member_count() > 0 || info.alias_count > 0 || info.side_triangle_count > 0 {
             report!(
                 "  mesh: {} vertices welded to {} where their trajectories are identical, cut into {} coded vertices ({} aliases); {} coded triangles, {} side triangles",
