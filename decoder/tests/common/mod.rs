@@ -54,7 +54,11 @@ pub fn decode_everything(bytes: &[u8]) -> Result<bool, Error> {
             "corner out of range: {t:?}"
         );
     }
-    for c in 0..info.cluster_count {
+    // The loaded segment's clusters: the header's count is the most of any
+    // segment's.
+    let clusters = dec.segment().cluster_count;
+    assert!(clusters <= info.cluster_count);
+    for c in 0..clusters {
         let cluster = dec.cluster(c).expect("every cluster below the count");
         assert!(cluster.basis_size() <= info.max_basis);
         assert_eq!(cluster.mean().len(), 3 * dec.segment().frame_count as usize);
@@ -62,11 +66,11 @@ pub fn decode_everything(bytes: &[u8]) -> Result<bool, Error> {
             assert!(cluster.basis_value(0, k).is_some());
         }
     }
-    assert!(dec.cluster(info.cluster_count).is_none());
+    assert!(dec.cluster(clusters).is_none());
     let mut seen = vec![false; v];
     dec.for_each_vertex(|out, c, values| {
         let n = dec.cluster(c).map(|c| c.basis_size() as usize);
-        assert!(c < info.cluster_count && Some(values.len()) == n);
+        assert!(c < clusters && Some(values.len()) == n);
         assert!(!std::mem::replace(&mut seen[out as usize], true));
     });
     assert!(seen.iter().all(|&s| s));
