@@ -21,6 +21,7 @@ const CODES = {
   9: 'DYMESH_WORK_TOO_SMALL',
   10: 'DYMESH_OUTPUT_TOO_SMALL',
   11: 'DYMESH_FRAME_OUT_OF_RANGE',
+  12: 'DYMESH_SEGMENT_NOT_LOADED',
   102: 'DYMESH_NOT_INITIALISED',
   104: 'DYMESH_OUT_OF_RANGE',
   105: 'DYMESH_OUT_OF_MEMORY',
@@ -46,7 +47,7 @@ const OUT_GRID = 2;
 const OUT_GROUP = 3;
 const OUT_MESSAGE = 4;
 const ALL_COMPONENTS = 0xffffffff;
-const FORMAT_VERSION = 4;
+const FORMAT_VERSION = 5;
 
 // The smallest module using i32x4.dot_i16x8_s, the instruction of the
 // SIMD128 kernel: () -> v128 { i32x4.dot_i16x8_s(i32x4.splat(0), i32x4.splat(0)) }.

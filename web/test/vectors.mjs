@@ -40,7 +40,7 @@ export function vectors() {
       if (line === '' || line.startsWith('#')) continue;
       const f = line.split(' ');
       if (f[0] === 'format') {
-        if (f[1] !== '4') throw new Error(`${set}manifest.txt is for format ${f[1]}`);
+        if (f[1] !== '5') throw new Error(`${set}manifest.txt is for format ${f[1]}`);
       } else if (f[0] === 'vector') {
         current = { name: f[1], path: fileURLToPath(new URL(f[1], dir)), fields: f, lines: [] };
         current.bytes = new Uint8Array(readFileSync(current.path));
@@ -71,6 +71,9 @@ export function crc32(bytes) {
   return (c ^ 0xffffffff) >>> 0;
 }
 
+/** The segment table's tag, "SEGT" as a little-endian u32. */
+const SEGT = 0x54474553;
+
 /**
  * Recomputes every CRC of a (corrupted) file, as tests/corruption.rs's
  * `reseal` (src/lib.rs), so that the chunk decoders see the corruption.
@@ -80,7 +83,8 @@ export function reseal(bytes) {
   const view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
   const flags = bytes[5];
   const count = view.getUint16(6, true);
-  const blocks = (flags & 2 ? 12 : 0) + (flags & 4 ? 4 : 0) + (flags & 8 ? 16 : 0);
+  const blocks =
+    (flags & 2 ? 12 : 0) + (flags & 4 ? 4 : 0) + (flags & 8 ? 16 : 0) + (flags & 16 ? 8 : 0);
   const table = 72 + blocks;
   const end = table + 12 * count + 4;
   if (bytes.length < end) return;
@@ -88,6 +92,20 @@ export function reseal(bytes) {
   for (let i = 0; i < count; i++) {
     const e = table + 12 * i;
     const stop = Math.min(offset + view.getUint32(e + 4, true), bytes.length);
+    if (flags & 16 && view.getUint32(e, true) === SEGT) {
+      // A segmented file's segments follow the segment table (56-byte
+      // entries, the length and CRC of CLUS, BASI, MEAN and COEF at words
+      // 6 to 13): their CRCs first.
+      let at = stop;
+      for (let s = Math.min(offset, stop); s + 56 <= stop; s += 56) {
+        for (let k = 0; k < 4; k++) {
+          const w = s + 4 * (6 + 2 * k);
+          const to = Math.min(at + view.getUint32(w, true), bytes.length);
+          view.setUint32(w + 4, crc32(bytes.subarray(Math.min(at, to), to)), true);
+          at = to;
+        }
+      }
+    }
     view.setUint32(e + 8, crc32(bytes.subarray(Math.min(offset, stop), stop)), true);
     offset = stop;
   }

@@ -204,6 +204,7 @@ fn code(e: Error) -> i32 {
         Error::WorkTooSmall { .. } => 9,
         Error::OutputTooSmall { .. } => 10,
         Error::FrameOutOfRange { .. } => 11,
+        Error::SegmentNotLoaded { .. } => 12,
         _ => UNKNOWN_ERROR,
     }
 }
@@ -396,14 +397,19 @@ pub extern "C" fn dym_group(group: u32) -> i32 {
 /// Decodes frame `frame` with at most `components` basis vectors per
 /// cluster (`u32::MAX`: all of them) into `dym_output(OUT_POSITIONS)` as
 /// `f32` positions if `grid` is 0, else into `dym_output(OUT_GRID)` as
-/// integer grid positions. Returns 0 or a negative error code.
+/// integer grid positions. In a file of several temporal segments, a frame
+/// of another segment than the one held first loads its segment into the
+/// same working memory (`Decoder::seek`). Returns 0 or a negative error code.
 #[no_mangle]
 pub extern "C" fn dym_decode(frame: u32, components: u32, grid: u32) -> i32 {
     let g = glue();
-    let d = match g.decoder.as_ref() {
+    let d = match g.decoder.as_mut() {
         Some(d) => d,
         None => return g.not_open(),
     };
+    if let Err(e) = d.seek(frame) {
+        return g.error(e);
+    }
     let r = if grid == 0 {
         d.decode_frame_f32_lod(frame, components, g.positions)
     } else {
