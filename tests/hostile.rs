@@ -2,9 +2,15 @@
 //! valid header and valid CRCs must give a typed error or a valid decode,
 //! never a panic, an out-of-bounds access or an endless loop.
 
+// The decoder's test helpers: its `decode_everything` (every output checked
+// within bounds) and the sweeps its own `hostile_sweep.rs` runs on the vectors.
+#[path = "../decoder/tests/common/mod.rs"]
+mod common;
+
+use common::decode_everything;
+use common::sweep::{self, Rng};
 use dymesh::reseal;
 use dymesh_cli::synth::{generate, SynthParams};
-use dymesh_decoder::codec::format::{table_offset, FIXED_HEADER_BYTES};
 use dymesh_decoder::{Decoder, Error, Info};
 use dymesh_encoder::{encode, Options};
 
@@ -100,38 +106,6 @@ fn samples() -> [Vec<u8>; 2] {
     [sample_file(), mesh_sample_file()]
 }
 
-/// Decodes everything a player would: info, setup, triangles, every frame.
-fn decode_everything(bytes: &[u8]) -> Result<(), Error> {
-    let info = Info::parse(bytes)?;
-    if info.work_words() > 1 << 24 {
-        return Ok(()); // a caller would refuse this from the header
-    }
-    let mut work = vec![0i32; info.work_words()];
-    let mut dec = Decoder::new(bytes, &mut work)?;
-    let mut tris = vec![[0u32; 3]; info.triangle_count as usize];
-    dec.triangles(&mut tris)?;
-    let mut frame = vec![[0i32; 3]; info.vertex_count as usize];
-    let mut framef = vec![[0f32; 3]; info.vertex_count as usize];
-    for f in 0..info.frame_count.min(64) {
-        dec.decode_frame(f, &mut frame)?;
-        dec.decode_frame_f32(f, &mut framef)?;
-    }
-    Ok(())
-}
-
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
-
 #[test]
 fn the_samples_decode() {
     for s in samples() {
@@ -141,98 +115,33 @@ fn the_samples_decode() {
 
 #[test]
 fn every_truncation_is_an_error() {
-    for bytes in samples() {
-        every_truncation_is_an_error_of(bytes);
+    for (i, bytes) in samples().iter().enumerate() {
+        sweep::truncations(&format!("sample {i}"), bytes);
     }
-}
-
-fn every_truncation_is_an_error_of(bytes: Vec<u8>) {
-    for cut in 0..bytes.len() {
-        assert!(
-            decode_everything(&bytes[..cut]).is_err(),
-            "prefix of {cut} bytes decoded"
-        );
-    }
-    let mut longer = bytes.clone();
-    longer.push(0);
-    assert_eq!(decode_everything(&longer), Err(Error::TrailingBytes));
 }
 
 #[test]
 fn every_bit_flip_is_detected() {
-    for bytes in samples() {
-        every_bit_flip_is_detected_in(bytes);
-    }
-}
-
-fn every_bit_flip_is_detected_in(bytes: Vec<u8>) {
-    for bit in 0..bytes.len() * 8 {
-        let mut b = bytes.clone();
-        b[bit / 8] ^= 1 << (bit % 8);
-        assert!(
-            decode_everything(&b).is_err(),
-            "flip of bit {bit} went unnoticed"
-        );
+    for (i, bytes) in samples().iter().enumerate() {
+        sweep::bit_flips(&format!("sample {i}"), bytes);
     }
 }
 
 #[test]
 fn random_chunk_bodies_behind_valid_crcs_never_panic() {
-    for bytes in samples() {
-        random_chunk_bodies_of(bytes);
+    for (i, bytes) in samples().iter().enumerate() {
+        let mut outcomes = [0usize; 2];
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        sweep::random_bodies(&format!("sample {i}"), bytes, 4000, &mut rng, &mut outcomes);
+        // Most random edits are caught as corrupt data.
+        assert!(outcomes[0] > outcomes[1], "{outcomes:?}");
     }
-}
-
-fn random_chunk_bodies_of(bytes: Vec<u8>) {
-    let head = Info::parse(&bytes).unwrap().header_bytes();
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-    let mut outcomes = [0usize; 2];
-    for round in 0..4000 {
-        let mut b = bytes.clone();
-        let edits = 1 + rng.below(4);
-        for _ in 0..edits {
-            let at = head + rng.below(b.len() - head);
-            match rng.below(3) {
-                0 => b[at] ^= 1 << rng.below(8),
-                1 => b[at] = rng.next() as u8,
-                _ => b[at] = 0,
-            }
-        }
-        reseal(&mut b);
-        let result = std::panic::catch_unwind(|| decode_everything(&b));
-        match result {
-            Ok(r) => outcomes[r.is_ok() as usize] += 1,
-            Err(_) => panic!("round {round}: decoder panicked on {b:?}"),
-        }
-    }
-    // Most random edits are caught as corrupt data.
-    assert!(outcomes[0] > outcomes[1], "{outcomes:?}");
 }
 
 #[test]
 fn random_header_fields_never_panic() {
-    for bytes in samples() {
-        random_header_fields_of(bytes);
-    }
-}
-
-fn random_header_fields_of(bytes: Vec<u8>) {
-    let mut rng = Rng(12345);
-    for round in 0..4000 {
-        let mut b = bytes.clone();
-        // The fixed fields and the blocks (the mesh counts, the group
-        // count, the time base).
-        let fields = table_offset(bytes[5]).max(FIXED_HEADER_BYTES);
-        let at = 5 + rng.below(fields - 5);
-        b[at] = rng.next() as u8;
-        if rng.below(2) == 0 {
-            let at = 5 + rng.below(fields - 5);
-            b[at] ^= 1 << rng.below(8);
-        }
-        reseal(&mut b);
-        if std::panic::catch_unwind(|| decode_everything(&b)).is_err() {
-            panic!("round {round}: decoder panicked");
-        }
+    for (i, bytes) in samples().iter().enumerate() {
+        sweep::random_header_fields(&format!("sample {i}"), bytes, 4000, &mut Rng(12345));
     }
 }
 

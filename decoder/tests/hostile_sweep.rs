@@ -12,9 +12,8 @@
 
 mod common;
 
-use common::{checked, reseal};
-use dymesh_decoder::codec::format::{table_offset, FIXED_HEADER_BYTES};
-use dymesh_decoder::{Error, Info};
+use common::checked;
+use common::sweep::{self, Rng};
 use std::path::{Path, PathBuf};
 
 /// The `.dym` files of `dir`, sorted by name.
@@ -57,19 +56,6 @@ fn samples() -> Vec<(String, Vec<u8>)> {
         .collect()
 }
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
-
 #[test]
 fn every_sample_decodes() {
     for (name, bytes) in samples() {
@@ -80,32 +66,14 @@ fn every_sample_decodes() {
 #[test]
 fn every_truncation_and_every_extra_byte_is_an_error() {
     for (name, bytes) in samples() {
-        for cut in 0..bytes.len() {
-            assert!(
-                checked(&bytes[..cut], &|| format!("{name} cut at {cut}")).is_err(),
-                "{name}: prefix of {cut} bytes decoded"
-            );
-        }
-        let mut longer = bytes.clone();
-        longer.push(0);
-        assert_eq!(
-            checked(&longer, &|| format!("{name} + 1 byte")),
-            Err(Error::TrailingBytes),
-            "{name}"
-        );
+        sweep::truncations(&name, &bytes);
     }
 }
 
 #[test]
 fn every_bit_flip_is_detected() {
     for (name, bytes) in samples() {
-        let mut b = bytes.clone();
-        for bit in 0..bytes.len() * 8 {
-            b[bit / 8] ^= 1 << (bit % 8);
-            let what = || format!("{name} with bit {bit} flipped");
-            assert!(checked(&b, &what).is_err(), "{}: went unnoticed", what());
-            b[bit / 8] ^= 1 << (bit % 8);
-        }
+        sweep::bit_flips(&name, &bytes);
     }
 }
 
@@ -114,21 +82,7 @@ fn random_chunk_bodies_behind_valid_crcs_never_panic() {
     let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
     let mut outcomes = [0usize; 2];
     for (name, bytes) in samples() {
-        let head = Info::parse(&bytes).unwrap().header_bytes();
-        for round in 0..400 {
-            let mut b = bytes.clone();
-            for _ in 0..1 + rng.below(4) {
-                let at = head + rng.below(b.len() - head);
-                match rng.below(3) {
-                    0 => b[at] ^= 1 << rng.below(8),
-                    1 => b[at] = rng.next() as u8,
-                    _ => b[at] = 0,
-                }
-            }
-            reseal(&mut b);
-            let r = checked(&b, &|| format!("{name}, round {round}: {b:?}"));
-            outcomes[r.is_ok() as usize] += 1;
-        }
+        sweep::random_bodies(&name, &bytes, 400, &mut rng, &mut outcomes);
     }
     // Most random edits are caught as corrupt data.
     assert!(outcomes[0] > outcomes[1], "{outcomes:?}");
@@ -138,18 +92,6 @@ fn random_chunk_bodies_behind_valid_crcs_never_panic() {
 fn random_header_fields_never_panic() {
     let mut rng = Rng(12345);
     for (name, bytes) in samples() {
-        // The fixed fields and the blocks the flags add.
-        let fields = table_offset(bytes[5]).max(FIXED_HEADER_BYTES);
-        for round in 0..400 {
-            let mut b = bytes.clone();
-            let at = 5 + rng.below(fields - 5);
-            b[at] = rng.next() as u8;
-            if rng.below(2) == 0 {
-                let at = 5 + rng.below(fields - 5);
-                b[at] ^= 1 << rng.below(8);
-            }
-            reseal(&mut b);
-            let _ = checked(&b, &|| format!("{name}, round {round}: {b:?}"));
-        }
+        sweep::random_header_fields(&name, &bytes, 400, &mut rng);
     }
 }

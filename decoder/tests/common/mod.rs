@@ -8,6 +8,8 @@ pub use dymesh_decoder::codec::format::reseal;
 use dymesh_decoder::{Decoder, Error, Info};
 use std::path::PathBuf;
 
+pub mod sweep;
+
 /// `decoder/tests/vectors/`, or a file in it.
 pub fn vectors(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -177,14 +177,17 @@ int main(int argc, char **argv) {
             "triangles", name);
       hash_values(triangles, 3 * (size_t)info.triangle_count, hex);
     } else if (strcmp(kind, "frame") == 0 && sscanf(line, "frame %u %64s", &a, expected) == 2) {
+      check(dymesh_decoder_seek(decoder, a), "seek", name);
       check(dymesh_decoder_frame(decoder, a, grid, 3 * (size_t)info.vertex_count), "frame",
             name);
       hash_values(grid, 3 * (size_t)info.vertex_count, hex);
     } else if (strcmp(kind, "lod") == 0 && sscanf(line, "lod %u %u %64s", &b, &a, expected) == 3) {
+      check(dymesh_decoder_seek(decoder, a), "seek", name);
       check(dymesh_decoder_frame_lod(decoder, a, b, grid, 3 * (size_t)info.vertex_count), "lod",
             name);
       hash_values(grid, 3 * (size_t)info.vertex_count, hex);
     } else if (strcmp(kind, "f32") == 0 && sscanf(line, "f32 %u %64s", &a, expected) == 2) {
+      check(dymesh_decoder_seek(decoder, a), "seek", name);
       check(dymesh_decoder_frame_f32(decoder, a, positions, 3 * (size_t)info.vertex_count),
             "f32", name);
       hash_values(positions, 3 * (size_t)info.vertex_count, hex);

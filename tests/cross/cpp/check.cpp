@@ -170,16 +170,19 @@ int main(int argc, char **argv) {
     } else if (kind == "frame") {
       in >> a >> expected;
       std::vector<int32_t> g(v->values());
+      check(dymesh_decoder_seek(v->decoder, a), v->name + " " + line);
       check(dymesh_decoder_frame(v->decoder, a, g.data(), g.size()), v->name + " " + line);
       got = hash_values(g);
     } else if (kind == "lod") {
       in >> b >> a >> expected;
       std::vector<int32_t> g(v->values());
+      check(dymesh_decoder_seek(v->decoder, a), v->name + " " + line);
       check(dymesh_decoder_frame_lod(v->decoder, a, b, g.data(), g.size()), v->name + " " + line);
       got = hash_values(g);
     } else if (kind == "f32") {
       in >> a >> expected;
       std::vector<float> p(v->values());
+      check(dymesh_decoder_seek(v->decoder, a), v->name + " " + line);
       check(dymesh_decoder_frame_f32(v->decoder, a, p.data(), p.size()), v->name + " " + line);
       got = hash_values(p);
     } else {

@@ -138,10 +138,10 @@ fn decode(kind: &str, f: &[&str], mut d: Decoder, info: &Info) -> Option<(String
         }
         ("lod", 4) => {
             let mut g = vec![[0i32; 3]; v];
-            let frame = num(2)?;
+            let (components, frame) = (num(1)?, num(2)?);
             let got = match d
                 .seek(frame)
-                .and_then(|_| d.decode_frame_lod(frame, num(1)?, &mut g))
+                .and_then(|_| d.decode_frame_lod(frame, components, &mut g))
             {
                 Ok(()) => hash_i32(&g),
                 Err(e) => format!("error {}", e),
