@@ -88,7 +88,7 @@ impl SegmentBody {
 
 /// Assembles a file of several temporal segments: `h`'s global fields
 /// (mesh, grid, time, connectivity) and `globals` (CONN, VMAP, TRIS, GRUP,
-/// as [`write`] takes them), the segment table, then each segment's
+/// as [`write()`] takes them), the segment table, then each segment's
 /// chunks. The header's frame count becomes the segments' sum and its
 /// per-segment counts their maxima.
 pub fn write_segmented(h: &Header, globals: [&[u8]; 4], segments: &[SegmentBody]) -> Vec<u8> {
