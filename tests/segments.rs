@@ -138,12 +138,7 @@ fn a_frame_reads_only_its_segment() {
         let mut frame = vec![[0f32; 3]; v];
         for f in seg.frames() {
             dec.decode_frame_f32(f, &mut frame).unwrap();
-            let want = &reference[f as usize * v * 3..][..v * 3];
-            assert!(frame
-                .iter()
-                .flatten()
-                .zip(want)
-                .all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert!(same_as_reference(&frame, &reference, f));
         }
         // Loading a garbled segment is a typed error.
         let other = (s + 1) % info.segment_count;
@@ -182,12 +177,7 @@ fn seek_switches_segments() {
         dec.seek(f).unwrap();
         assert_eq!(dec.segment().index, f / 30);
         dec.decode_frame_f32(f, &mut frame).unwrap();
-        let want = &reference[f as usize * v * 3..][..v * 3];
-        assert!(frame
-            .iter()
-            .flatten()
-            .zip(want)
-            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(same_as_reference(&frame, &reference, f));
     }
     assert_eq!(
         dec.seek(90),
@@ -200,6 +190,17 @@ fn seek_switches_segments() {
 }
 
 /// Word `w` of segment table entry `s`.
+/// Whether `frame` has the bits of frame `f` of `reference` (every frame's
+/// positions, x, y, z per vertex).
+fn same_as_reference(frame: &[[f32; 3]], reference: &[f32], f: u32) -> bool {
+    let want = &reference[f as usize * frame.len() * 3..][..frame.len() * 3];
+    frame
+        .iter()
+        .flatten()
+        .zip(want)
+        .all(|(a, b)| a.to_bits() == b.to_bits())
+}
+
 fn entry_at(info: &Info, s: usize, w: usize) -> usize {
     info.chunks[Chunk::Segt.index()].offset as usize + 4 * (s * SEGMENT_ENTRY_WORDS + w)
 }
