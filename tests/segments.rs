@@ -307,3 +307,53 @@ fn short_animations_stay_one_segment() {
     assert_eq!(info.segment_frames, 20);
     assert_eq!(e.segment_frames, vec![20]);
 }
+
+/// Per-frame KG error (percent) of `decoded` against `anim`:
+/// `100 ||B_f - B~_f|| / ||B_f - E(B_f)||`.
+fn per_frame_kg(anim: &Animation, decoded: &[f32]) -> Vec<f64> {
+    let n = 3 * anim.vertex_count;
+    anim.positions
+        .chunks_exact(n)
+        .zip(decoded.chunks_exact(n))
+        .map(|(a, d)| {
+            let mut centre = [0.0f64; 3];
+            for p in a.chunks_exact(3) {
+                for k in 0..3 {
+                    centre[k] += f64::from(p[k]) / anim.vertex_count as f64;
+                }
+            }
+            let (mut err, mut den) = (0.0, 0.0);
+            for (i, (x, y)) in a.iter().zip(d).enumerate() {
+                err += (f64::from(*x) - f64::from(*y)).powi(2);
+                den += (f64::from(*x) - centre[i % 3]).powi(2);
+            }
+            100.0 * (err / den).sqrt()
+        })
+        .collect()
+}
+
+/// No pop where segments meet: a frame at a border between two segments
+/// is coded about as well as its segment's average (the segments are
+/// fitted past their borders and weigh their border frames up; without
+/// that, the frames at the ends of a segment have its largest errors).
+#[test]
+fn border_frames_are_coded_like_inner_ones() {
+    let (bytes, _) = segmented();
+    let decoded = decode_all(bytes).unwrap();
+    let kg = per_frame_kg(animation(), &decoded.positions);
+    let mut ratios = Vec::new();
+    for (s, seg) in segment_ranges(90, 32).iter().enumerate() {
+        let mean = kg[seg.clone()].iter().sum::<f64>() / seg.len() as f64;
+        if s > 0 {
+            ratios.push(kg[seg.start] / mean);
+        }
+        if seg.end < 90 {
+            ratios.push(kg[seg.end - 1] / mean);
+        }
+    }
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    let most = ratios.iter().fold(0.0f64, |m, r| m.max(*r));
+    eprintln!("border frames / their segment's mean KG: {ratios:.3?}");
+    assert!(mean <= 1.0, "{ratios:?}");
+    assert!(most <= 1.2, "{ratios:?}");
+}

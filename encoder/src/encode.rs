@@ -21,7 +21,7 @@ use crate::error::{Change, EncodeError, Reached, Suggestion, Unreachable};
 use crate::metrics::ErrorAccumulator;
 use crate::model::{goal, verified, Encoded, Model};
 use crate::options::{ClusterCount, Options};
-use crate::prepare::Prepared;
+use crate::prepare::{Prepared, Segment};
 use crate::ratecontrol::Measured;
 use crate::ratecontrol::{self, Effort, Hint, Outcome, RateModel, Searched};
 use crate::refine::refine;
@@ -66,6 +66,55 @@ pub fn segment_ranges(frames: usize, most: usize) -> Vec<Range<usize>> {
         .collect()
 }
 
+/// The frames a segment's clustering and PCAs are fitted on: its own and,
+/// past each border with another segment, `segment_overlap` of the
+/// neighbour's. A PCA's error grows toward the ends of the frames it is
+/// fitted on; fitted past its borders, a segment's border frames are as
+/// well coded as its inner ones, so playback shows no pop where segments
+/// meet.
+fn fitted_range(own: &Range<usize>, frames: usize) -> Range<usize> {
+    let o = segment_overlap(own.len());
+    own.start.saturating_sub(o)..(own.end + o).min(frames)
+}
+
+/// Weight of a segment's border frame (one it shares a border with another
+/// segment at) in its coefficients' fit, falling linearly to 1 over
+/// [`border_taper`] frames: the coefficients' quantisation noise is largest
+/// where the basis vectors are, toward a segment's ends, and a border
+/// frame's error would otherwise stand above its segment's average, and
+/// above its neighbour's across the border.
+const BORDER_WEIGHT: f64 = 64.0;
+
+/// Frames over which a segment of `len` frames weighs its borders up (at
+/// most 5, fewer in short segments).
+fn border_taper(len: usize) -> usize {
+    (len / 20).clamp(1, 5)
+}
+
+/// Weights of a segment's frames in its coefficients' fit: up at borders
+/// with another segment ([`BORDER_WEIGHT`]).
+fn border_weights(own: &Range<usize>, frames: usize) -> Vec<f64> {
+    let n = own.len();
+    let taper = border_taper(n);
+    let mut out = vec![1.0; n];
+    for i in 0..taper.min(n) {
+        let w = 1.0 + (BORDER_WEIGHT - 1.0) * (1.0 - i as f64 / taper as f64);
+        if own.start > 0 {
+            out[i] = f64::max(out[i], w);
+        }
+        if own.end < frames {
+            out[n - 1 - i] = f64::max(out[n - 1 - i], w);
+        }
+    }
+    out
+}
+
+/// Frames of overlap for a segment of `len` frames (see [`fitted_range`]):
+/// a tenth of it, at least 1.
+fn segment_overlap(len: usize) -> usize {
+    len.div_ceil(10).max(1)
+}
+
 /// Frames `range` of `anim` as an animation of their own.
 fn frames_of(anim: &Animation, range: Range<usize>) -> Animation {
     let per_frame = 3 * anim.vertex_count;
@@ -101,7 +150,17 @@ fn encode_segmented(
         .par_iter()
         .map(|r| {
             let part = frames_of(anim, r.clone());
-            let prep = Prepared::for_segment(&part, opts, mesh.clone(), grid)?;
+            let wide = fitted_range(r, anim.frame_count);
+            let fitted = frames_of(anim, wide.clone());
+            let window = r.start - wide.start..r.end - wide.start;
+            let segment = Segment {
+                mesh: mesh.clone(),
+                grid,
+                fitted: &fitted,
+                window,
+                weights: border_weights(r, anim.frame_count),
+            };
+            let prep = Prepared::for_segment(&part, opts, segment)?;
             let e = encode_prepared(&prep, opts)?;
             Ok((e, prep.stage_times()))
         })
@@ -438,4 +497,29 @@ fn refine_while_smaller<'p>(
         best = next;
     }
     Ok(best)
+}
+
+#[cfg(test)]
+mod segment_border_tests {
+    use super::*;
+
+    #[test]
+    fn segments_are_fitted_past_inner_borders_only() {
+        assert_eq!(fitted_range(&(0..100), 300), 0..110);
+        assert_eq!(fitted_range(&(100..200), 300), 90..210);
+        assert_eq!(fitted_range(&(200..300), 300), 190..300);
+        assert_eq!(fitted_range(&(0..5), 10), 0..6);
+    }
+
+    #[test]
+    fn border_frames_weigh_up_at_inner_borders_only() {
+        let w = border_weights(&(0..100), 200);
+        assert_eq!(w[0], 1.0);
+        assert_eq!(w[99], BORDER_WEIGHT);
+        assert!(w[94] == 1.0 && w[95] > 1.0 && w[95] < w[96]);
+        let w = border_weights(&(100..200), 200);
+        assert_eq!((w[0], w[99]), (BORDER_WEIGHT, 1.0));
+        let w = border_weights(&(10..16), 30);
+        assert_eq!(w, vec![BORDER_WEIGHT, 1.0, 1.0, 1.0, 1.0, BORDER_WEIGHT]);
+    }
 }

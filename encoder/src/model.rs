@@ -16,6 +16,7 @@ use crate::ratecontrol::{self, Candidate, Effort, Goal, Hint, Measured, Outcome,
 use crate::timing::Stage;
 use dymesh_decoder::codec::format::{TimeBase, CHUNK_COUNT, FLAG_KEEPS_ORDER};
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// Most basis vectors a cluster's PCA keeps (far beyond what any useful
 /// KG target needs: one cluster of chicken needs 76 at KG 0.1 %).
@@ -61,8 +62,15 @@ pub struct Model<'p> {
     /// Trajectories (grid units) of each cluster's members minus the
     /// cluster's mean, row-major: what every candidate build quantises.
     centred: Vec<Vec<f64>>,
+    /// Each cluster's PCA, fitted on all the prepared frames (what the
+    /// refinement compares trajectories with).
     pcas: Vec<Pca>,
-    /// Total squared deviation of each cluster's trajectories from its mean.
+    /// Those PCAs cut to the frames the file codes ([`cut`]): what every
+    /// candidate build quantises. The same as `pcas` unless a temporal
+    /// segment was fitted with its neighbours' border frames.
+    coded: Vec<Pca>,
+    /// Total squared deviation of each cluster's trajectories from its mean,
+    /// over the frames the file codes.
     energies: Vec<f64>,
 }
 
@@ -109,15 +117,18 @@ impl<'p> Model<'p> {
                     .collect()
             };
             let (rows, pcas): (Vec<Vec<f64>>, Vec<Pca>) = fitted.into_iter().unzip();
+            let window = prep.window.clone();
+            let coded: Vec<Pca> = pcas.iter().map(|p| cut(p, window.clone())).collect();
             let centred: Vec<Vec<f64>> = rows
                 .into_par_iter()
-                .zip(&pcas)
-                .map(|(r, p)| crate::quantize::centre(&r, &p.mean))
+                .zip(&coded)
+                .map(|(r, p)| crate::quantize::centre(&cut_rows(r, dim, window.clone()), &p.mean))
                 .collect();
+            let own = 3 * window.len();
             let energies = centred
                 .par_iter()
                 .map(|r| {
-                    r.chunks_exact(dim)
+                    r.chunks_exact(own)
                         .map(|t| t.iter().map(|x| x * x).sum::<f64>())
                         .sum()
                 })
@@ -128,13 +139,15 @@ impl<'p> Model<'p> {
                 members,
                 centred,
                 pcas,
+                coded,
                 energies,
             }
         })
     }
 
+    /// Frames the file codes.
     fn frames(&self) -> usize {
-        self.prep.anim.frame_count
+        self.prep.window.len()
     }
 
     /// The preparation this model was made from.
@@ -176,11 +189,11 @@ impl<'p> Model<'p> {
         let prep = self.prep;
         let frames = self.frames();
         let clusters: Vec<QuantCluster> = self
-            .pcas
+            .coded
             .par_iter()
             .zip(&self.centred)
             .zip(params)
-            .map(|((pca, centred), p)| quantize_centred(pca, centred, frames, p))
+            .map(|((pca, centred), p)| quantize_centred(pca, centred, frames, p, &prep.weights))
             .collect::<Result<_, _>>()
             .ok()?;
         let v = prep.anim.vertex_count;
@@ -356,7 +369,7 @@ impl RateModel for Model<'_> {
     fn levels(&self) -> Vec<f64> {
         let dim = 3.0 * self.frames() as f64;
         let mut all: Vec<f64> = self
-            .pcas
+            .coded
             .iter()
             .zip(&self.members)
             .flat_map(|(p, m)| {
@@ -372,7 +385,7 @@ impl RateModel for Model<'_> {
     /// [`RateModel::levels`]).
     fn sizes_at(&self, threshold: f64) -> Vec<usize> {
         let dim = 3.0 * self.frames() as f64;
-        self.pcas
+        self.coded
             .iter()
             .zip(&self.members)
             .map(|(p, m)| {
@@ -389,7 +402,7 @@ impl RateModel for Model<'_> {
     /// `sizes[c]` basis vectors in cluster `c` (before quantisation).
     fn truncation_kg(&self, sizes: &[usize]) -> f64 {
         let residual: f64 = self
-            .pcas
+            .coded
             .iter()
             .zip(&self.energies)
             .zip(sizes)
@@ -455,4 +468,41 @@ impl RateModel for Model<'_> {
             })
         })
     }
+}
+
+/// `pca` cut to the frames `window` of those it was fitted on: the mean
+/// and every basis vector keep those frames' values. A basis vector's
+/// eigenvalue becomes the energy along it in those frames (its squared
+/// norm there times the energy along it in all), which is what the rate
+/// model's truncation estimates need. The least-squares coefficient fit
+/// does not need the cut vectors orthonormal.
+fn cut(pca: &Pca, window: Range<usize>) -> Pca {
+    let dim = pca.mean.len();
+    if window.len() * 3 == dim {
+        return pca.clone();
+    }
+    let cols = 3 * window.start..3 * window.end;
+    let basis: Vec<Vec<f64>> = pca.basis.iter().map(|b| b[cols.clone()].to_vec()).collect();
+    let eigenvalues = pca
+        .eigenvalues
+        .iter()
+        .zip(&basis)
+        .map(|(l, b)| l * b.iter().map(|x| x * x).sum::<f64>())
+        .collect();
+    Pca {
+        mean: pca.mean[cols].to_vec(),
+        basis,
+        eigenvalues,
+    }
+}
+
+/// The frames `window` of trajectories of `dim` values each (row-major).
+fn cut_rows(rows: Vec<f64>, dim: usize, window: Range<usize>) -> Vec<f64> {
+    if window.len() * 3 == dim {
+        return rows;
+    }
+    let cols = 3 * window.start..3 * window.end;
+    rows.chunks_exact(dim.max(1))
+        .flat_map(|t| t[cols.clone()].iter().copied())
+        .collect()
 }

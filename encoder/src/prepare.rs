@@ -21,6 +21,7 @@ use dymesh_decoder::limits::{MAX_BASIS, MAX_FRAMES, MAX_TRIANGLES, MAX_VERTICES}
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 use std::borrow::Cow;
+use std::ops::Range;
 
 /// Clusters' PCAs are solved in the subspace of the global components that
 /// leaves a truncation KG error (percent) of at most this.
@@ -51,6 +52,21 @@ impl Grid {
         };
         Grid { origin: lo, step }
     }
+}
+
+/// What a temporal segment's [`Prepared::for_segment`] takes besides its
+/// frames.
+pub(crate) struct Segment<'a> {
+    /// The whole animation's coded mesh.
+    pub mesh: CodedMesh,
+    /// The whole animation's grid.
+    pub grid: Grid,
+    /// The segment's frames and its neighbours' that it is fitted on.
+    pub fitted: &'a Animation,
+    /// Where the segment's frames lie in `fitted`.
+    pub window: Range<usize>,
+    /// Each of its frames' weight in the coefficients' fit (or none).
+    pub weights: Vec<f64>,
 }
 
 /// Everything about an animation that depends neither on the clustering
@@ -84,6 +100,13 @@ pub struct Prepared<'a> {
     pub(crate) tail_energy: f64,
     /// Fewest components a cluster PCA computes (a fixed `--basis`).
     pub(crate) min_basis: usize,
+    /// The frames of `anim` (and of the trajectories) that the file codes,
+    /// the input's: all of them, except for a temporal segment fitted with
+    /// its neighbours' border frames ([`Prepared::for_segment`]).
+    pub(crate) window: Range<usize>,
+    /// Weight of each coded frame's squared error in the coefficients'
+    /// fit (none: all 1): a temporal segment weighs its border frames up.
+    pub(crate) weights: Vec<f64>,
 }
 
 impl<'a> Prepared<'a> {
@@ -97,14 +120,21 @@ impl<'a> Prepared<'a> {
     /// `anim` holds the segment's frames, `mesh` and `grid` are the whole
     /// animation's (welded on its whole trajectories, its grid over all its
     /// frames), so that every segment codes the same global chunks on the
-    /// same grid.
+    /// same grid. `fitted` holds the segment's frames with some of its
+    /// neighbours' on either side (`window` says where the segment's lie in
+    /// it): the clustering and the PCAs are fitted on those, and the bases
+    /// cut to the segment's frames, so that a segment's border frames are
+    /// fitted like inner ones (PCA error grows toward the ends of the frames
+    /// it is fitted on) and no border pops.
     pub(crate) fn for_segment(
         anim: &'a Animation,
         opts: &Options,
-        mesh: CodedMesh,
-        grid: Grid,
+        segment: Segment<'a>,
     ) -> Result<Prepared<'a>, EncodeError> {
-        Prepared::with_mesh(anim, opts, Some((mesh, grid)))
+        debug_assert_eq!(segment.window.len(), anim.frame_count);
+        debug_assert!(segment.window.end <= segment.fitted.frame_count);
+        debug_assert!(segment.weights.is_empty() || segment.weights.len() == anim.frame_count);
+        Prepared::with_mesh(anim, opts, Some(segment))
     }
 
     /// Validates `anim` and codes its mesh and grid once for all its
@@ -121,21 +151,30 @@ impl<'a> Prepared<'a> {
     fn with_mesh(
         anim: &'a Animation,
         opts: &Options,
-        given: Option<(CodedMesh, Grid)>,
+        given: Option<Segment<'a>>,
     ) -> Result<Prepared<'a>, EncodeError> {
         opts.check()?;
         validate(anim)?;
         let clock = Clock::default();
         let keeps_order = !opts.reorder;
         let input = anim;
-        let (mesh, grid) = match given {
+        let Segment {
+            mesh,
+            grid,
+            fitted,
+            window,
+            weights,
+        } = match given {
             Some(g) => g,
-            None => (
-                clock.timed(Stage::Connectivity, || mesh::code(input, keeps_order))?,
-                Grid::fit(input, opts.grid_bits),
-            ),
+            None => Segment {
+                mesh: clock.timed(Stage::Connectivity, || mesh::code(input, keeps_order))?,
+                grid: Grid::fit(input, opts.grid_bits),
+                fitted: input,
+                window: 0..input.frame_count,
+                weights: Vec::new(),
+            },
         };
-        let anim = mesh.geometry(input);
+        let anim = mesh.geometry(fitted);
         // Finite coordinates can still span more than f32 holds (-3e38 to
         // 3e38: an infinite step) or so little that the step underflows.
         if !grid.step.is_normal() {
@@ -198,6 +237,8 @@ impl<'a> Prepared<'a> {
             average_edge,
             tail_energy,
             min_basis,
+            window,
+            weights,
         })
     }
 

@@ -76,7 +76,7 @@ pub fn quantize(
     frames: usize,
     p: &QuantParams,
 ) -> Result<QuantCluster, Unrepresentable> {
-    quantize_centred(pca, &centre(rows, &pca.mean), frames, p)
+    quantize_centred(pca, &centre(rows, &pca.mean), frames, p, &[])
 }
 
 /// The trajectories `rows` (row-major, `mean.len()` values each) minus
@@ -95,11 +95,15 @@ pub fn centre(rows: &[f64], mean: &[f64]) -> Vec<f64> {
 /// [`quantize`] of the trajectories minus the PCA's mean (`centred`, as
 /// [`centre`] gives them): the rate control quantises each cluster many
 /// times, at many steps, and centres its trajectories once.
+///
+/// `weights` (one per frame, or none for all 1) weigh each frame's squared
+/// error in the coefficients' least-squares fit.
 pub fn quantize_centred(
     pca: &Pca,
     centred: &[f64],
     frames: usize,
     p: &QuantParams,
+    weights: &[f64],
 ) -> Result<QuantCluster, Unrepresentable> {
     let n = p.basis_size.min(pca.basis.len());
     let max_b = pca
@@ -126,7 +130,7 @@ pub fn quantize_centred(
             .floor()
             .clamp(0.0, MAX_SHIFT as f64) as u32;
         let retry = loop {
-            match quantize_with_shift(pca, centred, frames, p, n, sigma, shift) {
+            match quantize_with_shift(pca, centred, frames, p, weights, n, sigma, shift) {
                 Ok(q) if q.worst_sum() <= i64::from(i32::MAX) => return Ok(q),
                 Ok(_) | Err(Overflow::Basis) if shift > 0 => shift -= 1,
                 Ok(_) => return Err(Unrepresentable),
@@ -159,11 +163,13 @@ enum Overflow {
 /// largest eigenvalue of its Gram matrix, about 1).
 const RCOND: f64 = 1e-9;
 
+#[allow(clippy::too_many_arguments)]
 fn quantize_with_shift(
     pca: &Pca,
     centred: &[f64],
     frames: usize,
     p: &QuantParams,
+    weights: &[f64],
     n: usize,
     sigma: f64,
     shift: u32,
@@ -240,13 +246,19 @@ fn quantize_with_shift(
         let bt = DMatrix::<f64>::from_fn(dim, n, |j, k| basis[j * n + k] as f64 / scale);
         let offset = nalgebra::DVector::<f64>::from_fn(dim, |j, _| pca.mean[j] - mean[j] as f64);
         let x = nalgebra::DMatrixView::<f64>::from_slice(centred, dim, members);
-        let btt = bt.transpose();
+        // The basis' transpose, each frame's columns times its weight.
+        let mut btt = bt.transpose();
+        if !weights.is_empty() {
+            for (j, mut col) in btt.column_iter_mut().enumerate() {
+                col *= weights[j / 3];
+            }
+        }
         let mut proj = &btt * x; // n x members
         let shifted = &btt * offset;
         for mut col in proj.column_iter_mut() {
             col += &shifted;
         }
-        let c = least_squares(&bt, proj);
+        let c = least_squares(&btt * &bt, proj);
         let limit = f64::from(MAX_COEF);
         let largest = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         if !largest.is_finite() {
@@ -277,14 +289,14 @@ fn quantize_with_shift(
 }
 
 /// The coefficients (`n x members`, a column per member) that best
-/// reconstruct the members from the columns of `bt` (`dim x n`), given the
-/// products of the members with those columns (`proj`, `n x members`): the
+/// reconstruct the members from the columns of a basis, given the Gram
+/// matrix of those columns (`gram`, `n x n`, weighted as the fit is) and
+/// the products of the members with them (`proj`, `n x members`): the
 /// normal equations by Cholesky while the columns are clearly independent;
 /// otherwise (a column that quantised to zero, two that quantised alike) by
 /// the pseudo-inverse, which gives a missing direction no weight instead of
 /// an arbitrary one.
-fn least_squares(bt: &DMatrix<f64>, proj: DMatrix<f64>) -> DMatrix<f64> {
-    let gram = bt.transpose() * bt;
+fn least_squares(gram: DMatrix<f64>, proj: DMatrix<f64>) -> DMatrix<f64> {
     let largest = gram.diagonal().iter().fold(0.0f64, |m, x| m.max(*x));
     if let Some(ch) = gram.clone().cholesky() {
         let l = ch.l_dirty();
