@@ -9,7 +9,7 @@ use dymesh_cli::synth::{generate, SynthParams};
 use dymesh_decoder::codec::format::{Chunk, FLAG_SEGMENTS, SEGMENT_ENTRY_WORDS, SEGT_TAG};
 use dymesh_decoder::{Decoder, Error, Info};
 use dymesh_encoder::encode::segment_ranges;
-use dymesh_encoder::metrics::kg_error;
+use dymesh_encoder::metrics::{centroid_deviation_sq, kg_error};
 use dymesh_encoder::{decode_all, encode, Animation, ClusterCount, Options, Target};
 use std::sync::OnceLock;
 
@@ -316,18 +316,12 @@ fn per_frame_kg(anim: &Animation, decoded: &[f32]) -> Vec<f64> {
         .chunks_exact(n)
         .zip(decoded.chunks_exact(n))
         .map(|(a, d)| {
-            let mut centre = [0.0f64; 3];
-            for p in a.chunks_exact(3) {
-                for k in 0..3 {
-                    centre[k] += f64::from(p[k]) / anim.vertex_count as f64;
-                }
-            }
-            let (mut err, mut den) = (0.0, 0.0);
-            for (i, (x, y)) in a.iter().zip(d).enumerate() {
-                err += (f64::from(*x) - f64::from(*y)).powi(2);
-                den += (f64::from(*x) - centre[i % 3]).powi(2);
-            }
-            100.0 * (err / den).sqrt()
+            let err: f64 = a
+                .iter()
+                .zip(d)
+                .map(|(x, y)| (f64::from(*x) - f64::from(*y)).powi(2))
+                .sum();
+            100.0 * (err / centroid_deviation_sq(a)).sqrt()
         })
         .collect()
 }
