@@ -5,11 +5,12 @@
 use crate::codec::connectivity::{self, ConnectivitySink, Prediction};
 use crate::codec::entropy::RangeDecoder;
 use crate::codec::format::limits::MAX_BASIS;
-use crate::codec::format::{Chunk, Header, Segment};
+use crate::codec::format::{Arrival, Chunk, Header, Segment};
 use crate::codec::packing::unpack;
 use crate::codec::triangles::{canonical, MemberCursor, TriangleModels};
 use crate::kernel::{self, coef_word, half, pair, Block, FEW_PAIRS, LANES, MAX_PAIRS};
 use crate::layout::{regions, ClusterRecord, Layout, GROUP_WORDS};
+use crate::progressive::{continuation, finished};
 use crate::setup::{cluster_of_slot, slot_value, Setup};
 use crate::{Error, Info};
 use core::fmt;
@@ -18,12 +19,17 @@ use core::ops::Range;
 /// A decoder set up over a file and the caller's working memory: gives the
 /// triangles and decodes any frame on its own.
 pub struct Decoder<'a> {
-    info: Header,
-    file: &'a [u8],
-    work: &'a mut [i32],
-    layout: Layout,
-    /// The segment whose model the working memory holds.
-    segment: Segment,
+    pub(crate) info: Header,
+    /// The file, or the prefix of it fed so far (progressive decoding).
+    pub(crate) file: &'a [u8],
+    pub(crate) work: &'a mut [i32],
+    pub(crate) layout: Layout,
+    /// The segment whose model the working memory holds (frame count 0:
+    /// none).
+    pub(crate) segment: Segment,
+    /// Where a [`crate::Progressive`] keeps the segment held, told of each
+    /// load.
+    pub(crate) home: Option<&'a mut Segment>,
 }
 
 impl<'a> Decoder<'a> {
@@ -61,14 +67,99 @@ impl<'a> Decoder<'a> {
             work,
             layout,
             segment,
+            home: None,
         };
         decoder.load(segment)?;
         Ok(decoder)
     }
 
+    /// Progressive decoding (FORMAT.md section 1.2): a decoder over a
+    /// *prefix* of a file, the bytes arrived so far. The prefix must hold
+    /// the header, the global chunks and the segment table
+    /// ([`Info::bytes_to_open`] tells how many bytes that is; fewer are
+    /// [`Error::Truncated`]); their CRCs are checked, and the first segment
+    /// is loaded if it has arrived. A frame decodes once its segment has
+    /// arrived whole and is loaded ([`Decoder::seek`]); before, frames give
+    /// [`Error::SegmentNotArrived`]. [`Decoder::feed`] hands in a longer
+    /// prefix of the same file. The triangles, groups and clusters need a
+    /// segment loaded: they come with the first segment.
+    ///
+    /// A file of one segment (without temporal segments) is one segment:
+    /// it decodes once it is whole.
+    ///
+    /// With a buffer that grows (a `Vec` being appended to), the borrow of
+    /// the prefix stops the buffer from growing while this decoder lives:
+    /// [`crate::Progressive`] keeps the working memory and the state
+    /// between arrivals instead.
+    pub fn open_prefix(prefix: &'a [u8], work: &'a mut [i32]) -> Result<Decoder<'a>, Error> {
+        let info = Header::parse_prefix(prefix)?;
+        let layout = info.layout().ok_or(Error::InvalidHeader)?;
+        if work.len() < layout.total {
+            return Err(Error::WorkTooSmall {
+                needed: layout.total,
+                given: work.len(),
+            });
+        }
+        info.check_global_chunks(prefix)?;
+        let first = info.segment(prefix, 0)?;
+        let mut decoder = Decoder {
+            info,
+            file: prefix,
+            work,
+            layout,
+            segment: Segment {
+                frame_count: 0,
+                cluster_count: 0,
+                ..first
+            },
+            home: None,
+        };
+        if first.byte_range().end <= prefix.len() {
+            decoder.load(first)?;
+        }
+        Ok(decoder)
+    }
+
+    /// Progressive decoding: hands in `longer`, a longer prefix of the
+    /// same file (the bytes arrived so far, which may have moved: a
+    /// reallocated buffer), in place of the one held; returns what has
+    /// arrived. The segment held stays loaded.
+    ///
+    /// Checks that `longer` continues the stream: at least as long as the
+    /// prefix held ([`Error::StreamChanged`]), no longer than the file
+    /// ([`Error::TrailingBytes`]), with the same header and segment table
+    /// (their CRCs are checked again, and the header must read the same:
+    /// [`Error::StreamChanged`]). Each segment's CRCs are checked when it
+    /// is loaded, the global chunks' when the decoder opened.
+    pub fn feed(&mut self, longer: &'a [u8]) -> Result<Arrival, Error> {
+        let arrival = continuation(&self.info, self.file.len(), longer)?;
+        self.file = longer;
+        Ok(arrival)
+    }
+
+    /// What the bytes held (the file, or the prefix fed so far) hold whole:
+    /// the segments and frames that decode ([`Arrival`]).
+    pub fn arrival(&self) -> Arrival {
+        self.info.arrival(self.file)
+    }
+
+    /// Progressive decoding: the stream has ended. Fails with
+    /// [`Error::Truncated`] if the bytes fed are fewer than the file the
+    /// header declares (the last segment, or more, is missing or cut).
+    pub fn finish(&self) -> Result<(), Error> {
+        finished(&self.info, self.file.len())
+    }
+
     /// Sets the working memory up for `segment`: checks its chunks' CRCs
     /// and decodes the vertex map, the group table and its model.
     fn load(&mut self, segment: Segment) -> Result<(), Error> {
+        let end = segment.byte_range().end;
+        if end > self.file.len() {
+            return Err(Error::SegmentNotArrived {
+                segment: segment.index,
+                needed: end as u64,
+            });
+        }
         segment.check_chunks(self.file)?;
         let setup = Setup {
             header: &self.info,
@@ -88,6 +179,9 @@ impl<'a> Decoder<'a> {
                 ..segment
             }
         };
+        if let Some(home) = self.home.as_deref_mut() {
+            *home = self.segment;
+        }
         done
     }
 
@@ -217,7 +311,18 @@ impl<'a> Decoder<'a> {
     /// which needs `Info::triangle_count` entries: grouped (group `g`'s are
     /// `out[group(g).triangles()]`), each with its input corner cycle
     /// rotated to start at its smallest index.
+    ///
+    /// They need a segment's setup (the vertex map and the slots): a
+    /// decoder that holds none (a progressive one opened before the first
+    /// segment arrived, or after a failed load) loads it first, and
+    /// gives [`Error::SegmentNotArrived`] while it has not arrived.
     pub fn triangles(&mut self, out: &mut [[u32; 3]]) -> Result<(), Error> {
+        if self.segment.frame_count == 0 {
+            // None held (a progressive decoder opened before the first
+            // segment arrived, or a failed load): load one.
+            let s = self.info.segment(self.file, self.segment.index)?;
+            self.load(s)?;
+        }
         let info = &self.info;
         let needed = info.triangle_count as usize;
         if out.len() < needed {
@@ -378,6 +483,17 @@ impl<'a> Decoder<'a> {
             });
         }
         if !self.segment.frames().contains(&frame) {
+            // Not the segment held: one that has not arrived yet (a
+            // progressive decoder's), or another one.
+            if let Ok(s) = info.segment_of_frame(self.file, frame) {
+                let end = s.byte_range().end;
+                if end > self.file.len() {
+                    return Err(Error::SegmentNotArrived {
+                        segment: s.index,
+                        needed: end as u64,
+                    });
+                }
+            }
             return Err(Error::SegmentNotLoaded {
                 frame,
                 loaded: self.segment.index,

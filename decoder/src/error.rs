@@ -65,6 +65,20 @@ pub enum Error {
         /// The segment the decoder holds.
         loaded: u32,
     },
+    /// Progressive decoding: the frame's segment (or the segment asked
+    /// for) is not wholly in the bytes fed so far; it decodes once
+    /// `needed` bytes of the file have arrived ([`crate::Decoder::feed`],
+    /// [`crate::Progressive::feed`]).
+    SegmentNotArrived {
+        /// The segment.
+        segment: u32,
+        /// Bytes of the file that hold it (the end of its last chunk).
+        needed: u64,
+    },
+    /// Progressive decoding: the bytes fed are not a longer prefix of the
+    /// file opened: shorter than the bytes fed before, or with another
+    /// header or segment table.
+    StreamChanged,
 }
 
 impl fmt::Display for Error {
@@ -103,6 +117,15 @@ impl fmt::Display for Error {
                 f,
                 "frame {} is not in the segment loaded (segment {}): seek to it first",
                 frame, loaded
+            ),
+            Error::SegmentNotArrived { segment, needed } => write!(
+                f,
+                "segment {} has not arrived: it needs the first {} bytes of the file",
+                segment, needed
+            ),
+            Error::StreamChanged => write!(
+                f,
+                "the bytes fed are not a continuation of the stream opened"
             ),
         }
     }

@@ -45,6 +45,7 @@ mod decoder;
 mod error;
 mod kernel;
 mod layout;
+mod progressive;
 mod reader;
 mod setup;
 
@@ -52,6 +53,9 @@ pub use codec::format::limits;
 // The validated header is what a caller reads before decoding; its
 // connectivity counts and chunk table have their own types.
 pub use codec::format::Header as Info;
-pub use codec::format::{ChunkEntry, ConnectivityCounts, Segment, TimeBase, FORMAT_VERSION};
+pub use codec::format::{
+    Arrival, ChunkEntry, ConnectivityCounts, Segment, TimeBase, FORMAT_VERSION,
+};
 pub use decoder::{Cluster, Decoder, Group};
 pub use error::Error;
+pub use progressive::Progressive;

@@ -95,3 +95,23 @@ fn random_header_fields_never_panic() {
         sweep::random_header_fields(&name, &bytes, 400, &mut rng);
     }
 }
+
+#[test]
+fn every_sample_fed_in_pieces_decodes_as_whole() {
+    let mut rng = Rng(0xD1B5_4A32_D192_ED03);
+    for (name, bytes) in samples() {
+        for round in 0..8 {
+            let cuts = sweep::random_cuts(bytes.len(), &mut rng);
+            let what = || format!("{name} fed at {cuts:?} (round {round})");
+            assert!(common::fed_agrees(&bytes, &cuts, &what), "{}", what());
+        }
+    }
+}
+
+#[test]
+fn segment_table_edits_agree_fed_and_whole() {
+    let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+    for (name, bytes) in samples() {
+        sweep::segment_tables(&name, &bytes, 400, &mut rng);
+    }
+}

@@ -420,6 +420,32 @@ impl Segment {
     }
 }
 
+/// What the bytes of a file arrived so far hold (progressive decoding,
+/// FORMAT.md section 1.2): [`Header::arrival`], [`crate::Decoder::feed`],
+/// [`crate::Progressive::feed`]. Segments arrive in their order: segments
+/// `0..segments`, frames `0..frames`, decode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Arrival {
+    /// Segments held whole: segments `0..segments` can be loaded.
+    pub segments: u32,
+    /// Frames that decode: frames `0..frames` (the first frame of the first
+    /// segment not held, or the frame count).
+    pub frames: u32,
+    /// Bytes held (the prefix's length).
+    pub held: u64,
+    /// Bytes needed for the next segment to be held whole (the end of its
+    /// COEF chunk; before the file opens, [`Header::open_bytes`]), or the
+    /// file size once every segment is held.
+    pub needed: u64,
+}
+
+impl Arrival {
+    /// True once the whole file is held.
+    pub fn is_complete(&self) -> bool {
+        self.held >= self.needed
+    }
+}
+
 /// Everything the header tells, read without decoding anything: the fields
 /// of FORMAT.md section 1 and the chunk table, checked against the limits,
 /// and what follows from them (the file size, the working memory needed).
@@ -694,6 +720,110 @@ impl Header {
     /// table against the length of `bytes`. Chunk CRCs are checked by
     /// [`Self::check_chunks`].
     pub fn parse(bytes: &[u8]) -> Result<Self, Error> {
+        let h = Header::parse_prefix(bytes)?;
+        if (bytes.len() as u64) < h.file_size {
+            return Err(Error::Truncated);
+        }
+        Ok(h)
+    }
+
+    /// [`Header::parse`] of a *prefix* of a file (progressive decoding,
+    /// FORMAT.md section 1.2): `prefix` must hold at least the
+    /// [`Header::open_bytes`] bytes (the header, the global chunks and the
+    /// segment table; [`Header::bytes_to_open`] tells how many before the
+    /// header is whole), else [`Error::Truncated`]; bytes beyond the file
+    /// the header declares are [`Error::TrailingBytes`]. Checks everything
+    /// [`Header::parse`] does (the segment table whole) but the file's
+    /// length; no chunk CRC but the header's and SEGT's.
+    pub fn parse_prefix(prefix: &[u8]) -> Result<Self, Error> {
+        let mut h = Header::parse_table(prefix)?;
+        if h.flags & FLAG_SEGMENTS != 0 {
+            h.file_size += h.check_segment_table(prefix)?;
+            if h.file_size > u64::from(u32::MAX) {
+                return Err(Chunk::Segt.corrupt());
+            }
+        }
+        if prefix.len() < h.open_bytes() {
+            return Err(Error::Truncated);
+        }
+        if (prefix.len() as u64) > h.file_size {
+            return Err(Error::TrailingBytes);
+        }
+        Ok(h)
+    }
+
+    /// How many bytes of the start of a file a progressive decoder needs
+    /// before it opens ([`crate::Progressive::open`],
+    /// [`crate::Decoder::open_prefix`]), as far as `prefix` (the bytes
+    /// arrived so far) tells: `n` such that a prefix of `n` bytes or more
+    /// opens, if the file is valid. While the header is not whole the answer
+    /// is the next size that tells more (8 bytes, then the fixed fields and
+    /// blocks, then the whole header); once it is, it is
+    /// [`Header::open_bytes`], final. So `prefix.len() >= n` means "open
+    /// now", and the value never decreases as the prefix grows.
+    ///
+    /// Fails, with the error [`Header::parse`] would give, as soon as the
+    /// prefix shows the file invalid: a wrong magic (even its first bytes),
+    /// version or flags, a header CRC or field out of limits, and once it
+    /// holds the segment table, a bad table.
+    pub fn bytes_to_open(prefix: &[u8]) -> Result<usize, Error> {
+        let n = prefix.len();
+        let magic = n.min(4);
+        if prefix[..magic] != MAGIC[..magic] {
+            return Err(Error::BadMagic);
+        }
+        if n >= 5 && prefix[4] != FORMAT_VERSION {
+            return Err(Error::UnsupportedVersion { version: prefix[4] });
+        }
+        if n < 8 {
+            return Ok(8);
+        }
+        let flags = prefix[5];
+        if flags & !KNOWN_FLAGS != 0 {
+            return Err(Error::InvalidHeader);
+        }
+        let fixed = table_offset(flags);
+        if n < fixed {
+            return Ok(fixed);
+        }
+        let mut probe = Header::default();
+        probe.fields_before_table(&mut 0, &mut Reader::new(&prefix[4..fixed]))?;
+        let count = Chunk::ALL
+            .iter()
+            .filter(|c| c.is_present(flags, probe.named_groups))
+            .count();
+        let total = header_bytes(flags, count);
+        if n < total {
+            return Ok(total);
+        }
+        let open = Header::parse_table(prefix)?.open_bytes();
+        if n >= open {
+            Header::parse_prefix(prefix)?;
+        }
+        Ok(open)
+    }
+
+    /// Bytes a progressive decoder needs to open: the header, the global
+    /// chunks (CONN, VMAP, TRIS, GRUP) and, in a file of several segments,
+    /// the segment table (SEGT) — everything before the first segment's
+    /// CLUS ([`Segment::byte_range`]).
+    pub fn open_bytes(&self) -> usize {
+        let e = if self.is_segmented() {
+            &self.chunks[Chunk::Segt.index()]
+        } else {
+            &self.chunks[Chunk::Clus.index()]
+        };
+        e.offset as usize
+            + if self.is_segmented() {
+                e.length as usize
+            } else {
+                0
+            }
+    }
+
+    /// The header and chunk table of `bytes`, validated against the limits
+    /// (the segment table not read: [`Header::parse_prefix`]).
+    fn parse_table(bytes: &[u8]) -> Result<Self, Error> {
         if bytes.len() < 5 {
             return Err(if bytes.len() >= 4 && bytes[..4] != MAGIC {
                 Error::BadMagic
@@ -781,18 +911,6 @@ impl Header {
         }
         h.file_size = offset;
         h.validate()?;
-        if h.flags & FLAG_SEGMENTS != 0 {
-            h.file_size += h.check_segment_table(bytes)?;
-            if h.file_size > u64::from(u32::MAX) {
-                return Err(Chunk::Segt.corrupt());
-            }
-        }
-        if (bytes.len() as u64) < h.file_size {
-            return Err(Error::Truncated);
-        }
-        if (bytes.len() as u64) > h.file_size {
-            return Err(Error::TrailingBytes);
-        }
         Ok(h)
     }
 
@@ -1067,7 +1185,7 @@ impl Header {
     /// Reads the segment table of `file` (checked by [`Header::parse`]) up
     /// to segment `s`: segment `s` with its frames and where its chunks
     /// are, or `None` past the table. Reads only the table.
-    fn walk_segments(
+    pub(crate) fn walk_segments(
         &self,
         file: &[u8],
         mut stop: impl FnMut(&Segment) -> bool,
@@ -1196,6 +1314,52 @@ impl Header {
             return Err(corrupt);
         }
         Ok(total)
+    }
+
+    /// Checks the CRC-32s of the global chunks (CONN, VMAP, TRIS, GRUP, and
+    /// SEGT in a file of several segments) against the bytes of `file`: a
+    /// prefix of [`Header::open_bytes`] bytes or more will do.
+    pub fn check_global_chunks(&self, file: &[u8]) -> Result<(), Error> {
+        for (e, chunk) in self.chunks.iter().zip(Chunk::ALL) {
+            if !chunk.is_present(self.flags, self.named_groups) || Chunk::SEGMENT.contains(&chunk) {
+                continue;
+            }
+            if crc32(self.chunk(file, chunk)?) != e.crc {
+                return Err(Error::ChecksumMismatch { chunk: e.tag });
+            }
+        }
+        Ok(())
+    }
+
+    /// Which segments and frames the first `prefix.len()` bytes of the file
+    /// hold whole (progressive decoding): segments arrive in their order,
+    /// so the answer is a count. `prefix` must hold the segment table
+    /// ([`Header::open_bytes`]); with less, nothing has arrived.
+    pub fn arrival(&self, prefix: &[u8]) -> Arrival {
+        let held = (prefix.len() as u64).min(self.file_size);
+        let mut a = Arrival {
+            segments: 0,
+            frames: 0,
+            held,
+            needed: self.file_size,
+        };
+        if prefix.len() < self.open_bytes() {
+            a.needed = self.open_bytes() as u64;
+            return a;
+        }
+        // The walk stops at the first segment not held (or runs to the end
+        // of the table, then fails: every segment is held).
+        let _ = self.walk_segments(prefix, |s| {
+            let end = s.byte_range().end as u64;
+            if end > held {
+                a.needed = end;
+                return true;
+            }
+            a.segments = s.index + 1;
+            a.frames = s.first_frame.saturating_add(s.frame_count);
+            false
+        });
+        a
     }
 
     /// Checks every stored chunk's CRC-32 against the bytes of `file`.

@@ -3,7 +3,7 @@
 //! files): each edit gives a typed error or a decode within bounds
 //! ([`super::checked`]), never a panic.
 
-use super::{checked, reseal};
+use super::{checked, fed, fed_agrees, reseal};
 use dymesh_decoder::codec::format::{table_offset, FIXED_HEADER_BYTES};
 use dymesh_decoder::{Error, Info};
 
@@ -29,6 +29,10 @@ pub fn truncations(name: &str, bytes: &[u8]) {
             checked(&bytes[..cut], &|| format!("{name} cut at {cut}")).is_err(),
             "{name}: prefix of {cut} bytes decoded"
         );
+        // The stream ends there: fed in two pieces, it is refused too.
+        let r = std::panic::catch_unwind(|| fed(&bytes[..cut], &[cut / 2, cut]))
+            .unwrap_or_else(|_| panic!("progressive decoder panicked on {name} cut at {cut}"));
+        assert!(r.is_err(), "{name}: stream of {cut} bytes decoded");
     }
     let mut longer = bytes.to_vec();
     longer.push(0);
@@ -46,6 +50,11 @@ pub fn bit_flips(name: &str, bytes: &[u8]) {
         b[bit / 8] ^= 1 << (bit % 8);
         let what = || format!("{name} with bit {bit} flipped");
         assert!(checked(&b, &what).is_err(), "{}: went unnoticed", what());
+        // One flip in three through the feeding API, in three pieces.
+        if bit % 3 == 0 {
+            let n = b.len();
+            assert!(!fed_agrees(&b, &[n / 3, 2 * n / 3], &what));
+        }
         b[bit / 8] ^= 1 << (bit % 8);
     }
 }
@@ -74,6 +83,10 @@ pub fn random_bodies(
         reseal(&mut b);
         let r = checked(&b, &|| format!("{name}, round {round}: {b:?}"));
         outcomes[r.is_ok() as usize] += 1;
+        let cuts = random_cuts(b.len(), rng);
+        fed_agrees(&b, &cuts, &|| {
+            format!("{name}, round {round} fed at {cuts:?}: {b:?}")
+        });
     }
 }
 
@@ -91,5 +104,97 @@ pub fn random_header_fields(name: &str, bytes: &[u8], rounds: usize, rng: &mut R
         }
         reseal(&mut b);
         let _ = checked(&b, &|| format!("{name}, round {round}: {b:?}"));
+        let cuts = random_cuts(b.len(), rng);
+        fed_agrees(&b, &cuts, &|| {
+            format!("{name}, round {round} fed at {cuts:?}: {b:?}")
+        });
+    }
+}
+
+/// One to four increasing split points of a stream of `len` bytes.
+pub fn random_cuts(len: usize, rng: &mut Rng) -> Vec<usize> {
+    let mut cuts: Vec<usize> = (0..1 + rng.below(4)).map(|_| rng.below(len + 1)).collect();
+    cuts.sort_unstable();
+    cuts
+}
+
+/// `rounds` edits of a segmented file's segment table (SEGT), every CRC
+/// recomputed: a chunk length or a count changed, two entries swapped, a
+/// segment's chunks emptied, or two segments' bytes swapped. Each is
+/// decoded whole and fed in pieces, and the two agree (both refuse it, or
+/// both decode the same); none panics. Nothing to do for a file of one
+/// segment.
+pub fn segment_tables(name: &str, bytes: &[u8], rounds: usize, rng: &mut Rng) {
+    use dymesh_decoder::codec::format::{Chunk, SEGMENT_ENTRY_WORDS};
+    let info = Info::parse(bytes).unwrap();
+    if !info.is_segmented() {
+        return;
+    }
+    let table = info.chunks[Chunk::Segt.index()].offset as usize;
+    let s = info.segment_count as usize;
+    let entry = |i: usize| table + 4 * SEGMENT_ENTRY_WORDS * i;
+    let word = |b: &[u8], at: usize| u32::from_le_bytes(b[at..at + 4].try_into().unwrap());
+    for round in 0..rounds {
+        let mut b = bytes.to_vec();
+        let i = rng.below(s);
+        // Swaps need two segments.
+        let kind = if s < 2 {
+            2 * rng.below(2)
+        } else {
+            rng.below(4)
+        };
+        match kind {
+            0 => {
+                // A count or a chunk length off by a little or a lot.
+                let w = entry(i) + 4 * rng.below(SEGMENT_ENTRY_WORDS);
+                let v = word(&b, w);
+                let v = match rng.below(3) {
+                    0 => v.wrapping_add(1 + rng.below(3) as u32),
+                    1 => v.wrapping_sub(1 + rng.below(3) as u32),
+                    _ => rng.next() as u32,
+                };
+                b[w..w + 4].copy_from_slice(&v.to_le_bytes());
+            }
+            1 => {
+                // Two entries swapped: the table no longer matches the
+                // order of the bytes.
+                let j = (i + 1 + rng.below(s - 1)) % s;
+                let n = 4 * SEGMENT_ENTRY_WORDS;
+                let (a, c) = (entry(i.min(j)), entry(i.max(j)));
+                let first = b[a..a + n].to_vec();
+                b.copy_within(c..c + n, a);
+                b[c..c + n].copy_from_slice(&first);
+            }
+            2 => {
+                // A segment's chunks emptied, the file shortened to match.
+                let seg = info.segment(bytes, i as u32).unwrap();
+                let r = seg.byte_range();
+                for k in 0..4 {
+                    let w = entry(i) + 4 * (6 + 2 * k);
+                    b[w..w + 4].copy_from_slice(&0u32.to_le_bytes());
+                }
+                b.drain(r);
+            }
+            _ => {
+                // Two segments' bytes in the other order, the table as it was.
+                let j = (i + 1 + rng.below(s - 1)) % s;
+                let (x, y) = (i.min(j) as u32, i.max(j) as u32);
+                let rx = info.segment(bytes, x).unwrap().byte_range();
+                let ry = info.segment(bytes, y).unwrap().byte_range();
+                let mut out = bytes[..rx.start].to_vec();
+                out.extend_from_slice(&bytes[ry.clone()]);
+                out.extend_from_slice(&bytes[rx.end..ry.start]);
+                out.extend_from_slice(&bytes[rx.clone()]);
+                out.extend_from_slice(&bytes[ry.end..]);
+                b = out;
+            }
+        }
+        if rng.below(2) == 0 {
+            reseal(&mut b);
+        }
+        let cuts = random_cuts(b.len(), rng);
+        fed_agrees(&b, &cuts, &|| {
+            format!("{name}, table edit {round} fed at {cuts:?}")
+        });
     }
 }
