@@ -54,7 +54,7 @@
 /**
  * The result of every fallible function: `DYMESH_OK` (0) or why it failed.
  *
- * Codes 1 to 11 are the decoder's errors (bad data), one per variant of the
+ * Codes 1 to 14 are the decoder's errors (bad data), one per variant of the
  * Rust decoder's `Error`; codes from 100 are the caller's mistakes.
  */
 enum dymesh_result
@@ -118,6 +118,18 @@ enum dymesh_result
    * holds (format 5): `dymesh_decoder_seek` loads it.
    */
   DYMESH_SEGMENT_NOT_LOADED = 12,
+  /**
+   * Progressive decoding: the frame's segment has not arrived whole in
+   * the bytes fed so far (`dymesh_decoder_feed` hands in more;
+   * `dymesh_arrival::needed` tells how many bytes it needs).
+   */
+  DYMESH_SEGMENT_NOT_ARRIVED = 13,
+  /**
+   * Progressive decoding: the bytes fed are not a longer prefix of the
+   * file opened (shorter than before, or another header or segment
+   * table).
+   */
+  DYMESH_STREAM_CHANGED = 14,
   /**
    * A required pointer argument is NULL.
    */
@@ -350,6 +362,35 @@ typedef struct dymesh_group {
   uint32_t triangle_count;
 } dymesh_group;
 
+/**
+ * What the bytes fed so far hold (progressive decoding:
+ * `dymesh_decoder_feed`, `dymesh_decoder_arrival`). Segments arrive in
+ * their order: frames `0 .. frames` decode.
+ */
+typedef struct DymeshArrival {
+  /**
+   * Segments held whole: segments `0 .. segments`.
+   */
+  uint32_t segments;
+  /**
+   * Frames that decode: frames `0 .. frames`.
+   */
+  uint32_t frames;
+  /**
+   * Bytes held (the length of the prefix fed).
+   */
+  uint64_t held;
+  /**
+   * Bytes the next segment needs to be held whole (the end of its last
+   * chunk), or the file size once every segment is held.
+   */
+  uint64_t needed;
+  /**
+   * 1 once the whole file is held, else 0.
+   */
+  uint32_t complete;
+} DymeshArrival;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -460,6 +501,36 @@ dymesh_result dymesh_decoder_init(void *mem,
                                   struct dymesh_decoder **out_decoder);
 
 /**
+ * Progressive decoding: `dymesh_decoder_init` on a *prefix* of a file,
+ * the bytes arrived so far (`prefix`, `prefix_len`), which must hold at
+ * least `dymesh_bytes_to_open` bytes: the header, the global chunks and
+ * the segment table (`DYMESH_TRUNCATED` otherwise). Checks their CRCs and
+ * loads the first segment if it has arrived. A frame decodes once its
+ * segment has arrived and is loaded (`dymesh_decoder_seek`); before, it is
+ * `DYMESH_SEGMENT_NOT_ARRIVED`. The triangles, groups and clusters come
+ * with the first segment. `dymesh_decoder_feed` hands in longer prefixes
+ * as bytes arrive; `dymesh_decoder_finish` tells the stream has ended.
+ * A file of one segment decodes once whole.
+ *
+ * `dymesh_info_read_prefix` gives `dymesh_info::work_words` from the same
+ * prefix. The prefix must stay valid and unchanged until the next
+ * `dymesh_decoder_feed` (or the handle's last use).
+ *
+ * Errors: as `dymesh_decoder_init`.
+ *
+ * # Safety
+ * As `dymesh_decoder_init`, with `prefix` pointing to `prefix_len`
+ * readable bytes.
+ */
+dymesh_result dymesh_decoder_init_prefix(void *mem,
+                                         size_t mem_size,
+                                         const uint8_t *prefix,
+                                         size_t prefix_len,
+                                         int32_t *work,
+                                         size_t work_words,
+                                         struct dymesh_decoder **out_decoder);
+
+/**
  * Marks a handle uninitialised: later calls with it return
  * `DYMESH_NOT_INITIALISED`. Its memory, the file and the working memory may then
  * be reused. Nothing is freed.
@@ -554,7 +625,8 @@ dymesh_result dymesh_decoder_triangles(struct dymesh_decoder *decoder,
  * Errors: `DYMESH_NULL_POINTER` (a NULL `out` with `out_len` 0 is
  * `DYMESH_OUTPUT_TOO_SMALL`), `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
  * `DYMESH_FRAME_OUT_OF_RANGE`, `DYMESH_OUTPUT_TOO_SMALL`,
- * `DYMESH_SEGMENT_NOT_LOADED`.
+ * `DYMESH_SEGMENT_NOT_LOADED`, `DYMESH_SEGMENT_NOT_ARRIVED` (progressive
+ * decoding: the frame's segment is not in the bytes fed yet).
  *
  * # Safety
  * `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
@@ -593,7 +665,8 @@ dymesh_result dymesh_decoder_frame_lod(const struct dymesh_decoder *decoder,
  * failed (then the segment held stays).
  *
  * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`,
- * `DYMESH_NOT_INITIALISED`, `DYMESH_FRAME_OUT_OF_RANGE`, or the decoder's
+ * `DYMESH_NOT_INITIALISED`, `DYMESH_FRAME_OUT_OF_RANGE`,
+ * `DYMESH_SEGMENT_NOT_ARRIVED` (a progressive decoder's segment not fed yet), or the decoder's
  * error for bad data.
  *
  * # Safety
@@ -631,6 +704,95 @@ dymesh_result dymesh_decoder_frame_f32_lod(const struct dymesh_decoder *decoder,
                                            uint32_t components,
                                            float *out,
                                            size_t out_len);
+
+/**
+ * Progressive decoding: how many bytes of the start of a file
+ * `dymesh_decoder_init_prefix` needs, as far as `prefix` (`prefix_len`
+ * bytes, the bytes arrived so far) tells, into `*out_bytes`: a prefix of
+ * `*out_bytes` bytes or more opens (if the file is valid). While the
+ * header is not whole the value is the next size that tells more (8, then
+ * the fixed fields, then the whole header); after, the final count (the
+ * header, the global chunks and the segment table). It never decreases as
+ * the prefix grows. `prefix` may be NULL when `prefix_len` is 0.
+ *
+ * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, or the decoder's
+ * error as soon as the prefix shows the file invalid (`DYMESH_BAD_MAGIC`
+ * from its first bytes, a version, header field or CRC, a bad segment
+ * table).
+ *
+ * # Safety
+ * `prefix` must be NULL (with `prefix_len` 0) or point to `prefix_len`
+ * readable bytes; `out_bytes` to a writable `size_t`.
+ */
+dymesh_result dymesh_bytes_to_open(const uint8_t *prefix, size_t prefix_len, size_t *out_bytes);
+
+/**
+ * `dymesh_info_read` on a prefix of a file that holds at least
+ * `dymesh_bytes_to_open` bytes (`DYMESH_TRUNCATED` otherwise):
+ * `dymesh_info::file_size` is then the size of the whole file.
+ *
+ * Errors: as `dymesh_info_read`.
+ *
+ * # Safety
+ * As `dymesh_info_read`.
+ */
+dymesh_result dymesh_info_read_prefix(const uint8_t *prefix,
+                                      size_t prefix_len,
+                                      struct dymesh_info *out_info);
+
+/**
+ * Progressive decoding: hands the decoder a longer prefix of its file
+ * (`prefix`, `prefix_len`: the bytes arrived so far; the buffer may have
+ * moved, a `realloc`) in place of the one it holds, and writes what has
+ * arrived into `*out_arrival` (which may be NULL). The segment loaded
+ * stays loaded. The old buffer may be freed once this returns
+ * `DYMESH_OK`; the new one must stay valid and unchanged until the next
+ * feed (or the handle's last use). After a failed feed the handle keeps
+ * the bytes it held.
+ *
+ * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`,
+ * `DYMESH_NOT_INITIALISED`, `DYMESH_STREAM_CHANGED` (fewer bytes than
+ * before, another header or segment table), `DYMESH_TRAILING_BYTES`
+ * (more bytes than the file), or the decoder's error for bad data.
+ *
+ * # Safety
+ * `decoder` must be NULL or a handle from `dymesh_decoder_init` or
+ * `dymesh_decoder_init_prefix`; `prefix` must point to `prefix_len`
+ * readable bytes; `out_arrival` must be NULL or point to a writable
+ * `dymesh_arrival`.
+ */
+dymesh_result dymesh_decoder_feed(struct dymesh_decoder *decoder,
+                                  const uint8_t *prefix,
+                                  size_t prefix_len,
+                                  struct DymeshArrival *out_arrival);
+
+/**
+ * Writes what the decoder's bytes hold into `*out_arrival`: the segments
+ * and frames that decode, the bytes held and needed next.
+ *
+ * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`,
+ * `DYMESH_NOT_INITIALISED`.
+ *
+ * # Safety
+ * `decoder` must be NULL or a handle; `out_arrival` must be NULL or point
+ * to a writable `dymesh_arrival`.
+ */
+dymesh_result dymesh_decoder_arrival(const struct dymesh_decoder *decoder,
+                                     struct DymeshArrival *out_arrival);
+
+/**
+ * Progressive decoding: the stream has ended. `DYMESH_TRUNCATED` if the
+ * bytes fed are fewer than the file's (its last segment, or more, is cut
+ * or missing: the segment table locates bytes past the end of the
+ * stream); `DYMESH_OK` once the whole file is held.
+ *
+ * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`,
+ * `DYMESH_NOT_INITIALISED`, `DYMESH_TRUNCATED`.
+ *
+ * # Safety
+ * `decoder` must be NULL or a handle.
+ */
+dymesh_result dymesh_decoder_finish(const struct dymesh_decoder *decoder);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -20,7 +20,7 @@ use core::mem::{align_of, size_of};
 use core::panic::AssertUnwindSafe;
 use core::{ptr, slice};
 use dymesh_decoder::codec::format::CHUNK_COUNT;
-use dymesh_decoder::{Decoder, Error, Group, Info, FORMAT_VERSION};
+use dymesh_decoder::{Arrival, Decoder, Error, Group, Info, FORMAT_VERSION};
 // `std::os::raw::c_char` rather than `core::ffi::c_char` (Rust 1.64): the
 // crate builds with its declared rust-version, 1.63.
 use std::os::raw::c_char;
@@ -50,7 +50,7 @@ pub const DYMESH_DECODER_MAX_ALIGN: usize = 8;
 
 /// The result of every fallible function: `DYMESH_OK` (0) or why it failed.
 ///
-/// Codes 1 to 11 are the decoder's errors (bad data), one per variant of the
+/// Codes 1 to 14 are the decoder's errors (bad data), one per variant of the
 /// Rust decoder's `Error`; codes from 100 are the caller's mistakes.
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,6 +88,14 @@ pub enum DymeshResult {
     /// The frame is in a temporal segment other than the one the decoder
     /// holds (format 5): `dymesh_decoder_seek` loads it.
     DymeshSegmentNotLoaded = 12,
+    /// Progressive decoding: the frame's segment has not arrived whole in
+    /// the bytes fed so far (`dymesh_decoder_feed` hands in more;
+    /// `dymesh_arrival::needed` tells how many bytes it needs).
+    DymeshSegmentNotArrived = 13,
+    /// Progressive decoding: the bytes fed are not a longer prefix of the
+    /// file opened (shorter than before, or another header or segment
+    /// table).
+    DymeshStreamChanged = 14,
     /// A required pointer argument is NULL.
     DymeshNullPointer = 100,
     /// A caller buffer other than an output array is too small: the decoder
@@ -111,7 +119,7 @@ pub enum DymeshResult {
 }
 
 /// Every result code, in order.
-const ALL_RESULTS: [DymeshResult; 20] = [
+const ALL_RESULTS: [DymeshResult; 22] = [
     DymeshResult::DymeshOk,
     DymeshResult::DymeshBadMagic,
     DymeshResult::DymeshUnsupportedVersion,
@@ -125,6 +133,8 @@ const ALL_RESULTS: [DymeshResult; 20] = [
     DymeshResult::DymeshOutputTooSmall,
     DymeshResult::DymeshFrameOutOfRange,
     DymeshResult::DymeshSegmentNotLoaded,
+    DymeshResult::DymeshSegmentNotArrived,
+    DymeshResult::DymeshStreamChanged,
     DymeshResult::DymeshNullPointer,
     DymeshResult::DymeshBufferTooSmall,
     DymeshResult::DymeshNotInitialised,
@@ -158,6 +168,12 @@ impl DymeshResult {
             DymeshResult::DymeshSegmentNotLoaded => {
                 "frame not in the segment loaded (dymesh_decoder_seek loads it)"
             }
+            DymeshResult::DymeshSegmentNotArrived => {
+                "the frame's segment has not arrived (dymesh_decoder_feed hands in more bytes)"
+            }
+            DymeshResult::DymeshStreamChanged => {
+                "the bytes fed are not a continuation of the stream opened"
+            }
             DymeshResult::DymeshNullPointer => "a required pointer argument is NULL",
             DymeshResult::DymeshBufferTooSmall => "decoder handle storage too small",
             DymeshResult::DymeshNotInitialised => "decoder handle not initialised",
@@ -189,6 +205,8 @@ impl From<Error> for DymeshResult {
             Error::OutputTooSmall { .. } => DymeshResult::DymeshOutputTooSmall,
             Error::FrameOutOfRange { .. } => DymeshResult::DymeshFrameOutOfRange,
             Error::SegmentNotLoaded { .. } => DymeshResult::DymeshSegmentNotLoaded,
+            Error::SegmentNotArrived { .. } => DymeshResult::DymeshSegmentNotArrived,
+            Error::StreamChanged => DymeshResult::DymeshStreamChanged,
             _ => DymeshResult::DymeshUnknownError,
         }
     }
@@ -360,6 +378,37 @@ impl From<&Group<'_>> for DymeshGroup {
             vertex_count: v.end - v.start,
             first_triangle: t.start,
             triangle_count: t.end - t.start,
+        }
+    }
+}
+
+/// What the bytes fed so far hold (progressive decoding:
+/// `dymesh_decoder_feed`, `dymesh_decoder_arrival`). Segments arrive in
+/// their order: frames `0 .. frames` decode.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DymeshArrival {
+    /// Segments held whole: segments `0 .. segments`.
+    pub segments: u32,
+    /// Frames that decode: frames `0 .. frames`.
+    pub frames: u32,
+    /// Bytes held (the length of the prefix fed).
+    pub held: u64,
+    /// Bytes the next segment needs to be held whole (the end of its last
+    /// chunk), or the file size once every segment is held.
+    pub needed: u64,
+    /// 1 once the whole file is held, else 0.
+    pub complete: u32,
+}
+
+impl From<Arrival> for DymeshArrival {
+    fn from(a: Arrival) -> DymeshArrival {
+        DymeshArrival {
+            segments: a.segments,
+            frames: a.frames,
+            held: a.held,
+            needed: a.needed,
+            complete: u32::from(a.is_complete()),
         }
     }
 }
@@ -592,6 +641,76 @@ pub unsafe extern "C" fn dymesh_decoder_init(
     work_words: usize,
     out_decoder: *mut *mut DymeshDecoder,
 ) -> DymeshResult {
+    init(
+        mem,
+        mem_size,
+        file,
+        file_len,
+        work,
+        work_words,
+        out_decoder,
+        false,
+    )
+}
+
+/// Progressive decoding: `dymesh_decoder_init` on a *prefix* of a file,
+/// the bytes arrived so far (`prefix`, `prefix_len`), which must hold at
+/// least `dymesh_bytes_to_open` bytes: the header, the global chunks and
+/// the segment table (`DYMESH_TRUNCATED` otherwise). Checks their CRCs and
+/// loads the first segment if it has arrived. A frame decodes once its
+/// segment has arrived and is loaded (`dymesh_decoder_seek`); before, it is
+/// `DYMESH_SEGMENT_NOT_ARRIVED`. The triangles, groups and clusters come
+/// with the first segment. `dymesh_decoder_feed` hands in longer prefixes
+/// as bytes arrive; `dymesh_decoder_finish` tells the stream has ended.
+/// A file of one segment decodes once whole.
+///
+/// `dymesh_info_read_prefix` gives `dymesh_info::work_words` from the same
+/// prefix. The prefix must stay valid and unchanged until the next
+/// `dymesh_decoder_feed` (or the handle's last use).
+///
+/// Errors: as `dymesh_decoder_init`.
+///
+/// # Safety
+/// As `dymesh_decoder_init`, with `prefix` pointing to `prefix_len`
+/// readable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn dymesh_decoder_init_prefix(
+    mem: *mut core::ffi::c_void,
+    mem_size: usize,
+    prefix: *const u8,
+    prefix_len: usize,
+    work: *mut i32,
+    work_words: usize,
+    out_decoder: *mut *mut DymeshDecoder,
+) -> DymeshResult {
+    init(
+        mem,
+        mem_size,
+        prefix,
+        prefix_len,
+        work,
+        work_words,
+        out_decoder,
+        true,
+    )
+}
+
+/// `dymesh_decoder_init` (`prefix` false) and
+/// `dymesh_decoder_init_prefix` (true).
+///
+/// # Safety
+/// As `dymesh_decoder_init`.
+#[allow(clippy::too_many_arguments)]
+unsafe fn init(
+    mem: *mut core::ffi::c_void,
+    mem_size: usize,
+    file: *const u8,
+    file_len: usize,
+    work: *mut i32,
+    work_words: usize,
+    out_decoder: *mut *mut DymeshDecoder,
+    prefix: bool,
+) -> DymeshResult {
     guard(|| {
         check_ptr(out_decoder)?;
         ptr::write(out_decoder, ptr::null_mut());
@@ -608,7 +727,11 @@ pub unsafe extern "C" fn dymesh_decoder_init(
             return Err(DymeshResult::DymeshWorkTooSmall);
         }
         let work: &'static mut [i32] = slice::from_raw_parts_mut(work, work_words);
-        let decoder = Decoder::new(bytes, work)?;
+        let decoder = if prefix {
+            Decoder::open_prefix(bytes, work)?
+        } else {
+            Decoder::new(bytes, work)?
+        };
         ptr::write(
             mem,
             DymeshDecoder {
@@ -776,7 +899,8 @@ pub unsafe extern "C" fn dymesh_decoder_triangles(
 /// Errors: `DYMESH_NULL_POINTER` (a NULL `out` with `out_len` 0 is
 /// `DYMESH_OUTPUT_TOO_SMALL`), `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
 /// `DYMESH_FRAME_OUT_OF_RANGE`, `DYMESH_OUTPUT_TOO_SMALL`,
-/// `DYMESH_SEGMENT_NOT_LOADED`.
+/// `DYMESH_SEGMENT_NOT_LOADED`, `DYMESH_SEGMENT_NOT_ARRIVED` (progressive
+/// decoding: the frame's segment is not in the bytes fed yet).
 ///
 /// # Safety
 /// `decoder` must be NULL or a handle from `dymesh_decoder_init`; `out`
@@ -826,7 +950,8 @@ pub unsafe extern "C" fn dymesh_decoder_frame_lod(
 /// failed (then the segment held stays).
 ///
 /// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`,
-/// `DYMESH_NOT_INITIALISED`, `DYMESH_FRAME_OUT_OF_RANGE`, or the decoder's
+/// `DYMESH_NOT_INITIALISED`, `DYMESH_FRAME_OUT_OF_RANGE`,
+/// `DYMESH_SEGMENT_NOT_ARRIVED` (a progressive decoder's segment not fed yet), or the decoder's
 /// error for bad data.
 ///
 /// # Safety
@@ -885,6 +1010,145 @@ pub unsafe extern "C" fn dymesh_decoder_frame_f32_lod(
     })
 }
 
+/// Progressive decoding: how many bytes of the start of a file
+/// `dymesh_decoder_init_prefix` needs, as far as `prefix` (`prefix_len`
+/// bytes, the bytes arrived so far) tells, into `*out_bytes`: a prefix of
+/// `*out_bytes` bytes or more opens (if the file is valid). While the
+/// header is not whole the value is the next size that tells more (8, then
+/// the fixed fields, then the whole header); after, the final count (the
+/// header, the global chunks and the segment table). It never decreases as
+/// the prefix grows. `prefix` may be NULL when `prefix_len` is 0.
+///
+/// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, or the decoder's
+/// error as soon as the prefix shows the file invalid (`DYMESH_BAD_MAGIC`
+/// from its first bytes, a version, header field or CRC, a bad segment
+/// table).
+///
+/// # Safety
+/// `prefix` must be NULL (with `prefix_len` 0) or point to `prefix_len`
+/// readable bytes; `out_bytes` to a writable `size_t`.
+#[no_mangle]
+pub unsafe extern "C" fn dymesh_bytes_to_open(
+    prefix: *const u8,
+    prefix_len: usize,
+    out_bytes: *mut usize,
+) -> DymeshResult {
+    guard(|| {
+        check_ptr(out_bytes)?;
+        let bytes = if prefix.is_null() && prefix_len == 0 {
+            &[]
+        } else {
+            file_slice(prefix, prefix_len)?
+        };
+        ptr::write(out_bytes, Info::bytes_to_open(bytes)?);
+        Ok(())
+    })
+}
+
+/// `dymesh_info_read` on a prefix of a file that holds at least
+/// `dymesh_bytes_to_open` bytes (`DYMESH_TRUNCATED` otherwise):
+/// `dymesh_info::file_size` is then the size of the whole file.
+///
+/// Errors: as `dymesh_info_read`.
+///
+/// # Safety
+/// As `dymesh_info_read`.
+#[no_mangle]
+pub unsafe extern "C" fn dymesh_info_read_prefix(
+    prefix: *const u8,
+    prefix_len: usize,
+    out_info: *mut DymeshInfo,
+) -> DymeshResult {
+    guard(|| {
+        check_ptr(out_info)?;
+        let bytes = file_slice(prefix, prefix_len)?;
+        let info = Info::parse_prefix(bytes)?;
+        ptr::write(out_info, DymeshInfo::from(&info));
+        Ok(())
+    })
+}
+
+/// Progressive decoding: hands the decoder a longer prefix of its file
+/// (`prefix`, `prefix_len`: the bytes arrived so far; the buffer may have
+/// moved, a `realloc`) in place of the one it holds, and writes what has
+/// arrived into `*out_arrival` (which may be NULL). The segment loaded
+/// stays loaded. The old buffer may be freed once this returns
+/// `DYMESH_OK`; the new one must stay valid and unchanged until the next
+/// feed (or the handle's last use). After a failed feed the handle keeps
+/// the bytes it held.
+///
+/// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`,
+/// `DYMESH_NOT_INITIALISED`, `DYMESH_STREAM_CHANGED` (fewer bytes than
+/// before, another header or segment table), `DYMESH_TRAILING_BYTES`
+/// (more bytes than the file), or the decoder's error for bad data.
+///
+/// # Safety
+/// `decoder` must be NULL or a handle from `dymesh_decoder_init` or
+/// `dymesh_decoder_init_prefix`; `prefix` must point to `prefix_len`
+/// readable bytes; `out_arrival` must be NULL or point to a writable
+/// `dymesh_arrival`.
+#[no_mangle]
+pub unsafe extern "C" fn dymesh_decoder_feed(
+    decoder: *mut DymeshDecoder,
+    prefix: *const u8,
+    prefix_len: usize,
+    out_arrival: *mut DymeshArrival,
+) -> DymeshResult {
+    guard(|| {
+        handle(decoder)?;
+        if !out_arrival.is_null() {
+            check_ptr(out_arrival)?;
+        }
+        let bytes: &'static [u8] = file_slice(prefix, prefix_len)?;
+        let a = (*decoder).decoder.feed(bytes)?;
+        if !out_arrival.is_null() {
+            ptr::write(out_arrival, DymeshArrival::from(a));
+        }
+        Ok(())
+    })
+}
+
+/// Writes what the decoder's bytes hold into `*out_arrival`: the segments
+/// and frames that decode, the bytes held and needed next.
+///
+/// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`,
+/// `DYMESH_NOT_INITIALISED`.
+///
+/// # Safety
+/// `decoder` must be NULL or a handle; `out_arrival` must be NULL or point
+/// to a writable `dymesh_arrival`.
+#[no_mangle]
+pub unsafe extern "C" fn dymesh_decoder_arrival(
+    decoder: *const DymeshDecoder,
+    out_arrival: *mut DymeshArrival,
+) -> DymeshResult {
+    guard(|| {
+        let h = handle(decoder)?;
+        check_ptr(out_arrival)?;
+        ptr::write(out_arrival, DymeshArrival::from(h.decoder.arrival()));
+        Ok(())
+    })
+}
+
+/// Progressive decoding: the stream has ended. `DYMESH_TRUNCATED` if the
+/// bytes fed are fewer than the file's (its last segment, or more, is cut
+/// or missing: the segment table locates bytes past the end of the
+/// stream); `DYMESH_OK` once the whole file is held.
+///
+/// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`,
+/// `DYMESH_NOT_INITIALISED`, `DYMESH_TRUNCATED`.
+///
+/// # Safety
+/// `decoder` must be NULL or a handle.
+#[no_mangle]
+pub unsafe extern "C" fn dymesh_decoder_finish(decoder: *const DymeshDecoder) -> DymeshResult {
+    guard(|| {
+        let h = handle(decoder)?;
+        h.decoder.finish()?;
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -927,6 +1191,11 @@ mod tests {
                 frame: 2,
                 loaded: 0,
             },
+            Error::SegmentNotArrived {
+                segment: 1,
+                needed: 100,
+            },
+            Error::StreamChanged,
         ];
         for (i, e) in errors.iter().enumerate() {
             assert_eq!(DymeshResult::from(*e) as u32, i as u32 + 1, "{:?}", e);

@@ -77,6 +77,12 @@ fn header_declares_exactly_the_tested_functions() {
         "dymesh_decoder_frame_f32",
         "dymesh_decoder_frame_f32_lod",
         "dymesh_decoder_seek",
+        "dymesh_bytes_to_open",
+        "dymesh_info_read_prefix",
+        "dymesh_decoder_init_prefix",
+        "dymesh_decoder_feed",
+        "dymesh_decoder_arrival",
+        "dymesh_decoder_finish",
     ];
     tested.sort_unstable();
     assert_eq!(declared, tested);
@@ -664,4 +670,134 @@ fn seek_loads_the_segment_of_a_frame() {
     );
     assert_eq!(unsafe { dymesh_decoder_deinit(d) }, DymeshOk);
     assert_eq!(unsafe { dymesh_decoder_seek(d, 0) }, DymeshNotInitialised);
+}
+
+/// Progressive decoding through the C ABI: the three-segment vector fed in
+/// pieces into a buffer that moves (a new copy each time), every frame
+/// decoding once its segment has arrived, bit for bit as from the whole
+/// file, `DYMESH_SEGMENT_NOT_ARRIVED` before; shorter or other bytes are
+/// `DYMESH_STREAM_CHANGED`, the end of a short stream `DYMESH_TRUNCATED`.
+#[test]
+fn a_stream_fed_in_pieces() {
+    const SEGMENTED: &[u8] = include_bytes!("../../tests/vectors/tube-cube-segments3.dym");
+    let mut need = 0usize;
+    assert_eq!(
+        unsafe { dymesh_bytes_to_open(null(), 0, &mut need) },
+        DymeshOk
+    );
+    assert_eq!(need, 8);
+    let mut len = 0;
+    while len < need {
+        len = need;
+        let r = unsafe { dymesh_bytes_to_open(SEGMENTED.as_ptr(), len, &mut need) };
+        assert_eq!(r, DymeshOk);
+    }
+    assert_eq!(
+        unsafe { dymesh_bytes_to_open(b"DX".as_ptr(), 2, &mut need) },
+        DymeshBadMagic
+    );
+    let mut info = DymeshInfo::default();
+    let r = unsafe { dymesh_info_read_prefix(SEGMENTED.as_ptr(), len - 1, &mut info) };
+    assert_eq!(r, DymeshTruncated);
+    let r = unsafe { dymesh_info_read_prefix(SEGMENTED.as_ptr(), len, &mut info) };
+    assert_eq!(r, DymeshOk);
+    assert_eq!(info.file_size, SEGMENTED.len() as u64);
+    // The whole file's frames.
+    let n = 3 * info.vertex_count as usize;
+    let mut work = vec![0i32; info.work_words as usize];
+    let mut mem = handle_mem();
+    let mut whole = Vec::new();
+    {
+        let mut d = null_mut();
+        let r = unsafe {
+            dymesh_decoder_init(
+                mem.as_mut_ptr().cast(),
+                mem.len() * 8,
+                SEGMENTED.as_ptr(),
+                SEGMENTED.len(),
+                work.as_mut_ptr(),
+                work.len(),
+                &mut d,
+            )
+        };
+        assert_eq!(r, DymeshOk);
+        for f in 0..info.frame_count {
+            let mut out = vec![0i32; n];
+            assert_eq!(unsafe { dymesh_decoder_seek(d, f) }, DymeshOk);
+            assert_eq!(
+                unsafe { dymesh_decoder_frame(d, f, out.as_mut_ptr(), n) },
+                DymeshOk
+            );
+            whole.push(out);
+        }
+        assert_eq!(unsafe { dymesh_decoder_deinit(d) }, DymeshOk);
+    }
+    let mut buffer = SEGMENTED[..len].to_vec();
+    let mut d = null_mut();
+    let r = unsafe {
+        dymesh_decoder_init_prefix(
+            mem.as_mut_ptr().cast(),
+            mem.len() * 8,
+            buffer.as_ptr(),
+            buffer.len(),
+            work.as_mut_ptr(),
+            work.len(),
+            &mut d,
+        )
+    };
+    assert_eq!(r, DymeshOk);
+    let mut arrival = DymeshArrival::default();
+    assert_eq!(unsafe { dymesh_decoder_arrival(d, &mut arrival) }, DymeshOk);
+    assert_eq!(
+        (arrival.segments, arrival.frames, arrival.complete),
+        (0, 0, 0)
+    );
+    assert_eq!(unsafe { dymesh_decoder_finish(d) }, DymeshTruncated);
+    let mut out = vec![0i32; n];
+    assert_eq!(
+        unsafe { dymesh_decoder_frame(d, 0, out.as_mut_ptr(), n) },
+        DymeshSegmentNotArrived
+    );
+    while len < SEGMENTED.len() {
+        len = (len + 500).min(SEGMENTED.len());
+        // A new buffer each time, as a realloc may give.
+        let next = SEGMENTED[..len].to_vec();
+        let r = unsafe { dymesh_decoder_feed(d, next.as_ptr(), next.len(), &mut arrival) };
+        assert_eq!(r, DymeshOk);
+        buffer = next;
+        assert_eq!(arrival.held, len as u64);
+        for f in 0..info.frame_count {
+            let seek = unsafe { dymesh_decoder_seek(d, f) };
+            let frame = unsafe { dymesh_decoder_frame(d, f, out.as_mut_ptr(), n) };
+            if f < arrival.frames {
+                assert_eq!((seek, frame), (DymeshOk, DymeshOk), "frame {f} at {len}");
+                assert_eq!(out, whole[f as usize]);
+            } else {
+                assert_eq!(seek, DymeshSegmentNotArrived, "frame {f} at {len}");
+                assert_eq!(frame, DymeshSegmentNotArrived);
+            }
+        }
+    }
+    assert_eq!(arrival.complete, 1);
+    assert_eq!(unsafe { dymesh_decoder_finish(d) }, DymeshOk);
+    let r = unsafe { dymesh_decoder_feed(d, buffer.as_ptr(), buffer.len() - 1, null_mut()) };
+    assert_eq!(r, DymeshStreamChanged);
+    let mut other = buffer.clone();
+    other[12] ^= 1;
+    let r = unsafe { dymesh_decoder_feed(d, other.as_ptr(), other.len(), null_mut()) };
+    assert_eq!(r, DymeshStreamChanged);
+    other = buffer.clone();
+    other.push(0);
+    let r = unsafe { dymesh_decoder_feed(d, other.as_ptr(), other.len(), null_mut()) };
+    assert_eq!(r, DymeshTrailingBytes);
+    let r = unsafe { dymesh_decoder_feed(d, null(), 0, null_mut()) };
+    assert_eq!(r, DymeshNullPointer);
+    assert_eq!(
+        unsafe { dymesh_decoder_arrival(d, null_mut()) },
+        DymeshNullPointer
+    );
+    assert_eq!(unsafe { dymesh_decoder_deinit(d) }, DymeshOk);
+    let r = unsafe { dymesh_decoder_feed(d, buffer.as_ptr(), buffer.len(), null_mut()) };
+    assert_eq!(r, DymeshNotInitialised);
+    assert_eq!(unsafe { dymesh_decoder_finish(d) }, DymeshNotInitialised);
 }

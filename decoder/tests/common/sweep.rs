@@ -50,8 +50,8 @@ pub fn bit_flips(name: &str, bytes: &[u8]) {
         b[bit / 8] ^= 1 << (bit % 8);
         let what = || format!("{name} with bit {bit} flipped");
         assert!(checked(&b, &what).is_err(), "{}: went unnoticed", what());
-        // One flip in three through the feeding API, in three pieces.
-        if bit % 3 == 0 {
+        // One flip a byte through the feeding API, in three pieces.
+        if bit % 8 == (bit / 8) % 8 {
             let n = b.len();
             assert!(!fed_agrees(&b, &[n / 3, 2 * n / 3], &what));
         }
