@@ -16,7 +16,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 SECONDS_PER_TARGET=${1:-30}
-TARGETS=(decode_bytes decode_chunks roundtrip ffi stale_output)
+TARGETS=(decode_bytes decode_chunks roundtrip ffi stale_output progressive)
 # One encoder thread: the runs are single-core, and the output does not
 # depend on the thread count anyway.
 export RAYON_NUM_THREADS=1
@@ -49,6 +49,8 @@ for f in tests/vectors/*.dym; do
   { printf '\377\001'; cat "$f"; } >"fuzz/corpus/stale_output/$name"
   # ffi: 24 control bytes of 1 (exact lengths, no NULL, aligned), the file.
   { printf '\001%.0s' $(seq 24); cat "$f"; } >"fuzz/corpus/ffi/$name"
+  # progressive: [no reseal, 3 cuts (u16): 100, 600, 2000 bytes], the file.
+  { printf '\000\003\144\000\130\002\320\007'; cat "$f"; } >"fuzz/corpus/progressive/$name"
 done
 for s in 1 2 3 4 5 6 7 8; do
   pattern 400 "$s" >"fuzz/corpus/roundtrip/pattern-$s"

@@ -4,7 +4,7 @@
 
 use dymesh_decoder::codec::crc::crc32;
 use dymesh_decoder::codec::format::{header_bytes, table_offset, Chunk, FLAG_GROUPS, MAGIC};
-use dymesh_decoder::{Decoder, Error, Info, FORMAT_VERSION};
+use dymesh_decoder::{Decoder, Error, Info, Progressive, FORMAT_VERSION};
 
 /// Most working-memory words a fuzz target hands the decoder: a caller
 /// refuses larger files from `Info` before decoding (4 MiB; decoding is
@@ -92,14 +92,18 @@ pub fn decode_everything(bytes: &[u8]) -> Result<Option<Decoded>, Error> {
             "not canonical: {t:?}"
         );
     }
-    for c in 0..info.cluster_count {
+    // The loaded segment's clusters (the header's count is the most of
+    // any segment's).
+    let clusters = dec.segment().cluster_count;
+    assert!(clusters <= info.cluster_count);
+    for c in 0..clusters {
         assert!(dec.cluster(c).unwrap().basis_size() <= info.max_basis);
     }
-    assert!(dec.cluster(info.cluster_count).is_none());
+    assert!(dec.cluster(clusters).is_none());
     let mut seen = vec![false; v];
     dec.for_each_vertex(|out, c, values| {
         let n = dec.cluster(c).map(|c| c.basis_size() as usize);
-        assert!(c < info.cluster_count && Some(values.len()) == n);
+        assert!(c < clusters && Some(values.len()) == n);
         assert!(
             !std::mem::replace(&mut seen[out as usize], true),
             "vertex {out} twice"
@@ -111,6 +115,7 @@ pub fn decode_everything(bytes: &[u8]) -> Result<Option<Decoded>, Error> {
     let mut lod = vec![[0i32; 3]; v];
     for f in frames_to_decode(&info) {
         let mut grid = vec![[0i32; 3]; v];
+        dec.seek(f)?;
         dec.decode_frame(f, &mut grid)?;
         dec.decode_frame_f32(f, &mut grid_f32)?;
         for (g, p) in grid.iter().zip(&grid_f32) {
@@ -135,6 +140,87 @@ pub fn decode_everything(bytes: &[u8]) -> Result<Option<Decoded>, Error> {
     Ok(Some(Decoded {
         info,
         triangles,
+        frames,
+    }))
+}
+
+/// Feeds `bytes` to a [`Progressive`] decoder in pieces ending at `cuts`
+/// (clamped to the bytes and made increasing; the bytes after the last cut
+/// never arrive), as a player would: it opens once
+/// [`Info::bytes_to_open`] allows, and after each piece decodes the
+/// triangles (with the first segment) and the frames of
+/// [`frames_to_decode`] that have arrived; a frame not arrived must be
+/// `SegmentNotArrived` with the bytes the arrival says; what arrived only
+/// grows; the stream ends with `finish`. Returns what it decoded (the
+/// frames without their `f32` and level-of-detail checks), or `Ok(None)`
+/// for a file refused from its header as in [`decode_everything`].
+pub fn feed_in_pieces(bytes: &[u8], cuts: &[usize]) -> Result<Option<Decoded>, Error> {
+    let mut cuts = cuts.iter().map(|&c| c.min(bytes.len()));
+    let mut buf: &[u8] = &[];
+    loop {
+        let needed = Info::bytes_to_open(buf)?;
+        if buf.len() >= needed {
+            break;
+        }
+        match cuts.next() {
+            Some(c) => buf = &bytes[..c.max(buf.len())],
+            None => return Err(Error::Truncated),
+        }
+    }
+    let info = Info::parse_prefix(buf)?;
+    assert_eq!(Info::bytes_to_open(buf), Ok(info.open_bytes()));
+    if info.work_words() > MAX_WORK_WORDS {
+        return Ok(None);
+    }
+    let v = info.vertex_count as usize;
+    let mut work = vec![0i32; info.work_words()];
+    let mut stream = Progressive::open(buf, &mut work)?;
+    let mut triangles = None;
+    let mut frames = Vec::new();
+    let mut wanted = frames_to_decode(&info).into_iter().peekable();
+    let mut last = stream.arrival();
+    loop {
+        let arrival = stream.feed(buf)?;
+        assert!(arrival.segments >= last.segments && arrival.frames >= last.frames);
+        assert!(arrival.frames <= info.frame_count && arrival.held == buf.len() as u64);
+        last = arrival;
+        let mut dec = stream.decoder(buf)?;
+        if triangles.is_none() && arrival.segments > 0 {
+            let mut t = vec![[0u32; 3]; info.triangle_count as usize];
+            dec.triangles(&mut t)?;
+            assert!(t.iter().all(|t| t.iter().all(|&c| (c as usize) < v)));
+            triangles = Some(t);
+        }
+        while let Some(&f) = wanted.peek() {
+            let mut grid = vec![[0i32; 3]; v];
+            if f >= arrival.frames {
+                let refused = dec.seek(f);
+                assert!(
+                    matches!(refused, Err(Error::SegmentNotArrived { .. })),
+                    "frame {f} not arrived: {refused:?}"
+                );
+                let refused = dec.decode_frame(f, &mut grid);
+                assert!(
+                    matches!(refused, Err(Error::SegmentNotArrived { .. })),
+                    "frame {f} not arrived: {refused:?}"
+                );
+                break;
+            }
+            dec.seek(f)?;
+            dec.decode_frame(f, &mut grid)?;
+            frames.push((f, grid));
+            wanted.next();
+        }
+        match cuts.next() {
+            Some(c) => buf = &bytes[..c.max(buf.len())],
+            None => break,
+        }
+    }
+    stream.finish()?;
+    assert!(stream.arrival().is_complete() && wanted.peek().is_none());
+    Ok(Some(Decoded {
+        info,
+        triangles: triangles.expect("the first segment arrived"),
         frames,
     }))
 }
