@@ -13,6 +13,9 @@ export type DymeshErrorCode =
   | 'DYMESH_WORK_TOO_SMALL'
   | 'DYMESH_OUTPUT_TOO_SMALL'
   | 'DYMESH_FRAME_OUT_OF_RANGE'
+  | 'DYMESH_SEGMENT_NOT_LOADED'
+  | 'DYMESH_SEGMENT_NOT_ARRIVED'
+  | 'DYMESH_STREAM_CHANGED'
   | 'DYMESH_NOT_INITIALISED'
   | 'DYMESH_OUT_OF_RANGE'
   | 'DYMESH_OUT_OF_MEMORY'
@@ -92,9 +95,13 @@ export class Decoder {
   readonly workBytes: number;
   /** True if this decoder runs the SIMD128 build. */
   readonly simd: boolean;
-  /** The triangles: three output vertex indices each, grouped (group by group). */
+  /** Temporal segments of the file (1 for a file without). */
+  readonly segmentCount: number;
+  /** Frames that decode now: `0 .. playableFrames` (all of a whole file; in a stream, those of the segments arrived). */
+  readonly playableFrames: number;
+  /** The triangles: three output vertex indices each, grouped (group by group); empty in a stream until its first segment arrives. */
   readonly triangles: Uint32Array;
-  /** The groups, at least one. */
+  /** The groups, at least one (none in a stream until its first segment arrives). */
   readonly groups: Group[];
   /** The exact frame rate, or null if the file has no time base. */
   readonly frameRate: FrameRate | null;
@@ -119,6 +126,41 @@ export class Decoder {
   normals(positions: ArrayLike<number>, out?: Float32Array): Float32Array;
 }
 
+/** What a stream holds (`Stream.arrival`, `Stream.push`). */
+export interface Arrival {
+  /** True once the header, the global chunks and the segment table have arrived: `Stream.decoder` exists. */
+  opened: boolean;
+  /** Temporal segments held whole. */
+  segments: number;
+  /** Frames that decode: `0 .. frames`. */
+  frames: number;
+  /** Bytes arrived. */
+  bytesHeld: number;
+  /** Bytes needed to open, then for the next segment; the file's size once whole. */
+  bytesNeeded: number;
+  /** True once the whole file has arrived. */
+  complete: boolean;
+}
+
+/** Progressive decoding: a file pushed in pieces as they arrive (from `stream`). */
+export class Stream {
+  /** Use `stream()`. */
+  constructor(exports: WebAssembly.Exports);
+  /** The decoder once the stream has opened, else null; its frames decode as their segments arrive (else DYMESH_SEGMENT_NOT_ARRIVED). */
+  readonly decoder: Decoder | null;
+  /** What has arrived. */
+  readonly arrival: Arrival;
+  /** Appends the next bytes and returns what has arrived; throws a DymeshError for bytes the decoder refuses. */
+  push(chunk: ArrayBuffer | ArrayBufferView): Arrival;
+  /** Ends the stream: the decoder, or a DymeshError (DYMESH_TRUNCATED) if the file did not arrive whole. */
+  finish(): Decoder;
+}
+
+export interface StreamOptions extends Options {
+  /** Called after each chunk once the decoder has opened: frames `0 .. arrival.frames` play. */
+  onArrival?: (decoder: Decoder, arrival: Arrival) => void;
+}
+
 /** True if this engine runs WebAssembly SIMD128. */
 export function simdSupported(): boolean;
 
@@ -128,11 +170,23 @@ export function init(options?: Options): Promise<WebAssembly.Module>;
 /** Sets a decoder up over a .dym file; rejects with a DymeshError if the decoder refuses the file. */
 export function decoder(bytes: ArrayBuffer | ArrayBufferView, options?: Options): Promise<Decoder>;
 
+/** A Stream with its own wasm instance. */
+export function stream(options?: Options): Promise<Stream>;
+
+/** Decodes a file as it downloads (a URL, a Response, a ReadableStream or an async iterable of chunks); resolves with the decoder once whole. */
+export function fetchStream(
+  source: URL | string | Response | ReadableStream<Uint8Array> | AsyncIterable<ArrayBuffer | ArrayBufferView> | Iterable<ArrayBuffer | ArrayBufferView>,
+  options?: StreamOptions,
+): Promise<Decoder>;
+
 declare const Dymesh: {
   decoder: typeof decoder;
   init: typeof init;
   simdSupported: typeof simdSupported;
+  stream: typeof stream;
+  fetchStream: typeof fetchStream;
   Decoder: typeof Decoder;
+  Stream: typeof Stream;
   DymeshError: typeof DymeshError;
 };
 export default Dymesh;

@@ -7,6 +7,11 @@
 //   import * as Dymesh from './dymesh.js';
 //   const d = await Dymesh.decoder(bytes);
 //   const positions = d.decodeFrame(0);
+//
+// Progressive decoding (frames play as their segments arrive):
+//   const s = await Dymesh.stream();
+//   for await (const chunk of response.body) s.push(chunk); // s.decoder, s.arrival.frames
+//   s.finish();
 
 /** Error codes: the C ABI's numbers (include/dymesh.h), and 105 (wasm). */
 const CODES = {
@@ -22,6 +27,8 @@ const CODES = {
   10: 'DYMESH_OUTPUT_TOO_SMALL',
   11: 'DYMESH_FRAME_OUT_OF_RANGE',
   12: 'DYMESH_SEGMENT_NOT_LOADED',
+  13: 'DYMESH_SEGMENT_NOT_ARRIVED',
+  14: 'DYMESH_STREAM_CHANGED',
   102: 'DYMESH_NOT_INITIALISED',
   104: 'DYMESH_OUT_OF_RANGE',
   105: 'DYMESH_OUT_OF_MEMORY',
@@ -138,7 +145,18 @@ const decodeName = (() => {
   return (bytes) => utf8.decode(bytes);
 })();
 
-/** A decoder over one file, with its own wasm instance (from `decoder`). */
+/** Marks a module a `Stream` has opened (the `Decoder` constructor's `bytes`). */
+const OPENED = Symbol('dymesh stream opened');
+/** Per decoder of a stream: reads the triangles and groups once they have arrived. */
+const READ_MESH = new WeakMap();
+
+const checkVersion = (x) => {
+  if (x.dym_format_version() !== FORMAT_VERSION) {
+    throw new Error(`dymesh: the module decodes format ${x.dym_format_version()}, this script ${FORMAT_VERSION}`);
+  }
+};
+
+/** A decoder over one file, with its own wasm instance (from `decoder`, or a `Stream`'s). */
 export class Decoder {
   #x;
   #trapped = false;
@@ -148,16 +166,16 @@ export class Decoder {
 
   /** Use `decoder(bytes)`; this takes a dymesh module instance's exports. */
   constructor(exports, bytes) {
-    const file = asBytes(bytes);
     const x = exports;
     this.#x = x;
-    if (x.dym_format_version() !== FORMAT_VERSION) {
-      throw new Error(`dymesh: the module decodes format ${x.dym_format_version()}, this script ${FORMAT_VERSION}`);
+    checkVersion(x);
+    if (bytes !== OPENED) {
+      const file = asBytes(bytes);
+      const at = this.#call(() => x.dym_file(file.length));
+      if (at === 0) this.#fail(105);
+      new Uint8Array(x.memory.buffer, at, file.length).set(file);
+      this.#check(this.#call(() => x.dym_open()));
     }
-    const at = this.#call(() => x.dym_file(file.length));
-    if (at === 0) this.#fail(105);
-    new Uint8Array(x.memory.buffer, at, file.length).set(file);
-    this.#check(this.#call(() => x.dym_open()));
     const info = (what) => x.dym_info(what) >>> 0;
     /** Output vertices of every frame. */
     this.vertexCount = info(0);
@@ -182,9 +200,23 @@ export class Decoder {
     this.startTime = timed ? x.dym_time(0, 0) : null;
     /** Seconds from the first to the last frame, or null. */
     this.duration = timed ? x.dym_time(1, 0) : null;
+    /** Temporal segments of the file (1 for a file without). */
+    this.segmentCount = x.dym_arrival(5) >>> 0;
+    /** The triangles: output vertex indices, three per triangle, grouped (empty in a stream until its first segment arrives). */
+    this.triangles = new Uint32Array(0);
+    /** The groups: name, and ranges of output vertices and of triangles (`triangles` in triangles, not indices); empty in a stream until its first segment arrives. */
+    this.groups = [];
+    if (bytes !== OPENED) this.#readMesh();
+    else READ_MESH.set(this, () => this.#readMesh());
+  }
+
+  /** Reads the triangles and groups (they need the first segment). */
+  #readMesh() {
+    const x = this.#x;
+    if (this.groups.length > 0 || x.dym_arrival(0) === 0) return;
+    const info = (what) => x.dym_info(what) >>> 0;
     this.#check(this.#call(() => x.dym_triangles()));
-    /** The triangles: output vertex indices, three per triangle, grouped. */
-    this.triangles = new Uint32Array(x.memory.buffer, x.dym_output(OUT_TRIANGLES), 3 * this.triangleCount).slice();
+    const triangles = new Uint32Array(x.memory.buffer, x.dym_output(OUT_TRIANGLES), 3 * this.triangleCount).slice();
     const groups = [];
     for (let g = 0, n = info(3); g < n; g++) {
       this.#check(this.#call(() => x.dym_group(g)));
@@ -195,8 +227,16 @@ export class Decoder {
         triangles: { start: w[2], count: w[3] - w[2] },
       });
     }
-    /** The groups: name, and ranges of output vertices and of triangles (`triangles` in triangles, not indices). */
+    this.triangles = triangles;
     this.groups = groups;
+  }
+
+  /**
+   * Frames that decode now: `0 .. playableFrames` (every frame of a whole
+   * file; in a stream, the frames of the segments arrived).
+   */
+  get playableFrames() {
+    return this.#x.dym_arrival(1) >>> 0;
   }
 
   /** Frame `frame`'s time in seconds, or null without a time base. */
@@ -353,4 +393,152 @@ export class Decoder {
   }
 }
 
-export default { decoder, init, simdSupported, Decoder, DymeshError };
+/**
+ * Progressive decoding: a file fed in pieces as they arrive (from `stream`).
+ * `push` appends the next bytes; once the header, the global chunks and the
+ * segment table are in, `decoder` is a `Decoder` whose frames decode as
+ * their temporal segments arrive (`decoder.playableFrames`; a frame not
+ * arrived throws `DYMESH_SEGMENT_NOT_ARRIVED`), and its triangles and
+ * groups come with the first segment. A file without segments decodes once
+ * whole. `finish` ends the stream.
+ */
+export class Stream {
+  #x;
+  #held = 0;
+  #needed = 8;
+  #decoder = null;
+  #trapped = false;
+
+  /** Use `stream()`; this takes a dymesh module instance's exports. */
+  constructor(exports) {
+    this.#x = exports;
+    checkVersion(exports);
+  }
+
+  /** The decoder, once the stream has opened; null before. */
+  get decoder() {
+    return this.#decoder;
+  }
+
+  /**
+   * What has arrived: `opened` (the decoder exists), `segments` and
+   * `frames` held whole (frames `0 .. frames` decode), `bytesHeld`,
+   * `bytesNeeded` (for the stream to open, then for the next segment; the
+   * file's size once whole), `complete`.
+   */
+  get arrival() {
+    const x = this.#x;
+    if (this.#decoder === null) {
+      return { opened: false, segments: 0, frames: 0, bytesHeld: this.#held, bytesNeeded: this.#needed, complete: false };
+    }
+    const a = (what) => x.dym_arrival(what) >>> 0;
+    return { opened: true, segments: a(0), frames: a(1), bytesHeld: a(2), bytesNeeded: a(3), complete: a(4) === 1 };
+  }
+
+  /**
+   * Appends `chunk` (a Uint8Array, an ArrayBuffer or a view) to the bytes
+   * arrived, opens the decoder or hands it the longer prefix, and returns
+   * `arrival`. Throws a `DymeshError` for bytes the decoder refuses (a bad
+   * header or segment table, more bytes than the file: DYMESH_TRAILING_BYTES).
+   */
+  push(chunk) {
+    const bytes = asBytes(chunk);
+    const x = this.#x;
+    const end = this.#held + bytes.length;
+    const at = this.#call(() => x.dym_stream_reserve(end));
+    if (at === 0) this.#fail(x.dym_last_code());
+    new Uint8Array(x.memory.buffer, at + this.#held, bytes.length).set(bytes);
+    this.#held = end;
+    if (this.#decoder === null) {
+      const r = this.#call(() => x.dym_stream_open(end));
+      if (r < 0) this.#fail(-r);
+      if (r > 0) {
+        this.#needed = r;
+        return this.arrival;
+      }
+      this.#decoder = new Decoder(x, OPENED);
+    } else {
+      const r = this.#call(() => x.dym_stream_feed(end));
+      if (r < 0) this.#fail(-r);
+    }
+    READ_MESH.get(this.#decoder)();
+    return this.arrival;
+  }
+
+  /**
+   * The stream has ended: returns the decoder, or throws DYMESH_TRUNCATED if
+   * the file did not arrive whole (the frames that arrived still decode).
+   */
+  finish() {
+    if (this.#decoder === null) {
+      this.#fail(3, `the stream ended after ${this.#held} bytes, before the header, the global chunks and the segment table (${this.#needed} bytes)`);
+    }
+    const r = this.#call(() => this.#x.dym_stream_finish());
+    if (r < 0) this.#fail(-r);
+    return this.#decoder;
+  }
+
+  #call(f) {
+    if (this.#trapped) this.#fail(199, 'the decoder trapped earlier and cannot be used');
+    try {
+      return f();
+    } catch (e) {
+      if (e instanceof WebAssembly.RuntimeError) {
+        this.#trapped = true;
+        this.#fail(199, `the decoder trapped: ${e.message}`);
+      }
+      throw e;
+    }
+  }
+
+  #fail(errno, message) {
+    if (message === undefined) {
+      const x = this.#x;
+      message = decodeName(new Uint8Array(x.memory.buffer, x.dym_output(OUT_MESSAGE), x.dym_message_len()));
+    }
+    throw new DymeshError(message, errno);
+  }
+}
+
+/** A `Stream` with its own wasm instance (`options` as for `init`). */
+export async function stream(options = {}) {
+  const module = await init(options);
+  const instance = await WebAssembly.instantiate(module, {});
+  return new Stream(instance.exports);
+}
+
+/**
+ * Decodes a file as it downloads: `source` is a URL or string (fetched), a
+ * `Response`, a `ReadableStream` or any (async) iterable of byte chunks.
+ * Calls `options.onArrival(decoder, arrival)` after each chunk once the
+ * decoder has opened (play `0 .. arrival.frames` then), and resolves with
+ * the decoder once the whole file has arrived (rejects with a `DymeshError`
+ * for a refused or truncated file). `options` as for `init`, too.
+ */
+export async function fetchStream(source, options = {}) {
+  const s = await stream(options);
+  let body = source;
+  if (typeof source === 'string' || source instanceof URL) body = await fetch(source);
+  if (typeof Response !== 'undefined' && body instanceof Response) {
+    if (!body.ok) throw new Error(`dymesh: cannot load ${body.url}: HTTP ${body.status}`);
+    body = body.body;
+  }
+  const chunks = typeof body?.getReader === 'function' && !(Symbol.asyncIterator in body) ? readAll(body) : body;
+  for await (const chunk of chunks) {
+    const a = s.push(chunk);
+    if (a.opened) options.onArrival?.(s.decoder, a);
+  }
+  return s.finish();
+}
+
+/** The chunks of a ReadableStream without async iteration. */
+async function* readAll(readable) {
+  const reader = readable.getReader();
+  for (;;) {
+    const { done, value } = await reader.read();
+    if (done) return;
+    yield value;
+  }
+}
+
+export default { decoder, init, simdSupported, stream, fetchStream, Decoder, Stream, DymeshError };

@@ -28,3 +28,21 @@ export function describe(e: unknown): string {
   }
   return String(e);
 }
+
+export async function streamed(response: Response): Promise<number> {
+  const s: Dymesh.Stream = await Dymesh.stream({ simd: false });
+  const reader = response.body!.getReader();
+  for (;;) {
+    const { done, value } = await reader.read();
+    if (done) break;
+    const a: Dymesh.Arrival = s.push(value);
+    const d: Dymesh.Decoder | null = s.decoder;
+    if (a.opened && d !== null && a.frames > 0) d.decodeFrame(a.frames - 1);
+    void [a.segments, a.bytesHeld, a.bytesNeeded, a.complete, d?.playableFrames, d?.segmentCount];
+  }
+  const whole: Dymesh.Decoder = s.finish();
+  const fetched: Dymesh.Decoder = await DymeshDefault.fetchStream('scene.dym', {
+    onArrival: (d: Dymesh.Decoder, a: Dymesh.Arrival) => void d.decodeFrameView(a.frames - 1),
+  });
+  return whole.frameCount + fetched.frameCount + s.arrival.frames;
+}

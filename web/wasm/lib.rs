@@ -20,8 +20,16 @@
 //! decoder's SIMD128 kernel):
 //! `rustc --target wasm32-unknown-unknown --crate-type cdylib`.
 //!
-//! The decoder keeps `forbid(unsafe_code)`; this glue has two `unsafe`
-//! blocks: [`fresh`], which makes slices of freshly grown memory, and
+//! Progressive decoding: [`dym_stream_reserve`] grows a buffer where the
+//! host appends the file's bytes as they arrive; [`dym_stream_open`] sets
+//! the decoder up once the header, the global chunks and the segment table
+//! are there (it tells how many bytes that takes), [`dym_stream_feed`]
+//! hands it each longer prefix, and frames decode once their segment has
+//! arrived (code 13, `DYMESH_SEGMENT_NOT_ARRIVED`, before).
+//!
+//! The decoder keeps `forbid(unsafe_code)`; this glue has three `unsafe`
+//! blocks: [`fresh`], which makes slices of freshly grown memory,
+//! [`stream_prefix`], which makes the stream's prefix a slice, and
 //! [`glue`], which gives the exports the module's one state. The host sees
 //! the whole memory, as with any wasm module: it is trusted to write only the
 //! file's bytes, and only between [`dym_file`] and [`dym_open`] (no export
@@ -76,9 +84,28 @@ struct Glue {
     group: [u32; 6],
     message: [u8; 160],
     message_len: usize,
+    /// The last error's code ([`dym_last_code`]).
+    last_code: i32,
+    /// Progressive decoding: the stream's buffer ([`dym_stream_reserve`]).
+    stream: Option<StreamBuffer>,
+}
+
+/// The buffer a stream's bytes arrive in: the last region of the memory
+/// until [`dym_stream_open`], so that it grows in place; the file's size
+/// from then on.
+#[derive(Clone, Copy)]
+struct StreamBuffer {
+    /// Its address (a multiple of a page).
+    base: usize,
+    /// Bytes it holds (whole pages until it opens, then the file's size).
+    capacity: usize,
+    /// True once [`dym_stream_open`] has set the decoder up over it.
+    open: bool,
 }
 
 static mut GLUE: Glue = Glue {
+    last_code: 0,
+    stream: None,
     file: None,
     file_given: false,
     decoder: None,
@@ -170,6 +197,7 @@ impl Glue {
         };
         let _ = m.write_fmt(text);
         self.message_len = m.len;
+        self.last_code = code;
         -code
     }
 
@@ -205,6 +233,8 @@ fn code(e: Error) -> i32 {
         Error::OutputTooSmall { .. } => 10,
         Error::FrameOutOfRange { .. } => 11,
         Error::SegmentNotLoaded { .. } => 12,
+        Error::SegmentNotArrived { .. } => 13,
+        Error::StreamChanged => 14,
         _ => UNKNOWN_ERROR,
     }
 }
@@ -292,6 +322,220 @@ pub extern "C" fn dym_open() -> i32 {
             g.decoder = Some(d);
             0
         }
+        Err(e) => g.error(e),
+    }
+}
+
+/// Grows the memory at its end by whole pages, at least `bytes`; returns
+/// the old end (the address of the new pages) or [`OUT_OF_MEMORY`].
+fn grow(bytes: usize) -> Result<usize, i32> {
+    let pages = bytes / PAGE + usize::from(bytes % PAGE != 0);
+    let old = wasm32::memory_grow(0, pages);
+    if old == usize::MAX {
+        return Err(OUT_OF_MEMORY);
+    }
+    Ok(old * PAGE)
+}
+
+/// The first `len` bytes of the stream's buffer (`len <= capacity`).
+fn stream_prefix(s: &StreamBuffer, len: usize) -> &'static [u8] {
+    let len = len.min(s.capacity);
+    // SAFETY: the buffer's `capacity` bytes at `base` were grown for it
+    // (zeroed, in bounds, handed out to nothing else: `fresh` grows past
+    // them, and the buffer grows only while it is the memory's last
+    // region); Rust code never writes them (only the host does, past the
+    // bytes fed, as the exports' contract says), so shared slices of them
+    // may live for the instance's life.
+    unsafe { core::slice::from_raw_parts(s.base as *const u8, len) }
+}
+
+/// Progressive decoding: makes the stream's buffer hold at least `len`
+/// bytes (growing it in place, the memory's last region until
+/// [`dym_stream_open`]) and returns its address, where the host writes the
+/// file's bytes in order as they arrive; 0 on failure (the message says
+/// why): no memory, a module given a whole file ([`dym_file`]), or once
+/// open, `len` past the file's size (`DYMESH_TRAILING_BYTES`). The memory
+/// may grow: make new views of it.
+#[no_mangle]
+pub extern "C" fn dym_stream_reserve(len: usize) -> usize {
+    let g = glue();
+    if g.file_given && g.stream.is_none() {
+        g.fail(
+            NOT_INITIALISED,
+            format_args!("the module already has a whole file"),
+        );
+        return 0;
+    }
+    let mut s = match g.stream {
+        Some(s) => s,
+        None => match grow(len.max(1)) {
+            Ok(base) => {
+                g.file_given = true;
+                StreamBuffer {
+                    base,
+                    capacity: 0,
+                    open: false,
+                }
+            }
+            Err(_) => {
+                g.out_of_memory("the stream", len);
+                return 0;
+            }
+        },
+    };
+    if s.capacity == 0 {
+        // Just grown: whole pages.
+        s.capacity = (len.max(1) + PAGE - 1) / PAGE * PAGE;
+    }
+    if len > s.capacity {
+        if s.open {
+            g.error(Error::TrailingBytes);
+            return 0;
+        }
+        let end = s.base + s.capacity;
+        match grow(len - s.capacity) {
+            Ok(at) if at == end => {
+                s.capacity = (len + PAGE - 1) / PAGE * PAGE;
+            }
+            _ => {
+                g.out_of_memory("the stream", len);
+                return 0;
+            }
+        }
+    }
+    g.stream = Some(s);
+    s.base
+}
+
+/// Progressive decoding: opens the stream once its first `len` bytes
+/// (written at [`dym_stream_reserve`]'s address) hold the header, the
+/// global chunks and the segment table. Returns 0 once open; a positive
+/// count, the bytes needed before it can say more or open (call again with
+/// that many); or a negative error code. Opening sizes the buffer to the
+/// file, grows the memory for the working memory and the outputs, checks
+/// the global chunks and loads the first segment if it has arrived.
+#[no_mangle]
+pub extern "C" fn dym_stream_open(len: usize) -> i32 {
+    let g = glue();
+    let s = match g.stream {
+        Some(s) if !s.open && g.decoder.is_none() => s,
+        _ => return g.not_open(),
+    };
+    let prefix = stream_prefix(&s, len);
+    let needed = match Info::bytes_to_open(prefix) {
+        Ok(n) => n,
+        Err(e) => return g.error(e),
+    };
+    if prefix.len() < needed {
+        return i32::try_from(needed).unwrap_or(i32::MAX);
+    }
+    let info = match Info::parse_prefix(prefix) {
+        Ok(info) => info,
+        Err(e) => return g.error(e),
+    };
+    // The whole file's buffer, while the stream's is the last region.
+    let size = info.file_size as usize;
+    if dym_stream_reserve(size) == 0 {
+        return -OUT_OF_MEMORY;
+    }
+    let g = glue();
+    let s = match g.stream {
+        Some(s) => s,
+        None => return g.not_open(),
+    };
+    let words = info.work_words();
+    if words == usize::MAX {
+        return g.error(Error::InvalidHeader);
+    }
+    let work = match fresh::<i32>(words) {
+        Ok(work) => work,
+        Err(_) => return g.out_of_memory("the working memory", info.work_bytes()),
+    };
+    let v = info.vertex_count as usize;
+    let t = info.triangle_count as usize;
+    match fresh::<[f32; 3]>(v) {
+        Ok(p) => g.positions = p,
+        Err(_) => return g.out_of_memory("a frame", v.saturating_mul(12)),
+    }
+    match fresh::<[u32; 3]>(t) {
+        Ok(tr) => g.triangles = tr,
+        Err(_) => return g.out_of_memory("the triangles", t.saturating_mul(12)),
+    }
+    g.stream = Some(StreamBuffer {
+        capacity: size,
+        open: true,
+        ..s
+    });
+    match Decoder::open_prefix(stream_prefix(&s, len), work) {
+        Ok(d) => {
+            g.decoder = Some(d);
+            0
+        }
+        Err(e) => g.error(e),
+    }
+}
+
+/// Progressive decoding: the stream's first `len` bytes have arrived (more
+/// than before). Returns the frames that decode (frames `0 ..` the
+/// result: their segments are held) or a negative error code
+/// (`DYMESH_STREAM_CHANGED` for fewer bytes than before or another
+/// header or table; `DYMESH_TRAILING_BYTES` past the file).
+#[no_mangle]
+pub extern "C" fn dym_stream_feed(len: usize) -> i32 {
+    let g = glue();
+    let s = match g.stream {
+        Some(s) if s.open => s,
+        _ => return g.not_open(),
+    };
+    if len > s.capacity {
+        return g.error(Error::TrailingBytes);
+    }
+    let r = match g.decoder.as_mut() {
+        Some(d) => d.feed(stream_prefix(&s, len)),
+        None => return g.not_open(),
+    };
+    match r {
+        Ok(a) => i32::try_from(a.frames).unwrap_or(i32::MAX),
+        Err(e) => g.error(e),
+    }
+}
+
+/// What the open decoder's bytes hold (0 before it opens): `what` 0 =
+/// segments held whole, 1 = frames that decode (`0 ..` this), 2 = bytes
+/// held, 3 = bytes the next segment needs (the file's size once every
+/// segment is held), 4 = 1 once the whole file is held, 5 = the file's
+/// segments, 6 = the file's size.
+#[no_mangle]
+pub extern "C" fn dym_arrival(what: u32) -> u32 {
+    let d = match glue().decoder.as_ref() {
+        Some(d) => d,
+        None => return 0,
+    };
+    let a = d.arrival();
+    let bytes = |n: u64| u32::try_from(n).unwrap_or(u32::MAX);
+    match what {
+        0 => a.segments,
+        1 => a.frames,
+        2 => bytes(a.held),
+        3 => bytes(a.needed),
+        4 => u32::from(a.is_complete()),
+        5 => d.info().segment_count,
+        6 => bytes(d.info().file_size),
+        _ => 0,
+    }
+}
+
+/// Progressive decoding: the stream has ended. Returns 0 if the whole file
+/// arrived, else `-DYMESH_TRUNCATED` (a segment is cut or missing).
+#[no_mangle]
+pub extern "C" fn dym_stream_finish() -> i32 {
+    let g = glue();
+    let r = match g.decoder.as_ref() {
+        Some(d) => d.finish(),
+        None => return g.not_open(),
+    };
+    match r {
+        Ok(()) => 0,
         Err(e) => g.error(e),
     }
 }
@@ -445,6 +689,13 @@ pub extern "C" fn dym_output(what: u32) -> usize {
         OUT_MESSAGE => g.message.as_ptr() as usize,
         _ => 0,
     }
+}
+
+/// The last error's code (positive; 0 before any error): for the exports
+/// that return an address, 0 on failure.
+#[no_mangle]
+pub extern "C" fn dym_last_code() -> i32 {
+    glue().last_code
 }
 
 /// Bytes of the last error's message at `dym_output(OUT_MESSAGE)`.
