@@ -10,7 +10,6 @@ use crate::codec::packing::unpack;
 use crate::codec::triangles::{canonical, MemberCursor, TriangleModels};
 use crate::kernel::{self, coef_word, half, pair, Block, FEW_PAIRS, LANES, MAX_PAIRS};
 use crate::layout::{regions, ClusterRecord, Layout, GROUP_WORDS};
-use crate::progressive::{continuation, finished};
 use crate::setup::{cluster_of_slot, slot_value, Setup};
 use crate::{Error, Info};
 use core::fmt;
@@ -797,5 +796,32 @@ impl<'a, 'f> ConnectivitySink for TriangleSink<'a, 'f> {
             return Err(Chunk::Tris.corrupt());
         }
         self.emit(t)
+    }
+}
+
+/// Checks that `longer` continues a stream whose header is `info` and of
+/// which `fed` bytes were fed: what has arrived in it.
+pub(crate) fn continuation(info: &Header, fed: usize, longer: &[u8]) -> Result<Arrival, Error> {
+    if longer.len() < fed {
+        return Err(Error::StreamChanged);
+    }
+    if longer.len() as u64 > info.file_size {
+        return Err(Error::TrailingBytes);
+    }
+    // The header and the table again (a few hundred bytes and 56 per
+    // segment): a buffer of other bytes is refused here.
+    match Header::parse_prefix(longer) {
+        Ok(h) if h == *info => Ok(info.arrival(longer)),
+        Ok(_) | Err(Error::ChecksumMismatch { .. }) => Err(Error::StreamChanged),
+        Err(e) => Err(e),
+    }
+}
+
+/// [`Error::Truncated`] unless `fed` bytes are the whole file.
+pub(crate) fn finished(info: &Header, fed: usize) -> Result<(), Error> {
+    if (fed as u64) < info.file_size {
+        Err(Error::Truncated)
+    } else {
+        Ok(())
     }
 }

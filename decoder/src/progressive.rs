@@ -8,6 +8,7 @@
 //! the bytes, and each call takes the prefix arrived so far.
 
 use crate::codec::format::{Arrival, Header, Segment};
+use crate::decoder::{continuation, finished};
 use crate::layout::Layout;
 use crate::{Decoder, Error, Info};
 
@@ -131,32 +132,5 @@ impl<'w> Progressive<'w> {
             segment: *segment,
             home: Some(segment),
         })
-    }
-}
-
-/// Checks that `longer` continues a stream whose header is `info` and of
-/// which `fed` bytes were fed: what has arrived in it.
-pub(crate) fn continuation(info: &Header, fed: usize, longer: &[u8]) -> Result<Arrival, Error> {
-    if longer.len() < fed {
-        return Err(Error::StreamChanged);
-    }
-    if longer.len() as u64 > info.file_size {
-        return Err(Error::TrailingBytes);
-    }
-    // The header and the table again (a few hundred bytes and 56 per
-    // segment): a buffer of other bytes is refused here.
-    match Header::parse_prefix(longer) {
-        Ok(h) if h == *info => Ok(info.arrival(longer)),
-        Ok(_) | Err(Error::ChecksumMismatch { .. }) => Err(Error::StreamChanged),
-        Err(e) => Err(e),
-    }
-}
-
-/// [`Error::Truncated`] unless `fed` bytes are the whole file.
-pub(crate) fn finished(info: &Header, fed: usize) -> Result<(), Error> {
-    if (fed as u64) < info.file_size {
-        Err(Error::Truncated)
-    } else {
-        Ok(())
     }
 }
