@@ -367,7 +367,7 @@ typedef struct dymesh_group {
  * `dymesh_decoder_feed`, `dymesh_decoder_arrival`). Segments arrive in
  * their order: frames `0 .. frames` decode.
  */
-typedef struct DymeshArrival {
+typedef struct dymesh_arrival {
   /**
    * Segments held whole: segments `0 .. segments`.
    */
@@ -389,7 +389,7 @@ typedef struct DymeshArrival {
    * 1 once the whole file is held, else 0.
    */
   uint32_t complete;
-} DymeshArrival;
+} dymesh_arrival;
 
 #ifdef __cplusplus
 extern "C" {
@@ -576,7 +576,9 @@ dymesh_result dymesh_decoder_cluster_basis_size(const struct dymesh_decoder *dec
  * every vertex and triangle.
  *
  * Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
- * `DYMESH_OUT_OF_RANGE` if `group` is not below `dymesh_info::group_count`.
+ * `DYMESH_OUT_OF_RANGE` if `group` is not below `dymesh_info::group_count`,
+ * `DYMESH_SEGMENT_NOT_ARRIVED` for a named group of a progressive decoder
+ * that holds no segment yet (the groups come with the first segment).
  *
  * # Safety
  * `decoder` must be NULL or a handle from `dymesh_decoder_init`;
@@ -745,7 +747,9 @@ dymesh_result dymesh_info_read_prefix(const uint8_t *prefix,
  * (`prefix`, `prefix_len`: the bytes arrived so far; the buffer may have
  * moved, a `realloc`) in place of the one it holds, and writes what has
  * arrived into `*out_arrival` (which may be NULL). The segment loaded
- * stays loaded. The old buffer may be freed once this returns
+ * stays loaded; the first segment is loaded once it has arrived, if none
+ * is held (so that the groups are there; a failure to load it is
+ * reported by the next call that needs it). The old buffer may be freed once this returns
  * `DYMESH_OK`; the new one must stay valid and unchanged until the next
  * feed (or the handle's last use). After a failed feed the handle keeps
  * the bytes it held.
@@ -764,7 +768,7 @@ dymesh_result dymesh_info_read_prefix(const uint8_t *prefix,
 dymesh_result dymesh_decoder_feed(struct dymesh_decoder *decoder,
                                   const uint8_t *prefix,
                                   size_t prefix_len,
-                                  struct DymeshArrival *out_arrival);
+                                  struct dymesh_arrival *out_arrival);
 
 /**
  * Writes what the decoder's bytes hold into `*out_arrival`: the segments
@@ -778,7 +782,7 @@ dymesh_result dymesh_decoder_feed(struct dymesh_decoder *decoder,
  * to a writable `dymesh_arrival`.
  */
 dymesh_result dymesh_decoder_arrival(const struct dymesh_decoder *decoder,
-                                     struct DymeshArrival *out_arrival);
+                                     struct dymesh_arrival *out_arrival);
 
 /**
  * Progressive decoding: the stream has ended. `DYMESH_TRUNCATED` if the

@@ -122,7 +122,8 @@ impl<'a> Decoder<'a> {
     /// Progressive decoding: hands in `longer`, a longer prefix of the
     /// same file (the bytes arrived so far, which may have moved: a
     /// reallocated buffer), in place of the one held; returns what has
-    /// arrived. The segment held stays loaded.
+    /// arrived. The segment held stays loaded; the first segment is loaded
+    /// once it has arrived, if none is held.
     ///
     /// Checks that `longer` continues the stream: at least as long as the
     /// prefix held ([`Error::StreamChanged`]), no longer than the file
@@ -133,7 +134,23 @@ impl<'a> Decoder<'a> {
     pub fn feed(&mut self, longer: &'a [u8]) -> Result<Arrival, Error> {
         let arrival = continuation(&self.info, self.file.len(), longer)?;
         self.file = longer;
+        self.hold_first();
         Ok(arrival)
+    }
+
+    /// Loads the first segment if it has arrived and the decoder has never
+    /// held one (so that the triangles, groups and clusters are there). A
+    /// failure is not reported here: the next call that needs the segment
+    /// (`seek`, `triangles`, a frame) loads it again and reports it.
+    pub(crate) fn hold_first(&mut self) {
+        if self.segment.frame_count != 0 || self.segment.index != 0 {
+            return;
+        }
+        if let Ok(s) = self.info.segment(self.file, 0) {
+            if s.byte_range().end <= self.file.len() {
+                let _ = self.load(s);
+            }
+        }
     }
 
     /// What the bytes held (the file, or the prefix fed so far) hold whole:
@@ -236,7 +253,12 @@ impl<'a> Decoder<'a> {
     /// vertices that repeat one (welded members), each with its geometry
     /// vertex's cluster and coefficients; `coefficients` has the cluster's
     /// basis size of values.
+    ///
+    /// Nothing is called while the decoder holds no segment.
     pub fn for_each_vertex(&self, mut f: impl FnMut(u32, u32, &[i32])) {
+        if self.segment.frame_count == 0 {
+            return;
+        }
         let l = &self.layout;
         let mut values = [0i32; MAX_BASIS as usize];
         let coefficients = |slot: usize, values: &mut [i32; MAX_BASIS as usize]| {
@@ -269,9 +291,16 @@ impl<'a> Decoder<'a> {
     /// its name (from the file, empty for a file without a group table),
     /// its output vertices and its triangles, which [`Decoder::triangles`]
     /// writes to `out[group.triangles()]`.
+    ///
+    /// A file's named groups need a segment's setup: `None` while the
+    /// decoder holds none (a progressive decoder before its first segment
+    /// arrived, or after a failed load).
     pub fn group(&self, group: u32) -> Option<Group<'_>> {
         let info = &self.info;
         if group >= info.group_count() {
+            return None;
+        }
+        if info.named_groups != 0 && self.segment.frame_count == 0 {
             return None;
         }
         if info.named_groups == 0 {

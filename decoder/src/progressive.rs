@@ -111,7 +111,8 @@ impl<'w> Progressive<'w> {
 
     /// Feeds `prefix` ([`Progressive::feed`]), then gives a [`Decoder`]
     /// over it and this working memory, with the segment held loaded (no
-    /// setup is redone): the triangles, the groups, [`Decoder::seek`] to
+    /// setup is redone; the first segment is loaded once it has arrived,
+    /// if none is held): the triangles, the groups, [`Decoder::seek`] to
     /// a frame whose segment has arrived ([`Error::SegmentNotArrived`]
     /// before), the frames. A segment it loads stays held here after it is
     /// dropped.
@@ -124,13 +125,15 @@ impl<'w> Progressive<'w> {
             segment,
             ..
         } = self;
-        Ok(Decoder {
+        let mut decoder = Decoder {
             info: *info,
             file: prefix,
             work,
             layout: layout.clone(),
             segment: *segment,
             home: Some(segment),
-        })
+        };
+        decoder.hold_first();
+        Ok(decoder)
     }
 }

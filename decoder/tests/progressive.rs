@@ -398,3 +398,28 @@ fn open_prefix_on_a_whole_file_is_new() {
         assert_eq!(w1, w2);
     }
 }
+
+/// The groups come with the first segment: none before it arrives (a
+/// named group is `None`), the file's once `feed` has handed it in (which
+/// loads it), and `for_each_vertex` calls nothing before.
+#[test]
+fn groups_come_with_the_first_segment() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/vectors/parts-groups-24fps.dym");
+    let Ok(bytes) = std::fs::read(&p) else { return };
+    let info = Info::parse(&bytes).unwrap();
+    assert!(info.named_groups > 1);
+    let mut w1 = vec![0i32; info.work_words()];
+    let whole_decoder = Decoder::new(&bytes, &mut w1).unwrap();
+    let want: Vec<_> = (0..info.group_count())
+        .map(|g| whole_decoder.group(g).unwrap())
+        .collect();
+    let mut work = vec![0i32; info.work_words()];
+    let mut dec = Decoder::open_prefix(&bytes[..info.open_bytes()], &mut work).unwrap();
+    assert!(dec.group(0).is_none());
+    let mut called = false;
+    dec.for_each_vertex(|_, _, _| called = true);
+    assert!(!called);
+    dec.feed(&bytes).unwrap();
+    let got: Vec<_> = (0..info.group_count()).map(|g| dec.group(g).unwrap()).collect();
+    assert_eq!(got, want);
+}

@@ -814,7 +814,9 @@ pub unsafe extern "C" fn dymesh_decoder_cluster_basis_size(
 /// every vertex and triangle.
 ///
 /// Errors: `DYMESH_NULL_POINTER`, `DYMESH_MISALIGNED`, `DYMESH_NOT_INITIALISED`,
-/// `DYMESH_OUT_OF_RANGE` if `group` is not below `dymesh_info::group_count`.
+/// `DYMESH_OUT_OF_RANGE` if `group` is not below `dymesh_info::group_count`,
+/// `DYMESH_SEGMENT_NOT_ARRIVED` for a named group of a progressive decoder
+/// that holds no segment yet (the groups come with the first segment).
 ///
 /// # Safety
 /// `decoder` must be NULL or a handle from `dymesh_decoder_init`;
@@ -828,10 +830,13 @@ pub unsafe extern "C" fn dymesh_decoder_group(
     guard(|| {
         let h = handle(decoder)?;
         check_ptr(out_group)?;
-        let g = h
-            .decoder
-            .group(group)
-            .ok_or(DymeshResult::DymeshOutOfRange)?;
+        let g = match h.decoder.group(group) {
+            Some(g) => g,
+            None if group < h.decoder.info().group_count() => {
+                return Err(DymeshResult::DymeshSegmentNotArrived)
+            }
+            None => return Err(DymeshResult::DymeshOutOfRange),
+        };
         ptr::write(out_group, DymeshGroup::from(&g));
         Ok(())
     })
@@ -1072,7 +1077,9 @@ pub unsafe extern "C" fn dymesh_info_read_prefix(
 /// (`prefix`, `prefix_len`: the bytes arrived so far; the buffer may have
 /// moved, a `realloc`) in place of the one it holds, and writes what has
 /// arrived into `*out_arrival` (which may be NULL). The segment loaded
-/// stays loaded. The old buffer may be freed once this returns
+/// stays loaded; the first segment is loaded once it has arrived, if none
+/// is held (so that the groups are there; a failure to load it is
+/// reported by the next call that needs it). The old buffer may be freed once this returns
 /// `DYMESH_OK`; the new one must stay valid and unchanged until the next
 /// feed (or the handle's last use). After a failed feed the handle keeps
 /// the bytes it held.

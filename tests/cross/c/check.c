@@ -129,9 +129,43 @@ int main(int argc, char **argv) {
       positions = (float *)malloc(12 * (size_t)info.vertex_count);
       triangles = (uint32_t *)malloc(12 * (size_t)info.triangle_count + 4);
       if (!work || !grid || !positions || !triangles) fail("memory", name, "out of memory");
-      check(dymesh_decoder_init(mem, dymesh_decoder_size(), file, file_len, work,
-                                (size_t)info.work_words, &decoder),
-            "init", name);
+      if (count % 2 == 0) {
+        check(dymesh_decoder_init(mem, dymesh_decoder_size(), file, file_len, work,
+                                  (size_t)info.work_words, &decoder),
+              "init", name);
+      } else {
+        /* Every other vector through progressive decoding: opened on a copy
+           of the bytes it needs (header, global chunks, segment table), a
+           frame not arrived refused, then fed the whole file from its own
+           buffer (the bytes moved). */
+        size_t need = 0, len;
+        uint8_t *prefix;
+        dymesh_arrival arrival;
+        do {
+          len = need;
+          check(dymesh_bytes_to_open(file, len, &need), "bytes to open", name);
+          if (need > file_len) fail("bytes to open", name, "past the file");
+        } while (need > len);
+        prefix = (uint8_t *)malloc(len);
+        if (!prefix) fail("memory", name, "out of memory");
+        memcpy(prefix, file, len);
+        check(dymesh_decoder_init_prefix(mem, dymesh_decoder_size(), prefix, len, work,
+                                         (size_t)info.work_words, &decoder),
+              "init prefix", name);
+        check(dymesh_decoder_arrival(decoder, &arrival), "arrival", name);
+        if (arrival.frames != 0 || arrival.complete)
+          fail("arrival", name, "frames before the first segment");
+        if (dymesh_decoder_frame(decoder, 0, grid, 3 * (size_t)info.vertex_count) !=
+            DYMESH_SEGMENT_NOT_ARRIVED)
+          fail("progressive", name, "frame 0 decoded before its segment arrived");
+        if (dymesh_decoder_finish(decoder) != DYMESH_TRUNCATED)
+          fail("progressive", name, "a short stream finished");
+        check(dymesh_decoder_feed(decoder, file, file_len, &arrival), "feed", name);
+        free(prefix);
+        if (!arrival.complete || arrival.frames != info.frame_count)
+          fail("arrival", name, "the whole file is not complete");
+        check(dymesh_decoder_finish(decoder), "finish", name);
+      }
       count++;
       continue;
     }
