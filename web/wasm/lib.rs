@@ -358,7 +358,11 @@ fn stream_prefix(s: &StreamBuffer, len: usize) -> &'static [u8] {
 /// may grow: make new views of it.
 #[no_mangle]
 pub extern "C" fn dym_stream_reserve(len: usize) -> usize {
-    let g = glue();
+    reserve(glue(), len)
+}
+
+/// [`dym_stream_reserve`] on the state `g`.
+fn reserve(g: &mut Glue, len: usize) -> usize {
     if g.file_given && g.stream.is_none() {
         g.fail(
             NOT_INITIALISED,
@@ -435,10 +439,9 @@ pub extern "C" fn dym_stream_open(len: usize) -> i32 {
     };
     // The whole file's buffer, while the stream's is the last region.
     let size = info.file_size as usize;
-    if dym_stream_reserve(size) == 0 {
-        return -OUT_OF_MEMORY;
+    if reserve(g, size) == 0 {
+        return -g.last_code;
     }
-    let g = glue();
     let s = match g.stream {
         Some(s) => s,
         None => return g.not_open(),
