@@ -420,6 +420,8 @@ fn groups_come_with_the_first_segment() {
     dec.for_each_vertex(|_, _, _| called = true);
     assert!(!called);
     dec.feed(&bytes).unwrap();
-    let got: Vec<_> = (0..info.group_count()).map(|g| dec.group(g).unwrap()).collect();
+    let got: Vec<_> = (0..info.group_count())
+        .map(|g| dec.group(g).unwrap())
+        .collect();
     assert_eq!(got, want);
 }

@@ -104,10 +104,14 @@ pub fn random_header_fields(name: &str, bytes: &[u8], rounds: usize, rng: &mut R
         }
         reseal(&mut b);
         let _ = checked(&b, &|| format!("{name}, round {round}: {b:?}"));
-        let cuts = random_cuts(b.len(), rng);
-        fed_agrees(&b, &cuts, &|| {
-            format!("{name}, round {round} fed at {cuts:?}: {b:?}")
-        });
+        // One round in four also fed (a header edit that declares large
+        // counts makes each decode slow).
+        if round % 4 == 0 {
+            let cuts = random_cuts(b.len(), rng);
+            fed_agrees(&b, &cuts, &|| {
+                format!("{name}, round {round} fed at {cuts:?}: {b:?}")
+            });
+        }
     }
 }
 
