@@ -46,14 +46,14 @@ impl Pca {
             leading_eigen_or_all(&g, tail, min_basis.min(keep), give_up)
         };
         let (basis, eigenvalues) = if dim <= n {
-            let (vals, vecs) = solve(s.transpose() * &s);
+            let (vals, vecs) = solve(gram(&s));
             let keep = keep.min(vals.len());
             let basis: Vec<Vec<f64>> = (0..keep)
                 .map(|k| vecs.column(k).iter().copied().collect())
                 .collect();
             (basis, vals[..keep].to_vec())
         } else {
-            let (vals, vecs) = solve(&s * s.transpose());
+            let (vals, vecs) = solve(gram(&s.transpose()));
             let mut basis = Vec::with_capacity(keep);
             let mut kept = Vec::with_capacity(keep);
             for k in 0..keep.min(vals.len()) {
@@ -108,13 +108,13 @@ impl Pca {
             // An empty subspace (nothing moves): no basis, and no eigen
             // problem (nalgebra refuses empty matrices).
         } else if r <= n {
-            let (vals, vecs) = leading_eigen(&(y.transpose() * &y), tail, min_basis);
+            let (vals, vecs) = leading_eigen(&gram(&y), tail, min_basis);
             for (k, &val) in vals.iter().enumerate().take(keep) {
                 weights.push(vecs.column(k).into_owned());
                 eigenvalues.push(val);
             }
         } else {
-            let (vals, vecs) = leading_eigen(&(&y * y.transpose()), tail, min_basis);
+            let (vals, vecs) = leading_eigen(&gram(&y.transpose()), tail, min_basis);
             for k in 0..keep.min(vals.len()) {
                 if vals[k] <= 1e-12 * vals[0].max(1e-300) {
                     break;
@@ -170,6 +170,47 @@ impl Pca {
 }
 
 /// Mean of the rows of a row-major matrix with `dim` columns.
+/// Columns of [`gram`]'s strips: each strip is one product of `GRAM_STRIP`
+/// rows of `a^T` with the columns of `a` from the strip's first on.
+const GRAM_STRIP: usize = 64;
+
+/// `a^T a`, the Gram matrix of the columns of `a`: one triangle computed
+/// (strips of [`GRAM_STRIP`] rows, each one matrix product with the
+/// columns from its diagonal on), the other mirrored, which is about half
+/// the work of the whole product. Every entry is the same sum over the
+/// rows of `a`, in the same order, as the whole product computes it (the
+/// product's blocking is over its output, not over that sum), so the
+/// result is the same as `a.transpose() * a`.
+fn gram(a: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = a.ncols();
+    // nalgebra hands a product to its blocked kernel when every side is
+    // longer than 5 (below, it sums in another order): a strip is never
+    // narrower than that, and a matrix of 5 rows or fewer is one product.
+    const NARROWEST: usize = 6;
+    if n <= GRAM_STRIP || a.nrows() < NARROWEST {
+        return a.transpose() * a;
+    }
+    let at = a.transpose();
+    let mut g = DMatrix::<f64>::zeros(n, n);
+    let mut i0 = 0;
+    while i0 < n {
+        let w = if n - i0 < GRAM_STRIP + NARROWEST {
+            n - i0
+        } else {
+            GRAM_STRIP
+        };
+        let strip = at.rows(i0, w) * a.columns(i0, n - i0);
+        g.view_mut((i0, i0), (w, n - i0)).copy_from(&strip);
+        i0 += w;
+    }
+    for j in 0..n {
+        for i in j + 1..n {
+            g[(i, j)] = g[(j, i)];
+        }
+    }
+    g
+}
+
 fn column_mean(rows: &[f64], dim: usize) -> Vec<f64> {
     let mut mean = vec![0.0; dim];
     let mut n = 0usize;
@@ -378,6 +419,39 @@ fn eigen_pairs(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The one-triangle Gram matrix is the whole product's, entry for
+    /// entry (the PCAs, and so the files, do not change with it), and
+    /// symmetric; on one strip, on strips that end exactly and on a short
+    /// last strip, with fewer and more rows than columns.
+    #[test]
+    fn gram_is_the_whole_product() {
+        for (rows, cols) in [
+            (7, 5),
+            (300, 64),
+            (90, 128),
+            (301, 129),
+            (40, 200),
+            (513, 469),
+        ] {
+            let a = DMatrix::<f64>::from_fn(rows, cols, |i, j| {
+                ((i * 131 + j * 71) as f64 * 0.7345).sin() * (1.0 + j as f64).sqrt()
+            });
+            let g = gram(&a);
+            let whole = a.transpose() * &a;
+            assert_eq!(g.shape(), (cols, cols));
+            for i in 0..cols {
+                for j in 0..cols {
+                    assert_eq!(
+                        g[(i, j)].to_bits(),
+                        whole[(i, j)].to_bits(),
+                        "({i}, {j}) of {rows} x {cols}"
+                    );
+                    assert_eq!(g[(i, j)].to_bits(), g[(j, i)].to_bits());
+                }
+            }
+        }
+    }
 
     /// Finding of the `roundtrip` fuzz target: an animation in which every
     /// vertex has the same trajectory (here: all at one point, which f32
