@@ -349,27 +349,37 @@ impl QuantCluster {
 /// table (the same values the function gives: only faster).
 const LOG_TABLE: usize = 1 << 12;
 
-/// `log2(1 + r)`, from the table when `r` is in it.
-fn cost_of(r: u64) -> f64 {
-    static TABLE: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
-    let table = TABLE.get_or_init(|| (0..LOG_TABLE).map(|r| (1.0 + r as f64).log2()).collect());
-    match table.get(r as usize) {
-        Some(&c) if r < LOG_TABLE as u64 => c,
-        _ => (1.0 + r as f64).log2(),
+/// `log2(1 + r)`: from the table below [`LOG_TABLE`], the same value as
+/// the function gives (the cost estimates of the predictor choices).
+pub(crate) fn log2_1p(r: u64) -> f64 {
+    match usize::try_from(r).ok().and_then(|i| log_table().get(i)) {
+        Some(&c) => c,
+        None => (1.0 + r as f64).log2(),
     }
 }
 
-/// The time predictor with the smallest estimated residual cost.
+/// `log2(1 + r)` for `r` below [`LOG_TABLE`].
+fn log_table() -> &'static [f64] {
+    static TABLE: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| (0..LOG_TABLE).map(|r| (1.0 + r as f64).log2()).collect())
+}
+
+/// The time predictor with the smallest estimated residual cost: the sum of
+/// `log2(1 + |residual|)` over the three axes' series, each predictor's
+/// residuals formed directly on the axis's samples (the same sums, in the
+/// same order, as [`TemporalPredictor::predict`]'s residuals give).
 fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
+    let mut axes = vec![0i64; 3 * frames];
+    for f in 0..frames {
+        for axis in 0..3 {
+            axes[axis * frames + f] = i64::from(series[3 * f + axis]);
+        }
+    }
     let mut best = (f64::INFINITY, TemporalPredictor::Zero);
-    let mut hist = vec![0i32; frames];
     for p in TemporalPredictor::ALL {
         let mut cost = 0.0;
-        for axis in 0..3 {
-            for f in 0..frames {
-                hist[f] = series[3 * f + axis];
-                cost += cost_of((hist[f] as i64 - p.predict(&hist, f)).unsigned_abs());
-            }
+        for x in axes.chunks_exact(frames.max(1)).take(3) {
+            add_residual_costs(x, p as usize, &mut cost);
         }
         if cost < best.0 {
             best = (cost, p);
@@ -378,9 +388,114 @@ fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
     best.1
 }
 
+/// Adds to `cost`, one sample after the other, `log2(1 + |residual|)` of
+/// predictor order `order` over the series `x` (lower orders near the
+/// start, as [`TemporalPredictor::predict`] uses them).
+fn add_residual_costs(x: &[i64], order: usize, cost: &mut f64) {
+    let table = log_table();
+    let cost_of = |r: u64| match usize::try_from(r).ok().and_then(|i| table.get(i)) {
+        Some(&c) => c,
+        None => (1.0 + r as f64).log2(),
+    };
+    let head = order.min(x.len());
+    for f in 0..head {
+        let p = match f {
+            0 => 0,
+            1 => x[0],
+            2 => 2 * x[1] - x[0],
+            _ => 3 * x[2] - 3 * x[1] + x[0],
+        };
+        *cost += cost_of((x[f] - p).unsigned_abs());
+    }
+    let rest = head..x.len();
+    match order {
+        0 => rest.for_each(|f| *cost += cost_of(x[f].unsigned_abs())),
+        1 => rest.for_each(|f| *cost += cost_of((x[f] - x[f - 1]).unsigned_abs())),
+        2 => rest.for_each(|f| *cost += cost_of((x[f] - (2 * x[f - 1] - x[f - 2])).unsigned_abs())),
+        3 => rest.for_each(|f| {
+            let p = 3 * x[f - 1] - 3 * x[f - 2] + x[f - 3];
+            *cost += cost_of((x[f] - p).unsigned_abs())
+        }),
+        _ => rest.for_each(|f| {
+            let p = 4 * x[f - 1] - 6 * x[f - 2] + 4 * x[f - 3] - x[f - 4];
+            *cost += cost_of((x[f] - p).unsigned_abs())
+        }),
+    }
+}
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The predictor choice as `TemporalPredictor::predict` defines it:
+    /// each predictor's summed `log2(1 + |residual|)`, smallest first.
+    fn reference_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
+        let mut best = (f64::INFINITY, TemporalPredictor::Zero);
+        let mut hist = vec![0i32; frames];
+        for p in TemporalPredictor::ALL {
+            let mut cost = 0.0;
+            for axis in 0..3 {
+                for f in 0..frames {
+                    hist[f] = series[3 * f + axis];
+                    let r = (i64::from(hist[f]) - p.predict(&hist, f)).unsigned_abs();
+                    cost += (1.0 + r as f64).log2();
+                }
+            }
+            if cost < best.0 {
+                best = (cost, p);
+            }
+        }
+        best.1
+    }
+
+    /// The direct residual sums choose what the predictors' definition
+    /// does: on still, linear, curved, noisy and wide series (residuals
+    /// past the cost table), short ones (fewer frames than an order's
+    /// history) included.
+    #[test]
+    fn predictor_choice_follows_the_predictors() {
+        let mut state = 12345u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as i64
+        };
+        let mut chosen = [0usize; 5];
+        for frames in [0usize, 1, 2, 3, 4, 5, 9, 40] {
+            for shape in 0..6 {
+                for _ in 0..20 {
+                    let noise = [0, 1, 3, 40, 4000, 30000][shape];
+                    let series: Vec<i32> = (0..3 * frames)
+                        .map(|j| {
+                            let t = (j / 3) as i64;
+                            let base = match shape {
+                                0 => 7,
+                                1 => 3 * t - 20,
+                                2 => t * t - 5 * t,
+                                3 => (t * t * t) / 4,
+                                _ => 100 * t,
+                            };
+                            let jitter = if noise > 0 {
+                                next() % (2 * noise + 1) - noise
+                            } else {
+                                0
+                            };
+                            (base + jitter).clamp(-32767, 32767) as i32
+                        })
+                        .collect();
+                    let p = best_predictor(&series, frames);
+                    assert_eq!(
+                        p,
+                        reference_predictor(&series, frames),
+                        "{frames} frames, shape {shape}: {series:?}"
+                    );
+                    chosen[p as usize] += 1;
+                }
+            }
+        }
+        // The cases reach more than one predictor.
+        assert!(chosen.iter().filter(|&&n| n > 0).count() >= 3, "{chosen:?}");
+    }
 
     /// Fuzz finding (roundtrip target, format 2): a basis step ratio that is
     /// NaN became a zero step multiplier, and the 16-bit clamp divided by it.

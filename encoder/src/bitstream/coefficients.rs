@@ -3,6 +3,7 @@
 //! predictor and models.
 
 use super::range::RangeEncoder;
+use crate::quantize::log2_1p;
 use dymesh_decoder::codec::coefficients::{
     code_coefficients, coef_model_words, CoefficientModels, References,
 };
@@ -94,8 +95,8 @@ pub fn choose_predicted<'a>(
     t.for_each_vertex(|row, refs| {
         for (k, &c) in coef_of(row).iter().enumerate() {
             let pred = refs.predict(k, |x, k| coef_of(t.order[x as usize] as usize)[k]);
-            with[k] += (1.0 + (c as i64 - pred).unsigned_abs() as f64).log2();
-            without[k] += (1.0 + f64::from(c.unsigned_abs())).log2();
+            with[k] += log2_1p((c as i64 - pred).unsigned_abs());
+            without[k] += log2_1p(u64::from(c.unsigned_abs()));
         }
     });
     with.iter().zip(&without).map(|(w, wo)| w <= wo).collect()
