@@ -199,8 +199,9 @@ fn gram(a: &DMatrix<f64>) -> DMatrix<f64> {
         } else {
             GRAM_STRIP
         };
-        let strip = at.rows(i0, w) * a.columns(i0, n - i0);
-        g.view_mut((i0, i0), (w, n - i0)).copy_from(&strip);
+        // Into `g` itself: no strip is allocated.
+        g.view_mut((i0, i0), (w, n - i0))
+            .gemm(1.0, &at.rows(i0, w), &a.columns(i0, n - i0), 0.0);
         i0 += w;
     }
     for j in 0..n {
