@@ -17,17 +17,24 @@
 use crate::animation::Animation;
 use crate::bitstream::container::{self, Header, SegmentBody};
 use crate::cluster::{self, ClusterInput, ClusterOptions, Method};
+use crate::error::AnimationError;
 use crate::error::{Change, EncodeError, Reached, Suggestion, Unreachable};
-use crate::metrics::ErrorAccumulator;
+use crate::mesh;
+use crate::metrics::{ErrorReport, ErrorSums, FrameTotals};
+use crate::model::SegmentFigures;
 use crate::model::{goal, verified, Encoded, Model};
 use crate::options::{ClusterCount, Options};
 use crate::prepare::Prepared;
+use crate::prepare::{check_shape, Grid};
 use crate::ratecontrol::Measured;
 use crate::ratecontrol::{self, Effort, Hint, Outcome, RateModel, Searched};
 use crate::refine::refine;
+use crate::source::{FrameSource, Shape};
 use crate::timing::{Stage, StageTimes};
+use crate::weld::WeldStream;
 use dymesh_decoder::codec::format::{Chunk, TimeBase};
 use dymesh_decoder::limits::MAX_CLUSTERS;
+use dymesh_decoder::{Decoder, Info};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -42,9 +49,37 @@ pub fn encode_timed(
     anim: &Animation,
     opts: &Options,
 ) -> Result<(Encoded, StageTimes), EncodeError> {
-    if anim.frame_count > opts.segment_frames && opts.segment_frames > 0 {
-        return encode_segmented(anim, opts);
+    opts.check()?;
+    if anim.frame_count > opts.segment_length(anim.vertex_count) {
+        return encode_segmented(Shape::of(anim), anim, opts);
     }
+    encode_whole(anim, opts)
+}
+
+/// Encodes the animation of `shape` whose frames `frames` gives, reading
+/// them from it a segment at a time: the streaming encoder. An animation
+/// of one segment ([`Options::segment_length`] frames or fewer) is read
+/// whole and encoded as [`encode_timed`] does; a longer one is encoded
+/// segment by segment (see [`encode_segmented`]) with the frames of at most
+/// one segment per thread in memory, and gives the same bytes as
+/// [`encode_timed`] on the whole animation in memory.
+pub fn encode_source(
+    shape: Shape,
+    frames: &dyn FrameSource,
+    opts: &Options,
+) -> Result<(Encoded, StageTimes), EncodeError> {
+    opts.check()?;
+    let (v, f) = (frames.vertex_count(), frames.frame_count());
+    if f > opts.segment_length(v) {
+        return encode_segmented(shape, frames, opts);
+    }
+    let mut positions = Vec::new();
+    frames.read_frames(0..f, &mut positions)?;
+    encode_whole(&shape.with_positions(v, f, positions), opts)
+}
+
+/// One segment: the whole pipeline on the whole animation.
+fn encode_whole(anim: &Animation, opts: &Options) -> Result<(Encoded, StageTimes), EncodeError> {
     let prep = Prepared::new(anim, opts)?;
     let encoded = encode_prepared(&prep, opts)?;
     Ok((encoded, prep.stage_times()))
@@ -66,79 +101,156 @@ pub fn segment_ranges(frames: usize, most: usize) -> Vec<Range<usize>> {
         .collect()
 }
 
-/// Frames `range` of `anim` as an animation of their own.
-fn frames_of(anim: &Animation, range: Range<usize>) -> Animation {
-    let per_frame = 3 * anim.vertex_count;
-    Animation {
-        vertex_count: anim.vertex_count,
-        frame_count: range.len(),
-        positions: anim.positions[range.start * per_frame..range.end * per_frame].to_vec(),
-        triangles: anim.triangles.clone(),
-        groups: anim.groups.clone(),
-        time: anim.time,
-    }
+/// What a pass over the whole animation learns before any segment is
+/// encoded ([`scan`]).
+struct Scanned {
+    /// The input's bounding box.
+    lo: [f32; 3],
+    hi: [f32; 3],
+    /// Its welded vertex classes.
+    weld: crate::weld::Weld,
+    /// Its KG denominator and average edge, for the check of the file.
+    totals: FrameTotals,
 }
 
-/// Encodes an animation longer than `opts.segment_frames` as temporal
-/// segments (format 5): the mesh is coded once (welded on the whole
-/// trajectories) on one grid over every frame; each segment is encoded on
-/// its own, in parallel, with the whole pipeline (clustering, PCA, rate
-/// control), to the target against its own frames. A KG target met by
-/// every segment is met by the file: its squared error and its squared
+/// Reads every frame of `frames` once, `block` frames at a time (a second
+/// time only if some vertices may be welded): checks that every position is
+/// finite and gathers the bounding box, the weld and the error measures'
+/// totals, all exactly as the whole-animation path computes them.
+fn scan(shape: &Shape, frames: &dyn FrameSource, block: usize) -> Result<Scanned, EncodeError> {
+    let (v, f) = (frames.vertex_count(), frames.frame_count());
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    let mut weld = WeldStream::new(v);
+    let mut totals = FrameTotals::new(v, shape.triangles);
+    let mut buf = Vec::new();
+    let blocks = segment_ranges(f, block);
+    for r in &blocks {
+        frames.read_frames(r.clone(), &mut buf)?;
+        if let Some(i) = buf.par_iter().position_first(|x| !x.is_finite()) {
+            return Err(AnimationError::NonFinite {
+                frame: r.start + i / 3 / v,
+                vertex: i / 3 % v,
+            }
+            .into());
+        }
+        for p in buf.chunks_exact(3) {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        weld.hash(&buf);
+        totals.add(&buf);
+    }
+    if weld.candidates() {
+        for r in &blocks {
+            frames.read_frames(r.clone(), &mut buf)?;
+            weld.compare(&buf);
+        }
+    }
+    Ok(Scanned {
+        lo,
+        hi,
+        weld: weld.finish(),
+        totals,
+    })
+}
+
+/// What is kept of an encoded segment.
+struct Done {
+    body: SegmentBody,
+    figures: SegmentFigures,
+    times: StageTimes,
+    /// The first segment's file, whose header and global chunks the file
+    /// takes.
+    file: Option<Vec<u8>>,
+}
+
+/// Encodes an animation longer than one segment as temporal segments
+/// (format 5), reading its frames from `frames` (the input in memory, or
+/// a file read by range).
+///
+/// A first pass over the frames ([`scan`]) validates them and gives the
+/// bounding box, the weld and the error measures' totals; the mesh is
+/// coded once (welded on the whole trajectories) on one grid over every
+/// frame. Each segment is then encoded on its own with the whole pipeline
+/// (clustering, PCA, rate control), to the target against its own frames.
+/// Segments are encoded in parallel, as many at once as there are threads:
+/// each reads its frames just before it is encoded, and only its
+/// compressed body is kept, so memory holds at most one segment's working
+/// set per thread whatever the frame count. A KG target met by every
+/// segment is met by the file: its squared error and its squared
 /// denominator `||B - E(B)||^2` are both sums over frames. The file
-/// assembled is decoded and measured against the whole input like any
-/// other.
+/// assembled is decoded and measured against the whole input, segment by
+/// segment, its frames read again.
 fn encode_segmented(
-    anim: &Animation,
+    shape: Shape,
+    frames: &dyn FrameSource,
     opts: &Options,
 ) -> Result<(Encoded, StageTimes), EncodeError> {
-    opts.check()?;
-    // Validates the animation and codes the mesh once.
-    let whole = Prepared::global_mesh(anim, opts)?;
-    let (mesh, grid) = (&whole.0, whole.1);
-    let ranges = segment_ranges(anim.frame_count, opts.segment_frames);
-    let done: Vec<(Encoded, StageTimes)> = ranges
-        .par_iter()
-        .map(|r| {
-            let part = frames_of(anim, r.clone());
-            let prep = Prepared::for_segment(&part, opts, mesh.clone(), grid)?;
-            let e = encode_prepared(&prep, opts)?;
-            Ok((e, prep.stage_times()))
-        })
-        .collect::<Result<_, EncodeError>>()?;
-    let bodies: Vec<SegmentBody> = done
-        .iter()
-        .map(|(e, _)| SegmentBody::of_file(&e.bytes))
-        .collect::<Option<_>>()
+    let (v, f) = (frames.vertex_count(), frames.frame_count());
+    let most = opts.segment_length(v);
+    let ranges = segment_ranges(f, most);
+    // Validates the animation's shape (its frames come in the scan).
+    let header_only = shape.with_positions(v, 0, Vec::new());
+    check_shape(&header_only, f)?;
+    let scanned = scan(&shape, frames, most)?;
+    let mesh = mesh::code_welded(&header_only, scanned.weld, !opts.reorder)?;
+    let grid = Grid::fit_box(scanned.lo, scanned.hi, opts.grid_bits);
+    let in_flight = rayon::current_num_threads().max(1);
+    let mut done: Vec<Done> = Vec::with_capacity(ranges.len());
+    for wave in ranges.chunks(in_flight) {
+        let first = done.is_empty();
+        let encoded: Vec<Done> = wave
+            .par_iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let mut positions = Vec::new();
+                frames.read_frames(r.clone(), &mut positions)?;
+                let part = shape.with_positions(v, r.len(), positions);
+                let prep = Prepared::for_segment(&part, opts, mesh.clone(), grid)?;
+                let e = encode_prepared(&prep, opts)?;
+                let body = SegmentBody::of_file(&e.bytes)
+                    .ok_or(EncodeError::Internal(dymesh_decoder::Error::InvalidHeader))?;
+                Ok(Done {
+                    body,
+                    figures: SegmentFigures::of(&e),
+                    times: prep.stage_times(),
+                    file: (first && i == 0).then_some(e.bytes),
+                })
+            })
+            .collect::<Result<_, EncodeError>>()?;
+        done.extend(encoded);
+    }
+    let first = done[0]
+        .file
+        .take()
         .ok_or(EncodeError::Internal(dymesh_decoder::Error::InvalidHeader))?;
-    let first = &done[0].0.bytes;
-    let info = Header::parse(first).map_err(EncodeError::Internal)?;
+    let info = Header::parse(&first).map_err(EncodeError::Internal)?;
     let global = |c: Chunk| {
         let e = &info.chunks[c.index()];
         &first[e.offset as usize..][..e.length as usize]
     };
     let globals = [Chunk::Conn, Chunk::Vmap, Chunk::Tris, Chunk::Grup].map(global);
     let mut header = info;
-    header.time = anim.time.map(|t| TimeBase {
+    header.time = shape.time.map(|t| TimeBase {
         rate_numerator: t.rate.numerator,
         rate_denominator: t.rate.denominator,
         start: t.start,
     });
-    let bytes = container::write_segmented(&header, globals, &bodies);
     let mut times = StageTimes::default();
-    for (_, t) in &done {
-        times.add(t);
+    let mut bodies = Vec::with_capacity(done.len());
+    let mut segments = Vec::with_capacity(done.len());
+    for d in done {
+        times.add(&d.times);
+        bodies.push(d.body);
+        segments.push(d.figures);
     }
-    let (e0, _) = &done[0];
-    let encoded = Encoded {
-        bytes,
-        segment_frames: ranges.iter().map(|r| r.len()).collect(),
-        ..e0.clone()
-    };
+    let bytes = container::write_segmented(&header, globals, &bodies);
+    drop(bodies);
     let order = opts.reorder.then_some(&mesh.input_of_output[..]);
-    let report = ErrorAccumulator::new(anim)
-        .measure(&encoded.bytes, order)
-        .map_err(EncodeError::Internal)?;
+    let report = measure_source(&bytes, frames, order, &scanned.totals)?;
     let measured = Measured {
         kg: report.kg_percent,
         edge: report.edge_error,
@@ -151,12 +263,72 @@ fn encode_segmented(
     }
     Ok((
         Encoded {
+            bytes,
+            basis_sizes: Vec::new(),
+            cluster_sizes: Vec::new(),
+            labels: Vec::new(),
+            mesh: mesh.stats,
+            coef_step: segments
+                .iter()
+                .map(|s| s.coef_step)
+                .fold(f64::INFINITY, f64::min),
             kg: measured.kg,
             edge_error: measured.edge,
-            ..encoded
+            segment_frames: segments.iter().map(|s| s.frames).collect(),
+            segments,
         },
         times,
     ))
+}
+
+/// Decodes `bytes` segment by segment and compares each segment's frames
+/// with the same frames of `frames`, read again: the figures of
+/// [`ErrorAccumulator::measure`] on the whole animation, bit for bit.
+/// `order` as there.
+fn measure_source(
+    bytes: &[u8],
+    frames: &dyn FrameSource,
+    order: Option<&[u32]>,
+    totals: &FrameTotals,
+) -> Result<ErrorReport, EncodeError> {
+    let internal = EncodeError::Internal;
+    let info = Info::parse(bytes).map_err(internal)?;
+    let mut work = vec![0i32; info.work_words()];
+    let mut dec = Decoder::new(bytes, &mut work).map_err(internal)?;
+    let v = info.vertex_count as usize;
+    let mut sums = ErrorSums::default();
+    let (mut original, mut decoded) = (Vec::new(), Vec::new());
+    for s in 0..info.segment_count {
+        dec.load_segment(s).map_err(internal)?;
+        let range = dec.segment().frames();
+        frames.read_frames(range.start as usize..range.end as usize, &mut original)?;
+        decoded.clear();
+        decoded.resize(original.len(), 0f32);
+        let dec = &dec;
+        decoded
+            .par_chunks_mut(3 * v)
+            .enumerate()
+            .try_for_each(|(i, out)| {
+                let mut frame = vec![[0f32; 3]; v];
+                dec.decode_frame_f32(range.start + i as u32, &mut frame)?;
+                match order {
+                    None => {
+                        for (o, p) in out.chunks_exact_mut(3).zip(&frame) {
+                            o.copy_from_slice(p);
+                        }
+                    }
+                    Some(order) => {
+                        for (id, &input) in order.iter().enumerate() {
+                            out[input as usize * 3..][..3].copy_from_slice(&frame[id]);
+                        }
+                    }
+                }
+                Ok::<(), dymesh_decoder::Error>(())
+            })
+            .map_err(internal)?;
+        sums.add(&original, &decoded);
+    }
+    Ok(sums.report(totals.kg_denominator(), totals.average_edge()))
 }
 
 /// Clusters the vertices as `opts` asks (`clusters` of them, before repair),
@@ -438,4 +610,260 @@ fn refine_while_smaller<'p>(
         best = next;
     }
     Ok(best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::pc2;
+    use crate::metrics::ErrorAccumulator;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// A wavy grid of `n x n` vertices over `frames` frames, its first
+    /// column repeated as extra vertices (welded copies, as at a UV seam).
+    fn animation(n: usize, frames: usize) -> Animation {
+        let grid = n * n;
+        let v = grid + n;
+        let mut triangles = Vec::new();
+        for j in 0..n - 1 {
+            for i in 0..n - 1 {
+                let a = (j * n + i) as u32;
+                let (b, c, d) = (a + 1, a + n as u32, a + n as u32 + 1);
+                triangles.extend([[a, b, d], [a, d, c]]);
+            }
+        }
+        // The copies share the first column's positions and are joined to
+        // the second column, so the mesh stays one piece.
+        for j in 0..n - 1 {
+            let copy = (grid + j) as u32;
+            let below = (grid + j + 1) as u32;
+            let b = (j * n + 1) as u32;
+            triangles.push([copy, b, below]);
+        }
+        let mut positions = Vec::with_capacity(v * frames * 3);
+        for f in 0..frames {
+            let t = f as f32 * 0.07;
+            let at = |i: usize, j: usize| {
+                let (x, y) = (i as f32 / n as f32, j as f32 / n as f32);
+                let z = 0.2 * (3.0 * x + t).sin() * (2.0 * y - 0.5 * t).cos()
+                    + 0.05 * (7.0 * y + 3.0 * t).sin();
+                [x + 0.1 * (t + y).sin(), y, z]
+            };
+            for j in 0..n {
+                for i in 0..n {
+                    positions.extend(at(i, j));
+                }
+            }
+            for j in 0..n {
+                positions.extend(at(0, j));
+            }
+        }
+        Animation {
+            vertex_count: v,
+            frame_count: frames,
+            positions,
+            triangles,
+            ..Default::default()
+        }
+    }
+
+    fn options(segment_frames: usize) -> Options {
+        Options {
+            target: crate::options::Target::Kg(0.3),
+            clusters: ClusterCount::Fixed(2),
+            refine_rounds: 1,
+            segment_frames,
+            ..Options::default()
+        }
+    }
+
+    /// The segmented encoder as it was before it streamed (the whole
+    /// animation in memory, every segment at once): what the streaming one
+    /// must give byte for byte.
+    fn whole_in_memory(anim: &Animation, opts: &Options) -> (Vec<u8>, f64) {
+        let (mesh, grid) = Prepared::global_mesh(anim, opts).unwrap();
+        let ranges = segment_ranges(anim.frame_count, opts.segment_frames);
+        let per_frame = 3 * anim.vertex_count;
+        let files: Vec<Vec<u8>> = ranges
+            .par_iter()
+            .map(|r| {
+                let part = Animation {
+                    frame_count: r.len(),
+                    positions: anim.positions[r.start * per_frame..r.end * per_frame].to_vec(),
+                    ..anim.clone()
+                };
+                let prep = Prepared::for_segment(&part, opts, mesh.clone(), grid).unwrap();
+                encode_prepared(&prep, opts).unwrap().bytes
+            })
+            .collect();
+        let bodies: Vec<SegmentBody> = files
+            .iter()
+            .map(|f| SegmentBody::of_file(f).unwrap())
+            .collect();
+        let info = Header::parse(&files[0]).unwrap();
+        let global = |c: Chunk| {
+            let e = &info.chunks[c.index()];
+            &files[0][e.offset as usize..][..e.length as usize]
+        };
+        let globals = [Chunk::Conn, Chunk::Vmap, Chunk::Tris, Chunk::Grup].map(global);
+        let bytes = container::write_segmented(&info, globals, &bodies);
+        let order = opts.reorder.then_some(&mesh.input_of_output[..]);
+        let kg = ErrorAccumulator::new(anim)
+            .measure(&bytes, order)
+            .unwrap()
+            .kg_percent;
+        (bytes, kg)
+    }
+
+    fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(f)
+    }
+
+    #[test]
+    fn streaming_is_the_whole_in_memory_encoder_byte_for_byte() {
+        let anim = animation(12, 100);
+        for opts in [
+            options(30),
+            Options {
+                reorder: true,
+                ..options(45)
+            },
+        ] {
+            let (expected, kg) = whole_in_memory(&anim, &opts);
+            for threads in [1, 2, 3] {
+                let (e, _) = with_threads(threads, || encode_timed(&anim, &opts)).unwrap();
+                assert_eq!(e.bytes, expected, "{threads} threads");
+                assert_eq!(e.kg.to_bits(), kg.to_bits());
+                assert_eq!(e.segments.len(), e.segment_frames.len());
+                assert!(e.segments.len() >= 3);
+            }
+        }
+    }
+
+    #[test]
+    fn a_pc2_file_read_by_range_encodes_as_the_animation_in_memory() {
+        let anim = animation(10, 90);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.pc2");
+        pc2::write(&path, anim.vertex_count, anim.frame_count, &anim.positions).unwrap();
+        let file = pc2::open(&path).unwrap();
+        let opts = options(32);
+        let (from_file, _) = encode_source(Shape::of(&anim), &file, &opts).unwrap();
+        let (in_memory, _) = encode_timed(&anim, &opts).unwrap();
+        assert_eq!(from_file.bytes, in_memory.bytes);
+        assert_eq!(from_file.segments, in_memory.segments);
+        // One segment: read whole, the same as the whole-animation path.
+        let long = options(512);
+        let (a, _) = encode_source(Shape::of(&anim), &file, &long).unwrap();
+        assert_eq!(a.bytes, encode_timed(&anim, &long).unwrap().0.bytes);
+        assert_eq!(a.segments.len(), 1);
+    }
+
+    /// A source that counts what is asked of it.
+    struct Counting<'a> {
+        anim: &'a Animation,
+        largest: AtomicUsize,
+        reading: AtomicUsize,
+        most_at_once: AtomicUsize,
+        frames_read: AtomicUsize,
+    }
+
+    impl FrameSource for Counting<'_> {
+        fn vertex_count(&self) -> usize {
+            self.anim.vertex_count
+        }
+        fn frame_count(&self) -> usize {
+            self.anim.frame_count
+        }
+        fn read_frames(
+            &self,
+            range: Range<usize>,
+            out: &mut Vec<f32>,
+        ) -> Result<(), crate::io::InputError> {
+            let now = self.reading.fetch_add(1, Ordering::SeqCst) + 1;
+            self.most_at_once.fetch_max(now, Ordering::SeqCst);
+            self.largest.fetch_max(range.len(), Ordering::SeqCst);
+            self.frames_read.fetch_add(range.len(), Ordering::SeqCst);
+            let r = self.anim.read_frames(range, out);
+            std::thread::sleep(std::time::Duration::from_millis(5));
+            self.reading.fetch_sub(1, Ordering::SeqCst);
+            r
+        }
+    }
+
+    #[test]
+    fn the_streaming_encoder_asks_for_one_segment_at_a_time() {
+        let anim = animation(8, 120);
+        let source = Counting {
+            anim: &anim,
+            largest: AtomicUsize::new(0),
+            reading: AtomicUsize::new(0),
+            most_at_once: AtomicUsize::new(0),
+            frames_read: AtomicUsize::new(0),
+        };
+        let opts = options(20);
+        let (e, _) = with_threads(2, || encode_source(Shape::of(&anim), &source, &opts)).unwrap();
+        assert_eq!(e.segment_frames, vec![20; 6]);
+        assert_eq!(source.largest.load(Ordering::SeqCst), 20);
+        assert!(source.most_at_once.load(Ordering::SeqCst) <= 2);
+        // The scan, the weld's comparison (the copies), the segments and
+        // the check: four passes over the frames.
+        assert_eq!(source.frames_read.load(Ordering::SeqCst), 4 * 120);
+    }
+
+    #[test]
+    fn the_segment_length_follows_the_memory_budget() {
+        let o = Options::default();
+        assert_eq!(o.segment_length(3030), 512);
+        assert_eq!(o.segment_length(8431), 512);
+        assert_eq!(o.segment_length(100_000), 52);
+        assert_eq!(o.segment_length(10_000_000), Options::MIN_SEGMENT_FRAMES);
+        let unbounded = Options {
+            segment_memory: 0,
+            ..o
+        };
+        assert_eq!(unbounded.segment_length(100_000), 512);
+    }
+
+    #[test]
+    fn a_source_error_is_an_input_error() {
+        let anim = animation(6, 40);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.pc2");
+        let mut positions = anim.positions.clone();
+        pc2::write(&path, anim.vertex_count, anim.frame_count, &positions).unwrap();
+        let file = pc2::open(&path).unwrap();
+        // The file shrinks after it was opened.
+        let f = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
+        f.set_len(32 + 12 * anim.vertex_count as u64 * 30).unwrap();
+        let e = encode_source(Shape::of(&anim), &file, &options(10)).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                EncodeError::Input(ref i) if matches!(**i, crate::io::InputError::LengthMismatch { .. })
+            ),
+            "{e:?}"
+        );
+        // A non-finite position in a later segment names its frame.
+        positions[(33 * anim.vertex_count + 2) * 3] = f32::NAN;
+        let bad = Animation {
+            positions,
+            ..anim.clone()
+        };
+        let e = encode_timed(&bad, &options(10)).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                EncodeError::Animation(AnimationError::NonFinite {
+                    frame: 33,
+                    vertex: 2
+                })
+            ),
+            "{e:?}"
+        );
+    }
 }

@@ -32,6 +32,9 @@ pub enum EncodeError {
     },
     /// The encoder's own output does not decode (a bug).
     Internal(DecodeError),
+    /// The streaming encoder could not read frames from its source (a
+    /// cache file that shrank or holds a non-finite position).
+    Input(Box<crate::io::InputError>),
 }
 
 /// Why no file was written: see [`EncodeError::Unreachable`].
@@ -181,6 +184,7 @@ impl fmt::Display for EncodeError {
                     "internal error (please report): decoding own output: {e}"
                 )
             }
+            EncodeError::Input(e) => write!(f, "{e}"),
         }
     }
 }
@@ -251,6 +255,7 @@ impl std::error::Error for EncodeError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             EncodeError::Connectivity(e) => Some(e),
+            EncodeError::Input(e) => Some(e.as_ref()),
             _ => None,
         }
     }
@@ -265,6 +270,12 @@ impl From<ConnectivityError> for EncodeError {
 impl From<AnimationError> for EncodeError {
     fn from(e: AnimationError) -> Self {
         EncodeError::Animation(e)
+    }
+}
+
+impl From<crate::io::InputError> for EncodeError {
+    fn from(e: crate::io::InputError) -> Self {
+        EncodeError::Input(Box::new(e))
     }
 }
 

@@ -50,6 +50,7 @@ pub mod prepare;
 pub mod quantize;
 pub mod ratecontrol;
 pub mod refine;
+pub mod source;
 pub mod timing;
 pub mod weld;
 
@@ -60,4 +61,5 @@ pub use error::{AnimationError, EncodeError};
 pub use model::Encoded;
 pub use options::{ClusterCount, OptionError, Options, Target};
 pub use prepare::Prepared;
+pub use source::{FrameSource, Shape};
 pub use timing::StageTimes;

@@ -163,6 +163,18 @@ fn stored_groups(anim: &Animation) -> &[Group] {
 /// [`check_groups`]); `keeps_order`: the output keeps the input's vertex
 /// order.
 pub fn code(anim: &Animation, keeps_order: bool) -> Result<CodedMesh, ConnectivityError> {
+    code_welded(anim, weld(anim), keeps_order)
+}
+
+/// [`code`] with the vertices already welded (`weld`, as [`weld()`] gives
+/// it for `anim`'s frames): reads nothing of `anim` but its vertex count,
+/// triangles and groups, so that the streaming encoder, which welds frame
+/// block by frame block ([`crate::weld::WeldStream`]), needs no positions.
+pub fn code_welded(
+    anim: &Animation,
+    weld: Weld,
+    keeps_order: bool,
+) -> Result<CodedMesh, ConnectivityError> {
     let v = anim.vertex_count;
     for (t, tri) in anim.triangles.iter().enumerate() {
         if let Some(&index) = tri.iter().find(|&&i| i as usize >= v) {
@@ -173,7 +185,6 @@ pub fn code(anim: &Animation, keeps_order: bool) -> Result<CodedMesh, Connectivi
             });
         }
     }
-    let weld = weld(anim);
     let cut = connectivity::cut(&weld.class_of, weld.classes, &anim.triangles);
     let conn = connectivity::encode_cut(&cut)?;
     let class_of_coded: Vec<u32> = conn

@@ -94,45 +94,167 @@ impl<'a> ErrorAccumulator<'a> {
 
     /// Compares frame-major decoded positions with the original.
     pub fn compare(&self, decoded: &[f32]) -> ErrorReport {
-        // Per-chunk sums added up in chunk order (not rayon's reduction
-        // tree, whose shape follows the thread count): the same figure for
-        // every number of threads, so that decisions taken on it are too.
-        let parts: Vec<(f64, f64, f64)> = self
-            .anim
-            .positions
-            .par_chunks(4096)
-            .zip(decoded.par_chunks(4096))
-            .map(|(a, b)| {
-                let mut sq = 0.0f64;
-                let mut abs = 0.0f64;
-                let mut max = 0.0f64;
-                for (x, y) in a.iter().zip(b) {
-                    let d = (*x as f64 - *y as f64).abs();
-                    sq += d * d;
-                    abs += d;
-                    max = max.max(d);
-                }
-                (sq, abs, max)
-            })
+        let mut sums = ErrorSums::default();
+        sums.add(&self.anim.positions, decoded);
+        sums.report(self.denominator, self.average_edge)
+    }
+}
+
+/// Values per block of the error sums: per-block sums are added up in
+/// block order (not rayon's reduction tree, whose shape follows the thread
+/// count), giving the same figure for every number of threads, so that
+/// decisions taken on it are too.
+const SUM_BLOCK: usize = 4096;
+
+/// The sums behind an [`ErrorReport`], over original and decoded values
+/// that arrive a stretch at a time (the streaming encoder's check of a
+/// whole file, frame range by frame range): the figures are the same bits
+/// as [`ErrorAccumulator::compare`] on the whole arrays, however the
+/// values are split into stretches.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ErrorSums {
+    /// Values added so far.
+    values: usize,
+    /// Sums of the blocks completed, in block order.
+    done: (f64, f64, f64),
+    /// Sums of the block under way.
+    open: (f64, f64, f64),
+}
+
+/// Squared, absolute and largest differences of one stretch, from `start`.
+fn block_sums(start: (f64, f64, f64), a: &[f32], b: &[f32]) -> (f64, f64, f64) {
+    let (mut sq, mut abs, mut max) = start;
+    for (x, y) in a.iter().zip(b) {
+        let d = (*x as f64 - *y as f64).abs();
+        sq += d * d;
+        abs += d;
+        max = max.max(d);
+    }
+    (sq, abs, max)
+}
+
+fn add_sums(a: (f64, f64, f64), b: (f64, f64, f64)) -> (f64, f64, f64) {
+    (a.0 + b.0, a.1 + b.1, a.2.max(b.2))
+}
+
+impl ErrorSums {
+    /// Adds the next stretch of values: `original` and `decoded`, equally
+    /// long.
+    pub fn add(&mut self, original: &[f32], decoded: &[f32]) {
+        let n = original.len().min(decoded.len());
+        let (original, decoded) = (&original[..n], &decoded[..n]);
+        // The rest of the block under way.
+        let head = ((SUM_BLOCK - self.values % SUM_BLOCK) % SUM_BLOCK).min(n);
+        self.open = block_sums(self.open, &original[..head], &decoded[..head]);
+        self.values += head;
+        if head > 0 && self.values.is_multiple_of(SUM_BLOCK) {
+            self.done = add_sums(self.done, self.open);
+            self.open = Default::default();
+        }
+        let (a, b) = (&original[head..], &decoded[head..]);
+        let whole = a.len() / SUM_BLOCK * SUM_BLOCK;
+        let parts: Vec<(f64, f64, f64)> = a[..whole]
+            .par_chunks(SUM_BLOCK)
+            .zip(b[..whole].par_chunks(SUM_BLOCK))
+            .map(|(a, b)| block_sums(Default::default(), a, b))
             .collect();
-        let (sq, abs, max) = parts.iter().fold((0.0f64, 0.0f64, 0.0f64), |a, b| {
-            (a.0 + b.0, a.1 + b.1, a.2.max(b.2))
-        });
-        let values = self.anim.positions.len().max(1) as f64;
+        self.done = parts.iter().fold(self.done, |s, p| add_sums(s, *p));
+        self.open = block_sums(self.open, &a[whole..], &b[whole..]);
+        self.values += a.len();
+    }
+
+    /// The figures, with `denominator` the KG error's (`||B - E(B)||_F`)
+    /// and `average_edge` the original's average edge length.
+    pub fn report(&self, denominator: f64, average_edge: f64) -> ErrorReport {
+        let (sq, abs, max) = if self.values.is_multiple_of(SUM_BLOCK) {
+            self.done
+        } else {
+            add_sums(self.done, self.open)
+        };
+        let values = self.values.max(1) as f64;
         let mean_abs = abs / values;
         let edge_error = if mean_abs == 0.0 {
             0.0
         } else {
-            mean_abs / self.average_edge
+            mean_abs / average_edge
         };
         ErrorReport {
-            kg_percent: 100.0 * sq.sqrt() / self.denominator.max(1e-300),
+            kg_percent: 100.0 * sq.sqrt() / denominator.max(1e-300),
             mse: sq / values,
             max_abs: max,
             mean_abs,
             edge_error,
         }
     }
+}
+
+/// What the error measures need of an original whose frames arrive a
+/// block at a time: each frame's share of the KG denominator and of the
+/// average edge length, kept per frame and added up in frame order at the
+/// end, so that [`FrameTotals::kg_denominator`] and
+/// [`FrameTotals::average_edge`] are the same bits as
+/// [`ErrorAccumulator`]'s on the whole animation.
+#[derive(Debug, Clone)]
+pub struct FrameTotals {
+    vertices: usize,
+    edges: Vec<(u32, u32)>,
+    deviation: Vec<f64>,
+    edge_sums: Vec<f64>,
+}
+
+impl FrameTotals {
+    /// For frames of `vertices` vertices with these triangles.
+    pub fn new(vertices: usize, triangles: &[[u32; 3]]) -> FrameTotals {
+        let shape = Animation {
+            vertex_count: vertices,
+            triangles: triangles.to_vec(),
+            ..Default::default()
+        };
+        FrameTotals {
+            vertices,
+            edges: shape.edges(),
+            deviation: Vec::new(),
+            edge_sums: Vec::new(),
+        }
+    }
+
+    /// Adds the next block of frames (frame-major positions).
+    pub fn add(&mut self, block: &[f32]) {
+        let per_frame = (3 * self.vertices).max(1);
+        let edges = &self.edges;
+        let (dev, len): (Vec<f64>, Vec<f64>) = block
+            .par_chunks(per_frame)
+            .map(|frame| (centroid_deviation_sq(frame), frame_edge_sum(frame, edges)))
+            .unzip();
+        self.deviation.extend(dev);
+        self.edge_sums.extend(len);
+    }
+
+    /// `||B - E(B)||_F` of the frames added.
+    pub fn kg_denominator(&self) -> f64 {
+        self.deviation.iter().sum::<f64>().sqrt()
+    }
+
+    /// Average edge length of the frames added (world units).
+    pub fn average_edge(&self) -> f64 {
+        let total: f64 = self.edge_sums.iter().sum();
+        total / (self.edges.len() * self.edge_sums.len()).max(1) as f64
+    }
+}
+
+/// The lengths of `edges` in one frame of xyz positions, added up.
+fn frame_edge_sum(frame: &[f32], edges: &[(u32, u32)]) -> f64 {
+    let at = |i: u32| &frame[i as usize * 3..i as usize * 3 + 3];
+    edges
+        .iter()
+        .map(|&(a, b)| {
+            let (p, q) = (at(a), at(b));
+            (0..3)
+                .map(|i| ((p[i] - q[i]) as f64).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .sum::<f64>()
 }
 
 fn kg_denominator(anim: &Animation) -> f64 {
@@ -172,19 +294,7 @@ pub fn average_edge_length(anim: &Animation) -> f64 {
     let edges = anim.edges();
     let total: f64 = (0..anim.frame_count)
         .into_par_iter()
-        .map(|f| {
-            edges
-                .iter()
-                .map(|&(a, b)| {
-                    let p = anim.position(f, a as usize);
-                    let q = anim.position(f, b as usize);
-                    (0..3)
-                        .map(|i| ((p[i] - q[i]) as f64).powi(2))
-                        .sum::<f64>()
-                        .sqrt()
-                })
-                .sum::<f64>()
-        })
+        .map(|f| frame_edge_sum(anim.frame(f), &edges))
         .collect::<Vec<f64>>()
         // In frame order, whatever the thread count.
         .iter()

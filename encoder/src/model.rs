@@ -45,9 +45,57 @@ pub struct Encoded {
     /// the same way.
     pub edge_error: f64,
     /// Frames of each temporal segment (one entry for a file of one
-    /// segment). For a file of several, `basis_sizes`, `cluster_sizes`,
-    /// `labels` and `coef_step` are its first segment's.
+    /// segment).
     pub segment_frames: Vec<usize>,
+    /// Each temporal segment's figures, in order (one entry for a file of
+    /// one segment). A file of several segments has a clustering and bases
+    /// per segment: its `basis_sizes`, `cluster_sizes` and `labels` are
+    /// empty (they are here, per segment, but for the labels), and its
+    /// `coef_step` is the finest of its segments'.
+    pub segments: Vec<SegmentFigures>,
+}
+
+impl Encoded {
+    /// The most clusters of any segment.
+    pub fn clusters(&self) -> usize {
+        self.segments
+            .iter()
+            .map(|s| s.basis_sizes.len())
+            .max()
+            .unwrap_or(self.basis_sizes.len())
+    }
+}
+
+/// What went into one temporal segment of an [`Encoded`] file.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SegmentFigures {
+    /// Its frames.
+    pub frames: usize,
+    /// Basis size per cluster.
+    pub basis_sizes: Vec<usize>,
+    /// Geometry vertices per cluster.
+    pub cluster_sizes: Vec<usize>,
+    /// Coefficient step (grid units) the rate control asked for.
+    pub coef_step: f64,
+    /// KG error (percent) of the segment against its own frames, measured.
+    pub kg: f64,
+    /// Bytes of the file the segment was encoded as on its own (header and
+    /// mesh included).
+    pub bytes: usize,
+}
+
+impl SegmentFigures {
+    /// The figures of a file of one segment.
+    pub(crate) fn of(e: &Encoded) -> SegmentFigures {
+        SegmentFigures {
+            frames: e.segment_frames.iter().sum(),
+            basis_sizes: e.basis_sizes.clone(),
+            cluster_sizes: e.cluster_sizes.clone(),
+            coef_step: e.coef_step,
+            kg: e.kg,
+            bytes: e.bytes.len(),
+        }
+    }
 }
 
 /// A clustering with each cluster's PCA: built into files many times by the
@@ -256,7 +304,7 @@ impl<'p> Model<'p> {
     /// The file of a candidate, with what went into it.
     pub fn encoded(&self, c: Candidate) -> Encoded {
         let class_of = &self.prep.mesh.weld.class_of;
-        Encoded {
+        let mut e = Encoded {
             bytes: c.bytes,
             basis_sizes: c.sizes,
             cluster_sizes: self.cluster_sizes(),
@@ -266,7 +314,10 @@ impl<'p> Model<'p> {
             kg: c.measured.kg,
             edge_error: c.measured.edge,
             segment_frames: vec![self.frames()],
-        }
+            segments: Vec::new(),
+        };
+        e.segments = vec![SegmentFigures::of(&e)];
+        e
     }
 
     /// Encodes at `target` with this clustering (a full rate search), or
@@ -313,6 +364,9 @@ pub(crate) fn verified(
     })?;
     e.kg = report.kg_percent;
     e.edge_error = report.edge_error;
+    if let [s] = &mut e.segments[..] {
+        s.kg = e.kg;
+    }
     let measured = Measured {
         kg: e.kg,
         edge: e.edge_error,

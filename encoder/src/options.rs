@@ -73,6 +73,15 @@ pub struct Options {
     /// parallel). The default, [`Options::DEFAULT_SEGMENT_FRAMES`], keeps
     /// the corpus (48 and 400 frames) one segment.
     pub segment_frames: usize,
+    /// Working memory (bytes) one segment's encoding may be estimated to
+    /// need: a segment has at most [`Options::segment_length`] frames, so
+    /// that wide meshes get shorter segments (0: no bound, `segment_frames`
+    /// alone decides). The estimate is
+    /// [`Options::SEGMENT_BYTES_PER_VERTEX_FRAME`] bytes per vertex and
+    /// frame; the streaming encoder has up to one segment per thread in
+    /// flight. The default, [`Options::DEFAULT_SEGMENT_MEMORY`], leaves
+    /// meshes of up to about 10,000 vertices at `segment_frames`.
+    pub segment_memory: usize,
 }
 
 impl Default for Options {
@@ -89,6 +98,7 @@ impl Default for Options {
             reorder: false,
             grid_bits: 20,
             segment_frames: Options::DEFAULT_SEGMENT_FRAMES,
+            segment_memory: Options::DEFAULT_SEGMENT_MEMORY,
         }
     }
 }
@@ -103,6 +113,33 @@ impl Options {
     /// frames the motion changes and the PCA needs more components per
     /// frame than a new basis costs (BENCHMARKS.md, "Temporal segments").
     pub const DEFAULT_SEGMENT_FRAMES: usize = 512;
+
+    /// The default [`Options::segment_memory`]: 640 MiB.
+    pub const DEFAULT_SEGMENT_MEMORY: usize = 640 << 20;
+
+    /// Bytes of working memory per vertex and frame that encoding a segment
+    /// is estimated to need: the geometry trajectories in `f64` grid units
+    /// (24), each cluster's centred copy of them (24), the coordinates in
+    /// the global subspace, the global PCA's products and the segment's
+    /// input frames; measured at 107-127 on the scaling study's animations
+    /// (BENCHMARKS.md, "Scaling").
+    pub const SEGMENT_BYTES_PER_VERTEX_FRAME: usize = 128;
+
+    /// Fewest frames [`Options::segment_length`] gives.
+    pub const MIN_SEGMENT_FRAMES: usize = 16;
+
+    /// Most frames of a segment of an animation of `vertex_count` vertices:
+    /// `segment_frames`, or fewer so that one segment's estimated working
+    /// memory stays within `segment_memory` (not below
+    /// [`Options::MIN_SEGMENT_FRAMES`] nor above `segment_frames`).
+    pub fn segment_length(&self, vertex_count: usize) -> usize {
+        if self.segment_memory == 0 {
+            return self.segment_frames;
+        }
+        let per_frame = Self::SEGMENT_BYTES_PER_VERTEX_FRAME.saturating_mul(vertex_count.max(1));
+        let fit = (self.segment_memory / per_frame).max(Self::MIN_SEGMENT_FRAMES);
+        self.segment_frames.min(fit)
+    }
 
     /// Checks that every option is in its range.
     pub fn check(&self) -> Result<(), OptionError> {

@@ -43,6 +43,11 @@ impl Grid {
     /// A grid of `2^bits` steps over the largest extent of the animation.
     pub fn fit(anim: &Animation, bits: u32) -> Grid {
         let (lo, hi) = anim.bounding_box();
+        Grid::fit_box(lo, hi, bits)
+    }
+
+    /// [`Grid::fit`] for an animation whose bounding box is `lo..hi`.
+    pub fn fit_box(lo: [f32; 3], hi: [f32; 3], bits: u32) -> Grid {
         let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0f32, f32::max);
         let step = if extent > 0.0 {
             extent / ((1u64 << bits) - 1) as f32
@@ -108,7 +113,10 @@ impl<'a> Prepared<'a> {
     }
 
     /// Validates `anim` and codes its mesh and grid once for all its
-    /// segments ([`Prepared::for_segment`]).
+    /// segments ([`Prepared::for_segment`]), from the whole animation in
+    /// memory (the streaming encoder's scan computes the same from frame
+    /// blocks; its tests compare the two).
+    #[cfg(test)]
     pub(crate) fn global_mesh(
         anim: &Animation,
         opts: &Options,
@@ -314,15 +322,7 @@ fn coordinates(trajectories: &[f64], dim: usize, global: &Pca, frame: &DMatrix<f
 }
 
 fn validate(anim: &Animation) -> Result<(), AnimationError> {
-    if anim.vertex_count == 0 {
-        return Err(AnimationError::NoVertices);
-    }
-    if anim.frame_count == 0 {
-        return Err(AnimationError::NoFrames);
-    }
-    if anim.triangles.is_empty() {
-        return Err(AnimationError::NoTriangles);
-    }
+    check_counts(anim, anim.frame_count)?;
     let expected = anim.vertex_count * anim.frame_count * 3;
     if anim.positions.len() != expected {
         return Err(AnimationError::PositionCount {
@@ -336,13 +336,38 @@ fn validate(anim: &Animation) -> Result<(), AnimationError> {
             vertex: i / 3 % anim.vertex_count,
         });
     }
+    check_rest(anim, anim.frame_count)
+}
+
+/// [`validate`] of all but the positions of an animation of `frames`
+/// frames (`anim` gives its vertex count, triangles, groups and time
+/// base): what the streaming encoder checks before it reads any frame.
+pub(crate) fn check_shape(anim: &Animation, frames: usize) -> Result<(), AnimationError> {
+    check_counts(anim, frames)?;
+    check_rest(anim, frames)
+}
+
+fn check_counts(anim: &Animation, frames: usize) -> Result<(), AnimationError> {
+    if anim.vertex_count == 0 {
+        return Err(AnimationError::NoVertices);
+    }
+    if frames == 0 {
+        return Err(AnimationError::NoFrames);
+    }
+    if anim.triangles.is_empty() {
+        return Err(AnimationError::NoTriangles);
+    }
+    Ok(())
+}
+
+fn check_rest(anim: &Animation, frames: usize) -> Result<(), AnimationError> {
     if anim.vertex_count > MAX_VERTICES as usize
-        || anim.frame_count > MAX_FRAMES as usize
+        || frames > MAX_FRAMES as usize
         || anim.triangles.len() > MAX_TRIANGLES as usize
     {
         return Err(AnimationError::TooLarge {
             vertices: anim.vertex_count,
-            frames: anim.frame_count,
+            frames,
         });
     }
     mesh::check_groups(anim)?;

@@ -3,7 +3,12 @@
 
 use super::error::InputError;
 use crate::animation::{FrameRate, TimeBase};
-use std::path::Path;
+use crate::source::{check_range, FrameSource};
+use std::fs::File;
+use std::io::{self, Read, Seek, SeekFrom};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// Positions of a point cache (PC2 or MDD) as read.
 #[derive(Debug, Clone, PartialEq)]
@@ -112,4 +117,153 @@ pub(crate) fn check_finite(
             })
         }
     }
+}
+
+/// Where a point cache's positions are in its file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Layout {
+    pub vertex_count: usize,
+    pub frame_count: usize,
+    /// Byte offset of frame 0's first position.
+    pub data_start: u64,
+    /// MDD stores big-endian floats, PC2 little-endian ones.
+    pub big_endian: bool,
+}
+
+/// A PC2 or MDD file opened for reading frame ranges
+/// ([`crate::io::pc2::open`], [`crate::io::mdd::open`]): its header was
+/// read and validated and its length checked; positions are read from disk
+/// on request ([`FrameSource::read_frames`]), by seeking to the frames
+/// asked for, and checked to be finite. A file that shrinks after it was
+/// opened gives an [`InputError::LengthMismatch`].
+#[derive(Debug)]
+pub struct CacheFile {
+    path: PathBuf,
+    file: Mutex<File>,
+    layout: Layout,
+    time: CacheTime,
+}
+
+/// Bytes read from the file at a time.
+const READ_BLOCK: usize = 1 << 20;
+
+impl CacheFile {
+    pub(crate) fn new(path: &Path, file: File, layout: Layout, time: CacheTime) -> CacheFile {
+        CacheFile {
+            path: path.to_path_buf(),
+            file: Mutex::new(file),
+            layout,
+            time,
+        }
+    }
+
+    /// What the file says about time.
+    pub fn time(&self) -> &CacheTime {
+        &self.time
+    }
+
+    /// The file's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The error for a read that found the file shorter than its header
+    /// says.
+    fn shrunk(&self, file: &File) -> InputError {
+        let l = &self.layout;
+        InputError::LengthMismatch {
+            path: self.path.clone(),
+            expected: u128::from(l.data_start)
+                + 12 * l.vertex_count as u128 * l.frame_count as u128,
+            actual: file.metadata().map_or(0, |m| m.len()),
+        }
+    }
+}
+
+impl FrameSource for CacheFile {
+    fn vertex_count(&self) -> usize {
+        self.layout.vertex_count
+    }
+
+    fn frame_count(&self) -> usize {
+        self.layout.frame_count
+    }
+
+    fn read_frames(&self, range: Range<usize>, out: &mut Vec<f32>) -> Result<(), InputError> {
+        check_range(&range, self.layout.frame_count)?;
+        let v = self.layout.vertex_count;
+        // The length check at opening proves these fit in u64 and usize
+        // (the range's positions are part of a file that was read).
+        let frame_bytes = 12 * v as u64;
+        let values = 3 * v * range.len();
+        out.clear();
+        out.reserve_exact(values);
+        let mut file = self.file.lock().unwrap_or_else(|e| e.into_inner());
+        let start = self.layout.data_start + frame_bytes * range.start as u64;
+        file.seek(SeekFrom::Start(start))
+            .map_err(|e| InputError::io(&self.path, e))?;
+        let mut block = vec![0u8; READ_BLOCK.min(4 * values)];
+        while out.len() < values {
+            let n = (4 * (values - out.len())).min(block.len());
+            if let Err(e) = file.read_exact(&mut block[..n]) {
+                return Err(if e.kind() == io::ErrorKind::UnexpectedEof {
+                    self.shrunk(&file)
+                } else {
+                    InputError::io(&self.path, e)
+                });
+            }
+            let word = |c: &[u8]| -> [u8; 4] { [c[0], c[1], c[2], c[3]] };
+            if self.layout.big_endian {
+                out.extend(
+                    block[..n]
+                        .chunks_exact(4)
+                        .map(|c| f32::from_be_bytes(word(c))),
+                );
+            } else {
+                out.extend(
+                    block[..n]
+                        .chunks_exact(4)
+                        .map(|c| f32::from_le_bytes(word(c))),
+                );
+            }
+        }
+        drop(file);
+        check_finite(out, v, &self.path).map_err(|e| match e {
+            InputError::NonFiniteCachePosition {
+                path,
+                frame,
+                vertex,
+                value,
+            } => InputError::NonFiniteCachePosition {
+                path,
+                frame: frame + range.start,
+                vertex,
+                value,
+            },
+            other => other,
+        })
+    }
+}
+
+/// Opens `path` for reading; gives the file and its length.
+pub(crate) fn open_file(path: &Path) -> Result<(File, u64), InputError> {
+    let file = File::open(path).map_err(|e| InputError::io(path, e))?;
+    let len = file.metadata().map_err(|e| InputError::io(path, e))?.len();
+    Ok((file, len))
+}
+
+/// The first `len` bytes of `file` (fewer if the file of `file_len` bytes
+/// is shorter).
+pub(crate) fn read_head(
+    mut file: &File,
+    len: usize,
+    file_len: u64,
+    path: &Path,
+) -> Result<Vec<u8>, InputError> {
+    let n = usize::try_from(file_len).map_or(len, |l| l.min(len));
+    let mut head = vec![0u8; n];
+    file.seek(SeekFrom::Start(0))
+        .and_then(|_| file.read_exact(&mut head))
+        .map_err(|e| InputError::io(path, e))?;
+    Ok(head)
 }

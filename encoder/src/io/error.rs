@@ -110,6 +110,13 @@ pub enum InputError {
     UnnumberedFrame { path: PathBuf },
     /// Two files of a frame directory carry the same frame number.
     DuplicateFrameNumber { path: PathBuf, other: PathBuf },
+    /// Frames `start..end` were asked of a source of `frame_count` frames
+    /// ([`crate::source::FrameSource::read_frames`]).
+    FrameRange {
+        start: usize,
+        end: usize,
+        frame_count: usize,
+    },
     /// A frame of an OBJ sequence differs in connectivity from the first.
     FrameMismatch {
         path: PathBuf,
@@ -264,6 +271,14 @@ impl fmt::Display for InputError {
                 path.display(),
                 other.display()
             ),
+            FrameRange {
+                start,
+                end,
+                frame_count,
+            } => write!(
+                f,
+                "frames {start}..{end} asked of an animation of {frame_count} frames"
+            ),
             FrameMismatch {
                 path,
                 frame,
@@ -314,7 +329,7 @@ impl InputError {
     pub fn path(&self) -> Option<&Path> {
         use InputError::*;
         match self {
-            Usage { .. } => None,
+            Usage { .. } | FrameRange { .. } => None,
             Io { path, .. }
             | Syntax { path, .. }
             | BadNumber { path, .. }

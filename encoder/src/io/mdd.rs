@@ -11,7 +11,7 @@
 //! header. A file exactly `12 V` bytes longer than the header says is read as
 //! such a file, and its leading rest frame is skipped.
 
-use super::cache::{check_finite, CacheTime, PointCache};
+use super::cache::{check_finite, open_file, read_head, CacheFile, CacheTime, Layout, PointCache};
 use super::error::InputError;
 use super::file::{check_positions_len, invalid_input, read_file, write_atomic};
 use crate::animation::TimeBase;
@@ -25,14 +25,15 @@ fn be_bytes(bytes: &[u8], offset: usize) -> Option<[u8; 4]> {
     bytes.get(offset..offset.checked_add(4)?)?.try_into().ok()
 }
 
-/// Parses and validates a whole MDD file; `path` is only used in error
-/// messages.
-pub fn parse(bytes: &[u8], path: &Path) -> Result<PointCache, InputError> {
+/// The layout an MDD header declares, checked against the file length
+/// `file_len`; `head` holds the file's first bytes (at least 8 for a valid
+/// header). Also gives where the frame times end.
+fn layout(head: &[u8], file_len: u64, path: &Path) -> Result<(Layout, u128), InputError> {
     let field = |offset: usize| {
-        be_bytes(bytes, offset).ok_or_else(|| InputError::LengthMismatch {
+        be_bytes(head, offset).ok_or_else(|| InputError::LengthMismatch {
             path: path.to_path_buf(),
             expected: 8,
-            actual: bytes.len() as u64,
+            actual: file_len,
         })
     };
     let frames = i32::from_be_bytes(field(0)?);
@@ -54,7 +55,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PointCache, InputError> {
     let frame_bytes = 12 * points as u128;
     let times_end = 8 + 4 * frames as u128;
     let expected = times_end + frame_bytes * frames as u128;
-    let actual = bytes.len() as u128;
+    let actual = u128::from(file_len);
     let data_start = if actual == expected {
         times_end
     } else if actual == expected + frame_bytes {
@@ -63,9 +64,34 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PointCache, InputError> {
         return Err(InputError::LengthMismatch {
             path: path.to_path_buf(),
             expected,
-            actual: bytes.len() as u64,
+            actual: file_len,
         });
     };
+    Ok((
+        Layout {
+            vertex_count: points as usize,
+            frame_count: frames as usize,
+            // At most the file length.
+            data_start: data_start as u64,
+            big_endian: true,
+        },
+        times_end,
+    ))
+}
+
+/// The frame times of `bytes` (big-endian f32s).
+fn times_of(bytes: &[u8]) -> Vec<f32> {
+    bytes
+        .chunks_exact(4)
+        .map(|c| c.try_into().map_or(f32::NAN, f32::from_be_bytes))
+        .collect()
+}
+
+/// Parses and validates a whole MDD file; `path` is only used in error
+/// messages.
+pub fn parse(bytes: &[u8], path: &Path) -> Result<PointCache, InputError> {
+    let (layout, times_end) = layout(bytes, bytes.len() as u64, path)?;
+    let data_start = u128::from(layout.data_start);
     // `data_start` <= file length, so it fits in usize.
     let data = usize::try_from(data_start)
         .ok()
@@ -75,17 +101,16 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PointCache, InputError> {
         .chunks_exact(4)
         .map(|c| c.try_into().map_or(f32::NAN, f32::from_be_bytes))
         .collect();
-    let vertex_count = points as usize;
+    let vertex_count = layout.vertex_count;
     check_finite(&positions, vertex_count, path)?;
-    let times = bytes
-        .get(8..usize::try_from(times_end).unwrap_or(8))
-        .unwrap_or_default()
-        .chunks_exact(4)
-        .map(|c| c.try_into().map_or(f32::NAN, f32::from_be_bytes))
-        .collect();
+    let times = times_of(
+        bytes
+            .get(8..usize::try_from(times_end).unwrap_or(8))
+            .unwrap_or_default(),
+    );
     Ok(PointCache {
         vertex_count,
-        frame_count: frames as usize,
+        frame_count: layout.frame_count,
         positions,
         time: CacheTime::Times(times),
     })
@@ -95,6 +120,19 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PointCache, InputError> {
 pub fn read(path: &Path) -> Result<PointCache, InputError> {
     let bytes = read_file(path)?;
     parse(&bytes, path)
+}
+
+/// Opens an MDD file for reading frame ranges ([`CacheFile`]): reads and
+/// validates its header and frame times and checks its length, without
+/// reading the positions.
+pub fn open(path: &Path) -> Result<CacheFile, InputError> {
+    let (file, file_len) = open_file(path)?;
+    let head = read_head(&file, 8, file_len, path)?;
+    let (layout, times_end) = layout(&head, file_len, path)?;
+    // The length check proves the times are in the file.
+    let times = read_head(&file, times_end as usize, file_len, path)?;
+    let time = CacheTime::Times(times_of(&times[8..]));
+    Ok(CacheFile::new(path, file, layout, time))
 }
 
 /// The MDD bytes of `frame_count` frames of `vertex_count` positions
@@ -210,6 +248,60 @@ mod tests {
         let c = parse(&b, &p()).unwrap();
         assert_eq!(c.frame_count, 2);
         assert_eq!(c.positions, positions);
+    }
+
+    #[test]
+    fn frame_ranges_read_from_disk() {
+        use crate::source::FrameSource;
+        let (v, frames) = (4, 6);
+        let positions: Vec<f32> = (0..frames * v * 3).map(|i| i as f32 * 0.25 + 1.0).collect();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.mdd");
+        write(&path, v, frames, &positions).unwrap();
+        let c = open(&path).unwrap();
+        assert_eq!((c.vertex_count(), c.frame_count()), (v, frames));
+        assert_eq!(c.time(), &read(&path).unwrap().time);
+        let mut out = Vec::new();
+        for (a, b) in [(0, 6), (1, 4), (5, 6)] {
+            c.read_frames(a..b, &mut out).unwrap();
+            assert_eq!(out, positions[a * v * 3..b * v * 3], "{a}..{b}");
+        }
+        assert!(matches!(
+            c.read_frames(0..7, &mut out),
+            Err(InputError::FrameRange { .. })
+        ));
+        // Blender's rest frame is skipped here too.
+        let mut b = header(2, 2);
+        b.extend_from_slice(&0f32.to_be_bytes());
+        b.extend_from_slice(&0.04f32.to_be_bytes());
+        let two: Vec<f32> = (0..12).map(|i| i as f32).collect();
+        for x in two.iter().take(6).map(|x| x + 100.0).chain(two.iter().copied()) {
+            b.extend_from_slice(&x.to_be_bytes());
+        }
+        std::fs::write(&path, &b).unwrap();
+        let c = open(&path).unwrap();
+        c.read_frames(1..2, &mut out).unwrap();
+        assert_eq!(out, two[6..]);
+        // Header errors, and a file cut short after it was opened.
+        std::fs::write(&path, &b[..5]).unwrap();
+        assert!(matches!(
+            open(&path),
+            Err(InputError::LengthMismatch { actual: 5, .. })
+        ));
+        std::fs::write(&path, header(-1, 2)).unwrap();
+        assert!(matches!(open(&path), Err(InputError::BadHeader { .. })));
+        std::fs::write(&path, &b).unwrap();
+        let c = open(&path).unwrap();
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .unwrap()
+            .set_len(40)
+            .unwrap();
+        assert!(matches!(
+            c.read_frames(0..2, &mut out),
+            Err(InputError::LengthMismatch { actual: 40, .. })
+        ));
     }
 
     #[test]

@@ -41,7 +41,7 @@ pub mod obj;
 pub mod pc2;
 pub mod sequence;
 
-pub use cache::{CacheTime, PointCache};
+pub use cache::{CacheFile, CacheTime, PointCache};
 pub use error::{FrameDifference, InputError};
 pub use file::write_atomic;
 pub use load::{load_animation, load_animation_with, load_input, Loaded};

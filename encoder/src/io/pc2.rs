@@ -5,7 +5,7 @@
 //! count), then `samples x points x 3` float32 positions, sample-major.
 //! The file length must be exactly `32 + 12 x points x samples`.
 
-use super::cache::{check_finite, CacheTime, PointCache};
+use super::cache::{check_finite, open_file, read_head, CacheFile, CacheTime, Layout, PointCache};
 use super::error::InputError;
 use super::file::{check_positions_len, invalid_input, read_file, write_atomic};
 use std::io;
@@ -35,6 +35,14 @@ fn le_bytes(bytes: &[u8], offset: usize) -> Option<[u8; 4]> {
 /// length can be checked): signature, version, counts > 0 and the exact file
 /// length. `path` is only used in error messages.
 pub fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, InputError> {
+    parse_header_of(bytes, bytes.len() as u64, path)
+}
+
+/// [`parse_header`] from the file's first bytes `head` (at least
+/// [`HEADER_LEN`] of them for a valid header) and its length `file_len`:
+/// what [`open`] reads instead of the whole file.
+pub fn parse_header_of(head: &[u8], file_len: u64, path: &Path) -> Result<Header, InputError> {
+    let bytes = head;
     if !bytes.starts_with(MAGIC) {
         return Err(InputError::BadMagic {
             path: path.to_path_buf(),
@@ -45,7 +53,7 @@ pub fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, InputError> {
         le_bytes(bytes, offset).ok_or_else(|| InputError::LengthMismatch {
             path: path.to_path_buf(),
             expected: HEADER_LEN as u128,
-            actual: bytes.len() as u64,
+            actual: file_len,
         })
     };
     let version = i32::from_le_bytes(field(12)?);
@@ -79,11 +87,11 @@ pub fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, InputError> {
     }
     // Both counts are in 1..2^31, so this cannot overflow u128.
     let expected = HEADER_LEN as u128 + 12 * points as u128 * samples as u128;
-    if expected != bytes.len() as u128 {
+    if expected != u128::from(file_len) {
         return Err(InputError::LengthMismatch {
             path: path.to_path_buf(),
             expected,
-            actual: bytes.len() as u64,
+            actual: file_len,
         });
     }
     Ok(Header {
@@ -117,6 +125,26 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PointCache, InputError> {
 pub fn read(path: &Path) -> Result<PointCache, InputError> {
     let bytes = read_file(path)?;
     parse(&bytes, path)
+}
+
+/// Opens a PC2 file for reading frame ranges ([`CacheFile`]): reads and
+/// validates its header and checks its length, without reading the
+/// positions.
+pub fn open(path: &Path) -> Result<CacheFile, InputError> {
+    let (file, file_len) = open_file(path)?;
+    let head = read_head(&file, HEADER_LEN, file_len, path)?;
+    let h = parse_header_of(&head, file_len, path)?;
+    Ok(CacheFile::new(
+        path,
+        file,
+        Layout {
+            vertex_count: h.vertex_count,
+            frame_count: h.frame_count,
+            data_start: HEADER_LEN as u64,
+            big_endian: false,
+        },
+        CacheTime::StartFrame(h.start_frame),
+    ))
 }
 
 /// The PC2 bytes of `frame_count` frames of `vertex_count` positions
@@ -330,6 +358,99 @@ mod tests {
                 ..
             }
         ));
+    }
+
+    #[test]
+    fn frame_ranges_read_from_disk() {
+        use crate::source::FrameSource;
+        let (v, frames) = (5, 7);
+        let positions: Vec<f32> = (0..frames * v * 3).map(|i| i as f32 * 0.5 - 9.0).collect();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.pc2");
+        write_from(&path, v, frames, &positions, 12.0).unwrap();
+        let c = open(&path).unwrap();
+        assert_eq!((c.vertex_count(), c.frame_count()), (v, frames));
+        assert_eq!(c.time(), &CacheTime::StartFrame(12.0));
+        let mut out = vec![1.0; 3];
+        for (a, b) in [(0, 7), (2, 5), (6, 7), (3, 3)] {
+            c.read_frames(a..b, &mut out).unwrap();
+            assert_eq!(out, positions[a * v * 3..b * v * 3], "{a}..{b}");
+        }
+        let e = c.read_frames(5..8, &mut out).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                InputError::FrameRange {
+                    start: 5,
+                    end: 8,
+                    frame_count: 7
+                }
+            ),
+            "{e:?}"
+        );
+        // A non-finite position names its frame in the file.
+        let mut bad = positions.clone();
+        bad[(4 * v + 3) * 3 + 1] = f32::NAN;
+        write(&path, v, frames, &bad).unwrap();
+        let c = open(&path).unwrap();
+        c.read_frames(0..4, &mut out).unwrap();
+        let e = c.read_frames(3..6, &mut out).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                InputError::NonFiniteCachePosition {
+                    frame: 4,
+                    vertex: 3,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        // A file cut short after it was opened.
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .unwrap()
+            .set_len(32 + 12 * 5 * 3 + 7)
+            .unwrap();
+        let e = c.read_frames(2..5, &mut out).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                InputError::LengthMismatch {
+                    expected: 452,
+                    actual: 219,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        c.read_frames(0..3, &mut out).unwrap();
+    }
+
+    #[test]
+    fn open_checks_the_header_and_length() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.pc2");
+        let cases: [(Vec<u8>, fn(&InputError) -> bool); 5] = [
+            (b"POINT".to_vec(), |e| matches!(e, InputError::BadMagic { .. })),
+            (header(1, 1, 1)[..20].to_vec(), |e| {
+                matches!(e, InputError::LengthMismatch { actual: 20, .. })
+            }),
+            (header(2, 1, 1), |e| matches!(e, InputError::BadHeader { .. })),
+            (header(1, 3, 0), |e| matches!(e, InputError::NoFrames { .. })),
+            (header(1, i32::MAX, i32::MAX), |e| {
+                matches!(e, InputError::LengthMismatch { actual: 32, .. })
+            }),
+        ];
+        for (bytes, ok) in cases {
+            std::fs::write(&path, &bytes).unwrap();
+            let e = open(&path).unwrap_err();
+            assert!(ok(&e), "{e:?}");
+            assert_eq!(e.path(), Some(path.as_path()));
+        }
+        let e = open(&dir.path().join("missing.pc2")).unwrap_err();
+        assert!(matches!(e, InputError::Io { .. }));
     }
 
     #[test]
