@@ -101,9 +101,15 @@ pub(crate) struct RateArgs {
     /// Bits of the quantisation grid over the animation's largest extent.
     #[arg(long, default_value = "20")]
     grid_bits: u32,
-    /// Most frames of a temporal segment: longer animations are split into segments of near-equal length, each with its own PCA, encoded in parallel.
-    #[arg(long, default_value_t = Options::DEFAULT_SEGMENT_FRAMES)]
-    segment_frames: usize,
+    /// Most frames of a temporal segment: longer animations are split into segments of near-equal length, each with
+    /// its own PCA, encoded in parallel [default: 512, fewer for meshes so wide that a segment would need more than
+    /// --segment-memory; given explicitly, exactly this maximum]
+    #[arg(long)]
+    segment_frames: Option<usize>,
+    /// Working memory (MiB) one segment's encoding may be estimated to need, when --segment-frames is not given
+    /// (one segment per thread is encoded at a time).
+    #[arg(long, default_value_t = Options::DEFAULT_SEGMENT_MEMORY >> 20)]
+    segment_memory: usize,
 }
 
 impl RateArgs {
@@ -124,7 +130,13 @@ impl RateArgs {
             basis_size: self.basis,
             reorder: self.reorder,
             grid_bits: self.grid_bits,
-            segment_frames: self.segment_frames,
+            segment_frames: self
+                .segment_frames
+                .unwrap_or(Options::DEFAULT_SEGMENT_FRAMES),
+            segment_memory: match self.segment_frames {
+                Some(_) => 0,
+                None => self.segment_memory.saturating_mul(1 << 20),
+            },
         }
     }
 }

@@ -187,7 +187,7 @@ fn clip_json(c: &ClipReport) -> Value {
         "bpfv": bpfv(bytes, c.vertices, c.frames),
         "kg_percent": c.encoded.kg,
         "edge_error": c.encoded.edge_error,
-        "clusters": c.encoded.basis_sizes.len(),
+        "clusters": c.encoded.clusters(),
         "buffer_view": c.buffer_view,
         "primitives": c.bindings.iter().map(|b| json!({"mesh": b.mesh, "primitive": b.primitive,
             "group": b.group, "node": b.node})).collect::<Vec<_>>(),
@@ -275,7 +275,7 @@ fn report_lines(
             c.vertices,
             bpfv(bytes, c.vertices, c.frames),
             c.encoded.kg,
-            plural(c.encoded.basis_sizes.len(), "cluster", "clusters"),
+            plural(c.encoded.clusters(), "cluster", "clusters"),
             c.buffer_view,
             prims.join(", ")
         ));

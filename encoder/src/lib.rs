@@ -56,9 +56,9 @@ pub mod weld;
 
 pub use animation::{Animation, FrameRate, Group, TimeBase};
 pub use decode::{decode_all, Decoded};
-pub use encode::{encode, encode_timed};
+pub use encode::{encode, encode_source, encode_timed};
 pub use error::{AnimationError, EncodeError};
-pub use model::Encoded;
+pub use model::{Encoded, SegmentFigures};
 pub use options::{ClusterCount, OptionError, Options, Target};
 pub use prepare::Prepared;
 pub use source::{FrameSource, Shape};

@@ -10,7 +10,7 @@ use clap::Args;
 use dymesh_cli::bench::peak_memory_bytes;
 use dymesh_encoder::io;
 use dymesh_encoder::metrics::{bpfv, sted, StedParams};
-use dymesh_encoder::{decode_all, encode_timed};
+use dymesh_encoder::{decode_all, encode_source, encode_timed, Encoded, FrameSource, StageTimes};
 use indicatif::MultiProgress;
 use rayon::prelude::*;
 use serde_json::json;
@@ -124,17 +124,26 @@ fn encode_one(
     let start = Instant::now();
     let name = output.display().to_string();
     let stage = Stage::on(multi, &format!("{name}: reading"));
+    let import = a.input.import_options()?;
+    let opts = a.rate.options();
+    // A mesh and a cache longer than one segment stream: the cache is read
+    // a segment at a time and never held whole.
+    if let Some(s) = io::open_stream(inputs, import.fps)? {
+        let (v, f) = (s.cache.vertex_count(), s.cache.frame_count());
+        if f > opts.segment_length(v) {
+            return encode_streamed(&s, inputs, output, a, (stage, multi), start);
+        }
+    }
     let io::Loaded {
         animation: anim,
         gltf,
-    } = io::load_input(inputs, &a.input.import_options()?)?;
+    } = io::load_input(inputs, &import)?;
     let loaded = start.elapsed().as_secs_f64();
     stage.set(&format!(
         "{name}: encoding {} vertices x {} frames",
         anim.vertex_count, anim.frame_count
     ));
-    let (encoded, stages) =
-        encode_timed(&anim, &a.rate.options()).map_err(|e| about_inputs(inputs, e))?;
+    let (encoded, stages) = encode_timed(&anim, &opts).map_err(|e| about_inputs(inputs, e))?;
     let written = Instant::now();
     io::write_atomic(output, &encoded.bytes).map_err(|e| write_failed(output, e))?;
     let write_seconds = written.elapsed().as_secs_f64();
@@ -149,20 +158,103 @@ fn encode_one(
         Some(sted(&anim, &decoded.positions, StedParams::default()))
     };
     let rate = bpfv(encoded.bytes.len(), anim.vertex_count, anim.frame_count);
-    let value = json!({
+    let mut value = report_json(
+        output,
+        &encoded,
+        &stages,
+        [anim.vertex_count, anim.triangles.len(), anim.frame_count],
+        [loaded, seconds, write_seconds],
+    );
+    value["sted"] = json!(sted_value);
+    value["gltf"] = json!(gltf
+        .as_ref()
+        .map(|r| gltf_report::report_json(&inputs[0], r, &anim)));
+    let m = encoded.mesh;
+    let mesh_note = if m.welded != m.vertices || m.coded != m.welded || m.side_triangles > 0 {
+        format!(
+            " (welded to {}, cut into {} coded, {} side triangles)",
+            m.welded, m.coded, m.side_triangles
+        )
+    } else {
+        String::new()
+    };
+    let mut lines = gltf
+        .as_ref()
+        .map(|r| gltf_report::report_lines(&inputs[0], r, &anim))
+        .unwrap_or_default();
+    lines.push(format!(
+            "{}: {} vertices{mesh_note}, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, mean error {:.3e} edge lengths, STED {}, {}, {:.2} s",
+            output.display(),
+            anim.vertex_count,
+            anim.triangles.len(),
+            anim.frame_count,
+            encoded.bytes.len(),
+            rate,
+            encoded.kg,
+            encoded.edge_error,
+            sted_value.map_or("-".to_string(), |s| format!("{s:.5}")),
+            model_note(&encoded),
+            seconds
+        ));
+    let text = lines.join("\n");
+    stage.done(multi.map(|_| {
+        format!(
+            "{name}: {} bytes, {:.4} bpfv, {seconds:.1} s",
+            encoded.bytes.len(),
+            rate
+        )
+    }));
+    Ok((value, text))
+}
+
+/// The clusters and bases of a file, in words: per segment for a file of
+/// several.
+fn model_note(e: &Encoded) -> String {
+    match &e.segments[..] {
+        [_, _, ..] => format!(
+            "{} segments of {}-{} frames, up to {} cluster(s) and basis {} a segment",
+            e.segments.len(),
+            e.segments.iter().map(|s| s.frames).min().unwrap_or(0),
+            e.segments.iter().map(|s| s.frames).max().unwrap_or(0),
+            e.clusters(),
+            e.segments
+                .iter()
+                .flat_map(|s| s.basis_sizes.iter().copied())
+                .max()
+                .unwrap_or(0)
+        ),
+        _ => format!(
+            "{} cluster(s), basis {:?}",
+            e.basis_sizes.len(),
+            e.basis_sizes
+        ),
+    }
+}
+
+/// The JSON report of an encode: `sizes` are vertices, triangles and
+/// frames, `seconds` reading, the whole and writing.
+fn report_json(
+    output: &Path,
+    encoded: &Encoded,
+    stages: &StageTimes,
+    [vertices, triangles, frames]: [usize; 3],
+    [loaded, seconds, write_seconds]: [f64; 3],
+) -> serde_json::Value {
+    json!({
         "command": "encode",
         "output": output,
-        "vertices": anim.vertex_count,
-        "triangles": anim.triangles.len(),
-        "frames": anim.frame_count,
+        "vertices": vertices,
+        "triangles": triangles,
+        "frames": frames,
         "bytes": encoded.bytes.len(),
-        "bpfv": rate,
+        "bpfv": bpfv(encoded.bytes.len(), vertices, frames),
         "kg_percent": encoded.kg,
         "edge_error": encoded.edge_error,
-        "sted": sted_value,
-        "clusters": encoded.basis_sizes.len(),
+        "sted": null,
+        "clusters": encoded.clusters(),
         "basis_sizes": encoded.basis_sizes,
         "cluster_sizes": encoded.cluster_sizes,
+        "segments": encoded.segments,
         "mesh": encoded.mesh,
         "coef_step_grid": encoded.coef_step,
         "read_seconds": loaded,
@@ -182,44 +274,55 @@ fn encode_one(
         "candidates_built": stages.files_built,
         "candidates_decoded": stages.files_decoded,
         "peak_memory_bytes": peak_memory_bytes(),
-        "gltf": gltf.as_ref().map(|r| gltf_report::report_json(&inputs[0], r, &anim)),
-    });
+        "gltf": null,
+    })
+}
+
+/// [`encode_one`] of a mesh and a cache longer than one segment, read from
+/// disk a segment at a time ([`encode_source`]). STED is not measured (it
+/// needs every frame in memory at once): `null` in the JSON, `-` in the text.
+fn encode_streamed(
+    s: &io::Streamed,
+    inputs: &[PathBuf],
+    output: &Path,
+    a: &EncodeArgs,
+    (stage, multi): (Stage, Option<&MultiProgress>),
+    start: Instant,
+) -> Result<(serde_json::Value, String), Failure> {
+    let name = output.display().to_string();
+    let (v, f) = (s.cache.vertex_count(), s.cache.frame_count());
+    let loaded = start.elapsed().as_secs_f64();
+    stage.set(&format!(
+        "{name}: encoding {v} vertices x {f} frames, streamed from {}",
+        s.cache.path().display()
+    ));
+    let (encoded, stages) = encode_source(s.shape(), &s.cache, &a.rate.options())
+        .map_err(|e| about_inputs(inputs, e))?;
+    let written = Instant::now();
+    io::write_atomic(output, &encoded.bytes).map_err(|e| write_failed(output, e))?;
+    let write_seconds = written.elapsed().as_secs_f64();
+    let seconds = start.elapsed().as_secs_f64();
+    let triangles = s.shape.triangles.len();
+    let mut value = report_json(
+        output,
+        &encoded,
+        &stages,
+        [v, triangles, f],
+        [loaded, seconds, write_seconds],
+    );
+    value["streamed"] = json!(true);
     let m = encoded.mesh;
-    let mesh_note = if m.welded != m.vertices || m.coded != m.welded || m.side_triangles > 0 {
-        format!(
-            " (welded to {}, cut into {} coded, {} side triangles)",
-            m.welded, m.coded, m.side_triangles
-        )
-    } else {
-        String::new()
-    };
-    let mut lines = gltf
-        .as_ref()
-        .map(|r| gltf_report::report_lines(&inputs[0], r, &anim))
-        .unwrap_or_default();
-    lines.push(format!(
-            "{}: {} vertices{mesh_note}, {} triangles, {} frames -> {} bytes ({:.4} bpfv), KG error {:.4} %, mean error {:.3e} edge lengths, STED {}, {} cluster(s), basis {:?}, {:.2} s",
-            output.display(),
-            anim.vertex_count,
-            anim.triangles.len(),
-            anim.frame_count,
-            encoded.bytes.len(),
-            rate,
-            encoded.kg,
-            encoded.edge_error,
-            sted_value.map_or("-".to_string(), |s| format!("{s:.5}")),
-            encoded.basis_sizes.len(),
-            encoded.basis_sizes,
-            seconds
-        ));
-    let text = lines.join("\n");
-    stage.done(multi.map(|_| {
-        format!(
-            "{name}: {} bytes, {:.4} bpfv, {seconds:.1} s",
-            encoded.bytes.len(),
-            rate
-        )
-    }));
+    let text = format!(
+        "{}: {v} vertices (welded to {}), {triangles} triangles, {f} frames (streamed) -> {} bytes ({:.4} bpfv), KG error {:.4} %, mean error {:.3e} edge lengths, STED -, {}, {seconds:.2} s",
+        output.display(),
+        m.welded,
+        encoded.bytes.len(),
+        bpfv(encoded.bytes.len(), v, f),
+        encoded.kg,
+        encoded.edge_error,
+        model_note(&encoded),
+    );
+    stage.done(multi.map(|_| format!("{name}: {} bytes, {seconds:.1} s", encoded.bytes.len())));
     Ok((value, text))
 }
 

@@ -1,11 +1,12 @@
 //! The animation that command-line style inputs describe: which reader
 //! each combination of files goes to.
 
-use super::cache::CacheTime;
+use super::cache::{CacheFile, CacheTime};
 use super::error::InputError;
 use super::file::{has_extension, read_file};
 use super::gltf_import::{self, ImportOptions};
 use super::{mdd, obj, pc2, sequence};
+use crate::source::{FrameSource, Shape};
 use crate::Animation;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -128,6 +129,76 @@ fn load_other(inputs: &[PathBuf], gltf: &ImportOptions) -> Result<Animation, Inp
     }
 }
 
+/// An OBJ mesh whose positions stay in a PC2 or MDD file, read by frame
+/// range: what [`open_stream`] gives for the streaming encoder
+/// ([`crate::encode::encode_source`]).
+#[derive(Debug)]
+pub struct Streamed {
+    /// The mesh's triangles, named groups and the cache's time base, with
+    /// no positions (`frame_count` 0).
+    pub shape: Animation,
+    /// The cache, its header read and checked against the mesh.
+    pub cache: CacheFile,
+}
+
+impl Streamed {
+    /// The [`Shape`] to encode `cache`'s frames with.
+    pub fn shape(&self) -> Shape<'_> {
+        Shape::of(&self.shape)
+    }
+}
+
+/// For inputs that are an `.obj` mesh and a point cache (as
+/// [`load_animation`] takes them, in either order): the mesh read and the
+/// cache opened for reading by frame range, its positions left on disk.
+/// `None` for any other inputs. `fps` as for [`load_animation_with`].
+pub fn open_stream(inputs: &[PathBuf], fps: Option<f64>) -> Result<Option<Streamed>, InputError> {
+    let [a, b] = inputs else {
+        return Ok(None);
+    };
+    let (mesh_path, cache_path) = match (has_extension(a, "obj"), has_extension(b, "obj")) {
+        (true, false) => (a, b),
+        (false, true) => (b, a),
+        _ => return Ok(None),
+    };
+    if cache_path.is_dir() {
+        return Ok(None);
+    }
+    let head = {
+        use std::io::Read;
+        let mut head = Vec::with_capacity(pc2::MAGIC.len());
+        std::fs::File::open(cache_path)
+            .and_then(|f| f.take(pc2::MAGIC.len() as u64).read_to_end(&mut head))
+            .map_err(|e| InputError::io(cache_path, e))?;
+        head
+    };
+    let cache = if head.starts_with(pc2::MAGIC) || has_extension(cache_path, "pc2") {
+        pc2::open(cache_path)?
+    } else if has_extension(cache_path, "mdd") {
+        mdd::open(cache_path)?
+    } else {
+        return Ok(None);
+    };
+    let mesh = obj::read(mesh_path)?;
+    if cache.vertex_count() != mesh.vertex_count() {
+        return Err(InputError::VertexCountMismatch {
+            path: cache_path.to_path_buf(),
+            mesh_path: mesh_path.to_path_buf(),
+            cache_vertices: cache.vertex_count(),
+            mesh_vertices: mesh.vertex_count(),
+        });
+    }
+    let shape = Animation {
+        vertex_count: cache.vertex_count(),
+        frame_count: 0,
+        positions: Vec::new(),
+        time: cache.time().time_base(fps),
+        triangles: mesh.triangles,
+        groups: mesh.groups,
+    };
+    Ok(Some(Streamed { shape, cache }))
+}
+
 /// An OBJ mesh with a PC2 or MDD cache; `fps` is the frame rate the user
 /// gave (see [`CacheTime::time_base`]).
 fn load_mesh_and_cache(
@@ -193,6 +264,43 @@ mod tests {
     }
 
     const TRI_OBJ: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+
+    #[test]
+    fn a_streamed_cache_reads_as_the_loaded_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let obj = dir.path().join("m.obj");
+        fs::write(&obj, TRI_OBJ).unwrap();
+        let positions: Vec<f32> = (0..4 * 9).map(|i| i as f32).collect();
+        for (name, write) in [
+            (
+                "a.pc2",
+                pc2::write as fn(&Path, usize, usize, &[f32]) -> io::Result<()>,
+            ),
+            ("a.mdd", mdd::write),
+        ] {
+            let cache = dir.path().join(name);
+            write(&cache, 3, 4, &positions).unwrap();
+            let inputs = [cache.clone(), obj.clone()];
+            let loaded = load_animation_with(&inputs, &ImportOptions::default()).unwrap();
+            let s = open_stream(&inputs, None)
+                .unwrap()
+                .expect("a mesh and a cache");
+            assert_eq!(s.shape.triangles, loaded.triangles);
+            assert_eq!(s.shape.time, loaded.time);
+            let mut out = Vec::new();
+            s.cache.read_frames(0..4, &mut out).unwrap();
+            assert_eq!(out, loaded.positions);
+        }
+        assert!(open_stream(std::slice::from_ref(&obj), None)
+            .unwrap()
+            .is_none());
+        let short = dir.path().join("short.pc2");
+        pc2::write(&short, 2, 4, &positions[..24]).unwrap();
+        assert!(matches!(
+            open_stream(&[obj, short], None),
+            Err(InputError::VertexCountMismatch { .. })
+        ));
+    }
 
     #[test]
     fn chicken_obj_plus_pc2() {

@@ -275,7 +275,12 @@ mod tests {
         b.extend_from_slice(&0f32.to_be_bytes());
         b.extend_from_slice(&0.04f32.to_be_bytes());
         let two: Vec<f32> = (0..12).map(|i| i as f32).collect();
-        for x in two.iter().take(6).map(|x| x + 100.0).chain(two.iter().copied()) {
+        for x in two
+            .iter()
+            .take(6)
+            .map(|x| x + 100.0)
+            .chain(two.iter().copied())
+        {
             b.extend_from_slice(&x.to_be_bytes());
         }
         std::fs::write(&path, &b).unwrap();

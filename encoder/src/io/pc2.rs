@@ -432,13 +432,20 @@ mod tests {
     fn open_checks_the_header_and_length() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("a.pc2");
-        let cases: [(Vec<u8>, fn(&InputError) -> bool); 5] = [
-            (b"POINT".to_vec(), |e| matches!(e, InputError::BadMagic { .. })),
+        type Check = fn(&InputError) -> bool;
+        let cases: [(Vec<u8>, Check); 5] = [
+            (b"POINT".to_vec(), |e| {
+                matches!(e, InputError::BadMagic { .. })
+            }),
             (header(1, 1, 1)[..20].to_vec(), |e| {
                 matches!(e, InputError::LengthMismatch { actual: 20, .. })
             }),
-            (header(2, 1, 1), |e| matches!(e, InputError::BadHeader { .. })),
-            (header(1, 3, 0), |e| matches!(e, InputError::NoFrames { .. })),
+            (header(2, 1, 1), |e| {
+                matches!(e, InputError::BadHeader { .. })
+            }),
+            (header(1, 3, 0), |e| {
+                matches!(e, InputError::NoFrames { .. })
+            }),
             (header(1, i32::MAX, i32::MAX), |e| {
                 matches!(e, InputError::LengthMismatch { actual: 32, .. })
             }),
