@@ -3,7 +3,13 @@
 //! ```text
 //! cargo run --release -p dymesh-bench -- peers [--json] [--out FILE.json] [--repeats N] [--kg P] [--save-dir DIR]
 //! cargo run --release -p dymesh-bench -- scaling [--json] [--out FILE.json] [--clusters 1|auto|both] [--repeats N] [--budget-s S]
+//! cargo run --release -p dymesh-bench -- scaling --sizes VxF[,VxF...] [--dir DIR] [--clusters 1|auto|both] [--json] [--out FILE.json]
 //! ```
+//!
+//! With `--sizes`, each point's animation is written to a PC2 file in
+//! `DIR` (default: the system's temporary directory) a frame at a time,
+//! encoded by the streaming encoder reading it by frame range (as `dymesh
+//! encode MESH.obj ANIM.pc2` does), and deleted.
 
 use dymesh_bench::{
     best_of, corpus_files, data_dir, log_log_slope, meshopt_encode, meshopt_zstd_encode,
@@ -24,7 +30,8 @@ const ZSTD_LEVEL: i32 = 19;
 fn usage() -> ExitCode {
     eprintln!(
         "usage: dymesh-bench peers [--json] [--out FILE.json] [--repeats N] [--kg P] [--save-dir DIR]\n       \
-         dymesh-bench scaling [--json] [--out FILE.json] [--clusters 1|auto|both] [--repeats N] [--budget-s S] [--memory-gb G]"
+         dymesh-bench scaling [--json] [--out FILE.json] [--clusters 1|auto|both] [--repeats N] [--budget-s S] [--memory-gb G]\n       \
+         dymesh-bench scaling --sizes VxF[,VxF...] [--dir DIR] [--clusters 1|auto|both] [--json] [--out FILE.json]"
     );
     ExitCode::from(2)
 }
@@ -39,6 +46,20 @@ struct Flags {
     budget_s: f64,
     /// Peak memory (GB) a scaling point may be predicted to need.
     memory_gb: f64,
+    /// Streamed scaling points (vertices about, frames).
+    sizes: Vec<(usize, usize)>,
+    /// Where the streamed points' PC2 files are written.
+    dir: Option<std::path::PathBuf>,
+}
+
+/// `V x F` pairs: `10000x1000,30000x800`.
+fn parse_sizes(s: &str) -> Option<Vec<(usize, usize)>> {
+    s.split(',')
+        .map(|p| {
+            let (v, f) = p.split_once('x')?;
+            Some((v.trim().parse().ok()?, f.trim().parse().ok()?))
+        })
+        .collect()
 }
 
 fn parse_flags(args: &[String]) -> Option<Flags> {
@@ -51,6 +72,8 @@ fn parse_flags(args: &[String]) -> Option<Flags> {
         kg: 0.1,
         budget_s: 120.0,
         memory_gb: 8.0,
+        sizes: Vec::new(),
+        dir: None,
     };
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -63,6 +86,8 @@ fn parse_flags(args: &[String]) -> Option<Flags> {
             "--kg" => f.kg = it.next()?.parse().ok()?,
             "--budget-s" => f.budget_s = it.next()?.parse().ok()?,
             "--memory-gb" => f.memory_gb = it.next()?.parse().ok()?,
+            "--sizes" => f.sizes = parse_sizes(it.next()?)?,
+            "--dir" => f.dir = Some(it.next()?.into()),
             _ => return None,
         }
     }
@@ -79,6 +104,7 @@ fn main() -> ExitCode {
     };
     match cmd.as_str() {
         "peers" => peers(&flags),
+        "scaling" if !flags.sizes.is_empty() => streamed_scaling(&flags),
         "scaling" => scaling(&flags),
         _ => usage(),
     }
@@ -611,6 +637,193 @@ fn scaling(flags: &Flags) -> ExitCode {
                     format!("V ~ {}", a["vertices_about"])
                 },
                 a["encode_s"].as_f64().unwrap_or(0.0)
+            );
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+/// One streamed point of the scaling study.
+#[derive(Serialize)]
+struct StreamedPoint {
+    clusters: String,
+    vertices: usize,
+    frames: usize,
+    vertex_frames: usize,
+    pc2_bytes: u64,
+    generate_s: f64,
+    bytes: usize,
+    bpfv: f64,
+    kg_percent: f64,
+    segments: usize,
+    segment_frames: usize,
+    most_clusters: usize,
+    encode_s: f64,
+    encoder_peak_rss_bytes: Option<u64>,
+    decoder_memory_bytes: usize,
+    one_frame_decode_ms: f64,
+}
+
+/// Writes the synthetic animation `p` as a PC2 file at `path`, a frame at
+/// a time (never the whole animation in memory); gives the file's length.
+fn write_pc2_streaming(p: &SynthParams, path: &std::path::Path) -> std::io::Result<u64> {
+    use std::io::Write;
+    let v = dymesh_cli::synth::vertex_count(p);
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path)?);
+    let too_many = || std::io::Error::other("too many vertices or frames for PC2");
+    w.write_all(io::pc2::MAGIC)?;
+    w.write_all(&io::pc2::VERSION.to_le_bytes())?;
+    w.write_all(&i32::try_from(v).map_err(|_| too_many())?.to_le_bytes())?;
+    w.write_all(&0f32.to_le_bytes())?;
+    w.write_all(&1f32.to_le_bytes())?;
+    w.write_all(
+        &i32::try_from(p.frames)
+            .map_err(|_| too_many())?
+            .to_le_bytes(),
+    )?;
+    let mut frame = Vec::with_capacity(3 * v);
+    let mut bytes = Vec::with_capacity(12 * v);
+    for f in 0..p.frames {
+        frame.clear();
+        dymesh_cli::synth::frame(p, f, &mut frame);
+        bytes.clear();
+        bytes.extend(frame.iter().flat_map(|x| x.to_le_bytes()));
+        w.write_all(&bytes)?;
+    }
+    w.flush()?;
+    Ok(std::fs::metadata(path)?.len())
+}
+
+/// `scaling --sizes`: each point generated on disk, streamed, deleted.
+fn streamed_scaling(flags: &Flags) -> ExitCode {
+    use dymesh_encoder::{encode_source, Shape};
+    let load_before = load_average();
+    let modes: Vec<(&str, ClusterCount)> = match flags.clusters.as_str() {
+        "1" => vec![("1", ClusterCount::Fixed(1))],
+        "auto" => vec![("auto", ClusterCount::Auto)],
+        "both" => vec![("1", ClusterCount::Fixed(1)), ("auto", ClusterCount::Auto)],
+        _ => return usage(),
+    };
+    let dir = flags.dir.clone().unwrap_or_else(std::env::temp_dir);
+    let mut points = Vec::new();
+    for (mode, clusters) in modes {
+        for &(v_target, f) in &flags.sizes {
+            let p = SynthParams::with_size(v_target, f);
+            let path = dir.join(format!(
+                "dymesh-scaling-{v_target}x{f}-{}.pc2",
+                std::process::id()
+            ));
+            eprintln!(
+                "clusters {mode}, V ~ {v_target}, F = {f}: writing {} ...",
+                path.display()
+            );
+            let t = Instant::now();
+            let written = write_pc2_streaming(&p, &path);
+            let generate_s = t.elapsed().as_secs_f64();
+            let result = written.map_err(|e| e.to_string()).and_then(|pc2_bytes| {
+                let cache = io::pc2::open(&path).map_err(|e| e.to_string())?;
+                let anim_shape = Animation {
+                    vertex_count: dymesh_cli::synth::vertex_count(&p),
+                    triangles: dymesh_cli::synth::triangles(&p),
+                    ..Default::default()
+                };
+                let opts = Options {
+                    clusters,
+                    ..Options::default()
+                };
+                eprintln!("  {pc2_bytes} bytes in {generate_s:.1} s; encoding ...");
+                reset_peak_rss();
+                let t = Instant::now();
+                let (enc, _) = encode_source(Shape::of(&anim_shape), &cache, &opts)
+                    .map_err(|e| e.to_string())?;
+                let encode_s = t.elapsed().as_secs_f64();
+                let rss = peak_rss_bytes();
+                let info = dymesh_decoder::Info::parse(&enc.bytes).map_err(|e| e.to_string())?;
+                let mut work = vec![0i32; info.work_words()];
+                let mut dec = dymesh_decoder::Decoder::new(&enc.bytes, &mut work)
+                    .map_err(|e| e.to_string())?;
+                let mut out = vec![[0f32; 3]; info.vertex_count as usize];
+                let last = info.frame_count - 1;
+                let t = Instant::now();
+                dec.seek(last).map_err(|e| e.to_string())?;
+                dec.decode_frame_f32(last, &mut out)
+                    .map_err(|e| e.to_string())?;
+                let one_frame_decode_ms = t.elapsed().as_secs_f64() * 1e3;
+                let vertices = anim_shape.vertex_count;
+                Ok(StreamedPoint {
+                    clusters: mode.into(),
+                    vertices,
+                    frames: f,
+                    vertex_frames: vertices * f,
+                    pc2_bytes,
+                    generate_s,
+                    bytes: enc.bytes.len(),
+                    bpfv: bpfv(enc.bytes.len(), vertices, f),
+                    kg_percent: enc.kg,
+                    segments: enc.segments.len(),
+                    segment_frames: enc.segment_frames.iter().copied().max().unwrap_or(0),
+                    most_clusters: enc.clusters(),
+                    encode_s,
+                    encoder_peak_rss_bytes: rss,
+                    decoder_memory_bytes: info.work_bytes(),
+                    one_frame_decode_ms,
+                })
+            });
+            let removed = std::fs::remove_file(&path);
+            let point = match result {
+                Ok(pt) => pt,
+                Err(e) => {
+                    eprintln!("V ~ {v_target}, F = {f}: {e}");
+                    return ExitCode::FAILURE;
+                }
+            };
+            if let Err(e) = removed {
+                eprintln!("{}: cannot delete: {e}", path.display());
+                return ExitCode::FAILURE;
+            }
+            eprintln!(
+                "  {} bytes, KG {:.4} %, {:.1} s, peak RSS {:.0} MB ({} deleted)",
+                point.bytes,
+                point.kg_percent,
+                point.encode_s,
+                point.encoder_peak_rss_bytes.unwrap_or(0) as f64 / 1e6,
+                path.display()
+            );
+            points.push(point);
+        }
+    }
+    let load_after = load_average();
+    let doc = json!({
+        "command": "scaling --sizes",
+        "load_average_before": load_before,
+        "load_average_after": load_after,
+        "threads": std::thread::available_parallelism().map_or(1, |n| n.get()),
+        "points": points,
+    });
+    if !emit_json(flags, &doc) {
+        return ExitCode::FAILURE;
+    }
+    if !flags.json {
+        println!("load average before {load_before}, after {load_after}; encoder on {} threads, streamed from a PC2 file\n", std::thread::available_parallelism().map_or(1, |n| n.get()));
+        println!("| clusters | V | F | PC2 MB | bytes | bpfv | KG % | segments x frames | most clusters | encode s | encoder peak RSS MB | decoder memory bytes | one frame ms |");
+        println!("|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|");
+        for p in &points {
+            println!(
+                "| {} | {} | {} | {:.0} | {} | {:.4} | {:.4} | {} x {} | {} | {:.1} | {:.0} | {} | {:.2} |",
+                p.clusters,
+                p.vertices,
+                p.frames,
+                p.pc2_bytes as f64 / 1e6,
+                p.bytes,
+                p.bpfv,
+                p.kg_percent,
+                p.segments,
+                p.segment_frames,
+                p.most_clusters,
+                p.encode_s,
+                p.encoder_peak_rss_bytes.unwrap_or(0) as f64 / 1e6,
+                p.decoder_memory_bytes,
+                p.one_frame_decode_ms
             );
         }
     }

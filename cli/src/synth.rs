@@ -42,9 +42,30 @@ impl SynthParams {
 
 /// Generates the animation.
 pub fn generate(p: &SynthParams) -> Animation {
+    let triangles = triangles(p);
+    let vertex_count = vertex_count(p);
+    let mut positions = Vec::with_capacity(vertex_count * p.frames * 3);
+    for f in 0..p.frames {
+        frame(p, f, &mut positions);
+    }
+    Animation {
+        vertex_count,
+        frame_count: p.frames,
+        positions,
+        triangles,
+        ..Default::default()
+    }
+}
+
+/// Vertices of the animation [`generate`] gives.
+pub fn vertex_count(p: &SynthParams) -> usize {
+    p.around.max(3) * p.along.max(2) + 8
+}
+
+/// Triangles of the animation [`generate`] gives.
+pub fn triangles(p: &SynthParams) -> Vec<[u32; 3]> {
     let (m, n) = (p.around.max(3), p.along.max(2));
     let tube_vertices = m * n;
-    let vertex_count = tube_vertices + 8;
     let mut triangles = Vec::with_capacity(2 * m * (n - 1) + 12);
     for j in 0..n - 1 {
         for i in 0..m {
@@ -73,45 +94,43 @@ pub fn generate(p: &SynthParams) -> Animation {
     ] {
         triangles.push([cube + f[0], cube + f[1], cube + f[2]]);
     }
-    let mut positions = Vec::with_capacity(vertex_count * p.frames * 3);
+    triangles
+}
+
+/// Appends frame `f`'s positions (xyz per vertex) of the animation
+/// [`generate`] gives to `positions`: a long animation can be written a
+/// frame at a time.
+pub fn frame(p: &SynthParams, f: usize, positions: &mut Vec<f32>) {
+    let (m, n) = (p.around.max(3), p.along.max(2));
     let length = 4.0f64;
-    for f in 0..p.frames {
-        let t = f as f64 / p.frames.max(1) as f64 * std::f64::consts::TAU;
-        for j in 0..n {
-            let s = j as f64 / (n - 1) as f64; // 0..1 along the body
-            let x = (s - 0.5) * length + 0.8 * t.sin();
-            // Travelling bend and a breathing radius.
-            let bend = 0.35 * (2.0 * std::f64::consts::PI * s * 1.5 - 2.0 * t).sin() * (0.3 + s);
-            let lift = 0.15 * (std::f64::consts::PI * s + t).cos();
-            let radius = 0.3
-                * (1.0 + 0.15 * (3.0 * t + 4.0 * s).sin())
-                * (0.6 + 0.4 * (std::f64::consts::PI * s).sin());
-            let twist = 0.5 * s * (t).sin();
-            for i in 0..m {
-                let a = i as f64 / m as f64 * std::f64::consts::TAU + twist;
-                positions.push(x as f32);
-                positions.push((bend + radius * a.cos()) as f32);
-                positions.push((lift + radius * a.sin()) as f32);
-            }
-        }
-        // A rigid cube orbiting the tube.
-        let (cx, cy, cz) = (1.5 * t.cos(), 0.9 + 0.2 * (2.0 * t).sin(), 1.5 * t.sin());
-        let (sa, ca) = (3.0 * t).sin_cos();
-        for k in 0..8 {
-            let lx = if k & 1 != 0 { 0.2 } else { -0.2 };
-            let ly = if k & 2 != 0 { 0.2 } else { -0.2 };
-            let lz = if k & 4 != 0 { 0.2 } else { -0.2 };
-            positions.push((cx + ca * lx - sa * lz) as f32);
-            positions.push((cy + ly) as f32);
-            positions.push((cz + sa * lx + ca * lz) as f32);
+    let t = f as f64 / p.frames.max(1) as f64 * std::f64::consts::TAU;
+    for j in 0..n {
+        let s = j as f64 / (n - 1) as f64; // 0..1 along the body
+        let x = (s - 0.5) * length + 0.8 * t.sin();
+        // Travelling bend and a breathing radius.
+        let bend = 0.35 * (2.0 * std::f64::consts::PI * s * 1.5 - 2.0 * t).sin() * (0.3 + s);
+        let lift = 0.15 * (std::f64::consts::PI * s + t).cos();
+        let radius = 0.3
+            * (1.0 + 0.15 * (3.0 * t + 4.0 * s).sin())
+            * (0.6 + 0.4 * (std::f64::consts::PI * s).sin());
+        let twist = 0.5 * s * (t).sin();
+        for i in 0..m {
+            let a = i as f64 / m as f64 * std::f64::consts::TAU + twist;
+            positions.push(x as f32);
+            positions.push((bend + radius * a.cos()) as f32);
+            positions.push((lift + radius * a.sin()) as f32);
         }
     }
-    Animation {
-        vertex_count,
-        frame_count: p.frames,
-        positions,
-        triangles,
-        ..Default::default()
+    // A rigid cube orbiting the tube.
+    let (cx, cy, cz) = (1.5 * t.cos(), 0.9 + 0.2 * (2.0 * t).sin(), 1.5 * t.sin());
+    let (sa, ca) = (3.0 * t).sin_cos();
+    for k in 0..8 {
+        let lx = if k & 1 != 0 { 0.2 } else { -0.2 };
+        let ly = if k & 2 != 0 { 0.2 } else { -0.2 };
+        let lz = if k & 4 != 0 { 0.2 } else { -0.2 };
+        positions.push((cx + ca * lx - sa * lz) as f32);
+        positions.push((cy + ly) as f32);
+        positions.push((cz + sa * lx + ca * lz) as f32);
     }
 }
 

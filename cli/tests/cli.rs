@@ -198,6 +198,24 @@ fn encodes_mdd_and_obj_frames_alike() {
         std::fs::read(fx.p("f.dym")).unwrap(),
         std::fs::read(fx.p("p.dym")).unwrap()
     );
+    assert_eq!(c["streamed"], false);
+    // In segments: the caches are read from disk a segment at a time, the
+    // OBJ frames in memory, the same file.
+    let mut files = Vec::new();
+    for (inputs, out) in [
+        (vec![fx.p("mesh.obj"), fx.p("anim.pc2")], "sp.dym"),
+        (vec![fx.p("frames")], "sf.dym"),
+    ] {
+        let mut args = vec!["encode"];
+        args.extend(inputs.iter().map(|p| s(p)));
+        let out = fx.p(out);
+        args.extend(["-o", s(&out), "--segment-frames", "2", "--json"]);
+        let v = json(&args);
+        assert_eq!(v["streamed"], inputs.len() == 2, "{v}");
+        assert!(v["segments"].as_array().unwrap().len() >= 2, "{v}");
+        files.push(std::fs::read(&out).unwrap());
+    }
+    assert_eq!(files[0], files[1]);
 }
 
 #[test]

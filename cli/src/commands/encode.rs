@@ -255,6 +255,7 @@ fn report_json(
         "basis_sizes": encoded.basis_sizes,
         "cluster_sizes": encoded.cluster_sizes,
         "segments": encoded.segments,
+        "streamed": false,
         "mesh": encoded.mesh,
         "coef_step_grid": encoded.coef_step,
         "read_seconds": loaded,
