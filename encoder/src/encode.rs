@@ -60,9 +60,9 @@ pub fn encode_timed(
 /// them from it a segment at a time: the streaming encoder. An animation
 /// of one segment ([`Options::segment_length`] frames or fewer) is read
 /// whole and encoded as [`encode_timed`] does; a longer one is encoded
-/// segment by segment (see [`encode_segmented`]) with the frames of at most
-/// one segment per thread in memory, and gives the same bytes as
-/// [`encode_timed`] on the whole animation in memory.
+/// segment by segment, with the frames of at most one segment per thread
+/// in memory (docs/architecture.md, "Long animations"), and gives the same
+/// bytes as [`encode_timed`] on the whole animation in memory.
 pub fn encode_source(
     shape: Shape,
     frames: &dyn FrameSource,
