@@ -50,14 +50,16 @@ pub mod prepare;
 pub mod quantize;
 pub mod ratecontrol;
 pub mod refine;
+pub mod source;
 pub mod timing;
 pub mod weld;
 
 pub use animation::{Animation, FrameRate, Group, TimeBase};
 pub use decode::{decode_all, Decoded};
-pub use encode::{encode, encode_timed};
+pub use encode::{encode, encode_source, encode_timed};
 pub use error::{AnimationError, EncodeError};
-pub use model::Encoded;
+pub use model::{Encoded, SegmentFigures};
 pub use options::{ClusterCount, OptionError, Options, Target};
 pub use prepare::Prepared;
+pub use source::{FrameSource, Shape};
 pub use timing::StageTimes;
