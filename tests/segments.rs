@@ -351,3 +351,25 @@ fn border_frames_are_coded_like_inner_ones() {
     assert!(mean <= 1.0, "{ratios:?}");
     assert!(most <= 1.2, "{ratios:?}");
 }
+
+/// Regression (`decoding own output: invalid or out-of-limits header`): a
+/// segment of 2 frames fitted on 4 got more basis vectors than its own 6
+/// values allow; the cut keeps at most as many as the frames have values.
+#[test]
+fn segments_of_two_frames_keep_at_most_six_basis_vectors() {
+    let anim = generate(&SynthParams {
+        around: 16,
+        along: 6,
+        frames: 12,
+    });
+    let opts = Options {
+        segment_frames: 2,
+        ..options()
+    };
+    let e = encode(&anim, &opts).expect("encodes");
+    assert_eq!(e.segment_frames, vec![2; 6]);
+    let info = Info::parse(&e.bytes).unwrap();
+    assert!(info.max_basis <= 6, "{}", info.max_basis);
+    let decoded = decode_all(&e.bytes).unwrap();
+    assert!(kg_error(&anim, &decoded.positions) <= TARGET);
+}

@@ -411,7 +411,7 @@ impl RateModel for Model<'_> {
     }
 
     fn max_sizes(&self) -> Vec<usize> {
-        self.pcas.iter().map(|p| p.basis.len()).collect()
+        self.coded.iter().map(|p| p.basis.len()).collect()
     }
 
     /// Truncation levels, from coarse to fine: level `i` keeps, in every
@@ -536,7 +536,14 @@ fn cut(pca: &Pca, window: Range<usize>) -> Pca {
         return pca.clone();
     }
     let cols = 3 * window.start..3 * window.end;
-    let basis: Vec<Vec<f64>> = pca.basis.iter().map(|b| b[cols.clone()].to_vec()).collect();
+    // At most as many vectors as the cut frames have values: the format
+    // allows no more (and more would be linearly dependent).
+    let basis: Vec<Vec<f64>> = pca
+        .basis
+        .iter()
+        .take(cols.len())
+        .map(|b| b[cols.clone()].to_vec())
+        .collect();
     let eigenvalues = pca
         .eigenvalues
         .iter()
