@@ -561,10 +561,23 @@ pub unsafe extern "C" fn dymesh_info_read(
     file_len: usize,
     out_info: *mut DymeshInfo,
 ) -> DymeshResult {
+    read_info(file, file_len, out_info, Info::parse)
+}
+
+/// `dymesh_info_read` and `dymesh_info_read_prefix`: the header `parse`
+/// reads from the bytes, written into `*out_info`.
+///
+/// # Safety
+/// As `dymesh_info_read`.
+unsafe fn read_info(
+    bytes: *const u8,
+    len: usize,
+    out_info: *mut DymeshInfo,
+    parse: fn(&[u8]) -> Result<Info, Error>,
+) -> DymeshResult {
     guard(|| {
         check_ptr(out_info)?;
-        let bytes = file_slice(file, file_len)?;
-        let info = Info::parse(bytes)?;
+        let info = parse(file_slice(bytes, len)?)?;
         ptr::write(out_info, DymeshInfo::from(&info));
         Ok(())
     })
@@ -1064,13 +1077,7 @@ pub unsafe extern "C" fn dymesh_info_read_prefix(
     prefix_len: usize,
     out_info: *mut DymeshInfo,
 ) -> DymeshResult {
-    guard(|| {
-        check_ptr(out_info)?;
-        let bytes = file_slice(prefix, prefix_len)?;
-        let info = Info::parse_prefix(bytes)?;
-        ptr::write(out_info, DymeshInfo::from(&info));
-        Ok(())
-    })
+    read_info(prefix, prefix_len, out_info, Info::parse_prefix)
 }
 
 /// Progressive decoding: hands the decoder a longer prefix of its file

@@ -298,25 +298,10 @@ pub extern "C" fn dym_open() -> i32 {
         Ok(info) => info,
         Err(e) => return g.error(e),
     };
-    // An overflowing layout is the header error Decoder::new would report.
-    let words = info.work_words();
-    if words == usize::MAX {
-        return g.error(Error::InvalidHeader);
-    }
-    let work = match fresh::<i32>(words) {
+    let work = match buffers(g, &info) {
         Ok(work) => work,
-        Err(_) => return g.out_of_memory("the working memory", info.work_bytes()),
+        Err(code) => return code,
     };
-    let v = info.vertex_count as usize;
-    let t = info.triangle_count as usize;
-    match fresh::<[f32; 3]>(v) {
-        Ok(p) => g.positions = p,
-        Err(_) => return g.out_of_memory("a frame", v.saturating_mul(12)),
-    }
-    match fresh::<[u32; 3]>(t) {
-        Ok(tr) => g.triangles = tr,
-        Err(_) => return g.out_of_memory("the triangles", t.saturating_mul(12)),
-    }
     match Decoder::new(file, work) {
         Ok(d) => {
             g.decoder = Some(d);
@@ -362,6 +347,26 @@ pub extern "C" fn dym_stream_reserve(len: usize) -> usize {
 }
 
 /// [`dym_stream_reserve`] on the state `g`.
+/// The buffers a file's decoding needs, from its header: the working memory
+/// (returned), one frame's positions and the triangles (kept in `g`); or
+/// the negated error code, already recorded.
+fn buffers(g: &mut Glue, info: &Info) -> Result<&'static mut [i32], i32> {
+    // An overflowing layout is the header error Decoder::new would report.
+    let words = info.work_words();
+    if words == usize::MAX {
+        return Err(g.error(Error::InvalidHeader));
+    }
+    let work = fresh::<i32>(words)
+        .map_err(|_| g.out_of_memory("the working memory", info.work_bytes()))?;
+    let v = info.vertex_count as usize;
+    let t = info.triangle_count as usize;
+    g.positions =
+        fresh::<[f32; 3]>(v).map_err(|_| g.out_of_memory("a frame", v.saturating_mul(12)))?;
+    g.triangles =
+        fresh::<[u32; 3]>(t).map_err(|_| g.out_of_memory("the triangles", t.saturating_mul(12)))?;
+    Ok(work)
+}
+
 fn reserve(g: &mut Glue, len: usize) -> usize {
     if g.file_given && g.stream.is_none() {
         g.fail(
@@ -446,24 +451,10 @@ pub extern "C" fn dym_stream_open(len: usize) -> i32 {
         Some(s) => s,
         None => return g.not_open(),
     };
-    let words = info.work_words();
-    if words == usize::MAX {
-        return g.error(Error::InvalidHeader);
-    }
-    let work = match fresh::<i32>(words) {
+    let work = match buffers(g, &info) {
         Ok(work) => work,
-        Err(_) => return g.out_of_memory("the working memory", info.work_bytes()),
+        Err(code) => return code,
     };
-    let v = info.vertex_count as usize;
-    let t = info.triangle_count as usize;
-    match fresh::<[f32; 3]>(v) {
-        Ok(p) => g.positions = p,
-        Err(_) => return g.out_of_memory("a frame", v.saturating_mul(12)),
-    }
-    match fresh::<[u32; 3]>(t) {
-        Ok(tr) => g.triangles = tr,
-        Err(_) => return g.out_of_memory("the triangles", t.saturating_mul(12)),
-    }
     g.stream = Some(StreamBuffer {
         capacity: size,
         open: true,
