@@ -926,7 +926,7 @@ mod tests {
         let o = Options::default();
         assert_eq!(o.segment_length(3030), 512);
         assert_eq!(o.segment_length(8431), 512);
-        assert_eq!(o.segment_length(100_000), 52);
+        assert_eq!(o.segment_length(100_000), 43);
         assert_eq!(o.segment_length(10_000_000), Options::MIN_SEGMENT_FRAMES);
         let unbounded = Options {
             segment_memory: 0,

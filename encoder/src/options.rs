@@ -80,7 +80,7 @@ pub struct Options {
     /// [`Options::SEGMENT_BYTES_PER_VERTEX_FRAME`] bytes per vertex and
     /// frame; the streaming encoder has up to one segment per thread in
     /// flight. The default, [`Options::DEFAULT_SEGMENT_MEMORY`], leaves
-    /// meshes of up to about 10,000 vertices at `segment_frames`.
+    /// meshes of up to about 8,500 vertices at `segment_frames`.
     pub segment_memory: usize,
 }
 
@@ -131,13 +131,15 @@ impl Options {
     /// Most frames of a segment of an animation of `vertex_count` vertices:
     /// `segment_frames`, or fewer so that one segment's estimated working
     /// memory stays within `segment_memory` (not below
-    /// [`Options::MIN_SEGMENT_FRAMES`] nor above `segment_frames`).
+    /// [`Options::MIN_SEGMENT_FRAMES`] nor above `segment_frames`). A
+    /// segment is fitted on its frames and up to a tenth more on either
+    /// side, so the budget holds 1.2 times its length.
     pub fn segment_length(&self, vertex_count: usize) -> usize {
         if self.segment_memory == 0 {
             return self.segment_frames;
         }
         let per_frame = Self::SEGMENT_BYTES_PER_VERTEX_FRAME.saturating_mul(vertex_count.max(1));
-        let fit = (self.segment_memory / per_frame).max(Self::MIN_SEGMENT_FRAMES);
+        let fit = (self.segment_memory / 6 * 5 / per_frame).max(Self::MIN_SEGMENT_FRAMES);
         self.segment_frames.min(fit)
     }
 
