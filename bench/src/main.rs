@@ -415,13 +415,24 @@ struct Skipped {
     reason: String,
 }
 
+/// The cluster counts `--clusters` asks the scaling study for (`1`,
+/// `auto` or `both`), each with its name; `None` for anything else.
+fn cluster_modes(flags: &Flags) -> Option<Vec<(&'static str, ClusterCount)>> {
+    match flags.clusters.as_str() {
+        "1" => Some(vec![("1", ClusterCount::Fixed(1))]),
+        "auto" => Some(vec![("auto", ClusterCount::Auto)]),
+        "both" => Some(vec![
+            ("1", ClusterCount::Fixed(1)),
+            ("auto", ClusterCount::Auto),
+        ]),
+        _ => None,
+    }
+}
+
 fn scaling(flags: &Flags) -> ExitCode {
     let load_before = load_average();
-    let modes: Vec<(&str, ClusterCount)> = match flags.clusters.as_str() {
-        "1" => vec![("1", ClusterCount::Fixed(1))],
-        "auto" => vec![("auto", ClusterCount::Auto)],
-        "both" => vec![("1", ClusterCount::Fixed(1)), ("auto", ClusterCount::Auto)],
-        _ => return usage(),
+    let Some(modes) = cluster_modes(flags) else {
+        return usage();
     };
     let mut sizes: Vec<(usize, usize)> = [1_000, 10_000, 100_000]
         .iter()
@@ -698,11 +709,8 @@ fn write_pc2_streaming(p: &SynthParams, path: &std::path::Path) -> std::io::Resu
 fn streamed_scaling(flags: &Flags) -> ExitCode {
     use dymesh_encoder::{encode_source, Shape};
     let load_before = load_average();
-    let modes: Vec<(&str, ClusterCount)> = match flags.clusters.as_str() {
-        "1" => vec![("1", ClusterCount::Fixed(1))],
-        "auto" => vec![("auto", ClusterCount::Auto)],
-        "both" => vec![("1", ClusterCount::Fixed(1)), ("auto", ClusterCount::Auto)],
-        _ => return usage(),
+    let Some(modes) = cluster_modes(flags) else {
+        return usage();
     };
     let dir = flags.dir.clone().unwrap_or_else(std::env::temp_dir);
     let mut points = Vec::new();
