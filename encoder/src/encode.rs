@@ -17,6 +17,7 @@
 use crate::animation::Animation;
 use crate::bitstream::container::{self, Header, SegmentBody};
 use crate::cluster::{self, ClusterInput, ClusterOptions, Method};
+use crate::decode::for_each_batch;
 use crate::error::AnimationError;
 use crate::error::{Change, EncodeError, Reached, Suggestion, Unreachable};
 use crate::mesh;
@@ -33,7 +34,6 @@ use crate::timing::{Stage, StageTimes};
 use crate::weld::WeldStream;
 use dymesh_decoder::codec::format::{Chunk, TimeBase};
 use dymesh_decoder::limits::MAX_CLUSTERS;
-use dymesh_decoder::{Decoder, Info};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -351,43 +351,13 @@ fn measure_source(
     order: Option<&[u32]>,
     totals: &FrameTotals,
 ) -> Result<ErrorReport, EncodeError> {
-    let internal = EncodeError::Internal;
-    let info = Info::parse(bytes).map_err(internal)?;
-    let mut work = vec![0i32; info.work_words()];
-    let mut dec = Decoder::new(bytes, &mut work).map_err(internal)?;
-    let v = info.vertex_count as usize;
     let mut sums = ErrorSums::default();
-    let (mut original, mut decoded) = (Vec::new(), Vec::new());
-    for s in 0..info.segment_count {
-        dec.load_segment(s).map_err(internal)?;
-        let range = dec.segment().frames();
-        frames.read_frames(range.start as usize..range.end as usize, &mut original)?;
-        decoded.clear();
-        decoded.resize(original.len(), 0f32);
-        let dec = &dec;
-        decoded
-            .par_chunks_mut(3 * v)
-            .enumerate()
-            .try_for_each(|(i, out)| {
-                let mut frame = vec![[0f32; 3]; v];
-                dec.decode_frame_f32(range.start + i as u32, &mut frame)?;
-                match order {
-                    None => {
-                        for (o, p) in out.chunks_exact_mut(3).zip(&frame) {
-                            o.copy_from_slice(p);
-                        }
-                    }
-                    Some(order) => {
-                        for (id, &input) in order.iter().enumerate() {
-                            out[input as usize * 3..][..3].copy_from_slice(&frame[id]);
-                        }
-                    }
-                }
-                Ok::<(), dymesh_decoder::Error>(())
-            })
-            .map_err(internal)?;
-        sums.add(&original, &decoded);
-    }
+    let mut original = Vec::new();
+    for_each_batch(bytes, order, None, |range, decoded| {
+        frames.read_frames(range, &mut original)?;
+        sums.add(&original, decoded);
+        Ok::<(), EncodeError>(())
+    })?;
     Ok(sums.report(totals.kg_denominator(), totals.average_edge()))
 }
 

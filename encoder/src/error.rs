@@ -284,3 +284,11 @@ impl From<OptionError> for EncodeError {
         EncodeError::Option(e)
     }
 }
+
+/// The decoder refusing a file the encoder wrote (decoding its own output
+/// to measure it): a bug, never the input's fault.
+impl From<DecodeError> for EncodeError {
+    fn from(e: DecodeError) -> Self {
+        EncodeError::Internal(e)
+    }
+}

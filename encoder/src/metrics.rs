@@ -6,7 +6,7 @@
 //! into the encoding pipeline.
 
 use crate::animation::Animation;
-use crate::decode::decode_all;
+use crate::decode::for_each_batch;
 use dymesh_decoder::Error as DecodeError;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -72,24 +72,14 @@ impl<'a> ErrorAccumulator<'a> {
     /// Decodes `bytes` and compares. For a file without the permutation
     /// (`--reorder`), `order[id]` names the input vertex of decoded vertex `id`.
     pub fn measure(&self, bytes: &[u8], order: Option<&[u32]>) -> Result<ErrorReport, DecodeError> {
-        let decoded = decode_all(bytes)?.positions;
-        Ok(match order {
-            None => self.compare(&decoded),
-            Some(order) => {
-                let v = self.anim.vertex_count;
-                let mut back = vec![0f32; decoded.len()];
-                for (out, frame) in back
-                    .chunks_exact_mut(v * 3)
-                    .zip(decoded.chunks_exact(v * 3))
-                {
-                    for (id, &input) in order.iter().enumerate() {
-                        out[input as usize * 3..input as usize * 3 + 3]
-                            .copy_from_slice(&frame[id * 3..id * 3 + 3]);
-                    }
-                }
-                self.compare(&back)
-            }
-        })
+        let per_frame = 3 * self.anim.vertex_count;
+        let mut sums = ErrorSums::default();
+        for_each_batch(bytes, order, None, |frames, decoded| {
+            let original = &self.anim.positions[frames.start * per_frame..frames.end * per_frame];
+            sums.add(original, decoded);
+            Ok::<(), DecodeError>(())
+        })?;
+        Ok(sums.report(self.denominator, self.average_edge))
     }
 
     /// Compares frame-major decoded positions with the original.
