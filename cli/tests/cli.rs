@@ -199,8 +199,8 @@ fn encodes_mdd_and_obj_frames_alike() {
         std::fs::read(fx.p("p.dym")).unwrap()
     );
     assert_eq!(c["streamed"], false);
-    // In segments: the caches are read from disk a segment at a time, the
-    // OBJ frames in memory, the same file.
+    // In segments: the cache and the OBJ frames are both read from disk a
+    // segment at a time, the same file.
     let mut files = Vec::new();
     for (inputs, out) in [
         (vec![fx.p("mesh.obj"), fx.p("anim.pc2")], "sp.dym"),
@@ -211,7 +211,7 @@ fn encodes_mdd_and_obj_frames_alike() {
         let out = fx.p(out);
         args.extend(["-o", s(&out), "--segment-frames", "2", "--json"]);
         let v = json(&args);
-        assert_eq!(v["streamed"], inputs.len() == 2, "{v}");
+        assert_eq!(v["streamed"], true, "{v}");
         assert!(v["segments"].as_array().unwrap().len() >= 2, "{v}");
         files.push(std::fs::read(&out).unwrap());
     }

@@ -860,6 +860,29 @@ mod tests {
     }
 
     #[test]
+    fn an_obj_sequence_read_by_range_encodes_as_the_animation_in_memory() {
+        use crate::io::sequence;
+        let anim = animation(6, 70);
+        let dir = tempfile::tempdir().unwrap();
+        sequence::write(
+            dir.path(),
+            anim.vertex_count,
+            anim.frame_count,
+            &anim.positions,
+            &anim.triangles,
+        )
+        .unwrap();
+        let opened = sequence::open(dir.path()).unwrap();
+        let whole = sequence::read(dir.path()).unwrap();
+        assert_eq!(whole.positions, anim.positions);
+        let opts = options(32);
+        let (streamed, _) = encode_source(Shape::of(&whole), &opened, &opts).unwrap();
+        let (in_memory, _) = encode_timed(&whole, &opts).unwrap();
+        assert_eq!(streamed.bytes, in_memory.bytes);
+        assert_eq!(streamed.segments.len(), 3);
+    }
+
+    #[test]
     fn the_streaming_encoder_asks_for_one_segment_at_a_time() {
         let anim = animation(8, 120);
         let source = Counting {

@@ -126,10 +126,10 @@ fn encode_one(
     let stage = Stage::on(multi, &format!("{name}: reading"));
     let import = a.input.import_options()?;
     let opts = a.rate.options();
-    // A mesh and a cache longer than one segment stream: the cache is read
-    // a segment at a time and never held whole.
+    // A mesh and a cache, or an OBJ sequence, longer than one segment
+    // stream: the frames are read a segment at a time and never held whole.
     if let Some(s) = io::open_stream(inputs, import.fps)? {
-        let (v, f) = (s.cache.vertex_count(), s.cache.frame_count());
+        let (v, f) = (s.frames.vertex_count(), s.frames.frame_count());
         if f > opts.segment_length(v) {
             return encode_streamed(&s, inputs, output, a, (stage, multi), start);
         }
@@ -279,8 +279,8 @@ fn report_json(
     })
 }
 
-/// [`encode_one`] of a mesh and a cache longer than one segment, read from
-/// disk a segment at a time ([`encode_source`]). STED is not measured (it
+/// [`encode_one`] of a mesh and a cache, or an OBJ sequence, longer than
+/// one segment, read from disk a segment at a time ([`encode_source`]). STED is not measured (it
 /// needs every frame in memory at once): `null` in the JSON, `-` in the text.
 fn encode_streamed(
     s: &io::Streamed,
@@ -291,13 +291,13 @@ fn encode_streamed(
     start: Instant,
 ) -> Result<(serde_json::Value, String), Failure> {
     let name = output.display().to_string();
-    let (v, f) = (s.cache.vertex_count(), s.cache.frame_count());
+    let (v, f) = (s.frames.vertex_count(), s.frames.frame_count());
     let loaded = start.elapsed().as_secs_f64();
     stage.set(&format!(
         "{name}: encoding {v} vertices x {f} frames, streamed from {}",
-        s.cache.path().display()
+        s.frames.path().display()
     ));
-    let (encoded, stages) = encode_source(s.shape(), &s.cache, &a.rate.options())
+    let (encoded, stages) = encode_source(s.shape(), &s.frames, &a.rate.options())
         .map_err(|e| about_inputs(inputs, e))?;
     let written = Instant::now();
     io::write_atomic(output, &encoded.bytes).map_err(|e| write_failed(output, e))?;

@@ -5,10 +5,12 @@ use super::cache::{CacheFile, CacheTime};
 use super::error::InputError;
 use super::file::{has_extension, read_file};
 use super::gltf_import::{self, ImportOptions};
-use super::{mdd, obj, pc2, sequence};
+use super::sequence::{self, ObjSequence};
+use super::{mdd, obj, pc2};
 use crate::source::{FrameSource, Shape};
 use crate::Animation;
 use std::io;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 const USAGE: &str = "expected one of: a directory of OBJ frames; mesh.obj; \
@@ -134,25 +136,85 @@ fn load_other(inputs: &[PathBuf], gltf: &ImportOptions) -> Result<Animation, Inp
 /// ([`crate::encode::encode_source`]).
 #[derive(Debug)]
 pub struct Streamed {
-    /// The mesh's triangles, named groups and the cache's time base, with
+    /// The mesh's triangles, named groups and the frames' time base, with
     /// no positions (`frame_count` 0).
     pub shape: Animation,
-    /// The cache, its header read and checked against the mesh.
-    pub cache: CacheFile,
+    /// The frames, read by range.
+    pub frames: StreamedFrames,
 }
 
 impl Streamed {
-    /// The [`Shape`] to encode `cache`'s frames with.
+    /// The [`Shape`] to encode the frames with.
     pub fn shape(&self) -> Shape<'_> {
         Shape::of(&self.shape)
     }
 }
 
+/// Where a [`Streamed`] input's frames are read from.
+#[derive(Debug)]
+pub enum StreamedFrames {
+    /// A PC2 or MDD point cache, its header read and checked against the
+    /// mesh.
+    Cache(CacheFile),
+    /// An OBJ sequence, its first frame read.
+    Sequence(ObjSequence),
+}
+
+impl StreamedFrames {
+    /// The cache file or the sequence's directory.
+    pub fn path(&self) -> &Path {
+        match self {
+            StreamedFrames::Cache(c) => c.path(),
+            StreamedFrames::Sequence(s) => s.path(),
+        }
+    }
+
+    fn source(&self) -> &dyn FrameSource {
+        match self {
+            StreamedFrames::Cache(c) => c,
+            StreamedFrames::Sequence(s) => s,
+        }
+    }
+}
+
+impl FrameSource for StreamedFrames {
+    fn vertex_count(&self) -> usize {
+        self.source().vertex_count()
+    }
+
+    fn frame_count(&self) -> usize {
+        self.source().frame_count()
+    }
+
+    fn read_frames(&self, range: Range<usize>, out: &mut Vec<f32>) -> Result<(), InputError> {
+        self.source().read_frames(range, out)
+    }
+}
+
 /// For inputs that are an `.obj` mesh and a point cache (as
-/// [`load_animation`] takes them, in either order): the mesh read and the
-/// cache opened for reading by frame range, its positions left on disk.
-/// `None` for any other inputs. `fps` as for [`load_animation_with`].
+/// [`load_animation`] takes them, in either order), or one directory of OBJ
+/// frames: the mesh read and the frames opened for reading by frame range,
+/// their positions left on disk. `None` for any other inputs. `fps` as for
+/// [`load_animation_with`].
 pub fn open_stream(inputs: &[PathBuf], fps: Option<f64>) -> Result<Option<Streamed>, InputError> {
+    if let [dir] = inputs {
+        if !dir.is_dir() {
+            return Ok(None);
+        }
+        let sequence = sequence::open(dir)?;
+        let shape = Animation {
+            vertex_count: sequence.vertex_count(),
+            frame_count: 0,
+            positions: Vec::new(),
+            time: CacheTime::Unknown.time_base(fps),
+            triangles: sequence.triangles().to_vec(),
+            groups: sequence.groups().to_vec(),
+        };
+        return Ok(Some(Streamed {
+            shape,
+            frames: StreamedFrames::Sequence(sequence),
+        }));
+    }
     let [a, b] = inputs else {
         return Ok(None);
     };
@@ -196,7 +258,10 @@ pub fn open_stream(inputs: &[PathBuf], fps: Option<f64>) -> Result<Option<Stream
         triangles: mesh.triangles,
         groups: mesh.groups,
     };
-    Ok(Some(Streamed { shape, cache }))
+    Ok(Some(Streamed {
+        shape,
+        frames: StreamedFrames::Cache(cache),
+    }))
 }
 
 /// An OBJ mesh with a PC2 or MDD cache; `fps` is the frame rate the user
@@ -288,7 +353,7 @@ mod tests {
             assert_eq!(s.shape.triangles, loaded.triangles);
             assert_eq!(s.shape.time, loaded.time);
             let mut out = Vec::new();
-            s.cache.read_frames(0..4, &mut out).unwrap();
+            s.frames.read_frames(0..4, &mut out).unwrap();
             assert_eq!(out, loaded.positions);
         }
         assert!(open_stream(std::slice::from_ref(&obj), None)

@@ -44,4 +44,6 @@ pub mod sequence;
 pub use cache::{CacheFile, CacheTime, PointCache};
 pub use error::{FrameDifference, InputError};
 pub use file::write_atomic;
-pub use load::{load_animation, load_animation_with, load_input, open_stream, Loaded, Streamed};
+pub use load::{
+    load_animation, load_animation_with, load_input, open_stream, Loaded, Streamed, StreamedFrames,
+};

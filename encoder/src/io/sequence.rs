@@ -6,16 +6,20 @@
 //! `walk_v2_0007.obj` is frame 7). Every frame must have the first frame's
 //! vertex count and exactly its triangle list. Frames are parsed in parallel;
 //! the result (and which error is reported, the one of the earliest frame)
-//! does not depend on the thread count.
+//! does not depend on the thread count. [`read`] reads every frame;
+//! [`open`] gives an [`ObjSequence`] that reads them by frame range, for the
+//! streaming encoder.
 
 use super::error::{FrameDifference, InputError};
 use super::file::{check_positions_len, has_extension, invalid_input, read_file};
 use super::obj;
+use crate::source::{check_range, FrameSource};
 use crate::Animation;
 use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::fs;
 use std::io;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 /// The last run of ASCII digits in the file stem, without leading zeros
@@ -107,58 +111,123 @@ fn compare_frames(first: &obj::ObjMesh, this: &obj::ObjMesh) -> Option<FrameDiff
         })
 }
 
-/// Reads the OBJ sequence in `dir` (see the module documentation).
-pub fn read(dir: &Path) -> Result<Animation, InputError> {
+/// An OBJ sequence opened for reading by frame range (a [`FrameSource`]):
+/// the frame files listed and the first one read (its triangles, groups and
+/// vertex count, which every frame must share), the other files parsed only
+/// when their frames are asked for. What the streaming encoder
+/// ([`crate::encode_source`]) reads a long sequence with, a few segments at
+/// a time.
+#[derive(Debug)]
+pub struct ObjSequence {
+    dir: PathBuf,
+    files: Vec<PathBuf>,
+    first: obj::ObjMesh,
+}
+
+/// Opens the OBJ sequence in `dir` (see the module documentation): lists
+/// its frames and reads the first. The other frames' errors (a file that
+/// cannot be parsed, another vertex count or triangle list) come when they
+/// are read.
+pub fn open(dir: &Path) -> Result<ObjSequence, InputError> {
     let files = frame_files(dir)?;
-    let Some((first_path, rest)) = files.split_first() else {
+    let Some(first_path) = files.first() else {
         return Err(InputError::EmptyDirectory {
             path: dir.to_path_buf(),
         });
     };
     let first = obj::read(first_path)?;
-    let vertex_count = first.vertex_count();
-    let frame_len = vertex_count * 3;
-    if frame_len == 0 {
+    if first.vertex_count() == 0 {
         // obj::read refuses meshes without faces, and faces need vertices.
         return Err(InputError::NoTriangles {
             path: first_path.clone(),
         });
     }
-    let total = frame_len.checked_mul(files.len()).ok_or_else(|| {
-        InputError::io(
-            dir,
-            io::Error::new(io::ErrorKind::OutOfMemory, "animation too large"),
-        )
-    })?;
-    let mut positions = vec![0f32; total];
-    let (head, tail) = positions.split_at_mut(frame_len);
-    head.copy_from_slice(&first.positions);
-    let results: Vec<Result<(), InputError>> = tail
-        .par_chunks_mut(frame_len)
-        .zip(rest.par_iter())
-        .enumerate()
-        .map(|(i, (chunk, path))| {
-            let bytes = read_file(path)?;
-            let mesh = obj::parse(&bytes, path)?;
-            if let Some(difference) = compare_frames(&first, &mesh) {
-                return Err(InputError::FrameMismatch {
-                    path: path.clone(),
-                    frame: i + 1,
-                    first: first_path.clone(),
-                    difference,
-                });
-            }
-            chunk.copy_from_slice(&mesh.positions);
-            Ok(())
-        })
-        .collect();
-    results.into_iter().collect::<Result<(), InputError>>()?;
+    Ok(ObjSequence {
+        dir: dir.to_path_buf(),
+        files,
+        first,
+    })
+}
+
+impl ObjSequence {
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The triangles every frame has.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.first.triangles
+    }
+
+    /// The first frame's named parts (see [`obj::ObjMesh::groups`]).
+    pub fn groups(&self) -> &[crate::animation::Group] {
+        &self.first.groups
+    }
+}
+
+impl FrameSource for ObjSequence {
+    fn vertex_count(&self) -> usize {
+        self.first.vertex_count()
+    }
+
+    fn frame_count(&self) -> usize {
+        self.files.len()
+    }
+
+    /// Parses the range's files in parallel; the error reported is the one
+    /// of the earliest frame, whatever the thread count.
+    fn read_frames(&self, range: Range<usize>, out: &mut Vec<f32>) -> Result<(), InputError> {
+        check_range(&range, self.files.len())?;
+        let frame_len = 3 * self.vertex_count();
+        let total = frame_len.checked_mul(range.len()).ok_or_else(|| {
+            InputError::io(
+                &self.dir,
+                io::Error::new(io::ErrorKind::OutOfMemory, "animation too large"),
+            )
+        })?;
+        out.clear();
+        out.resize(total, 0f32);
+        let first_path = &self.files[0];
+        let results: Vec<Result<(), InputError>> = out
+            .par_chunks_mut(frame_len)
+            .zip(self.files[range.clone()].par_iter())
+            .enumerate()
+            .map(|(i, (chunk, path))| {
+                let frame = range.start + i;
+                if frame == 0 {
+                    chunk.copy_from_slice(&self.first.positions);
+                    return Ok(());
+                }
+                let bytes = read_file(path)?;
+                let mesh = obj::parse(&bytes, path)?;
+                if let Some(difference) = compare_frames(&self.first, &mesh) {
+                    return Err(InputError::FrameMismatch {
+                        path: path.clone(),
+                        frame,
+                        first: first_path.clone(),
+                        difference,
+                    });
+                }
+                chunk.copy_from_slice(&mesh.positions);
+                Ok(())
+            })
+            .collect();
+        results.into_iter().collect()
+    }
+}
+
+/// Reads the OBJ sequence in `dir` whole (see the module documentation).
+pub fn read(dir: &Path) -> Result<Animation, InputError> {
+    let sequence = open(dir)?;
+    let mut positions = Vec::new();
+    sequence.read_frames(0..sequence.frame_count(), &mut positions)?;
     Ok(Animation {
-        vertex_count,
-        frame_count: files.len(),
+        vertex_count: sequence.vertex_count(),
+        frame_count: sequence.frame_count(),
         positions,
-        triangles: first.triangles,
-        groups: first.groups,
+        triangles: sequence.first.triangles,
+        groups: sequence.first.groups,
         ..Default::default()
     })
 }
@@ -247,6 +316,54 @@ mod tests {
         // Also through load_animation.
         assert_eq!(crate::io::load_animation(&[out]).unwrap(), anim);
         assert!(write(dir.path(), 4, 3, &positions[1..], &TRIS).is_err());
+    }
+
+    #[test]
+    fn an_opened_sequence_reads_any_range_as_the_whole_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let positions: Vec<f32> = (0..5 * 4 * 3).map(|i| i as f32 / 3.0).collect();
+        write(dir.path(), 4, 5, &positions, &TRIS).unwrap();
+        let opened = open(dir.path()).unwrap();
+        assert_eq!((opened.vertex_count(), opened.frame_count()), (4, 5));
+        assert_eq!(opened.triangles(), &TRIS[..]);
+        let mut out = vec![9.0];
+        for range in [0..5, 0..1, 2..4, 4..5, 3..3] {
+            opened.read_frames(range.clone(), &mut out).unwrap();
+            assert_eq!(
+                out,
+                positions[range.start * 12..range.end * 12],
+                "{range:?}"
+            );
+        }
+        assert!(matches!(
+            opened.read_frames(4..6, &mut out),
+            Err(InputError::FrameRange { end: 6, .. })
+        ));
+    }
+
+    #[test]
+    fn a_bad_frame_of_an_opened_sequence_is_refused_when_it_is_read() {
+        let dir = tempfile::tempdir().unwrap();
+        for (f, z) in [0.0, 1.0, 2.0, 3.0].into_iter().enumerate() {
+            quad_frame(dir.path(), &format!("f{f}.obj"), z);
+        }
+        std::fs::write(
+            dir.path().join("f2.obj"),
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+        )
+        .unwrap();
+        // Opening reads the first frame only.
+        let opened = open(dir.path()).unwrap();
+        let mut out = Vec::new();
+        opened.read_frames(0..2, &mut out).unwrap();
+        match opened.read_frames(1..4, &mut out) {
+            Err(InputError::FrameMismatch { frame, path, .. }) => {
+                assert_eq!(frame, 2);
+                assert!(path.ends_with("f2.obj"));
+            }
+            other => panic!("expected a frame mismatch, got {other:?}"),
+        }
+        assert!(read(dir.path()).is_err());
     }
 
     #[test]
