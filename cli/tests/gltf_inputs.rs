@@ -159,6 +159,37 @@ fn every_animated_fixture_encodes_and_reports_its_clip() {
     }
 }
 
+/// A clip longer than one segment is sampled a segment at a time (streamed),
+/// with the same report; the file decodes to every frame within the target.
+#[test]
+fn a_long_clip_is_sampled_a_segment_at_a_time() {
+    let t = Tmp::new();
+    let input = fixture("sparse-cubic.glb");
+    let dym = t.p("long.dym");
+    let r = json(&["encode", &input, "-o", &dym, "--segment-frames", "100"]);
+    assert_eq!(r["streamed"], true, "{r}");
+    let kg = json(&["eval", &input, &dym])["kg_percent"]
+        .as_f64()
+        .unwrap();
+    assert!(kg <= 0.1, "KG {kg} % by eval");
+    assert_eq!(r["segments"].as_array().unwrap().len(), 4, "{r}");
+    assert_eq!(r["gltf"]["animation"]["name"], "Swing", "{r}");
+    assert_eq!(r["gltf"]["animation"]["frames"], 312, "{r}");
+    let text = ok(&[
+        "encode",
+        &input,
+        "-o",
+        &t.p("long-text.dym"),
+        "--segment-frames",
+        "100",
+    ]);
+    assert!(text.contains("animation 0 \"Swing\" ("), "{text}");
+    assert!(text.contains("(streamed)"), "{text}");
+    // The short clip of the same file is encoded in memory.
+    let short = json(&["encode", &input, "-o", &t.p("short.dym")]);
+    assert_eq!(short["streamed"], false, "{short}");
+}
+
 /// three-primitives.glb: Body's two primitives and Eyes are three named
 /// groups; --animation 1 samples "Wave" and the report lists "Idle".
 #[test]

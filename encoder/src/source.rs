@@ -1,12 +1,12 @@
 //! Where the encoder reads frames from: a [`FrameSource`] gives any range
 //! of an animation's frames on request, so that the streaming encoder
 //! ([`crate::encode::encode_source`]) holds only a few segments' frames at
-//! once. An in-memory [`Animation`] is one (so a sampled glTF clip, read
-//! whole, is too); a PC2 or MDD file opened with [`crate::io::pc2::open`]
+//! once. An in-memory [`Animation`] is one; a PC2 or MDD file opened with [`crate::io::pc2::open`]
 //! or [`crate::io::mdd::open`] reads its frames from disk by seeking
 //! ([`crate::io::CacheFile`]), and an OBJ sequence opened with
 //! [`crate::io::sequence::open`] parses only the files of the frames asked
-//! for.
+//! for, and a glTF clip opened with [`crate::io::gltf_import::open`]
+//! samples only those frames.
 
 use crate::animation::{Animation, Group, TimeBase};
 use crate::io::InputError;

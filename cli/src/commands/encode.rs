@@ -126,9 +126,10 @@ fn encode_one(
     let stage = Stage::on(multi, &format!("{name}: reading"));
     let import = a.input.import_options()?;
     let opts = a.rate.options();
-    // A mesh and a cache, or an OBJ sequence, longer than one segment
-    // stream: the frames are read a segment at a time and never held whole.
-    if let Some(s) = io::open_stream(inputs, import.fps)? {
+    // A mesh and a cache, an OBJ sequence or a glTF clip longer than one
+    // segment stream: the frames are read (or sampled) a segment at a time
+    // and never held whole.
+    if let Some(s) = io::open_stream(inputs, &import)? {
         let (v, f) = (s.frames.vertex_count(), s.frames.frame_count());
         if f > opts.segment_length(v) {
             return encode_streamed(&s, inputs, output, a, (stage, multi), start);
@@ -279,8 +280,8 @@ fn report_json(
     })
 }
 
-/// [`encode_one`] of a mesh and a cache, or an OBJ sequence, longer than
-/// one segment, read from disk a segment at a time ([`encode_source`]). STED is not measured (it
+/// [`encode_one`] of a mesh and a cache, an OBJ sequence or a glTF clip
+/// longer than one segment, read from disk (or sampled) a segment at a time ([`encode_source`]). STED is not measured (it
 /// needs every frame in memory at once): `null` in the JSON, `-` in the text.
 fn encode_streamed(
     s: &io::Streamed,
@@ -312,8 +313,17 @@ fn encode_streamed(
         [loaded, seconds, write_seconds],
     );
     value["streamed"] = json!(true);
+    value["gltf"] = json!(s
+        .gltf
+        .as_ref()
+        .map(|r| gltf_report::report_json(&inputs[0], r, &s.shape)));
+    let mut lines = s
+        .gltf
+        .as_ref()
+        .map(|r| gltf_report::report_lines(&inputs[0], r, &s.shape))
+        .unwrap_or_default();
     let m = encoded.mesh;
-    let text = format!(
+    lines.push(format!(
         "{}: {v} vertices (welded to {}), {triangles} triangles, {f} frames (streamed) -> {} bytes ({:.4} bpfv), KG error {:.4} %, mean error {:.3e} edge lengths, STED -, {}, {seconds:.2} s",
         output.display(),
         m.welded,
@@ -322,7 +332,8 @@ fn encode_streamed(
         encoded.kg,
         encoded.edge_error,
         model_note(&encoded),
-    );
+    ));
+    let text = lines.join("\n");
     stage.done(multi.map(|_| format!("{name}: {} bytes, {seconds:.1} s", encoded.bytes.len())));
     Ok((value, text))
 }

@@ -63,10 +63,13 @@
 
 use super::error::InputError;
 use super::file::read_file;
+use crate::source::{check_range, FrameSource};
 use crate::{Animation, FrameRate, Group, TimeBase};
 use gltf::animation::{Interpolation, Property};
 use gltf::mesh::Mode;
-use std::path::Path;
+use rayon::prelude::*;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
 
 /// The highest frame rate inferred from keyframe times.
 pub const MAX_FPS: f64 = 240.0;
@@ -333,6 +336,19 @@ pub fn read(path: &Path, opts: &ImportOptions) -> Result<Animation, InputError> 
 pub fn import(path: &Path, opts: &ImportOptions) -> Result<(Animation, Report), InputError> {
     let src = Source::read(path)?;
     sample(&src.doc, &src.data(), opts, path)
+}
+
+/// Opens one clip of a glTF or GLB file for sampling by frame range (see
+/// [`ClipFrames`]), as [`import`] reads it but without sampling it: the
+/// clip's frames, the animation without positions (`frame_count` 0:
+/// triangles, groups, time base) and the [`Report`]. What the streaming
+/// encoder reads a long clip with.
+pub fn open(
+    path: &Path,
+    opts: &ImportOptions,
+) -> Result<(ClipFrames, Animation, Report), InputError> {
+    let src = Source::read(path)?;
+    open_clip(&src.doc, &src.data(), opts, path)
 }
 
 /// Reads a glTF or GLB held in memory (buffers must be embedded: GLB blob or
@@ -1039,14 +1055,16 @@ fn channels(
     Ok(channels)
 }
 
-/// Samples one clip of a parsed document (the [`import`] of the module
-/// doc); `path` names the file in errors.
-pub(crate) fn sample(
+/// Opens one clip of a parsed document for sampling (the [`import`] of the
+/// module doc, its frames left unsampled): the clip's frames, the
+/// animation without positions (`frame_count` 0: triangles, groups, time
+/// base) and the report. `path` names the file in errors.
+pub(crate) fn open_clip(
     doc: &gltf::Document,
     data: &[&[u8]],
     opts: &ImportOptions,
     path: &Path,
-) -> Result<(Animation, Report), InputError> {
+) -> Result<(ClipFrames, Animation, Report), InputError> {
     let geo = geometry(doc, data, path)?;
     let all = clips(doc, data);
     if all.is_empty() {
@@ -1091,7 +1109,6 @@ pub(crate) fn sample(
     let frame_count = frames as usize;
     let fps = rate.fps();
     let t0 = clip.start;
-    let vertex_count = geo.vertex_count;
     let nodes: Vec<gltf::Node<'_>> = doc.nodes().collect();
     let node_count = nodes.len();
     let mut parent = vec![None; node_count];
@@ -1126,12 +1143,106 @@ pub(crate) fn sample(
         })
         .collect();
 
-    let mut positions = vec![0f32; frame_count * vertex_count * 3];
-    for f in 0..frame_count {
-        let t = t0 + f as f64 / fps;
-        let mut state = rest.clone();
-        let mut animated = vec![false; node_count];
-        for (node, prop, s) in &channels {
+    let sources = geo
+        .prims
+        .iter()
+        .map(|p| GroupSource {
+            node: p.node,
+            mesh: p.mesh,
+            primitive: p.primitive,
+        })
+        .collect();
+    let report = Report {
+        sources,
+        clip: clip.clone(),
+        rate,
+        rate_rule,
+        frames: frame_count,
+        clips: all.clone(),
+        skipped: geo.skipped,
+        dropped_degenerate: geo.dropped_degenerate,
+    };
+    let shape = Animation {
+        vertex_count: geo.vertex_count,
+        frame_count: 0,
+        positions: Vec::new(),
+        triangles: geo.triangles,
+        groups: geo.groups,
+        time: Some(TimeBase { rate, start: t0 }),
+    };
+    let frames = ClipFrames {
+        prims: geo.prims,
+        channels,
+        rest,
+        matrices,
+        parent,
+        t0,
+        fps,
+        vertex_count: geo.vertex_count,
+        frame_count,
+        path: path.to_path_buf(),
+    };
+    Ok((frames, shape, report))
+}
+
+/// Samples one clip of a parsed document whole (the [`import`] of the
+/// module doc); `path` names the file in errors.
+pub(crate) fn sample(
+    doc: &gltf::Document,
+    data: &[&[u8]],
+    opts: &ImportOptions,
+    path: &Path,
+) -> Result<(Animation, Report), InputError> {
+    let (frames, mut anim, report) = open_clip(doc, data, opts, path)?;
+    frames.read_frames(0..frames.frame_count, &mut anim.positions)?;
+    anim.frame_count = frames.frame_count;
+    Ok((anim, report))
+}
+
+/// One clip of a glTF, ready to sample any frame: the primitives' rest
+/// positions, morph targets and skins, the clip's channels and the node
+/// hierarchy, with the document itself no longer needed. A
+/// [`FrameSource`]: the streaming encoder ([`crate::encode_source`])
+/// samples a long clip a few segments at a time, never whole.
+pub struct ClipFrames {
+    prims: Vec<Prim>,
+    channels: Vec<(usize, Property, Sampler)>,
+    /// Every node's rest state.
+    rest: Vec<NodeState>,
+    /// Nodes given by a matrix keep it unless animated (glTF forbids
+    /// animating them).
+    matrices: Vec<Option<Mat4>>,
+    parent: Vec<Option<usize>>,
+    t0: f64,
+    fps: f64,
+    vertex_count: usize,
+    frame_count: usize,
+    path: PathBuf,
+}
+
+impl std::fmt::Debug for ClipFrames {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ClipFrames")
+            .field("path", &self.path)
+            .field("vertex_count", &self.vertex_count)
+            .field("frame_count", &self.frame_count)
+            .field("fps", &self.fps)
+            .finish_non_exhaustive()
+    }
+}
+
+impl ClipFrames {
+    /// The glTF file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Samples frame `f` into `out` (`3 x vertex_count` values).
+    fn frame(&self, f: usize, out: &mut [f32]) -> Result<(), InputError> {
+        let t = self.t0 + f as f64 / self.fps;
+        let mut state = self.rest.clone();
+        let mut animated = vec![false; self.parent.len()];
+        for (node, prop, s) in &self.channels {
             let v = s.at(t);
             let st = &mut state[*node];
             match prop {
@@ -1142,13 +1253,13 @@ pub(crate) fn sample(
             }
             animated[*node] = true;
         }
-        let local: Vec<Mat4> = (0..node_count)
-            .map(|i| match matrices[i] {
+        let local: Vec<Mat4> = (0..self.parent.len())
+            .map(|i| match self.matrices[i] {
                 Some(m) if !animated[i] => m,
                 _ => trs(state[i].t, state[i].r, state[i].s),
             })
             .collect();
-        let mut global: Vec<Option<Mat4>> = vec![None; node_count];
+        let mut global: Vec<Option<Mat4>> = vec![None; self.parent.len()];
         fn resolve(
             i: usize,
             parent: &[Option<usize>],
@@ -1168,12 +1279,11 @@ pub(crate) fn sample(
             global[i] = Some(m);
             m
         }
-        for i in 0..node_count {
-            resolve(i, &parent, &local, &mut global, 0);
+        for i in 0..self.parent.len() {
+            resolve(i, &self.parent, &local, &mut global, 0);
         }
         let global: Vec<Mat4> = global.into_iter().map(|m| m.unwrap_or(IDENTITY)).collect();
-        let out = &mut positions[f * vertex_count * 3..(f + 1) * vertex_count * 3];
-        for p in &geo.prims {
+        for p in &self.prims {
             let weights = state[p.node].weights.clone().unwrap_or_default();
             let joint_mats: Vec<Mat4> = p
                 .joints
@@ -1205,7 +1315,7 @@ pub(crate) fn sample(
                 for a in 0..3 {
                     if !world[a].is_finite() || world[a].abs() > f64::from(f32::MAX) {
                         return Err(InputError::NonFiniteCachePosition {
-                            path: path.to_path_buf(),
+                            path: self.path.clone(),
                             frame: f,
                             vertex: p.first_vertex + i,
                             value: world[a] as f32,
@@ -1215,37 +1325,33 @@ pub(crate) fn sample(
                 }
             }
         }
+        Ok(())
     }
-    let sources = geo
-        .prims
-        .iter()
-        .map(|p| GroupSource {
-            node: p.node,
-            mesh: p.mesh,
-            primitive: p.primitive,
-        })
-        .collect();
-    let report = Report {
-        sources,
-        clip: clip.clone(),
-        rate,
-        rate_rule,
-        frames: frame_count,
-        clips: all.clone(),
-        skipped: geo.skipped,
-        dropped_degenerate: geo.dropped_degenerate,
-    };
-    Ok((
-        Animation {
-            vertex_count,
-            frame_count,
-            positions,
-            triangles: geo.triangles,
-            groups: geo.groups,
-            time: Some(TimeBase { rate, start: t0 }),
-        },
-        report,
-    ))
+}
+
+impl FrameSource for ClipFrames {
+    fn vertex_count(&self) -> usize {
+        self.vertex_count
+    }
+
+    fn frame_count(&self) -> usize {
+        self.frame_count
+    }
+
+    /// Samples the range's frames in parallel; the error reported is the
+    /// one of the earliest frame, whatever the thread count.
+    fn read_frames(&self, range: Range<usize>, out: &mut Vec<f32>) -> Result<(), InputError> {
+        check_range(&range, self.frame_count)?;
+        let per_frame = 3 * self.vertex_count;
+        out.clear();
+        out.resize(per_frame * range.len(), 0f32);
+        let results: Vec<Result<(), InputError>> = out
+            .par_chunks_mut(per_frame.max(1))
+            .enumerate()
+            .map(|(i, chunk)| self.frame(range.start + i, chunk))
+            .collect();
+        results.into_iter().collect()
+    }
 }
 
 #[cfg(test)]
@@ -1759,6 +1865,54 @@ mod tests {
 
     /// Fox.glb (../shared/data; CC BY 4.0, credits in its README): its three
     /// clips, each sampled at its 24 fps keys for the duration the file has.
+    #[test]
+    fn an_opened_clip_samples_any_range_as_the_whole_import() {
+        for name in [
+            "clip-24fps.glb",
+            "morph-animal.glb",
+            "sparse-cubic.glb",
+            "three-primitives.glb",
+        ] {
+            let (whole, report) = import_default(name);
+            let (clip, shape, opened) = open(&fixture(name), &ImportOptions::default()).unwrap();
+            assert_eq!(opened.frames, report.frames, "{name}");
+            assert_eq!(shape.triangles, whole.triangles, "{name}");
+            assert_eq!(shape.groups, whole.groups, "{name}");
+            assert_eq!(shape.time, whole.time, "{name}");
+            assert_eq!(shape.frame_count, 0, "{name}");
+            let f = clip.frame_count();
+            assert_eq!(
+                (clip.vertex_count(), f),
+                (whole.vertex_count, whole.frame_count)
+            );
+            let per = 3 * whole.vertex_count;
+            let mut out = Vec::new();
+            for range in [0..f, 0..1, f / 3..f / 2 + 1, f - 1..f] {
+                clip.read_frames(range.clone(), &mut out).unwrap();
+                assert_eq!(
+                    out,
+                    whole.positions[range.start * per..range.end * per],
+                    "{name} {range:?}"
+                );
+            }
+            assert!(clip.read_frames(f..f + 1, &mut out).is_err());
+        }
+    }
+
+    #[test]
+    fn a_clip_sampled_by_range_encodes_as_the_clip_sampled_whole() {
+        let (whole, _) = import_default("morph-animal.glb");
+        let (clip, shape, _) =
+            open(&fixture("morph-animal.glb"), &ImportOptions::default()).unwrap();
+        let opts = crate::Options {
+            segment_frames: whole.frame_count.div_ceil(3),
+            ..crate::Options::default()
+        };
+        let (streamed, _) = crate::encode_source(crate::Shape::of(&shape), &clip, &opts).unwrap();
+        assert_eq!(streamed.segments.len(), 3);
+        assert_eq!(streamed.bytes, crate::encode(&whole, &opts).unwrap().bytes);
+    }
+
     #[test]
     fn fox_has_three_clips_at_24_fps() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/Fox.glb");

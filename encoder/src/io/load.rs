@@ -141,6 +141,9 @@ pub struct Streamed {
     pub shape: Animation,
     /// The frames, read by range.
     pub frames: StreamedFrames,
+    /// For a glTF input, which clip is sampled at which rate, and what was
+    /// skipped.
+    pub gltf: Option<gltf_import::Report>,
 }
 
 impl Streamed {
@@ -158,6 +161,8 @@ pub enum StreamedFrames {
     Cache(CacheFile),
     /// An OBJ sequence, its first frame read.
     Sequence(ObjSequence),
+    /// A glTF clip, sampled frame by frame as the frames are asked for.
+    Clip(gltf_import::ClipFrames),
 }
 
 impl StreamedFrames {
@@ -166,6 +171,7 @@ impl StreamedFrames {
         match self {
             StreamedFrames::Cache(c) => c.path(),
             StreamedFrames::Sequence(s) => s.path(),
+            StreamedFrames::Clip(c) => c.path(),
         }
     }
 
@@ -173,6 +179,7 @@ impl StreamedFrames {
         match self {
             StreamedFrames::Cache(c) => c,
             StreamedFrames::Sequence(s) => s,
+            StreamedFrames::Clip(c) => c,
         }
     }
 }
@@ -192,11 +199,26 @@ impl FrameSource for StreamedFrames {
 }
 
 /// For inputs that are an `.obj` mesh and a point cache (as
-/// [`load_animation`] takes them, in either order), or one directory of OBJ
-/// frames: the mesh read and the frames opened for reading by frame range,
-/// their positions left on disk. `None` for any other inputs. `fps` as for
+/// [`load_animation`] takes them, in either order), one directory of OBJ
+/// frames or one glTF: the mesh read and the frames opened for reading by
+/// frame range, their positions left on disk (or, for a glTF clip, not yet
+/// sampled). `None` for any other inputs. `import` as for
 /// [`load_animation_with`].
-pub fn open_stream(inputs: &[PathBuf], fps: Option<f64>) -> Result<Option<Streamed>, InputError> {
+pub fn open_stream(
+    inputs: &[PathBuf],
+    import: &ImportOptions,
+) -> Result<Option<Streamed>, InputError> {
+    let fps = import.fps;
+    if let [single] = inputs {
+        if !single.is_dir() && (has_extension(single, "gltf") || has_extension(single, "glb")) {
+            let (clip, shape, report) = gltf_import::open(single, import)?;
+            return Ok(Some(Streamed {
+                shape,
+                frames: StreamedFrames::Clip(clip),
+                gltf: Some(report),
+            }));
+        }
+    }
     if let [dir] = inputs {
         if !dir.is_dir() {
             return Ok(None);
@@ -213,6 +235,7 @@ pub fn open_stream(inputs: &[PathBuf], fps: Option<f64>) -> Result<Option<Stream
         return Ok(Some(Streamed {
             shape,
             frames: StreamedFrames::Sequence(sequence),
+            gltf: None,
         }));
     }
     let [a, b] = inputs else {
@@ -261,6 +284,7 @@ pub fn open_stream(inputs: &[PathBuf], fps: Option<f64>) -> Result<Option<Stream
     Ok(Some(Streamed {
         shape,
         frames: StreamedFrames::Cache(cache),
+        gltf: None,
     }))
 }
 
@@ -347,7 +371,7 @@ mod tests {
             write(&cache, 3, 4, &positions).unwrap();
             let inputs = [cache.clone(), obj.clone()];
             let loaded = load_animation_with(&inputs, &ImportOptions::default()).unwrap();
-            let s = open_stream(&inputs, None)
+            let s = open_stream(&inputs, &ImportOptions::default())
                 .unwrap()
                 .expect("a mesh and a cache");
             assert_eq!(s.shape.triangles, loaded.triangles);
@@ -356,13 +380,15 @@ mod tests {
             s.frames.read_frames(0..4, &mut out).unwrap();
             assert_eq!(out, loaded.positions);
         }
-        assert!(open_stream(std::slice::from_ref(&obj), None)
-            .unwrap()
-            .is_none());
+        assert!(
+            open_stream(std::slice::from_ref(&obj), &ImportOptions::default())
+                .unwrap()
+                .is_none()
+        );
         let short = dir.path().join("short.pc2");
         pc2::write(&short, 2, 4, &positions[..24]).unwrap();
         assert!(matches!(
-            open_stream(&[obj, short], None),
+            open_stream(&[obj, short], &ImportOptions::default()),
             Err(InputError::VertexCountMismatch { .. })
         ));
     }
