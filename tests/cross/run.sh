@@ -4,6 +4,9 @@
 # decoder's hand-made vectors, which reach the paths no encoder takes) on
 # each target and compares the SHA-256 of its triangles and frames with the
 # sets' manifest.txt. The two sets are decoded as one (N counts both).
+# Every other vector is opened through progressive decoding (on the bytes it
+# needs to open, then fed the whole file) on every target: the Rust and wasm
+# harnesses through the Rust API, c and cpp through the C ABI.
 # Prints exactly one line per target,
 #   x86_64 | x86_64-portable | c | cpp | armv7 | wasm32 | wasm32-simd: N vectors bit-exact
 # and exits non-zero, after printing the first difference, on any mismatch.

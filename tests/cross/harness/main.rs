@@ -6,12 +6,17 @@
 //! natively for x86_64, and with Debian's rustc 1.63 for
 //! armv7-unknown-linux-gnueabihf (run under qemu-arm). Keep it 1.63-clean.
 //!
+//! Every other vector goes through progressive decoding (`open_prefix` on
+//! the bytes it needs to open, a frame refused before its segment arrives,
+//! then `feed` with the whole file), as the C harness does through the C
+//! ABI: the feeding API decodes bit for bit the same on every target.
+//!
 //! Usage: harness TARGET_NAME VECTOR_DIR. Prints `TARGET: N vectors
 //! bit-exact`, or the first difference and exits 1.
 
 mod sha256;
 
-use dymesh_decoder::{Decoder, Info};
+use dymesh_decoder::{Decoder, Error, Info};
 use sha256::{hex, Sha256};
 use std::process::exit;
 
@@ -89,8 +94,14 @@ fn main() {
             }
             kind => {
                 let i = info.unwrap_or_else(|| fail(target, format!("bad line {}", line)));
-                let d = Decoder::new(&bytes, &mut work)
-                    .unwrap_or_else(|e| fail(target, format!("{}: {}", name, e)));
+                let head: Vec<u8>;
+                let opened = if count % 2 == 0 {
+                    head = bytes_to_open(&bytes).map(|n| bytes[..n].to_vec()).unwrap_or_default();
+                    open_progressive(&head, &bytes, &mut work, &i)
+                } else {
+                    Decoder::new(&bytes, &mut work).map_err(|e| e.to_string())
+                };
+                let d = opened.unwrap_or_else(|e| fail(target, format!("{}: {}", name, e)));
                 let (what, got, expected) = decode(kind, &f, d, &i)
                     .unwrap_or_else(|| fail(target, format!("{}: bad line {}", name, line)));
                 if got != expected {
@@ -106,6 +117,55 @@ fn main() {
         fail(target, "no vectors in the manifest".to_string());
     }
     println!("{}: {} vectors bit-exact", target, count);
+}
+
+/// The bytes a progressive decoder of `bytes` needs to open, as
+/// `Info::bytes_to_open` tells them step by step.
+fn bytes_to_open(bytes: &[u8]) -> Result<usize, String> {
+    let mut need = 0;
+    loop {
+        let more = Info::bytes_to_open(&bytes[..need]).map_err(|e| e.to_string())?;
+        if more <= need {
+            return Ok(need);
+        }
+        if more > bytes.len() {
+            return Err(format!("needs {} bytes to open, past the file", more));
+        }
+        need = more;
+    }
+}
+
+/// A decoder of `bytes` through progressive decoding, opened on `head` (a
+/// copy of the bytes it needs to open, so that feeding the whole file
+/// moves the bytes): frame 0 is refused and `finish` fails before the
+/// first segment has arrived; then it is fed the whole file.
+fn open_progressive<'a>(
+    head: &'a [u8],
+    bytes: &'a [u8],
+    work: &'a mut [i32],
+    info: &Info,
+) -> Result<Decoder<'a>, String> {
+    let mut d = Decoder::open_prefix(head, work).map_err(|e| format!("open_prefix: {}", e))?;
+    let early = d.arrival();
+    if early.frames != 0 || early.is_complete() {
+        return Err("frames arrived before the first segment".to_string());
+    }
+    let mut frame = vec![[0i32; 3]; info.vertex_count as usize];
+    if !matches!(
+        d.decode_frame(0, &mut frame),
+        Err(Error::SegmentNotArrived { .. })
+    ) {
+        return Err("frame 0 decoded before its segment arrived".to_string());
+    }
+    if d.finish().is_ok() {
+        return Err("a short stream finished".to_string());
+    }
+    let all = d.feed(bytes).map_err(|e| format!("feed: {}", e))?;
+    if !all.is_complete() || all.frames != info.frame_count {
+        return Err("the whole file is not complete".to_string());
+    }
+    d.finish().map_err(|e| format!("finish: {}", e))?;
+    Ok(d)
 }
 
 /// Decodes what a manifest line names: (description, decoded hash, expected).

@@ -1,7 +1,8 @@
 //! wasm32 conformance harness: the decoder as a `no_std` module with no
 //! allocator. Static buffers hold the file, the working memory and the
 //! outputs; `run.js` (Node.js) writes a vector at `file_ptr()`, calls
-//! `decode` and hashes the output it reads at `out_ptr(what)`.
+//! `decode` and hashes the output it reads at `out_ptr(what)`. Every other
+//! vector is opened through progressive decoding (`set_progressive`).
 //!
 //! Built by tests/cross/run.sh with Debian's rustc 1.63:
 //! `rustc --target wasm32-unknown-unknown --crate-type cdylib`.
@@ -88,6 +89,59 @@ fn file(len: u32) -> &'static [u8] {
     unsafe { &FILE[..(len as usize).min(FILE_BYTES)] }
 }
 
+/// Whether [`open`] goes through progressive decoding.
+static mut PROGRESSIVE: bool = false;
+
+/// Makes [`group`] and [`decode`] open their decoder through progressive
+/// decoding (`on` != 0) or at once: run.js sends every other vector through
+/// it, as the native and C harnesses do.
+#[no_mangle]
+pub extern "C" fn set_progressive(on: u32) {
+    unsafe { PROGRESSIVE = on != 0 }
+}
+
+/// A decoder over the `len`-byte file. Progressive: opened on the bytes it
+/// needs to open (as `Info::bytes_to_open` tells them step by step), frame
+/// 0 refused and `finish` failing before the first segment has arrived,
+/// then fed the whole file. Errors: the decoder's codes, or -106 (needs
+/// bytes past the file), -107 (frames before the first segment), -108 (the
+/// whole file fed is not complete).
+fn open(len: u32) -> Result<Decoder<'static>, i32> {
+    let work = unsafe { &mut WORK[..] };
+    let bytes = file(len);
+    if !unsafe { PROGRESSIVE } {
+        return Decoder::new(bytes, work).map_err(code);
+    }
+    let mut need = 0;
+    loop {
+        let more = Info::bytes_to_open(&bytes[..need]).map_err(code)?;
+        if more <= need {
+            break;
+        }
+        if more > bytes.len() {
+            return Err(-106);
+        }
+        need = more;
+    }
+    let mut d = Decoder::open_prefix(&bytes[..need], work).map_err(code)?;
+    let early = d.arrival();
+    let refused = unsafe {
+        matches!(
+            d.decode_frame(0, &mut GRID[..]),
+            Err(Error::SegmentNotArrived { .. })
+        )
+    };
+    if early.frames != 0 || early.is_complete() || !refused || d.finish().is_ok() {
+        return Err(-107);
+    }
+    let all = d.feed(bytes).map_err(code)?;
+    if !all.is_complete() || all.frames != d.info().frame_count {
+        return Err(-108);
+    }
+    d.finish().map_err(code)?;
+    Ok(d)
+}
+
 /// Reads the header of the `len`-byte file into `out_ptr(9)`: vertex,
 /// triangle, frame and cluster counts, keeps_order, work words, coded and
 /// geometry vertices, side triangles, groups, has a time base, the rate's
@@ -124,16 +178,15 @@ pub extern "C" fn info(len: u32) -> i32 {
     }
 }
 
-/// Sets up a decoder over the `len`-byte file and writes group `g`'s
+/// Opens a decoder over the `len`-byte file ([`open`]) and writes group `g`'s
 /// first and end vertex, first and end triangle and name length to
 /// `out_ptr(10)`, its name to `out_ptr(11)`. Returns 0 or a negative error
 /// code (-104: no such group, -105: a name longer than the buffer).
 #[no_mangle]
 pub extern "C" fn group(len: u32, g: u32) -> i32 {
-    let work = unsafe { &mut WORK[..] };
-    let d = match Decoder::new(file(len), work) {
+    let d = match open(len) {
         Ok(d) => d,
-        Err(e) => return code(e),
+        Err(e) => return e,
     };
     let group = match d.group(g) {
         Some(group) => group,
@@ -151,17 +204,16 @@ pub extern "C" fn group(len: u32, g: u32) -> i32 {
     0
 }
 
-/// Sets up a decoder over the `len`-byte file and decodes into
+/// Opens a decoder over the `len`-byte file ([`open`]) and decodes into
 /// `out_ptr(what)`: `what` 0 = the triangles, 1 = frame `frame` as int32
 /// grid positions, 2 = the same with `components` components per cluster,
 /// 3 = frame `frame` as f32 positions. Returns the number of 32-bit values
 /// written, or a negative error code.
 #[no_mangle]
 pub extern "C" fn decode(len: u32, what: u32, frame: u32, components: u32) -> i32 {
-    let work = unsafe { &mut WORK[..] };
-    let mut d = match Decoder::new(file(len), work) {
+    let mut d = match open(len) {
         Ok(d) => d,
-        Err(e) => return code(e),
+        Err(e) => return e,
     };
     let info = *d.info();
     let (t, v) = (info.triangle_count as usize, info.vertex_count as usize);

@@ -53,6 +53,8 @@ WebAssembly.instantiate(fs.readFileSync(wasmPath), {}).then(({ module, instance 
       const counts = `${i[0]} ${i[1]} ${i[2]} ${i[3]} ${i[4]}`;
       if (counts !== f.slice(3).join(' ')) fail(`${name}: counts ${counts} != ${f.slice(3).join(' ')}`);
       count++;
+      // Every other vector through progressive decoding (the harness's open()).
+      x.set_progressive(count % 2 === 0 ? 1 : 0);
     } else if (f[0] === 'mesh' && f.length === 5) {
       const got = `${info[6]} ${info[7]} ${info[8]} ${info[9]}`;
       if (got !== f.slice(1).join(' ')) fail(`${name} mesh: expected ${f.slice(1).join(' ')}, decoded ${got}`);
