@@ -11,7 +11,7 @@ mod common;
 
 use dymesh_cli::synth;
 use dymesh_encoder::io::gltf_export::{
-    self as export, Container, ExportOptions, Form, Interpolation,
+    self as export, Container, ExportOptions, Form, Interpolation, PcaSource,
 };
 use dymesh_encoder::io::gltf_import::{self, ImportOptions};
 use dymesh_encoder::{decode_all, encode, io, metrics, Animation, ClusterCount, Options, Target};
@@ -149,6 +149,37 @@ fn synthetic_export_is_exact_and_valid() {
         };
         let dym = encode(&anim, &o).unwrap().bytes;
         check_file(&dym, &format!("synth{clusters}"));
+    }
+}
+
+#[test]
+fn a_segmented_file_exports_each_segment_model() {
+    let anim = synth::generate(&synth::SynthParams::with_size(600, 30));
+    for clusters in [1, 3] {
+        let o = Options {
+            clusters: ClusterCount::Fixed(clusters),
+            segment_frames: 10,
+            ..Options::default()
+        };
+        let dym = encode(&anim, &o).unwrap().bytes;
+        assert_eq!(decode_all(&dym).unwrap().info.segment_count, 3);
+        check_file(&dym, &format!("segmented{clusters}"));
+        // Each segment's targets, and one moving the base for each later one.
+        let model = export::PcaModel::new(&dym).unwrap();
+        let per_segment: usize = model
+            .segments()
+            .iter()
+            .map(|s| {
+                let mut used: Vec<u32> = (0..600).map(|v| s.vertex_cluster(v)).collect();
+                used.sort_unstable();
+                used.dedup();
+                used.iter()
+                    .map(|&c| 3 * (s.cluster_basis_size(c) as usize + 1))
+                    .sum::<usize>()
+            })
+            .sum();
+        let out = export::export(&dym, &opts(Form::Pca, Container::Glb)).unwrap();
+        assert_eq!(out.targets, per_segment + 2, "{clusters} clusters");
     }
 }
 

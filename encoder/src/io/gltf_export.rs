@@ -18,7 +18,12 @@
 //!     axis) weighted by `step * (M_c[3f + a] - M_c[a])`.
 //!
 //!   That is `3 (N_c + 1)` targets per cluster, and a weights animation with
-//!   one keyframe per frame. At a keyframe the sum equals the decoder's `f32`
+//!   one keyframe per frame. A file of several temporal segments has each
+//!   segment's targets (named `s{segment}.c{cluster}...`), weighted as above
+//!   relative to the segment's first frame in its own frames and 0 elsewhere,
+//!   and for each segment after the first one dense target
+//!   (`s{segment}.start`) that moves the base to the segment's first frame,
+//!   at weight 1 in its frames. At a keyframe the sum equals the decoder's `f32`
 //!   output up to the decoder's final rounding to the grid (half a grid step)
 //!   and `f32` rounding.
 //! * [`Form::Frames`]: frame 0 as the base and one dense target per later
@@ -173,14 +178,18 @@ impl From<DecodeError> for ExportError {
     }
 }
 
-/// The clustered PCA model of a file, as the decoder holds it.
+/// The clustered PCA model of one temporal segment of a file (the whole
+/// file when it has one segment), as the decoder holds it.
 ///
-/// This is the interface the exporter needs from the decoder. [`PcaModel`]
-/// implements it with the decoder's accessors (and checks the copy against
-/// the decoder's own output on every frame).
+/// This is the interface the exporter needs from the decoder.
+/// [`SegmentModel`] implements it with the decoder's accessors (and
+/// [`PcaModel`] checks the copy against the decoder's own output on every
+/// frame). `F` below is the segment's frame count.
 pub trait PcaSource {
     /// The header.
     fn info(&self) -> &Info;
+    /// The frames of the file this model codes.
+    fn frames(&self) -> std::ops::Range<u32>;
     /// Cluster of vertex `v` (output order).
     fn vertex_cluster(&self, v: u32) -> u32;
     /// Basis size `N_c`.
@@ -195,8 +204,9 @@ pub trait PcaSource {
     fn vertex_coefficients(&self, v: u32) -> &[i32];
 }
 
-/// A decoded file: the PCA model (copied out of the decoder through its
-/// accessors), the triangles and the decoder's grid positions of every frame.
+/// A decoded file: the PCA model of each temporal segment (copied out of
+/// the decoder through its accessors), the triangles and the decoder's grid
+/// positions of every frame.
 pub struct PcaModel {
     info: Info,
     triangles: Vec<[u32; 3]>,
@@ -205,6 +215,14 @@ pub struct PcaModel {
     groups: Vec<(String, std::ops::Range<u32>)>,
     /// Frame-major grid positions as the decoder outputs them.
     grid: Vec<[i32; 3]>,
+    /// One model per segment, in frame order.
+    segments: Vec<SegmentModel>,
+}
+
+/// The clustered PCA model of one temporal segment ([`PcaSource`]).
+pub struct SegmentModel {
+    info: Info,
+    frames: std::ops::Range<u32>,
     labels: Vec<u32>,
     /// Per cluster: basis size and shift.
     clusters: Vec<(u32, u32)>,
@@ -217,18 +235,75 @@ pub struct PcaModel {
     coef_offsets: Vec<usize>,
 }
 
+impl SegmentModel {
+    /// The model of the segment `dec` holds.
+    fn read(dec: &Decoder<'_>) -> SegmentModel {
+        let info = *dec.info();
+        let frames = dec.segment().frames();
+        let models: Vec<Cluster<'_>> = (0..dec.segment().cluster_count)
+            .filter_map(|c| dec.cluster(c))
+            .collect();
+        let clusters = models.iter().map(|c| (c.basis_size(), c.shift())).collect();
+        let means = models.iter().map(|c| c.mean().to_vec()).collect();
+        let rows = 3 * frames.len();
+        let bases = models
+            .iter()
+            .map(|c| {
+                let n = c.basis_size() as usize;
+                (0..rows * n)
+                    .filter_map(|i| c.basis_value((i / n) as u32, (i % n) as u32))
+                    .collect()
+            })
+            .collect();
+        let v = info.vertex_count as usize;
+        let mut labels = vec![0u32; v];
+        let mut coefs = Vec::new();
+        let mut coef_offsets = vec![0usize; v];
+        dec.for_each_vertex(|out, c, values| {
+            labels[out as usize] = c;
+            coef_offsets[out as usize] = coefs.len();
+            coefs.extend_from_slice(values);
+        });
+        SegmentModel {
+            info,
+            frames,
+            labels,
+            clusters,
+            means,
+            bases,
+            coefs,
+            coef_offsets,
+        }
+    }
+
+    /// The model's grid position of vertex `i` at the segment's frame `f`
+    /// (before the decoder's final rounding), world units, in `f64`.
+    fn position(&self, f: usize, i: u32) -> [f64; 3] {
+        let step = f64::from(self.info.grid_step);
+        let origin = self.info.grid_origin.map(f64::from);
+        let c = self.vertex_cluster(i);
+        let n = self.cluster_basis_size(c) as usize;
+        let scale = 0.5f64.powi(self.cluster_shift(c) as i32);
+        let (means, basis) = (self.cluster_means(c), self.cluster_basis(c));
+        let coef = self.vertex_coefficients(i);
+        let mut p = [0f64; 3];
+        for a in 0..3 {
+            let acc: f64 = coef
+                .iter()
+                .zip(&basis[(3 * f + a) * n..][..n])
+                .map(|(&cv, &bv)| f64::from(cv) * f64::from(bv))
+                .sum();
+            p[a] = origin[a] + step * (f64::from(means[3 * f + a]) + acc * scale);
+        }
+        p
+    }
+}
+
 impl PcaModel {
-    /// Decodes `bytes` and reads the model out of the decoder.
+    /// Decodes `bytes` and reads the model of each segment out of the
+    /// decoder.
     pub fn new(bytes: &[u8]) -> Result<PcaModel, ExportError> {
         let info = Info::parse(bytes)?;
-        if info.is_segmented() {
-            // One model per segment: not one set of morph targets.
-            return Err(ExportError::Options(format!(
-                "the file has {} temporal segments, each with its own PCA model: \
-                 glTF export needs a file of one segment (encode with --segment-frames {} or more)",
-                info.segment_count, info.frame_count
-            )));
-        }
         let mut work = vec![0i32; info.work_words()];
         let v = info.vertex_count as usize;
         let frames = info.frame_count as usize;
@@ -240,43 +315,22 @@ impl PcaModel {
             .filter_map(|g| dec.group(g))
             .map(|g| (g.name().to_string(), g.triangles()))
             .collect();
-        for (f, out) in grid.chunks_exact_mut(v.max(1)).enumerate().take(frames) {
-            dec.decode_frame(f as u32, out)?;
+        let mut segments = Vec::with_capacity(info.segment_count as usize);
+        for s in 0..info.segment_count {
+            dec.load_segment(s)?;
+            let range = dec.segment().frames();
+            for f in range.clone() {
+                let at = f as usize * v;
+                dec.decode_frame(f, &mut grid[at..at + v])?;
+            }
+            segments.push(SegmentModel::read(&dec));
         }
-        let models: Vec<Cluster<'_>> = (0..info.cluster_count)
-            .filter_map(|c| dec.cluster(c))
-            .collect();
-        let clusters = models.iter().map(|c| (c.basis_size(), c.shift())).collect();
-        let means = models.iter().map(|c| c.mean().to_vec()).collect();
-        let rows = 3 * info.frame_count;
-        let bases = models
-            .iter()
-            .map(|c| {
-                let n = c.basis_size();
-                (0..rows * n)
-                    .filter_map(|i| c.basis_value(i / n, i % n))
-                    .collect()
-            })
-            .collect();
-        let mut labels = vec![0u32; v];
-        let mut coefs = Vec::with_capacity(info.coefficient_count as usize);
-        let mut coef_offsets = vec![0usize; v];
-        dec.for_each_vertex(|out, c, values| {
-            labels[out as usize] = c;
-            coef_offsets[out as usize] = coefs.len();
-            coefs.extend_from_slice(values);
-        });
         let model = PcaModel {
             info,
             triangles,
             groups,
             grid,
-            labels,
-            clusters,
-            means,
-            bases,
-            coefs,
-            coef_offsets,
+            segments,
         };
         model.check()?;
         Ok(model)
@@ -286,29 +340,43 @@ impl PcaModel {
     /// reconstruction and compares with the decoder's output.
     fn check(&self) -> Result<(), ExportError> {
         let v = self.info.vertex_count as usize;
-        for f in 0..self.info.frame_count as usize {
-            for i in 0..v {
-                let c = self.labels[i];
-                let (means, basis) = (self.cluster_means(c), self.cluster_basis(c));
-                let n = self.cluster_basis_size(c) as usize;
-                let coef = self.vertex_coefficients(i as u32);
-                for a in 0..3 {
-                    let row = 3 * f + a;
-                    let g = reconstruct(
-                        means[row],
-                        coef,
-                        &basis[row * n..][..n],
-                        self.cluster_shift(c),
-                    );
-                    if g != self.grid[f * v + i][a] {
-                        return Err(ExportError::Model(format!(
-                            "model does not reproduce frame {f}, vertex {i}"
-                        )));
+        for m in &self.segments {
+            for f in m.frames.clone() {
+                let own = (f - m.frames.start) as usize;
+                for i in 0..v {
+                    let c = m.labels[i];
+                    let (means, basis) = (m.cluster_means(c), m.cluster_basis(c));
+                    let n = m.cluster_basis_size(c) as usize;
+                    let coef = m.vertex_coefficients(i as u32);
+                    for a in 0..3 {
+                        let row = 3 * own + a;
+                        let g = reconstruct(
+                            means[row],
+                            coef,
+                            &basis[row * n..][..n],
+                            m.cluster_shift(c),
+                        );
+                        if g != self.grid[f as usize * v + i][a] {
+                            return Err(ExportError::Model(format!(
+                                "model does not reproduce frame {f}, vertex {i}"
+                            )));
+                        }
                     }
                 }
             }
         }
         Ok(())
+    }
+
+    /// The header.
+    pub fn info(&self) -> &Info {
+        &self.info
+    }
+
+    /// The model of each temporal segment, in frame order (one for a file
+    /// without segments).
+    pub fn segments(&self) -> &[SegmentModel] {
+        &self.segments
     }
 
     /// Triangles as decoded.
@@ -323,9 +391,12 @@ impl PcaModel {
     }
 }
 
-impl PcaSource for PcaModel {
+impl PcaSource for SegmentModel {
     fn info(&self) -> &Info {
         &self.info
+    }
+    fn frames(&self) -> std::ops::Range<u32> {
+        self.frames.clone()
     }
     fn vertex_cluster(&self, v: u32) -> u32 {
         self.labels[v as usize]
@@ -484,70 +555,88 @@ fn pca_targets(m: &PcaModel, b: &mut Builder) -> Targets {
     let v = info.vertex_count as usize;
     let frames = info.frame_count as usize;
     let step = f64::from(info.grid_step);
-    let origin = info.grid_origin.map(f64::from);
-    let k = info.cluster_count as usize;
-    let mut members: Vec<Vec<u32>> = vec![vec![]; k];
-    for i in 0..v as u32 {
-        members[m.vertex_cluster(i) as usize].push(i);
-    }
+    let several = m.segments.len() > 1;
     let mut base = vec![[0f32; 3]; v];
     let mut targets = vec![];
     // Per target: its weight in every frame.
     let mut series: Vec<Vec<f32>> = vec![];
     let mut names = vec![];
-    for (c, verts) in members.iter().enumerate() {
-        if verts.is_empty() {
-            continue;
-        }
-        let c32 = c as u32;
-        let n = m.cluster_basis_size(c32) as usize;
-        let scale = 0.5f64.powi(m.cluster_shift(c32) as i32);
-        let means = m.cluster_means(c32);
-        let basis = m.cluster_basis(c32);
-        for &i in verts {
-            let coef = m.vertex_coefficients(i);
-            for a in 0..3 {
-                let acc: f64 = coef
-                    .iter()
-                    .zip(&basis[a * n..][..n])
-                    .map(|(&cv, &bv)| f64::from(cv) * f64::from(bv))
-                    .sum();
-                base[i as usize][a] =
-                    (origin[a] + step * (f64::from(means[a]) + acc * scale)) as f32;
+    for (s, seg) in m.segments.iter().enumerate() {
+        let own = seg.frames.start as usize..seg.frames.end as usize;
+        // A target's weight in frame `f`: `w(f - own.start)` in the
+        // segment's frames, 0 elsewhere.
+        let weights = |w: &dyn Fn(usize) -> f32| -> Vec<f32> {
+            (0..frames)
+                .map(|f| {
+                    if own.contains(&f) {
+                        w(f - own.start)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        };
+        let prefix = if several {
+            format!("s{s}.")
+        } else {
+            String::new()
+        };
+        // The segment's first frame from its model: the base for the
+        // first segment; for a later one, a dense target moving the base
+        // there, at weight 1 during the segment.
+        let start: Vec<[f64; 3]> = (0..v as u32).map(|i| seg.position(0, i)).collect();
+        if s == 0 {
+            for (b, p) in base.iter_mut().zip(&start) {
+                *b = p.map(|x| x as f32);
             }
+        } else {
+            let d: Vec<[f32; 3]> = start
+                .iter()
+                .zip(&base)
+                .map(|(p, b)| [0, 1, 2].map(|a| (p[a] - f64::from(b[a])) as f32))
+                .collect();
+            targets.push(b.vec3_dense(&d, Some(ARRAY_BUFFER)));
+            series.push(weights(&|_| 1.0));
+            names.push(format!("{prefix}start"));
         }
-        let indices = b.sparse_indices(verts, v);
-        for comp in 0..n {
-            for a in 0..3 {
-                let values: Vec<f32> = verts
-                    .iter()
-                    .map(|&i| (step * f64::from(m.vertex_coefficients(i)[comp])) as f32)
-                    .collect();
-                targets.push(b.vec3_sparse(v, indices, verts.len(), a, &values));
-                series.push(
-                    (0..frames)
-                        .map(|f| {
-                            let d = i64::from(basis[(3 * f + a) * n + comp])
-                                - i64::from(basis[a * n + comp]);
-                            (d as f64 * scale) as f32
-                        })
-                        .collect(),
-                );
-                names.push(format!("c{c}.k{comp}.{}", AXES[a]));
+        let mut members: Vec<Vec<u32>> = vec![vec![]; seg.clusters.len()];
+        for i in 0..v as u32 {
+            members[seg.vertex_cluster(i) as usize].push(i);
+        }
+        for (c, verts) in members.iter().enumerate() {
+            if verts.is_empty() {
+                continue;
             }
-        }
-        for a in 0..3 {
-            let ones = vec![1f32; verts.len()];
-            targets.push(b.vec3_sparse(v, indices, verts.len(), a, &ones));
-            series.push(
-                (0..frames)
-                    .map(|f| {
-                        let d = i64::from(means[3 * f + a]) - i64::from(means[a]);
-                        (step * d as f64) as f32
-                    })
-                    .collect(),
-            );
-            names.push(format!("c{c}.mean.{}", AXES[a]));
+            let c32 = c as u32;
+            let n = seg.cluster_basis_size(c32) as usize;
+            let scale = 0.5f64.powi(seg.cluster_shift(c32) as i32);
+            let means = seg.cluster_means(c32);
+            let basis = seg.cluster_basis(c32);
+            let indices = b.sparse_indices(verts, v);
+            for comp in 0..n {
+                for a in 0..3 {
+                    let values: Vec<f32> = verts
+                        .iter()
+                        .map(|&i| (step * f64::from(seg.vertex_coefficients(i)[comp])) as f32)
+                        .collect();
+                    targets.push(b.vec3_sparse(v, indices, verts.len(), a, &values));
+                    series.push(weights(&|f| {
+                        let d = i64::from(basis[(3 * f + a) * n + comp])
+                            - i64::from(basis[a * n + comp]);
+                        (d as f64 * scale) as f32
+                    }));
+                    names.push(format!("{prefix}c{c}.k{comp}.{}", AXES[a]));
+                }
+            }
+            for a in 0..3 {
+                let ones = vec![1f32; verts.len()];
+                targets.push(b.vec3_sparse(v, indices, verts.len(), a, &ones));
+                series.push(weights(&|f| {
+                    let d = i64::from(means[3 * f + a]) - i64::from(means[a]);
+                    (step * d as f64) as f32
+                }));
+                names.push(format!("{prefix}c{c}.mean.{}", AXES[a]));
+            }
         }
     }
     let t = targets.len();
