@@ -10,7 +10,7 @@
 
 mod common;
 
-use dymesh_encoder::io::gltf_extension::{encode_asset, AssetError, AssetOptions, EXTENSION};
+use dymesh_encoder::io::gltf_extension::{self, encode_asset, AssetError, AssetOptions, EXTENSION};
 use dymesh_encoder::io::gltf_import::{self, ImportOptions};
 use dymesh_encoder::{decode_all, metrics, Animation, Options, Target};
 use serde_json::Value;
@@ -406,6 +406,37 @@ fn transformed_nodes_get_node_space_streams() {
     asset.write(&glb_path).unwrap();
     assert_eq!(std::fs::read(&glb_path).unwrap(), glb);
     common::validate(&[glb_path, gltf_path], false);
+}
+
+/// A clip longer than one segment is sampled and put in node space a
+/// segment at a time: each stream is the file of the clip sampled whole,
+/// put in node space and encoded, byte for byte.
+#[test]
+fn long_clips_stream_into_node_space() {
+    let path = fixture("three-primitives.glb");
+    let mut opts = options(None, false);
+    opts.encode.segment_frames = 20;
+    let (asset, report) = encode_asset(&path, &opts).unwrap();
+    let src = gltf::Gltf::open(&path).unwrap();
+    let globals = gltf_extension::rest_globals(&src.document);
+    for (i, clip) in report.clips.iter().enumerate() {
+        assert_eq!(
+            clip.encoded.segments.len(),
+            clip.frames.div_ceil(20),
+            "clip {i}"
+        );
+        assert!(clip.frames > 20, "clip {i}");
+        let import = ImportOptions {
+            fps: None,
+            animation: Some(clip.index),
+        };
+        let (world, r) = gltf_import::import(&path, &import).unwrap();
+        let local = gltf_extension::to_node_space(&world, &r.sources, &globals).unwrap();
+        let whole = dymesh_encoder::encode(&local, &opts.encode).unwrap();
+        assert_eq!(clip.encoded.bytes, whole.bytes, "clip {i}");
+    }
+    let glb = asset.to_glb().unwrap();
+    check_output(&path, &glb, None);
 }
 
 /// The largest distance between a world-space sample and the stream's

@@ -37,12 +37,14 @@
 
 use super::error::InputError;
 use super::file::{read_file, write_atomic};
-use super::gltf_import::{self, GroupSource, ImportOptions, RateRule, Source};
-use crate::{encode, Animation, EncodeError, Encoded, FrameRate};
+use super::gltf_import::{self, ClipFrames, GroupSource, ImportOptions, RateRule, Source};
+use crate::source::{FrameSource, Shape};
+use crate::{encode, encode_source, Animation, EncodeError, Encoded, FrameRate, Group};
 use nalgebra::Matrix4;
 use serde_json::{json, Map, Value};
 use std::collections::BTreeSet;
 use std::fmt;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 /// The extension's name.
@@ -329,16 +331,36 @@ pub fn encode_asset(
             fps: opts.fps,
             animation: Some(which),
         };
-        let (anim, report) = gltf_import::sample(doc, &data, &import, path)?;
-        let local = to_node_space(&anim, &report.sources, &globals)
-            .map_err(|node| unsupported(path, format!(
-                "node {node}'s rest transform cannot be inverted, or its inverse takes positions out of the f32 range"
-            )))?;
-        let encoded = encode(&local, &opts.encode).map_err(|error| AssetError::Encode {
+        let (clip, shape, report) = gltf_import::open_clip(doc, &data, &import, path)?;
+        let out_of_range = |node: usize| {
+            unsupported(path, format!(
+            "node {node}'s rest transform cannot be inverted, or its inverse takes positions out of the f32 range"
+        ))
+        };
+        let failed = |error| AssetError::Encode {
             animation: which,
             name: report.clip.name.clone(),
             error,
-        })?;
+        };
+        let frames = clip.frame_count();
+        let (local, encoded) = if frames > opts.encode.segment_length(clip.vertex_count()) {
+            // A clip longer than one segment is sampled and converted a
+            // segment at a time, never held whole.
+            let node_space = NodeSpace::new(&clip, &shape, &report.sources, &globals, path)
+                .map_err(out_of_range)?;
+            let (encoded, _) =
+                encode_source(Shape::of(&shape), &node_space, &opts.encode).map_err(failed)?;
+            let mut local = shape;
+            local.frame_count = frames;
+            (local, encoded)
+        } else {
+            let mut anim = shape;
+            clip.read_frames(0..frames, &mut anim.positions)?;
+            anim.frame_count = frames;
+            let local = to_node_space(&anim, &report.sources, &globals).map_err(out_of_range)?;
+            let encoded = encode(&local, &opts.encode).map_err(failed)?;
+            (local, encoded)
+        };
         baked.push((which, local, report, encoded));
     }
     let sources = baked[0].2.sources.clone();
@@ -546,6 +568,49 @@ pub fn rest_globals(doc: &gltf::Document) -> Vec<Matrix4<f64>> {
         .collect()
 }
 
+/// A group's vertices, its node and the inverse of the node's matrix.
+type GroupInverse = (Range<u32>, usize, Matrix4<f64>);
+
+/// The [`GroupInverse`] of each group of `groups` (bound to nodes by
+/// `sources`, matrices in `globals`); `Err(node)` if a matrix cannot be
+/// inverted.
+fn group_inverses(
+    groups: &[Group],
+    sources: &[GroupSource],
+    globals: &[Matrix4<f64>],
+) -> Result<Vec<GroupInverse>, usize> {
+    groups
+        .iter()
+        .zip(sources)
+        .map(|(g, s)| {
+            let m = globals
+                .get(s.node)
+                .copied()
+                .unwrap_or_else(Matrix4::identity);
+            let inv = m.try_inverse().ok_or(s.node)?;
+            Ok((g.vertices.clone(), s.node, inv))
+        })
+        .collect()
+}
+
+/// Puts the vertices `vertices` of one frame (`3 x V` values) into the
+/// space whose inverse matrix is `inv`; `false` if a position leaves the
+/// f32 range.
+fn frame_to_node(frame: &mut [f32], vertices: Range<u32>, inv: &Matrix4<f64>) -> bool {
+    for i in vertices {
+        let p = &mut frame[3 * i as usize..][..3];
+        let q =
+            inv * nalgebra::Vector4::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]), 1.0);
+        for a in 0..3 {
+            if !q[a].is_finite() || q[a].abs() > f64::from(f32::MAX) {
+                return false;
+            }
+            p[a] = q[a] as f32;
+        }
+    }
+    true
+}
+
 /// `anim` with each group's positions in the local space of its node:
 /// the inverse of the node's matrix in `globals` applied. `Err(node)` if
 /// that matrix cannot be inverted or a position leaves the f32 range.
@@ -555,34 +620,72 @@ pub fn to_node_space(
     globals: &[Matrix4<f64>],
 ) -> Result<Animation, usize> {
     let mut out = anim.clone();
-    let v = anim.vertex_count;
-    for (g, s) in anim.groups.iter().zip(sources) {
-        let m = globals
-            .get(s.node)
-            .copied()
-            .unwrap_or_else(Matrix4::identity);
-        let inv = m.try_inverse().ok_or(s.node)?;
-        for f in 0..anim.frame_count {
-            for i in g.vertices.clone() {
-                let at = (f * v + i as usize) * 3;
-                let p = &mut out.positions[at..at + 3];
-                let q = inv
-                    * nalgebra::Vector4::new(
-                        f64::from(p[0]),
-                        f64::from(p[1]),
-                        f64::from(p[2]),
-                        1.0,
-                    );
-                for a in 0..3 {
-                    if !q[a].is_finite() || q[a].abs() > f64::from(f32::MAX) {
-                        return Err(s.node);
-                    }
-                    p[a] = q[a] as f32;
-                }
+    let per_frame = (3 * anim.vertex_count).max(1);
+    for (vertices, node, inv) in group_inverses(&anim.groups, sources, globals)? {
+        for frame in out.positions.chunks_exact_mut(per_frame) {
+            if !frame_to_node(frame, vertices.clone(), &inv) {
+                return Err(node);
             }
         }
     }
     Ok(out)
+}
+
+/// A glTF clip's frames in the space of each group's node (what
+/// [`to_node_space`] gives), sampled and converted as they are read: the
+/// streaming encoder reads a long clip through it a segment at a time.
+struct NodeSpace<'c> {
+    clip: &'c ClipFrames,
+    groups: Vec<GroupInverse>,
+    path: &'c Path,
+}
+
+impl<'c> NodeSpace<'c> {
+    /// `clip` (with the groups of `shape`, bound to nodes by `sources`)
+    /// converted by the inverses of `globals`; `Err(node)` if one cannot be
+    /// inverted.
+    fn new(
+        clip: &'c ClipFrames,
+        shape: &Animation,
+        sources: &[GroupSource],
+        globals: &[Matrix4<f64>],
+        path: &'c Path,
+    ) -> Result<NodeSpace<'c>, usize> {
+        Ok(NodeSpace {
+            clip,
+            groups: group_inverses(&shape.groups, sources, globals)?,
+            path,
+        })
+    }
+}
+
+impl FrameSource for NodeSpace<'_> {
+    fn vertex_count(&self) -> usize {
+        self.clip.vertex_count()
+    }
+
+    fn frame_count(&self) -> usize {
+        self.clip.frame_count()
+    }
+
+    fn read_frames(&self, range: Range<usize>, out: &mut Vec<f32>) -> Result<(), InputError> {
+        self.clip.read_frames(range.clone(), out)?;
+        let per_frame = (3 * self.vertex_count()).max(1);
+        for (f, frame) in out.chunks_exact_mut(per_frame).enumerate() {
+            for (vertices, node, inv) in &self.groups {
+                if !frame_to_node(frame, vertices.clone(), inv) {
+                    return Err(bad_input(
+                        self.path,
+                        format!(
+                            "frame {}: node {node}'s rest transform takes positions out of the f32 range",
+                            range.start + f
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Removes from `json` what the baked clips replace (module doc).
