@@ -151,14 +151,7 @@ mod tests {
     /// A wavy 8 x 8 sheet over `frames` frames.
     fn sheet(frames: usize) -> Animation {
         let n = 8;
-        let mut triangles = Vec::new();
-        for j in 0..n - 1 {
-            for i in 0..n - 1 {
-                let a = (j * n + i) as u32;
-                let (b, c, d) = (a + 1, a + n as u32, a + n as u32 + 1);
-                triangles.extend([[a, b, d], [a, d, c]]);
-            }
-        }
+        let triangles = crate::test_util::grid_triangles(n, n, 0);
         let mut positions = Vec::new();
         for f in 0..frames {
             let t = f as f32 * 0.1;

@@ -679,14 +679,7 @@ mod tests {
     fn animation(n: usize, frames: usize) -> Animation {
         let grid = n * n;
         let v = grid + n;
-        let mut triangles = Vec::new();
-        for j in 0..n - 1 {
-            for i in 0..n - 1 {
-                let a = (j * n + i) as u32;
-                let (b, c, d) = (a + 1, a + n as u32, a + n as u32 + 1);
-                triangles.extend([[a, b, d], [a, d, c]]);
-            }
-        }
+        let mut triangles = crate::test_util::grid_triangles(n, n, 0);
         // The copies share the first column's positions and are joined to
         // the second column, so the mesh stays one piece.
         for j in 0..n - 1 {

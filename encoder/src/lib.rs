@@ -51,6 +51,8 @@ pub mod quantize;
 pub mod ratecontrol;
 pub mod refine;
 pub mod source;
+#[cfg(test)]
+mod test_util;
 pub mod timing;
 pub mod weld;
 
