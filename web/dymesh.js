@@ -156,10 +156,50 @@ const checkVersion = (x) => {
   }
 };
 
+/**
+ * The calls into one wasm instance: a trap (a decoder bug) fails that call
+ * and every later one; a negative result is thrown as a `DymeshError` with
+ * the module's message.
+ */
+class Guard {
+  #x;
+  #trapped = false;
+
+  constructor(exports) {
+    this.#x = exports;
+  }
+
+  call(f) {
+    if (this.#trapped) this.fail(199, 'the decoder trapped earlier and cannot be used');
+    try {
+      return f();
+    } catch (e) {
+      if (e instanceof WebAssembly.RuntimeError) {
+        this.#trapped = true;
+        this.fail(199, `the decoder trapped: ${e.message}`);
+      }
+      throw e;
+    }
+  }
+
+  check(r) {
+    if (r < 0) this.fail(-r);
+    return r;
+  }
+
+  fail(errno, message) {
+    if (message === undefined) {
+      const x = this.#x;
+      message = decodeName(new Uint8Array(x.memory.buffer, x.dym_output(OUT_MESSAGE), x.dym_message_len()));
+    }
+    throw new DymeshError(message, errno);
+  }
+}
+
 /** A decoder over one file, with its own wasm instance (from `decoder`, or a `Stream`'s). */
 export class Decoder {
   #x;
-  #trapped = false;
+  #guard;
   #scratch = null;
   /** Views of the module's outputs by output number, made again when the memory grows. */
   #views = [];
@@ -168,13 +208,14 @@ export class Decoder {
   constructor(exports, bytes) {
     const x = exports;
     this.#x = x;
+    this.#guard = new Guard(x);
     checkVersion(x);
     if (bytes !== OPENED) {
       const file = asBytes(bytes);
-      const at = this.#call(() => x.dym_file(file.length));
-      if (at === 0) this.#fail(105);
+      const at = this.#guard.call(() => x.dym_file(file.length));
+      if (at === 0) this.#guard.fail(105);
       new Uint8Array(x.memory.buffer, at, file.length).set(file);
-      this.#check(this.#call(() => x.dym_open()));
+      this.#guard.check(this.#guard.call(() => x.dym_open()));
     }
     const info = (what) => x.dym_info(what) >>> 0;
     /** Output vertices of every frame. */
@@ -215,11 +256,11 @@ export class Decoder {
     const x = this.#x;
     if (this.groups.length > 0 || x.dym_arrival(0) === 0) return;
     const info = (what) => x.dym_info(what) >>> 0;
-    this.#check(this.#call(() => x.dym_triangles()));
+    this.#guard.check(this.#guard.call(() => x.dym_triangles()));
     const triangles = new Uint32Array(x.memory.buffer, x.dym_output(OUT_TRIANGLES), 3 * this.triangleCount).slice();
     const groups = [];
     for (let g = 0, n = info(3); g < n; g++) {
-      this.#check(this.#call(() => x.dym_group(g)));
+      this.#guard.check(this.#guard.call(() => x.dym_group(g)));
       const w = new Uint32Array(x.memory.buffer, x.dym_output(OUT_GROUP), 6).slice();
       groups.push({
         name: decodeName(new Uint8Array(x.memory.buffer, w[4], w[5])),
@@ -328,7 +369,7 @@ export class Decoder {
     const n = 3 * this.vertexCount;
     if (!(out instanceof Type)) throw new TypeError(`dymesh: the output must be a ${Type.name}`);
     if (out.length < n) {
-      this.#fail(10, `output buffer too small: ${n} elements needed, ${out.length} given`);
+      this.#guard.fail(10, `output buffer too small: ${n} elements needed, ${out.length} given`);
     }
     this.#run(frame, grid, options);
     out.set(this.#output(output, Type));
@@ -352,7 +393,7 @@ export class Decoder {
     if (!Number.isInteger(c) || c < 0) throw new TypeError('dymesh: components must be an integer >= 0');
     const components = Math.min(c, ALL_COMPONENTS) | 0;
     const x = this.#x;
-    this.#check(this.#call(() => x.dym_decode(frame, components, grid)));
+    this.#guard.check(this.#guard.call(() => x.dym_decode(frame, components, grid)));
   }
 
   /**
@@ -362,35 +403,10 @@ export class Decoder {
   #frame(frame, all = false) {
     if (!Number.isInteger(frame)) throw new TypeError('dymesh: the frame must be an integer');
     if (frame < 0 || frame > 0xffffffff || (all && frame >= this.frameCount)) {
-      this.#fail(11, `frame ${frame} out of range (the file has ${this.frameCount} frames)`);
+      this.#guard.fail(11, `frame ${frame} out of range (the file has ${this.frameCount} frames)`);
     }
   }
 
-  #call(f) {
-    if (this.#trapped) this.#fail(199, 'the decoder trapped earlier and cannot be used');
-    try {
-      return f();
-    } catch (e) {
-      if (e instanceof WebAssembly.RuntimeError) {
-        this.#trapped = true;
-        this.#fail(199, `the decoder trapped: ${e.message}`);
-      }
-      throw e;
-    }
-  }
-
-  #check(r) {
-    if (r < 0) this.#fail(-r);
-  }
-
-  #fail(errno, message) {
-    if (message === undefined) {
-      const x = this.#x;
-      const bytes = new Uint8Array(x.memory.buffer, x.dym_output(OUT_MESSAGE), x.dym_message_len());
-      message = decodeName(bytes);
-    }
-    throw new DymeshError(message, errno);
-  }
 }
 
 /**
@@ -407,11 +423,12 @@ export class Stream {
   #held = 0;
   #needed = 8;
   #decoder = null;
-  #trapped = false;
+  #guard;
 
   /** Use `stream()`; this takes a dymesh module instance's exports. */
   constructor(exports) {
     this.#x = exports;
+    this.#guard = new Guard(exports);
     checkVersion(exports);
   }
 
@@ -445,21 +462,21 @@ export class Stream {
     const bytes = asBytes(chunk);
     const x = this.#x;
     const end = this.#held + bytes.length;
-    const at = this.#call(() => x.dym_stream_reserve(end));
-    if (at === 0) this.#fail(x.dym_last_code());
+    const at = this.#guard.call(() => x.dym_stream_reserve(end));
+    if (at === 0) this.#guard.fail(x.dym_last_code());
     new Uint8Array(x.memory.buffer, at + this.#held, bytes.length).set(bytes);
     this.#held = end;
     if (this.#decoder === null) {
-      const r = this.#call(() => x.dym_stream_open(end));
-      if (r < 0) this.#fail(-r);
+      const r = this.#guard.call(() => x.dym_stream_open(end));
+      this.#guard.check(r);
       if (r > 0) {
         this.#needed = r;
         return this.arrival;
       }
       this.#decoder = new Decoder(x, OPENED);
     } else {
-      const r = this.#call(() => x.dym_stream_feed(end));
-      if (r < 0) this.#fail(-r);
+      const r = this.#guard.call(() => x.dym_stream_feed(end));
+      this.#guard.check(r);
     }
     READ_MESH.get(this.#decoder)();
     return this.arrival;
@@ -471,32 +488,11 @@ export class Stream {
    */
   finish() {
     if (this.#decoder === null) {
-      this.#fail(3, `the stream ended after ${this.#held} bytes, before the header, the global chunks and the segment table (${this.#needed} bytes)`);
+      this.#guard.fail(3, `the stream ended after ${this.#held} bytes, before the header, the global chunks and the segment table (${this.#needed} bytes)`);
     }
-    const r = this.#call(() => this.#x.dym_stream_finish());
-    if (r < 0) this.#fail(-r);
+    const r = this.#guard.call(() => this.#x.dym_stream_finish());
+    this.#guard.check(r);
     return this.#decoder;
-  }
-
-  #call(f) {
-    if (this.#trapped) this.#fail(199, 'the decoder trapped earlier and cannot be used');
-    try {
-      return f();
-    } catch (e) {
-      if (e instanceof WebAssembly.RuntimeError) {
-        this.#trapped = true;
-        this.#fail(199, `the decoder trapped: ${e.message}`);
-      }
-      throw e;
-    }
-  }
-
-  #fail(errno, message) {
-    if (message === undefined) {
-      const x = this.#x;
-      message = decodeName(new Uint8Array(x.memory.buffer, x.dym_output(OUT_MESSAGE), x.dym_message_len()));
-    }
-    throw new DymeshError(message, errno);
   }
 }
 
