@@ -47,8 +47,8 @@ for f in tests/vectors/*.dym; do
   cp "$f" "fuzz/corpus/decode_chunks/$name"
   # stale_output: [components = all, frame selector], then the file.
   { printf '\377\001'; cat "$f"; } >"fuzz/corpus/stale_output/$name"
-  # ffi: 24 control bytes of 1 (exact lengths, no NULL, aligned), the file.
-  { printf '\001%.0s' $(seq 24); cat "$f"; } >"fuzz/corpus/ffi/$name"
+  # ffi: 32 control bytes of 1 (exact lengths, no NULL, aligned), the file.
+  { printf '\001%.0s' $(seq 32); cat "$f"; } >"fuzz/corpus/ffi/$name"
   # progressive: [no reseal, 3 cuts (u16): 100, 600, 2000 bytes], the file.
   { printf '\000\003\144\000\130\002\320\007'; cat "$f"; } >"fuzz/corpus/progressive/$name"
 done

@@ -4,8 +4,15 @@
 //! unknown code, the documented codes for caller mistakes, and the same
 //! results as the Rust decoder for the same file.
 //!
-//! Input: 24 control bytes, then the file (resealed if it starts with
-//! "DYMS", so that mutations reach the chunk decoders).
+//! The feeding functions too (`dymesh_bytes_to_open`,
+//! `dymesh_decoder_init_prefix`, `_feed`, `_arrival`, `_finish`): a
+//! decoder opened on a prefix and fed prefixes of random lengths (shorter,
+//! longer, past the end) gives result for result what the Rust decoder fed
+//! the same prefixes gives, and the same frames.
+//!
+//! Input: 32 control bytes (24 for the calls above, 8 for the feeding),
+//! then the file (resealed if it starts with "DYMS", so that mutations
+//! reach the chunk decoders).
 #![no_main]
 
 use core::ffi::{c_char, c_void};
@@ -16,7 +23,9 @@ use dymesh_ffi::*;
 use dymesh_fuzz::{reseal, Cursor, MAX_WORK_WORDS};
 use libfuzzer_sys::fuzz_target;
 
-const CONTROL: usize = 24;
+const CONTROL: usize = 32;
+/// The control bytes of the feeding calls: the last of [`CONTROL`].
+const FEEDING: usize = 8;
 
 /// Neither a panic caught at the boundary nor an unknown code.
 fn sane(r: DymeshResult) -> DymeshResult {
@@ -42,12 +51,13 @@ fuzz_target!(|data: &[u8]| {
     if data.len() < CONTROL {
         return;
     }
-    let mut c = Cursor::new(&data[..CONTROL]);
+    let mut c = Cursor::new(&data[..CONTROL - FEEDING]);
     let file = if data[CONTROL..].starts_with(b"DYMS") {
         reseal(&data[CONTROL..])
     } else {
         data[CONTROL..].to_vec()
     };
+    feed_in_pieces(&mut Cursor::new(&data[CONTROL - FEEDING..CONTROL]), &file);
 
     // Messages: any code, any buffer length, NULL or not.
     let code = match c.below(4) {
@@ -273,3 +283,111 @@ fuzz_target!(|data: &[u8]| {
         DymeshNotInitialised
     );
 });
+
+/// The file as a progressive decoder gets it: `dymesh_bytes_to_open` on a
+/// random prefix, a decoder opened on a prefix (`dymesh_decoder_init_prefix`)
+/// and fed up to four prefixes of random lengths, then finished; after each
+/// step the codes, the arrival and one frame are those of the Rust decoder
+/// fed the same bytes.
+fn feed_in_pieces(c: &mut Cursor, file: &[u8]) {
+    // Bytes past the file's end are real memory: feeding a length past
+    // the end is the caller's mistake the decoder must refuse, not a read
+    // out of bounds.
+    let mut buf = file.to_vec();
+    buf.extend_from_slice(&[0u8; 16]);
+    let cut = c.below(file.len() + 1);
+    let mut need = usize::MAX;
+    let r = sane(unsafe { dymesh_bytes_to_open(buf.as_ptr(), cut, &mut need) });
+    match Info::bytes_to_open(&file[..cut]) {
+        Ok(n) => {
+            assert_eq!(r, DymeshOk);
+            assert_eq!(need, n);
+        }
+        Err(e) => {
+            assert_eq!(r, DymeshResult::from(e));
+            return;
+        }
+    }
+    let start = if need <= file.len() && c.below(4) != 0 {
+        need + c.below(file.len() - need + 1)
+    } else {
+        c.below(file.len() + 1)
+    };
+    let words = Info::parse_prefix(&file[..start])
+        .map_or(0, |i| i.work_words())
+        .min(MAX_WORK_WORDS);
+    let mut work = vec![0i32; words];
+    let mut mem = vec![0u64; DYMESH_DECODER_MAX_SIZE / 8 + 1];
+    let mut handle: *mut DymeshDecoder = null_mut();
+    let r = sane(unsafe {
+        dymesh_decoder_init_prefix(
+            mem.as_mut_ptr() as *mut c_void,
+            dymesh_decoder_size(),
+            buf.as_ptr(),
+            start,
+            work.as_mut_ptr(),
+            words,
+            &mut handle,
+        )
+    });
+    let mut w = vec![0i32; words];
+    let mut rust = match Decoder::open_prefix(&buf[..start], &mut w) {
+        Ok(d) => {
+            assert_eq!(r, DymeshOk);
+            d
+        }
+        Err(e) => {
+            assert_eq!(r, DymeshResult::from(e));
+            assert!(handle.is_null(), "failed init left a handle");
+            return;
+        }
+    };
+    let frames = rust.info().frame_count;
+    let v = rust.info().vertex_count as usize;
+    let mut held = start;
+    for _ in 0..4 {
+        let next = match c.below(4) {
+            0 => held.saturating_sub(1 + c.below(8)),
+            1 => file.len() + c.below(3),
+            _ => held + c.below(file.len().saturating_sub(held) + 1),
+        };
+        let mut arrival = DymeshArrival::default();
+        let r = sane(unsafe { dymesh_decoder_feed(handle, buf.as_ptr(), next, &mut arrival) });
+        match rust.feed(&buf[..next]) {
+            Ok(a) => {
+                assert_eq!(r, DymeshOk);
+                assert_eq!(arrival, DymeshArrival::from(a));
+                held = next;
+            }
+            Err(e) => assert_eq!(r, DymeshResult::from(e)),
+        }
+        let mut now = DymeshArrival::default();
+        assert_eq!(
+            sane(unsafe { dymesh_decoder_arrival(handle, &mut now) }),
+            DymeshOk
+        );
+        assert_eq!(now, DymeshArrival::from(rust.arrival()));
+        // One frame, the segment it needs loaded first (or refused).
+        let frame = c.below(frames as usize + 1) as u32;
+        let seek = sane(unsafe { dymesh_decoder_seek(handle, frame) });
+        let mut grid = vec![0i32; 3 * v];
+        let r = sane(unsafe { dymesh_decoder_frame(handle, frame, grid.as_mut_ptr(), 3 * v) });
+        let mut want = vec![[0i32; 3]; v];
+        match rust.seek(frame) {
+            Ok(()) => assert_eq!(seek, DymeshOk),
+            Err(e) => assert_eq!(seek, DymeshResult::from(e)),
+        }
+        match rust.decode_frame(frame, &mut want) {
+            Ok(()) => {
+                assert_eq!(r, DymeshOk);
+                assert!(grid.chunks_exact(3).zip(&want).all(|(g, w)| g == w));
+            }
+            Err(e) => assert_eq!(r, DymeshResult::from(e)),
+        }
+    }
+    let r = sane(unsafe { dymesh_decoder_finish(handle) });
+    assert_eq!(
+        r,
+        rust.finish().map_or_else(DymeshResult::from, |()| DymeshOk)
+    );
+}
