@@ -170,7 +170,7 @@ impl<'p> Model<'p> {
             let centred: Vec<Vec<f64>> = rows
                 .into_par_iter()
                 .zip(&coded)
-                .map(|(r, p)| crate::quantize::centre(&cut_rows(r, dim, window.clone()), &p.mean))
+                .map(|(r, p)| centred_rows(r, dim, window.clone(), &p.mean))
                 .collect();
             let own = 3 * window.len();
             let energies = centred
@@ -245,17 +245,15 @@ impl<'p> Model<'p> {
             .collect::<Result<_, _>>()
             .ok()?;
         let v = prep.anim.vertex_count;
-        // Coefficients per geometry vertex.
-        let mut local = vec![0usize; v];
-        for m in &self.members {
-            for (i, &vert) in m.iter().enumerate() {
-                local[vert as usize] = i;
+        // Each geometry vertex's coefficients, looked up once: the coders
+        // read a vertex's and its references' many times.
+        let mut of_vertex: Vec<&[i32]> = vec![&[]; v];
+        for (m, c) in self.members.iter().zip(&clusters) {
+            for (&vert, coefs) in m.iter().zip(c.coefs.chunks_exact(c.n.max(1))) {
+                of_vertex[vert as usize] = &coefs[..c.n];
             }
         }
-        let coef_of = |vert: usize| {
-            let c = &clusters[self.labels[vert] as usize];
-            &c.coefs[local[vert] * c.n..(local[vert] + 1) * c.n]
-        };
+        let coef_of = |vert: usize| of_vertex[vert];
         let max_basis = clusters.iter().map(|c| c.n).max().unwrap_or(0);
         let k = clusters.len() as u32;
         let mesh = &prep.mesh;
@@ -266,10 +264,17 @@ impl<'p> Model<'p> {
             labels: &self.labels,
             cluster_count: k,
         };
-        let predicted = choose_predicted(traversal, max_basis, &coef_of);
-        let clus = clusters::chunk(&clusters, traversal);
-        let coef = coefficients::chunk(traversal, &predicted, coef_of);
-        let (basi, mean) = bases::chunks(&clusters, frames);
+        // The coefficients and the bases are coded by separate coders: one
+        // beside the other (the rate search's builds one after the other
+        // leave the second thread idle here).
+        let ((clus, coef), (basi, mean)) = rayon::join(
+            || {
+                let predicted = choose_predicted(traversal, max_basis, &coef_of);
+                let clus = clusters::chunk(&clusters, traversal);
+                (clus, coefficients::chunk(traversal, &predicted, coef_of))
+            },
+            || bases::chunks(&clusters, frames),
+        );
         let header = Header {
             vertex_count: prep.input.vertex_count as u32,
             triangle_count: prep.input.triangles.len() as u32,
@@ -555,6 +560,22 @@ fn cut(pca: &Pca, window: Range<usize>) -> Pca {
         basis,
         eigenvalues,
     }
+}
+
+/// The frames `window` of trajectories of `dim` values each (row-major),
+/// minus `mean` (the values of [`crate::quantize::centre`]): in place when
+/// the window is every frame, so that the cluster's trajectories are
+/// copied once per model, not twice.
+fn centred_rows(mut rows: Vec<f64>, dim: usize, window: Range<usize>, mean: &[f64]) -> Vec<f64> {
+    if window.len() * 3 != dim {
+        return crate::quantize::centre(&cut_rows(rows, dim, window), mean);
+    }
+    for r in rows.chunks_exact_mut(mean.len().max(1)) {
+        for (x, m) in r.iter_mut().zip(mean) {
+            *x -= m;
+        }
+    }
+    rows
 }
 
 /// The frames `window` of trajectories of `dim` values each (row-major).

@@ -87,6 +87,11 @@ impl Pca {
     /// With `tail > 0`, only the leading components are computed (see
     /// `leading_eigen`): enough that the energy of the ones left out is at
     /// most `tail`, and at least `min_basis`; `tail <= 0` computes all.
+    ///
+    /// The Gram matrix (one triangle) and the basis' product with `frame`
+    /// are `crate::matmul`'s (faer's with the `faer` feature): the model
+    /// of every clustering the rate search judges fits each of its
+    /// clusters here.
     pub fn fit_in_subspace(
         rows: &[f64],
         dim: usize,
@@ -108,18 +113,21 @@ impl Pca {
             // An empty subspace (nothing moves): no basis, and no eigen
             // problem (nalgebra refuses empty matrices).
         } else if r <= n {
-            let (vals, vecs) = leading_eigen(&gram(&y), tail, min_basis);
+            let g = crate::matmul::gram_of_columns(y.as_slice(), n, r);
+            let (vals, vecs) = leading_eigen(&g, tail, min_basis);
             for (k, &val) in vals.iter().enumerate().take(keep) {
                 weights.push(vecs.column(k).into_owned());
                 eigenvalues.push(val);
             }
         } else {
-            let (vals, vecs) = leading_eigen(&gram(&y.transpose()), tail, min_basis);
+            let g = crate::matmul::gram_of_rows(y.as_slice(), n, r);
+            let yt = y.transpose();
+            let (vals, vecs) = leading_eigen(&g, tail, min_basis);
             for k in 0..keep.min(vals.len()) {
                 if vals[k] <= 1e-12 * vals[0].max(1e-300) {
                     break;
                 }
-                let w = y.transpose() * vecs.column(k);
+                let w = &yt * vecs.column(k);
                 let norm = w.norm();
                 weights.push(w / norm);
                 eigenvalues.push(vals[k]);
@@ -129,7 +137,8 @@ impl Pca {
             Vec::new()
         } else {
             let w = DMatrix::from_columns(&weights);
-            let b = frame * w;
+            let b =
+                crate::matmul::product(frame.as_slice(), frame.nrows(), r, w.as_slice(), w.ncols());
             (0..b.ncols())
                 .map(|k| b.column(k).iter().copied().collect())
                 .collect()

@@ -243,17 +243,19 @@ fn quantize_with_shift(
     let coefs = if n == 0 {
         Vec::new()
     } else {
-        let bt = DMatrix::<f64>::from_fn(dim, n, |j, k| basis[j * n + k] as f64 / scale);
+        // The basis' transpose (`basis` is row-major `dim x n`: column-major
+        // `n x dim`), each frame's columns times its weight.
+        let mut btt =
+            DMatrix::<f64>::from_iterator(n, dim, basis.iter().map(|&b| f64::from(b) / scale));
+        let bt = btt.transpose();
         let offset = nalgebra::DVector::<f64>::from_fn(dim, |j, _| pca.mean[j] - mean[j] as f64);
-        let x = nalgebra::DMatrixView::<f64>::from_slice(centred, dim, members);
-        // The basis' transpose, each frame's columns times its weight.
-        let mut btt = bt.transpose();
         if !weights.is_empty() {
             for (j, mut col) in btt.column_iter_mut().enumerate() {
                 col *= weights[j / 3];
             }
         }
-        let mut proj = &btt * x; // n x members
+        // n x members
+        let mut proj = crate::matmul::product(btt.as_slice(), n, dim, centred, members);
         let shifted = &btt * offset;
         for mut col in proj.column_iter_mut() {
             col += &shifted;
@@ -303,7 +305,7 @@ fn least_squares(gram: DMatrix<f64>, proj: DMatrix<f64>) -> DMatrix<f64> {
         let smallest = (0..l.nrows()).fold(f64::INFINITY, |m, i| m.min(l[(i, i)] * l[(i, i)]));
         if smallest > RCOND * largest {
             let mut c = proj;
-            ch.solve_mut(&mut c);
+            cholesky_solve(l, &mut c);
             return c;
         }
     }
@@ -321,6 +323,99 @@ fn least_squares(gram: DMatrix<f64>, proj: DMatrix<f64>) -> DMatrix<f64> {
         ));
     let pinv = &eig.eigenvectors * inverse * eig.eigenvectors.transpose();
     pinv * proj
+}
+
+/// Columns of the right-hand side [`cholesky_solve`] solves side by side.
+const SOLVE_LANES: usize = 8;
+
+/// Solves `L L^T x = b` in place for every column of `b`, `L` being the
+/// lower triangle of `l` (a Cholesky factor; its upper triangle is not
+/// read): nalgebra's `Cholesky::solve_mut`, operation for operation on
+/// each column (its forward substitution's `axpy`, its backward
+/// substitution's eight-way `dot`), so the same bits. nalgebra solves one
+/// column after the other through views, a chain of dependent operations
+/// per column; here [`SOLVE_LANES`] columns go through the same steps side
+/// by side (each column's operations in its own order), which the
+/// compiler vectorises. With a few basis vectors and thousands of
+/// vertices, the solve was a large part of a candidate build.
+fn cholesky_solve(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
+    const W: usize = SOLVE_LANES;
+    let n = l.nrows();
+    if n == 0 {
+        return;
+    }
+    let l = l.as_slice();
+    let cols = b.ncols();
+    let data = b.as_mut_slice();
+    // `t[i][c]`: row `i` of the block's column `c`.
+    let mut t = vec![[0.0f64; W]; n];
+    for start in (0..cols).step_by(W) {
+        let w = W.min(cols - start);
+        for (c, col) in data[start * n..(start + w) * n].chunks_exact(n).enumerate() {
+            for (row, &x) in t.iter_mut().zip(col) {
+                row[c] = x;
+            }
+        }
+        for row in &mut t {
+            row[w..].fill(0.0);
+        }
+        for i in 0..n {
+            let d = l[i * n + i];
+            let coeff = t[i].map(|x| x / d);
+            t[i] = coeff;
+            for (row, &x) in t[i + 1..].iter_mut().zip(&l[i * n + i + 1..(i + 1) * n]) {
+                for c in 0..W {
+                    row[c] += -coeff[c] * x;
+                }
+            }
+        }
+        for i in (0..n).rev() {
+            let x = &l[i * n + i + 1..(i + 1) * n];
+            let (head, tail) = t.split_at_mut(i + 1);
+            let res = unrolled_dots(x, tail);
+            let d = l[i * n + i];
+            for c in 0..W {
+                head[i][c] = (head[i][c] - res[c]) / d;
+            }
+        }
+        for (c, col) in data[start * n..(start + w) * n]
+            .chunks_exact_mut(n)
+            .enumerate()
+        {
+            for (y, row) in col.iter_mut().zip(&t) {
+                *y = row[c];
+            }
+        }
+    }
+}
+
+/// `x . y[..][c]` for every lane `c`, each summed as nalgebra's `dot` sums
+/// a dynamic vector: eight running sums over the blocks of eight, added
+/// pairwise, then the rest in order.
+fn unrolled_dots(x: &[f64], y: &[[f64; SOLVE_LANES]]) -> [f64; SOLVE_LANES] {
+    const W: usize = SOLVE_LANES;
+    let mut acc = [[0.0f64; W]; 8];
+    let blocks = x.len() / 8 * 8;
+    for (xs, ys) in x[..blocks].chunks_exact(8).zip(y[..blocks].chunks_exact(8)) {
+        for k in 0..8 {
+            for c in 0..W {
+                acc[k][c] += xs[k] * ys[k][c];
+            }
+        }
+    }
+    let mut res = [0.0f64; W];
+    for c in 0..W {
+        res[c] += acc[0][c] + acc[4][c];
+        res[c] += acc[1][c] + acc[5][c];
+        res[c] += acc[2][c] + acc[6][c];
+        res[c] += acc[3][c] + acc[7][c];
+    }
+    for (&a, row) in x[blocks..].iter().zip(&y[blocks..]) {
+        for c in 0..W {
+            res[c] += a * row[c];
+        }
+    }
+    res
 }
 
 impl QuantCluster {
@@ -380,19 +475,50 @@ fn log_table() -> &'static [f64] {
 /// `log2(1 + |residual|)` over the three axes' series, each predictor's
 /// residuals formed directly on the axis's samples (the same sums, in the
 /// same order, as [`TemporalPredictor::predict`]'s residuals give).
+///
+/// One pass over the samples prices all five predictors: at frame `f`,
+/// predictor order `p` leaves the residual of order `min(p, f)` (lower
+/// orders near the start), and each predictor's costs are added in the
+/// order of one pass per predictor (axis by axis, frame by frame), so the
+/// sums are the same bits.
 fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
-    let mut axes = vec![0i64; 3 * frames];
-    for f in 0..frames {
-        for axis in 0..3 {
-            axes[axis * frames + f] = i64::from(series[3 * f + axis]);
+    let table = log_table();
+    let cost_of = |r: i64| match usize::try_from(r.unsigned_abs())
+        .ok()
+        .and_then(|i| table.get(i))
+    {
+        Some(&c) => c,
+        None => (1.0 + r.unsigned_abs() as f64).log2(),
+    };
+    let mut costs = [0.0f64; 5];
+    for axis in 0..3 {
+        let x = |f: usize| i64::from(series[3 * f + axis]);
+        // The last four samples, newest first.
+        let (mut x1, mut x2, mut x3, mut x4) = (0i64, 0i64, 0i64, 0i64);
+        for f in 0..frames {
+            let x0 = x(f);
+            // Residual of each order (orders above `f` are not used).
+            let r = [
+                x0,
+                x0 - x1,
+                x0 - (2 * x1 - x2),
+                x0 - (3 * x1 - 3 * x2 + x3),
+                x0 - (4 * x1 - 6 * x2 + 4 * x3 - x4),
+            ];
+            let top = f.min(4);
+            let mut last = 0.0;
+            for (p, cost) in costs.iter_mut().enumerate() {
+                if p <= top {
+                    last = cost_of(r[p]);
+                }
+                *cost += last;
+            }
+            (x4, x3, x2, x1) = (x3, x2, x1, x0);
         }
     }
     let mut best = (f64::INFINITY, TemporalPredictor::Zero);
     for p in TemporalPredictor::ALL {
-        let mut cost = 0.0;
-        for x in axes.chunks_exact(frames.max(1)).take(3) {
-            add_residual_costs(x, p as usize, &mut cost);
-        }
+        let cost = costs[p as usize];
         if cost < best.0 {
             best = (cost, p);
         }
@@ -400,40 +526,6 @@ fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
     best.1
 }
 
-/// Adds to `cost`, one sample after the other, `log2(1 + |residual|)` of
-/// predictor order `order` over the series `x` (lower orders near the
-/// start, as [`TemporalPredictor::predict`] uses them).
-fn add_residual_costs(x: &[i64], order: usize, cost: &mut f64) {
-    let table = log_table();
-    let cost_of = |r: u64| match usize::try_from(r).ok().and_then(|i| table.get(i)) {
-        Some(&c) => c,
-        None => (1.0 + r as f64).log2(),
-    };
-    let head = order.min(x.len());
-    for f in 0..head {
-        let p = match f {
-            0 => 0,
-            1 => x[0],
-            2 => 2 * x[1] - x[0],
-            _ => 3 * x[2] - 3 * x[1] + x[0],
-        };
-        *cost += cost_of((x[f] - p).unsigned_abs());
-    }
-    let rest = head..x.len();
-    match order {
-        0 => rest.for_each(|f| *cost += cost_of(x[f].unsigned_abs())),
-        1 => rest.for_each(|f| *cost += cost_of((x[f] - x[f - 1]).unsigned_abs())),
-        2 => rest.for_each(|f| *cost += cost_of((x[f] - (2 * x[f - 1] - x[f - 2])).unsigned_abs())),
-        3 => rest.for_each(|f| {
-            let p = 3 * x[f - 1] - 3 * x[f - 2] + x[f - 3];
-            *cost += cost_of((x[f] - p).unsigned_abs())
-        }),
-        _ => rest.for_each(|f| {
-            let p = 4 * x[f - 1] - 6 * x[f - 2] + 4 * x[f - 3] - x[f - 4];
-            *cost += cost_of((x[f] - p).unsigned_abs())
-        }),
-    }
-}
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -507,6 +599,32 @@ mod tests {
         }
         // The cases reach more than one predictor.
         assert!(chosen.iter().filter(|&&n| n > 0).count() >= 3, "{chosen:?}");
+    }
+
+    /// The slice solve gives nalgebra's `Cholesky::solve_mut` bit for bit
+    /// (the files do not change with it), for orders on both sides of the
+    /// eight-way dot's blocks, with one and many right-hand sides.
+    #[test]
+    fn cholesky_solve_is_nalgebras_bit_for_bit() {
+        for n in [1usize, 2, 5, 8, 9, 16, 17, 21, 40] {
+            for cols in [1usize, 3, 257] {
+                let a = DMatrix::<f64>::from_fn(n + 3, n, |i, j| {
+                    ((i * 131 + j * 71 + n) as f64 * 0.7345).sin() * (1.0 + j as f64)
+                });
+                let gram = a.transpose() * &a + DMatrix::<f64>::identity(n, n) * 1e-3;
+                let b = DMatrix::<f64>::from_fn(n, cols, |i, j| {
+                    ((i * 37 + j * 113) as f64 * 0.4123).cos() * 1e4
+                });
+                let ch = gram.clone().cholesky().expect("positive definite");
+                let mut want = b.clone();
+                ch.solve_mut(&mut want);
+                let mut got = b.clone();
+                cholesky_solve(ch.l_dirty(), &mut got);
+                for (w, g) in want.iter().zip(got.iter()) {
+                    assert_eq!(w.to_bits(), g.to_bits(), "order {n}, {cols} columns");
+                }
+            }
+        }
     }
 
     /// Fuzz finding (roundtrip target, format 2): a basis step ratio that is

@@ -68,8 +68,11 @@ pub fn chunk<'a>(
     for &p in predicted {
         models.code_predicted(&mut coef, p);
     }
+    // One buffer for every vertex's values (the coder writes them back).
+    let mut values = Vec::with_capacity(predicted.len());
     t.for_each_vertex(|row, refs| {
-        let mut values = coef_of(row).to_vec();
+        values.clear();
+        values.extend_from_slice(coef_of(row));
         let ok = code_coefficients(
             &mut coef,
             &mut models,
