@@ -1,9 +1,12 @@
 //! The driver: takes an [`Animation`] and [`Options`], gives the [`Encoded`]
 //! file. It prepares the animation once, then for each cluster count tried
-//! clusters the vertices, fits the [`Model`], runs the rate control on it
-//! and refines the clustering while the file shrinks; `ClusterCount::Auto`
-//! descends over the count (thesis 3.4, 4.1), skipping counts that cannot
-//! meet the target.
+//! clusters the vertices, fits the [`Model`], refines the clustering once
+//! from the encoding the rate control plans for it and judges the refined
+//! clustering by an estimate search; `ClusterCount::Auto` descends over the
+//! count (thesis 3.4, 4.1), two counts at a time when memory allows,
+//! skipping counts that cannot meet the target. The best clustering, and a
+//! runner-up close to it, are refined further while the file shrinks, and
+//! the smaller gets the full search.
 //!
 //! Whatever the target and the path (a fixed or searched basis, a fixed or
 //! searched cluster count, refined or not), the file returned has been
@@ -479,11 +482,15 @@ fn search_model(
 /// `opts` meets the target, other options are tried for the error's
 /// suggestion (see the module documentation).
 ///
-/// Every clustering tried is judged by an [`Effort::Estimate`] search (the
-/// levels compared on undecoded files, the winner decoded); the clustering
-/// that is kept in the end gets an [`Effort::Full`] search. Each search
-/// starts from what the one before learned ([`Hint`]), in the fixed order
-/// the counts are tried in.
+/// Every clustering tried is refined once (`refine_planned`) and judged
+/// by an [`Effort::Estimate`] search (the levels compared on undecoded
+/// files, the winner decoded). The best clustering and a runner-up within
+/// `RUNNER_UP_MARGIN` (3 %) of it get the remaining refinement rounds; the
+/// smaller of the two gets an [`Effort::Full`] search. The searches of a
+/// batch of counts start from what the best clustering judged before it
+/// learned ([`Hint`]), so that they do not depend on each other: the
+/// counts of a batch are judged at the same time when memory allows
+/// (`judge_together`), with the same result as one after the other.
 pub fn encode_prepared(prep: &Prepared, opts: &Options) -> Result<Encoded, EncodeError> {
     match attempt(prep, opts)? {
         Ok(e) => Ok(e),
@@ -499,37 +506,112 @@ type Attempt = Result<Encoded, Option<Reached>>;
 /// [`encode_prepared`] without the alternatives.
 fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
     // Each count is judged after one refinement round (refined clusterings
-    // favour other counts than raw ones); the winner gets the remaining rounds.
+    // favour other counts than raw ones); the finalists get the remaining
+    // rounds.
     let during_descent = opts.refine_rounds.min(1);
+    let together = judge_together(prep, opts);
     let mut hint = Hint::default();
     let mut closest: Option<Reached> = None;
-    let mut at = |k: usize| -> Result<Option<Trial>, EncodeError> {
-        let model = Model::new(prep, cluster_vertices(prep, opts, k));
-        match search_model(prep, &model, opts, Effort::Estimate, hint)? {
-            Ok(searched) => {
-                let first = Trial { model, searched };
-                let trial = refine_while_smaller(prep, opts, first, during_descent)?;
-                hint = trial.searched.hint;
-                Ok(Some(trial))
+    // The two smallest clusterings judged (size, count, labels, search),
+    // the best first: the runner-up is kept as its labels, not its model.
+    let mut finalists: Vec<(usize, usize, Vec<u32>, Searched)> = Vec::new();
+    let mut at = |ks: &[usize]| -> Result<Vec<Option<Trial>>, EncodeError> {
+        // Every count of a batch starts from the same hint (the best
+        // clustering's so far), so that they may be judged at the same time.
+        let start = hint;
+        let judge = |k: usize| -> Result<Result<Trial, Option<Reached>>, EncodeError> {
+            let model = Model::new(prep, cluster_vertices(prep, opts, k));
+            if during_descent > 0 {
+                if let Some((t, as_it_came)) = refine_planned(prep, opts, &model, start)? {
+                    if as_it_came.is_none_or(|n| n >= t.len()) {
+                        return Ok(Ok(t));
+                    }
+                    // The clustering as it came, at the plan, is smaller than
+                    // the refined one searched: search it too, keep the smaller.
+                    return Ok(Ok(
+                        match search_model(prep, &model, opts, Effort::Estimate, start)? {
+                            Ok(searched) if searched.candidate.bytes.len() < t.len() => {
+                                Trial { model, searched }
+                            }
+                            _ => t,
+                        },
+                    ));
+                }
             }
-            Err(c) => {
-                closest = closer(closest.take(), c, opts);
-                Ok(None)
+            Ok(
+                match search_model(prep, &model, opts, Effort::Estimate, start)? {
+                    Ok(searched) => Ok(Trial { model, searched }),
+                    Err(c) => Err(c),
+                },
+            )
+        };
+        let judged: Vec<_> = if together {
+            ks.par_iter().map(|&k| judge(k)).collect()
+        } else {
+            ks.iter().map(|&k| judge(k)).collect()
+        };
+        let mut out = Vec::with_capacity(judged.len());
+        for (&k, j) in ks.iter().zip(judged) {
+            match j? {
+                Ok(trial) => {
+                    if finalists.first().is_none_or(|f| trial.len() < f.0) {
+                        hint = trial.searched.hint;
+                    }
+                    let entry = (
+                        trial.len(),
+                        k,
+                        trial.model.labels().to_vec(),
+                        trial.searched.clone(),
+                    );
+                    let at = finalists.partition_point(|f| f.0 <= entry.0);
+                    finalists.insert(at, entry);
+                    finalists.truncate(2);
+                    out.push(Some(trial));
+                }
+                Err(c) => {
+                    closest = closer(closest.take(), c, opts);
+                    out.push(None);
+                }
             }
         }
+        Ok(out)
     };
     let best = match opts.clusters {
-        ClusterCount::Fixed(k) => at(k.min(prep.anim.vertex_count))?,
+        ClusterCount::Fixed(k) => at(&[k.min(prep.anim.vertex_count)])?
+            .pop()
+            .flatten()
+            .map(|t| (t, k)),
         ClusterCount::Auto => {
             ratecontrol::descend_cluster_count(prep.anim.vertex_count, &mut at, Trial::len)?
-                .map(|(t, _)| t)
         }
     };
-    let Some(best) = best else {
+    let Some((best, best_k)) = best else {
         return Ok(Err(closest));
     };
-    let Trial { model, searched } =
-        refine_while_smaller(prep, opts, best, opts.refine_rounds - during_descent)?;
+    let rounds = opts.refine_rounds - during_descent;
+    // The runner-up, if its judged file is within `RUNNER_UP_MARGIN` of the
+    // best's: the remaining rounds may reverse their order.
+    let runner_up = finalists
+        .into_iter()
+        .find(|f| f.1 != best_k)
+        .filter(|f| rounds > 0 && (f.0 as f64) <= best.len() as f64 * (1.0 + RUNNER_UP_MARGIN))
+        .map(|(_, _, labels, searched)| Trial {
+            model: Model::new(prep, labels),
+            searched,
+        });
+    let finish = |t| refine_while_smaller(prep, opts, t, rounds);
+    let (first, second) = match runner_up {
+        None => (finish(best)?, None),
+        Some(r) if together => {
+            let (a, b) = rayon::join(|| finish(best), || finish(r));
+            (a?, Some(b?))
+        }
+        Some(r) => (finish(best)?, Some(finish(r)?)),
+    };
+    let Trial { model, searched } = match second {
+        Some(s) if s.len() < first.len() => s,
+        _ => first,
+    };
     // The full search starts over from the estimates; keep the smaller.
     let candidate = match search_model(prep, &model, opts, Effort::Full, searched.hint)? {
         Ok(last) if last.candidate.bytes.len() <= searched.candidate.bytes.len() => last.candidate,
@@ -537,6 +619,35 @@ fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
     };
     verified(prep, opts.target, model.encoded(candidate)).map(Ok)
 }
+
+/// How much larger than the best clustering's the runner-up's judged file
+/// may be for it to get the remaining refinement rounds too (3 %): one
+/// round judges a clustering, and the remaining rounds shrink some
+/// clusterings by several percent more than others (chicken at
+/// `--kg 1.0`: 4.7 % for six clusters, 1.6 % for fifteen).
+const RUNNER_UP_MARGIN: f64 = 0.03;
+
+/// Whether the cluster-count descent judges the counts of a batch at the
+/// same time ([`ratecontrol::descend_cluster_count`]): when the working
+/// memory of one more clustering in flight (its models' centred
+/// trajectories, [`EXTRA_BYTES_PER_VERTEX_FRAME`]) fits in
+/// `--segment-memory` with the segment's own. The batch's results are the
+/// same either way (each count starts from the same hint and is taken in
+/// order): this only decides whether they are computed at once.
+fn judge_together(prep: &Prepared, opts: &Options) -> bool {
+    if opts.segment_memory == 0 {
+        return true;
+    }
+    let v = prep.anim.vertex_count.max(1);
+    let frames = prep.trajectories.len() / (3 * v);
+    let per = Options::SEGMENT_BYTES_PER_VERTEX_FRAME + EXTRA_BYTES_PER_VERTEX_FRAME;
+    per.saturating_mul(v).saturating_mul(frames) <= opts.segment_memory
+}
+
+/// Bytes per vertex and frame that one more clustering judged at the same
+/// time holds: up to three models' centred trajectories (the clustering,
+/// its refinement and the refinement's second step) in `f64`.
+const EXTRA_BYTES_PER_VERTEX_FRAME: usize = 72;
 
 /// The changes of options tried when `opts` cannot meet its target, in
 /// order: a chosen basis instead of a fixed one, the finest grid, one
@@ -631,6 +742,68 @@ fn alternatives(
     })
 }
 
+/// Two assignment steps of k-subspace refinement from `model` with the
+/// basis sizes `sizes` and coefficient step `step` of an encoding: each
+/// vertex to the cluster whose subspace codes it cheapest ([`refine`]),
+/// the cluster PCAs again, then a second step against the moved clusters'
+/// own PCAs (same sizes and step), so that a round gets closer to a fixed
+/// point of the k-subspace iteration before the rate control judges it.
+/// `None` if the first step moves no vertex.
+fn reassign<'p>(
+    prep: &'p Prepared,
+    opts: &Options,
+    model: &Model<'p>,
+    sizes: &[usize],
+    step: f64,
+) -> Option<Model<'p>> {
+    let labels = refine(model, sizes, step, opts.small_part);
+    if labels == model.labels() {
+        return None;
+    }
+    let mut model = Model::new(prep, labels);
+    let again = refine(&model, sizes, step, opts.small_part);
+    if again != model.labels() {
+        model = Model::new(prep, again);
+    }
+    Some(model)
+}
+
+/// The first refinement round of a clustering that the descent judges,
+/// started from the encoding the rate control plans for it
+/// ([`ratecontrol::planned`]: the sizes and step its search would build
+/// first) instead of from a searched one, so that the clustering as it
+/// came costs no search: two assignment steps ([`reassign`]) and one
+/// estimate search of the refined clustering. With it, the size of the
+/// clustering as it came built at the plan (one file, not decoded; `None`
+/// if the format cannot hold it), for the caller to check that the
+/// refinement did not make it larger. `None` (the caller then searches the
+/// clustering as it came) if it has one cluster, nothing is planned, no
+/// vertex moves or the refined clustering misses the target.
+fn refine_planned<'p>(
+    prep: &'p Prepared,
+    opts: &Options,
+    model: &Model<'p>,
+    hint: Hint,
+) -> Result<Option<(Trial<'p>, Option<usize>)>, EncodeError> {
+    if model.cluster_count() < 2 {
+        return Ok(None);
+    }
+    let Some((sizes, step)) = ratecontrol::planned(model, goal(opts.target), opts.basis_size, hint)
+    else {
+        return Ok(None);
+    };
+    let (as_it_came, refined) = rayon::join(
+        || model.build(&sizes, step).map(|b| b.len()),
+        || reassign(prep, opts, model, &sizes, step),
+    );
+    let Some(model) = refined else {
+        return Ok(None);
+    };
+    Ok(search_model(prep, &model, opts, Effort::Estimate, hint)?
+        .ok()
+        .map(|searched| (Trial { model, searched }, as_it_came)))
+}
+
 /// Up to `rounds` rounds of k-subspace refinement, kept while the file
 /// shrinks. A round is two assignment steps (each vertex to the cluster
 /// whose subspace codes it cheapest, see [`refine`], then the cluster PCAs
@@ -647,18 +820,9 @@ fn refine_while_smaller<'p>(
         if c.sizes.len() < 2 {
             break;
         }
-        let labels = refine(&best.model, &c.sizes, c.step, opts.small_part);
-        if labels == best.model.labels() {
+        let Some(model) = reassign(prep, opts, &best.model, &c.sizes, c.step) else {
             break;
-        }
-        // A second assignment step against the moved clusters' own PCAs
-        // (same sizes and step): a round gets closer to a fixed point of
-        // the k-subspace iteration before the rate control judges it.
-        let mut model = Model::new(prep, labels);
-        let again = refine(&model, &c.sizes, c.step, opts.small_part);
-        if again != model.labels() {
-            model = Model::new(prep, again);
-        }
+        };
         let hint = best.searched.hint;
         let Ok(searched) = search_model(prep, &model, opts, Effort::Estimate, hint)? else {
             break;
@@ -834,6 +998,31 @@ mod tests {
                 assert_eq!(e.kg.to_bits(), kg.to_bits());
                 assert_eq!(e.segments.len(), e.segment_frames.len());
                 assert!(e.segments.len() >= 3);
+            }
+        }
+    }
+
+    #[test]
+    fn counts_judged_at_once_or_one_after_the_other_give_the_same_file() {
+        // 16 frames: one segment even in the smallest memory budget, which
+        // leaves no room to judge two clusterings at once.
+        let anim = animation(10, 16);
+        let at_once = Options {
+            target: crate::options::Target::Kg(0.3),
+            ..Options::default()
+        };
+        let one_by_one = Options {
+            segment_memory: 1,
+            ..at_once.clone()
+        };
+        let together = |o: &Options| judge_together(&Prepared::new(&anim, o).unwrap(), o);
+        assert!(together(&at_once) && !together(&one_by_one));
+        // (Whatever count wins, the descent judged 1 to 4 in pairs.)
+        let expected = encode(&anim, &at_once).unwrap();
+        for threads in [1, 2, 3] {
+            for o in [&at_once, &one_by_one] {
+                let e = with_threads(threads, || encode(&anim, o)).unwrap();
+                assert_eq!(e.bytes, expected.bytes, "{threads} threads");
             }
         }
     }

@@ -28,7 +28,9 @@
 //! target; [`Effort::Full`] then also walks the neighbouring levels with
 //! every candidate decoded. Every file a search returns was decoded and
 //! measured within the goal, and a search that finds none says so
-//! ([`Outcome::Missed`]) with the closest file it measured. All parallel
+//! ([`Outcome::Missed`]) with the closest file it measured. [`planned`]
+//! gives the sizes and step a search would build first, without building
+//! anything (what a clustering's first refinement starts from). All parallel
 //! evaluations are collected in a fixed order, so the result does not
 //! depend on the number of threads.
 
@@ -481,6 +483,55 @@ pub fn search<M: RateModel>(
     Ok(Outcome::Missed(closest))
 }
 
+/// The coarsest level that leaves room for quantisation (what a level
+/// search goes no coarser than), and the level a search starts from: where
+/// the last search ended, by its truncation error over the target
+/// ([`Hint::truncation`]; truncation decreases with the level).
+fn first_and_start<M: RateModel>(
+    model: &M,
+    plan: f64,
+    levels: &[f64],
+    hint: &Hint,
+) -> (usize, usize) {
+    let last = levels.len() - 1;
+    let trunc = |l: usize| model.truncation_kg(&model.sizes_at(levels[l]));
+    let first = (0..=last).find(|&l| trunc(l) < plan * 0.9).unwrap_or(last);
+    let start = (first..=last)
+        .find(|&l| trunc(l) <= hint.truncation * plan)
+        .unwrap_or(last);
+    (first, start)
+}
+
+/// The basis sizes and coefficient step that a search with `hint` would
+/// build its first file at, without building it: the level it starts from
+/// ([`Hint::truncation`]; the sizes `fixed_n` gives if set) and the step
+/// the calibrated noise model picks for what truncation leaves of the
+/// target. What the k-subspace refinement of a clustering can start from
+/// before any of its files is built. `None` if the clustering has no
+/// component or truncation alone takes the whole target at those sizes.
+pub fn planned<M: RateModel>(
+    model: &M,
+    goal: Goal,
+    fixed_n: Option<usize>,
+    hint: Hint,
+) -> Option<(Vec<usize>, f64)> {
+    let plan = planned_kg(model, goal, &hint);
+    let sizes = match fixed_n {
+        Some(n) => model.max_sizes().iter().map(|&m| n.min(m)).collect(),
+        None => {
+            let levels = model.levels();
+            if levels.is_empty() {
+                return None;
+            }
+            let (_, start) = first_and_start(model, plan, &levels, &hint);
+            model.sizes_at(levels[start])
+        }
+    };
+    let q_goal = quantization_goal(model.truncation_kg(&sizes), plan)?;
+    let step = model.step_for_quantization_kg(&sizes, q_goal) * hint.step_scale;
+    Some((sizes, step))
+}
+
 /// The level search of [`search`]: the chosen level and its file, or the
 /// closest file measured.
 #[allow(clippy::type_complexity)]
@@ -495,13 +546,7 @@ fn search_levels<M: RateModel>(
     let mut closest: Option<Closest> = None;
     let last = levels.len() - 1;
     let sizes_of = |level: usize| model.sizes_at(levels[level.min(last)]);
-    let trunc = |l: usize| model.truncation_kg(&sizes_of(l));
-    // The coarsest level that leaves room for quantisation.
-    let first = (0..=last).find(|&l| trunc(l) < plan * 0.9).unwrap_or(last);
-    // Start where the last search ended (truncation decreases with the level).
-    let start = (first..=last)
-        .find(|&l| trunc(l) <= hint.truncation * plan)
-        .unwrap_or(last);
+    let (first, start) = first_and_start(model, plan, levels, &hint);
 
     // Compass search on the estimated size: steps of `d` levels, halved
     // when neither neighbour improves.
@@ -645,45 +690,69 @@ fn search_levels<M: RateModel>(
 
 /// `--clusters auto`: a descent over the cluster count on the compressed
 /// size (thesis 3.4, 4.1). Counts grow geometrically (1, 2, 3, 4, 6, 8, 11,
-/// 16, ...) until two in a row are larger than the best or miss the target,
-/// then unit steps refine around the best. `at(k)` encodes with `k`
-/// clusters, `Ok(None)` if no setting with `k` clusters meets the target
-/// (that count is skipped: it is no answer, and no reason to stop); counts
-/// are tried one after the other, so `at` may carry state from one to the
-/// next. `size` is what is minimised. Only the best result is kept; `None`
-/// if no count tried meets the target (the growth then goes on for
-/// [`MISSES_BEFORE_GIVING_UP`] counts).
+/// 15, ...) until two in a row are larger than the best or miss the target,
+/// then unit steps refine around the best: both of its neighbours, then on
+/// in the direction that improved while it improves.
+///
+/// The counts are judged in batches: the growth two counts at a time
+/// ([`COUNTS_JUDGED_TOGETHER`]), then the best's two neighbours together,
+/// then one count at a time. `at(ks)` encodes with each count of `ks`
+/// (`Ok(None)` for a count with which no setting meets the target: that
+/// count is skipped, it is no answer and no reason to stop) and returns
+/// their results in the order of `ks`. The counts of one batch do not
+/// depend on each other's results, so `at` may judge them at the same time;
+/// it may carry state from one batch to the next. The results are taken in
+/// the order of the counts, so the counts tried and the result are those of
+/// the batches, whatever `at` runs at the same time. A batch may judge one
+/// count more than one at a time would have (the second of a pair whose
+/// first ends the growth, the second neighbour of a best whose first one
+/// improves). `size` is what is minimised. Only the best result is kept
+/// (the smaller count on a tie); `None` if no count tried meets the target
+/// (the growth then goes on for [`MISSES_BEFORE_GIVING_UP`] counts).
 pub fn descend_cluster_count<T, E>(
     vertex_count: usize,
-    mut at: impl FnMut(usize) -> Result<Option<T>, E>,
+    mut at: impl FnMut(&[usize]) -> Result<Vec<Option<T>>, E>,
     size: impl Fn(&T) -> usize,
 ) -> Result<Option<(T, usize)>, E> {
     let max_k = vertex_count.clamp(1, 256);
     let mut sizes: BTreeMap<usize, Option<usize>> = BTreeMap::new();
     let mut best: Option<(usize, usize, T)> = None;
-    let mut eval = |k: usize| -> Result<Option<usize>, E> {
-        if let Some(&n) = sizes.get(&k) {
-            return Ok(n);
-        }
-        let n = at(k)?.map(|t| {
-            let n = size(&t);
-            if best.as_ref().is_none_or(|b| n < b.0) {
-                best = Some((n, k, t));
+    // Judges the counts of `ks` not judged yet, as one batch; the sizes of
+    // all of `ks`.
+    let mut eval = |ks: &[usize]| -> Result<Vec<Option<usize>>, E> {
+        let mut todo: Vec<usize> = Vec::with_capacity(ks.len());
+        for &k in ks {
+            if !sizes.contains_key(&k) && !todo.contains(&k) {
+                todo.push(k);
             }
-            n
-        });
-        sizes.insert(k, n);
-        Ok(n)
+        }
+        if !todo.is_empty() {
+            let results = at(&todo)?;
+            debug_assert_eq!(results.len(), todo.len());
+            for (k, r) in todo.into_iter().zip(results) {
+                let n = r.map(|t| {
+                    let n = size(&t);
+                    if best.as_ref().is_none_or(|b| n < b.0) {
+                        best = Some((n, k, t));
+                    }
+                    n
+                });
+                sizes.insert(k, n);
+            }
+        }
+        Ok(ks.iter().map(|k| sizes[k]).collect())
     };
     let better = |n: Option<usize>, best: Option<(usize, usize)>| match (n, best) {
         (Some(n), Some(b)) => n < b.0,
         (Some(_), None) => true,
         (None, _) => false,
     };
-    let mut best_n: Option<(usize, usize)> = eval(1)?.map(|n| (n, 1));
+    let grow = |k: usize| ((k as f64 * 1.4).round() as usize).max(k + 1).min(max_k);
+    let mut best_n: Option<(usize, usize)> = None;
     let mut worse = 0;
-    let mut misses = usize::from(best_n.is_none());
-    let mut k = 1usize;
+    let mut misses = 0;
+    // The last count of the growth judged (0: none yet).
+    let mut k = 0usize;
     while k < max_k {
         let done = match best_n {
             Some(_) => worse >= 2,
@@ -692,30 +761,51 @@ pub fn descend_cluster_count<T, E>(
         if done {
             break;
         }
-        k = ((k as f64 * 1.4).round() as usize).max(k + 1).min(max_k);
-        let n = eval(k)?;
-        if better(n, best_n) {
-            best_n = n.map(|n| (n, k));
-            worse = 0;
-        } else if best_n.is_some() {
-            worse += 1;
-        } else {
-            misses += 1;
+        let mut batch = Vec::with_capacity(COUNTS_JUDGED_TOGETHER);
+        while batch.len() < COUNTS_JUDGED_TOGETHER && k < max_k {
+            k = if k == 0 { 1 } else { grow(k) };
+            batch.push(k);
+        }
+        for (j, n) in batch.iter().copied().zip(eval(&batch)?) {
+            if better(n, best_n) {
+                best_n = n.map(|n| (n, j));
+                worse = 0;
+            } else if best_n.is_some() {
+                worse += 1;
+            } else {
+                misses += 1;
+            }
         }
     }
     let Some(mut best_n) = best_n else {
         return Ok(None);
     };
-    // Unit steps around the best, while they improve.
-    for dir in [-1i64, 1] {
-        let mut k = best_n.1 as i64;
+    // Unit steps around the best: both neighbours at once, then on in the
+    // direction that improved, while it improves.
+    let centre = best_n.1;
+    let around: Vec<usize> = [centre.checked_sub(1), Some(centre + 1)]
+        .into_iter()
+        .flatten()
+        .filter(|&j| j >= 1 && j <= max_k)
+        .collect();
+    let mut dir = 0i64;
+    for (j, n) in around.iter().copied().zip(eval(&around)?) {
+        if let Some(n) = n {
+            if n < best_n.0 {
+                best_n = (n, j);
+                dir = if j < centre { -1 } else { 1 };
+            }
+        }
+    }
+    if dir != 0 {
         loop {
-            k += dir;
-            if k < 1 || k as usize > max_k {
+            let j = best_n.1 as i64 + dir;
+            if j < 1 || j as usize > max_k {
                 break;
             }
-            match eval(k as usize)? {
-                Some(n) if n < best_n.0 => best_n = (n, k as usize),
+            let j = j as usize;
+            match eval(&[j])?[0] {
+                Some(n) if n < best_n.0 => best_n = (n, j),
                 _ => break,
             }
         }
@@ -724,6 +814,10 @@ pub fn descend_cluster_count<T, E>(
     debug_assert_eq!(k, best_n.1);
     Ok(Some((t, k)))
 }
+
+/// Counts of the geometric growth that [`descend_cluster_count`] judges in
+/// one batch.
+pub const COUNTS_JUDGED_TOGETHER: usize = 2;
 
 /// Counts the descent tries, while none meets the target, before it gives
 /// up (1, 2, 3, 4, 6, 8 clusters).
@@ -1176,6 +1270,33 @@ mod tests {
     }
 
     #[test]
+    fn planned_is_what_a_search_builds_first() {
+        let fake = Fake::new(0.0);
+        let first = met(&fake, 0.1, None, Effort::Full).unwrap().hint;
+        for (target, fixed) in [(0.1, None), (0.3, None), (0.05, None), (0.3, Some(N))] {
+            for hint in [Hint::default(), first] {
+                let m = Counting {
+                    fake: Fake::new(0.0),
+                    built: Default::default(),
+                };
+                let (sizes, step) =
+                    planned(&m, Goal::Kg(target), fixed, hint).expect("room for quantisation");
+                assert!(m.built.lock().unwrap().is_empty(), "planned builds nothing");
+                search(&m, Goal::Kg(target), fixed, Effort::Estimate, hint).unwrap();
+                // (The first files of a level search are built in parallel.)
+                let built = m.built.into_inner().unwrap();
+                assert!(
+                    built.contains(&(sizes, step.to_bits())),
+                    "{target} {fixed:?}"
+                );
+            }
+        }
+        // Truncation alone misses the target: nothing is planned.
+        let m = Fake::new(0.0);
+        assert_eq!(planned(&m, Goal::Kg(0.5), Some(1), Hint::default()), None);
+    }
+
+    #[test]
     fn search_is_the_same_for_any_thread_count() {
         let m = Fake::new(0.0);
         let run = |threads: usize| {
@@ -1222,9 +1343,10 @@ mod tests {
         let mut calls = vec![];
         let r = descend_cluster_count(
             vertex_count,
-            |k| {
-                calls.push(k);
-                Ok::<_, ()>(size(k).map(|n| (k, n)))
+            |ks: &[usize]| {
+                assert!(!ks.is_empty() && ks.len() <= COUNTS_JUDGED_TOGETHER);
+                calls.extend_from_slice(ks);
+                Ok::<_, ()>(ks.iter().map(|&k| size(k).map(|n| (k, n))).collect())
             },
             |t: &(usize, usize)| t.1,
         )
@@ -1244,17 +1366,63 @@ mod tests {
         for best in [1usize, 2, 7, 9, 23, 60] {
             let (k, calls) = descend(10_000, |k| Some(1000 + 10 * k.abs_diff(best).pow(2)));
             assert_eq!(k, Some(best), "calls {calls:?}");
-            // Geometric growth: two worse counts past the minimum, then unit
+            // Geometric growth: two worse counts past the minimum (three
+            // when the pair that ends it starts with the second), then unit
             // steps around it; never the whole range.
             assert!(
                 calls.len() <= 2 * best.ilog2() as usize + 12,
                 "{best}: {calls:?}"
             );
             assert!(
-                calls.iter().all(|&c| c <= best * 2 + 3),
+                calls.iter().all(|&c| c <= best * 3 + 3),
                 "{best}: {calls:?}"
             );
         }
+    }
+
+    #[test]
+    fn cluster_count_descent_judges_the_growth_in_pairs_then_both_neighbours() {
+        let mut batches: Vec<Vec<usize>> = vec![];
+        let bowl = |k: usize| 1000 + 10 * k.abs_diff(9).pow(2);
+        let (t, k) = descend_cluster_count(
+            1000,
+            |ks: &[usize]| {
+                batches.push(ks.to_vec());
+                Ok::<_, ()>(ks.iter().map(|&k| Some(bowl(k))).collect())
+            },
+            |&n: &usize| n,
+        )
+        .unwrap()
+        .unwrap();
+        assert_eq!((t, k), (1000, 9));
+        // 8 is the best of the growth (11 and 15 larger); then 7 and 9
+        // together, 9 improves: on to 10, larger.
+        assert_eq!(
+            batches,
+            vec![
+                vec![1, 2],
+                vec![3, 4],
+                vec![6, 8],
+                vec![11, 15],
+                vec![7, 9],
+                vec![10]
+            ]
+        );
+        // Equal sizes: the smaller count is kept.
+        let (_, k) = descend_cluster_count(
+            1000,
+            |ks: &[usize]| {
+                Ok::<_, ()>(
+                    ks.iter()
+                        .map(|&k| Some(if k >= 3 { 5 } else { 9 }))
+                        .collect(),
+                )
+            },
+            |&n: &usize| n,
+        )
+        .unwrap()
+        .unwrap();
+        assert_eq!(k, 3);
     }
 
     #[test]
@@ -1266,7 +1434,15 @@ mod tests {
         let (k, _) = descend(100_000, |k| Some(100_000 - k));
         assert_eq!(k, Some(256));
         // A failing count fails the descent.
-        let r = descend_cluster_count(100, |k| if k == 3 { Err("no") } else { Ok(Some(k)) }, |_| 1);
+        let r = descend_cluster_count(
+            100,
+            |ks: &[usize]| {
+                ks.iter()
+                    .map(|&k| if k == 3 { Err("no") } else { Ok(Some(k)) })
+                    .collect()
+            },
+            |_| 1,
+        );
         assert_eq!(r.err(), Some("no"));
     }
 
