@@ -21,7 +21,7 @@
 
 use rayon::prelude::*;
 
-use super::distance::lp_pow;
+use super::distance::{lp_pow, lp_pow_within};
 use super::input::Points;
 
 /// Iteration cap.
@@ -127,18 +127,32 @@ pub fn initial_centres(pts: &Points, k: usize, p: f64) -> Vec<usize> {
 }
 
 /// Nearest-centre assignment; returns the number of labels changed.
-fn assign(pts: &Points, centres: &[f64], k: usize, p: f64, labels: &mut [u32]) -> usize {
+///
+/// The nearest centre (ties: the smallest cluster) is found with the
+/// vertex's current centre as the first bound: another centre's distance
+/// stops being summed once it exceeds the best so far ([`lp_pow_within`]).
+/// The sums that finish are [`lp_pow`]'s bits, so the labels are those of
+/// computing every distance in full.
+pub(super) fn assign(pts: &Points, centres: &[f64], k: usize, p: f64, labels: &mut [u32]) -> usize {
     let dim = pts.dim;
+    let centre = |c: usize| &centres[c * dim..(c + 1) * dim];
     labels
         .par_iter_mut()
         .enumerate()
         .map(|(v, l)| {
             let x = pts.row(v);
-            let mut best = (f64::INFINITY, 0u32);
+            let mut best = match (*l as usize) < k {
+                true => (lp_pow(x, centre(*l as usize), p), *l),
+                false => (f64::INFINITY, 0u32),
+            };
             for c in 0..k {
-                let d = lp_pow(x, &centres[c * dim..(c + 1) * dim], p);
-                if d < best.0 {
-                    best = (d, c as u32);
+                if c as u32 == best.1 && best.0.is_finite() {
+                    continue;
+                }
+                if let Some(d) = lp_pow_within(x, centre(c), p, best.0) {
+                    if d < best.0 || (d == best.0 && (c as u32) < best.1) {
+                        best = (d, c as u32);
+                    }
                 }
             }
             let changed = *l != best.1;

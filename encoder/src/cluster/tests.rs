@@ -588,3 +588,82 @@ fn large_mesh_all_methods() {
         println!("V={v} {:>18}: {:.3?} K'={k}", m.name(), t.elapsed());
     }
 }
+
+#[test]
+fn a_bounded_distance_is_the_full_one_or_over_the_bound() {
+    use super::distance::{lp_pow, lp_pow_within};
+    let a: Vec<f64> = (0..37)
+        .map(|i| ((i * 7919) % 101) as f64 / 13.0 - 3.0)
+        .collect();
+    let b: Vec<f64> = (0..37)
+        .map(|i| ((i * 104_729) % 97) as f64 / 11.0 - 4.0)
+        .collect();
+    for p in [1.0, 1.5, 2.0, 3.0] {
+        let full = lp_pow(&a, &b, p);
+        for bound in [
+            0.0,
+            full * 0.25,
+            full * 0.999,
+            full,
+            full * 1.001,
+            f64::INFINITY,
+        ] {
+            match lp_pow_within(&a, &b, p, bound) {
+                Some(d) => {
+                    assert!(full <= bound, "p {p}: {full} given over {bound}");
+                    assert_eq!(d.to_bits(), full.to_bits(), "p {p}");
+                }
+                None => assert!(full > bound, "p {p}: {full} refused under {bound}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn the_bounded_assignment_is_the_full_one() {
+    // Every distance summed in full, ties to the smallest cluster: what
+    // the assignment, which starts from the current label and stops
+    // distances over the best, must reproduce.
+    use super::distance::lp_pow;
+    let (n, dim) = (300, 7);
+    let data: Vec<f64> = (0..n * dim)
+        .map(|i| (((i * 2_654_435_761usize) >> 7) % 50) as f64 / 10.0)
+        .collect();
+    let points = input::Points {
+        data: std::borrow::Cow::Borrowed(&data[..]),
+        n,
+        dim,
+    };
+    for p in [1.0, 2.0, 1.5] {
+        for k in [1, 4, 9] {
+            // Centres on points (exact ties with those points' neighbours
+            // happen: the values are on a coarse grid).
+            let centres: Vec<f64> = (0..k)
+                .flat_map(|c| data[(c * 31 % n) * dim..][..dim].to_vec())
+                .collect();
+            for start in [u32::MAX, 0, 3] {
+                let mut labels: Vec<u32> = (0..n as u32)
+                    .map(|v| {
+                        if start == u32::MAX {
+                            start
+                        } else {
+                            (v + start) % k as u32
+                        }
+                    })
+                    .collect();
+                kmeans::assign(&points, &centres, k, p, &mut labels);
+                for v in 0..n {
+                    let x = &data[v * dim..(v + 1) * dim];
+                    let mut best = (f64::INFINITY, 0u32);
+                    for c in 0..k {
+                        let d = lp_pow(x, &centres[c * dim..(c + 1) * dim], p);
+                        if d < best.0 {
+                            best = (d, c as u32);
+                        }
+                    }
+                    assert_eq!(labels[v], best.1, "p {p}, k {k}, start {start}, vertex {v}");
+                }
+            }
+        }
+    }
+}
