@@ -5,8 +5,8 @@
 //! clustering by an estimate search; `ClusterCount::Auto` descends over the
 //! count (thesis 3.4, 4.1), two counts at a time when memory allows,
 //! skipping counts that cannot meet the target. The best clustering, and a
-//! runner-up close to it, are refined further while the file shrinks, and
-//! the smaller gets the full search.
+//! runner-up close to it when memory lets both run at once, are refined
+//! further while the file shrinks, and the smaller gets the full search.
 //!
 //! Whatever the target and the path (a fixed or searched basis, a fixed or
 //! searched cluster count, refined or not), the file returned has been
@@ -454,9 +454,10 @@ fn search_model(
 ///
 /// Every clustering tried is refined once (`refine_planned`) and judged
 /// by an [`Effort::Estimate`] search (the levels compared on undecoded
-/// files, the winner decoded). The best clustering and a runner-up within
-/// `RUNNER_UP_MARGIN` (3 %) of it get the remaining refinement rounds; the
-/// smaller of the two gets an [`Effort::Full`] search. The searches of a
+/// files, the winner decoded). The best clustering, and a runner-up within
+/// `RUNNER_UP_MARGIN` (3 %) of it when memory lets both run at once, get
+/// the remaining refinement rounds; the smaller of the two gets an
+/// [`Effort::Full`] search. The searches of a
 /// batch of counts start from what the best clustering judged before it
 /// learned ([`Hint`]), so that they do not depend on each other: the
 /// counts of a batch are judged at the same time when memory allows
@@ -560,11 +561,16 @@ fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
     };
     let rounds = opts.refine_rounds - during_descent;
     // The runner-up, if its judged file is within `RUNNER_UP_MARGIN` of the
-    // best's: the remaining rounds may reverse their order.
+    // best's: the remaining rounds may reverse their order. Only when its
+    // rounds run beside the best's (memory allows two clusterings at once):
+    // one after the other they would double the time of the rounds for a
+    // file that is mostly the same (30k x 800: 12 s more, the same bytes).
     let runner_up = finalists
         .into_iter()
         .find(|f| f.1 != best_k)
-        .filter(|f| rounds > 0 && (f.0 as f64) <= best.len() as f64 * (1.0 + RUNNER_UP_MARGIN))
+        .filter(|f| {
+            together && rounds > 0 && (f.0 as f64) <= best.len() as f64 * (1.0 + RUNNER_UP_MARGIN)
+        })
         .map(|(_, _, labels, searched)| Trial {
             model: Model::new(prep, labels),
             searched,
@@ -572,11 +578,10 @@ fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
     let finish = |t| refine_while_smaller(prep, opts, t, rounds);
     let (first, second) = match runner_up {
         None => (finish(best)?, None),
-        Some(r) if together => {
+        Some(r) => {
             let (a, b) = rayon::join(|| finish(best), || finish(r));
             (a?, Some(b?))
         }
-        Some(r) => (finish(best)?, Some(finish(r)?)),
     };
     let Trial { model, searched } = match second {
         Some(s) if s.len() < first.len() => s,
