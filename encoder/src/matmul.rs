@@ -37,58 +37,38 @@ pub(crate) fn product(a: &[f64], m: usize, k: usize, b: &[f64], n: usize) -> DMa
 /// column-major): one triangle computed, the other mirrored (exactly
 /// symmetric).
 pub(crate) fn gram_of_columns(a: &[f64], rows: usize, cols: usize) -> DMatrix<f64> {
-    assert_eq!(a.len(), rows * cols, "not {rows} x {cols}");
-    let mut g = DMatrix::<f64>::zeros(cols, cols);
-    #[cfg(feature = "faer")]
-    {
-        use faer::linalg::matmul::triangular::{matmul, BlockStructure};
-        if rows > 0 && cols > 0 {
-            let a = faer::MatRef::from_column_major_slice(a, rows, cols);
-            let dst = faer::MatMut::from_column_major_slice_mut(g.as_mut_slice(), cols, cols);
-            matmul(
-                dst,
-                BlockStructure::TriangularLower,
-                faer::Accum::Replace,
-                a.transpose(),
-                BlockStructure::Rectangular,
-                a,
-                BlockStructure::Rectangular,
-                1.0,
-                faer::Par::Seq,
-            );
-        }
-    }
-    #[cfg(not(feature = "faer"))]
-    {
-        let a = nalgebra::DMatrixView::<f64>::from_slice(a, rows, cols);
-        g.gemm_tr(1.0, &a, &a, 0.0);
-    }
-    for j in 0..cols {
-        for i in j + 1..cols {
-            g[(j, i)] = g[(i, j)];
-        }
-    }
-    g
+    gram(a, rows, cols, false)
 }
 
 /// The Gram matrix `a a^T` of the rows of `a` (`rows x cols`,
 /// column-major), as [`gram_of_columns`].
 pub(crate) fn gram_of_rows(a: &[f64], rows: usize, cols: usize) -> DMatrix<f64> {
+    gram(a, rows, cols, true)
+}
+
+/// [`gram_of_rows`] if `of_rows`, else [`gram_of_columns`].
+fn gram(a: &[f64], rows: usize, cols: usize, of_rows: bool) -> DMatrix<f64> {
     assert_eq!(a.len(), rows * cols, "not {rows} x {cols}");
-    let mut g = DMatrix::<f64>::zeros(rows, rows);
+    let n = if of_rows { rows } else { cols };
+    let mut g = DMatrix::<f64>::zeros(n, n);
     #[cfg(feature = "faer")]
     {
         use faer::linalg::matmul::triangular::{matmul, BlockStructure};
         if rows > 0 && cols > 0 {
             let a = faer::MatRef::from_column_major_slice(a, rows, cols);
-            let dst = faer::MatMut::from_column_major_slice_mut(g.as_mut_slice(), rows, rows);
+            let (lhs, rhs) = if of_rows {
+                (a, a.transpose())
+            } else {
+                (a.transpose(), a)
+            };
+            let dst = faer::MatMut::from_column_major_slice_mut(g.as_mut_slice(), n, n);
             matmul(
                 dst,
                 BlockStructure::TriangularLower,
                 faer::Accum::Replace,
-                a,
+                lhs,
                 BlockStructure::Rectangular,
-                a.transpose(),
+                rhs,
                 BlockStructure::Rectangular,
                 1.0,
                 faer::Par::Seq,
@@ -98,10 +78,14 @@ pub(crate) fn gram_of_rows(a: &[f64], rows: usize, cols: usize) -> DMatrix<f64> 
     #[cfg(not(feature = "faer"))]
     {
         let a = nalgebra::DMatrixView::<f64>::from_slice(a, rows, cols);
-        g.gemm(1.0, &a, &a.transpose(), 0.0);
+        if of_rows {
+            g.gemm(1.0, &a, &a.transpose(), 0.0);
+        } else {
+            g.gemm_tr(1.0, &a, &a, 0.0);
+        }
     }
-    for j in 0..rows {
-        for i in j + 1..rows {
+    for j in 0..n {
+        for i in j + 1..n {
             g[(j, i)] = g[(i, j)];
         }
     }
