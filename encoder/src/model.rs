@@ -9,7 +9,7 @@ use crate::bitstream::container::{self, Header};
 use crate::bitstream::{bases, clusters};
 use crate::error::{EncodeError, Reached, Unreachable};
 use crate::options::Target;
-use crate::pca::Pca;
+use crate::pca::{self, Pca};
 use crate::prepare::Prepared;
 use crate::quantize::{quantize_centred, QuantCluster, QuantParams};
 use crate::ratecontrol::{self, Candidate, Effort, Goal, Hint, Measured, Outcome, RateModel};
@@ -133,54 +133,42 @@ impl<'p> Model<'p> {
             for (v, &l) in labels.iter().enumerate() {
                 members[l as usize].push(v as u32);
             }
-            let fitted: Vec<(Vec<f64>, Pca)> = if k == 1 {
-                vec![(prep.trajectories.clone(), prep.global.clone())]
+            let pcas: Vec<Pca> = if k == 1 {
+                vec![prep.global.clone()]
             } else {
                 members
                     .par_iter()
                     .map(|m| {
                         let r = prep.subspace_rank();
-                        let mut rows = Vec::with_capacity(m.len() * dim);
                         let mut coords = Vec::with_capacity(m.len() * r);
                         for &v in m {
                             let v = v as usize;
-                            rows.extend_from_slice(&prep.trajectories[v * dim..(v + 1) * dim]);
                             coords.extend_from_slice(&prep.coords[v * r..(v + 1) * r]);
                         }
+                        let mean =
+                            pca::row_mean(m.iter().map(|&v| prep.trajectory(v as usize)), dim);
                         // The energy the left-out components may carry: this
                         // cluster's share (by vertex count) of `tail_energy`.
                         let tail =
                             prep.tail_energy * m.len() as f64 / prep.anim.vertex_count as f64;
-                        let pca = Pca::fit_in_subspace(
-                            &rows,
-                            dim,
+                        Pca::fit_in_subspace(
+                            mean,
                             &coords,
                             &prep.frame,
                             CLUSTER_MAX_BASIS,
                             tail,
                             prep.min_basis,
-                        );
-                        (rows, pca)
+                        )
                     })
                     .collect()
             };
-            let (rows, pcas): (Vec<Vec<f64>>, Vec<Pca>) = fitted.into_iter().unzip();
             let window = prep.window.clone();
             let coded: Vec<Pca> = pcas.iter().map(|p| cut(p, window.clone())).collect();
-            let centred: Vec<Vec<f64>> = rows
-                .into_par_iter()
+            let (centred, energies): (Vec<Vec<f64>>, Vec<f64>) = members
+                .iter()
                 .zip(&coded)
-                .map(|(r, p)| centred_rows(r, dim, window.clone(), &p.mean))
-                .collect();
-            let own = 3 * window.len();
-            let energies = centred
-                .par_iter()
-                .map(|r| {
-                    r.chunks_exact(own)
-                        .map(|t| t.iter().map(|x| x * x).sum::<f64>())
-                        .sum()
-                })
-                .collect();
+                .map(|(m, p)| centred_rows(prep, m, &p.mean))
+                .unzip();
             Model {
                 prep,
                 labels,
@@ -562,29 +550,26 @@ fn cut(pca: &Pca, window: Range<usize>) -> Pca {
     }
 }
 
-/// The frames `window` of trajectories of `dim` values each (row-major),
-/// minus `mean` (the values of [`crate::quantize::centre`]): in place when
-/// the window is every frame, so that the cluster's trajectories are
-/// copied once per model, not twice.
-fn centred_rows(mut rows: Vec<f64>, dim: usize, window: Range<usize>, mean: &[f64]) -> Vec<f64> {
-    if window.len() * 3 != dim {
-        return crate::quantize::centre(&cut_rows(rows, dim, window), mean);
-    }
-    for r in rows.chunks_exact_mut(mean.len().max(1)) {
-        for (x, m) in r.iter_mut().zip(mean) {
-            *x -= m;
-        }
-    }
-    rows
-}
-
-/// The frames `window` of trajectories of `dim` values each (row-major).
-fn cut_rows(rows: Vec<f64>, dim: usize, window: Range<usize>) -> Vec<f64> {
-    if window.len() * 3 == dim {
-        return rows;
-    }
-    let cols = 3 * window.start..3 * window.end;
-    rows.chunks_exact(dim.max(1))
-        .flat_map(|t| t[cols.clone()].iter().copied())
-        .collect()
+/// The frames the file codes ([`Prepared::window`]) of the trajectories of
+/// `members`, minus `mean` (the cluster's mean over those frames), row-major,
+/// read once from the prepared trajectories; with the total squared value
+/// (the cluster's energy, summed row by row in member order).
+fn centred_rows(prep: &Prepared, members: &[u32], mean: &[f64]) -> (Vec<f64>, f64) {
+    let cols = 3 * prep.window.start..3 * prep.window.end;
+    let own = cols.len();
+    let mut out = vec![0.0; members.len() * own];
+    let row_energies: Vec<f64> = out
+        .par_chunks_mut(own.max(1))
+        .zip(members.par_iter())
+        .map(|(row, &v)| {
+            let t = &prep.trajectory(v as usize)[cols.clone()];
+            let mut energy = 0.0;
+            for ((x, &y), m) in row.iter_mut().zip(t).zip(mean) {
+                *x = y - m;
+                energy += *x * *x;
+            }
+            energy
+        })
+        .collect();
+    (out, row_energies.iter().sum())
 }

@@ -76,13 +76,13 @@ impl Pca {
         pca
     }
 
-    /// PCA of a subset of trajectories (`rows`, `dim` values each) whose
-    /// coordinates on the orthonormal columns of `frame` (`dim x r`) are
-    /// `coords` (row-major, `r` each): the eigen problem is solved in that
-    /// `r`-dimensional subspace (or on the rows' own Gram matrix when there
-    /// are fewer rows than `r`), so a cluster's PCA costs `O(r^3)` instead of
-    /// `O(dim^3)`. The mean is the rows' exact mean; the basis is exact
-    /// within the subspace.
+    /// PCA of a subset of trajectories whose exact mean is `mean` ([`row_mean`])
+    /// and whose coordinates on the orthonormal columns of `frame` (`dim x
+    /// r`) are `coords` (row-major, `r` each): the eigen problem is solved in
+    /// that `r`-dimensional subspace (or on the rows' own Gram matrix when
+    /// there are fewer rows than `r`), so a cluster's PCA costs `O(r^3)`
+    /// instead of `O(dim^3)`, and the trajectories themselves are not read
+    /// (nor copied). The basis is exact within the subspace.
     ///
     /// With `tail > 0`, only the leading components are computed (see
     /// `leading_eigen`): enough that the energy of the ones left out is at
@@ -93,8 +93,7 @@ impl Pca {
     /// of every clustering the rate search judges fits each of its
     /// clusters here.
     pub fn fit_in_subspace(
-        rows: &[f64],
-        dim: usize,
+        mean: Vec<f64>,
         coords: &[f64],
         frame: &DMatrix<f64>,
         max_basis: usize,
@@ -102,8 +101,7 @@ impl Pca {
         min_basis: usize,
     ) -> Pca {
         let r = frame.ncols();
-        let n = rows.len() / dim;
-        let mean = column_mean(rows, dim);
+        let n = if r == 0 { 0 } else { coords.len() / r };
         let ybar = column_mean(coords, r);
         let y = DMatrix::<f64>::from_fn(n, r, |i, j| coords[i * r + j] - ybar[j]);
         let keep = max_basis.min(r).min(n);
@@ -222,9 +220,15 @@ fn gram(a: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 fn column_mean(rows: &[f64], dim: usize) -> Vec<f64> {
+    row_mean(rows.chunks_exact(dim.max(1)), dim)
+}
+
+/// Mean of rows of `dim` values each, summed in the order given (the same
+/// sums as [`column_mean`] over those rows copied one after the other).
+pub fn row_mean<'a>(rows: impl Iterator<Item = &'a [f64]>, dim: usize) -> Vec<f64> {
     let mut mean = vec![0.0; dim];
     let mut n = 0usize;
-    for r in rows.chunks_exact(dim.max(1)) {
+    for r in rows {
         for (m, x) in mean.iter_mut().zip(r) {
             *m += x;
         }
@@ -490,7 +494,7 @@ mod tests {
         assert_eq!(e.mesh.welded, 1);
         assert_eq!(e.basis_sizes.len(), 1);
         let empty = DMatrix::<f64>::zeros(15, 0);
-        let p = Pca::fit_in_subspace(&[0.0; 30], 15, &[], &empty, 8, 0.0, 0);
+        let p = Pca::fit_in_subspace(vec![0.0; 15], &[], &empty, 8, 0.0, 0);
         assert!(p.basis.is_empty() && p.eigenvalues.is_empty());
     }
 
@@ -523,7 +527,7 @@ mod tests {
                 })
                 .collect();
             let a = Pca::fit(&sub, dim, dim);
-            let b = Pca::fit_in_subspace(&sub, dim, &coords, &frame, dim, 0.0, 0);
+            let b = Pca::fit_in_subspace(column_mean(&sub, dim), &coords, &frame, dim, 0.0, 0);
             for (x, y) in a.eigenvalues.iter().zip(&b.eigenvalues).take(3) {
                 assert!((x - y).abs() <= 1e-6 * a.eigenvalues[0], "{x} vs {y}");
             }

@@ -282,6 +282,13 @@ impl<'a> Prepared<'a> {
     pub(crate) fn subspace_rank(&self) -> usize {
         self.frame.ncols()
     }
+
+    /// The trajectory of geometry vertex `v` (grid units, every prepared
+    /// frame: `3F` values).
+    pub(crate) fn trajectory(&self, v: usize) -> &[f64] {
+        let dim = 3 * self.anim.frame_count;
+        &self.trajectories[v * dim..(v + 1) * dim]
+    }
 }
 
 /// Trajectories of all vertices in grid units, row-major V x 3F.
