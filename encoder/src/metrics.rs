@@ -95,6 +95,7 @@ impl<'a> ErrorAccumulator<'a> {
 /// count), giving the same figure for every number of threads, so that
 /// decisions taken on it are too.
 const SUM_BLOCK: usize = 4096;
+const _: () = assert!(SUM_BLOCK % LANES == 0, "a block holds whole lane rows");
 
 /// The sums behind an [`ErrorReport`], over original and decoded values
 /// that arrive a stretch at a time (the streaming encoder's check of a
@@ -108,19 +109,62 @@ pub struct ErrorSums {
     /// Sums of the blocks completed, in block order.
     done: (f64, f64, f64),
     /// Sums of the block under way.
-    open: (f64, f64, f64),
+    open: Lanes,
 }
 
-/// Squared, absolute and largest differences of one stretch, from `start`.
-fn block_sums(start: (f64, f64, f64), a: &[f32], b: &[f32]) -> (f64, f64, f64) {
-    let (mut sq, mut abs, mut max) = start;
-    for (x, y) in a.iter().zip(b) {
-        let d = (*x as f64 - *y as f64).abs();
-        sq += d * d;
-        abs += d;
-        max = max.max(d);
+/// Independent partial sums of a block: value `i` of a block goes to lane
+/// `i % LANES`, wherever the stretches it arrives in begin, and the lanes
+/// are added up in lane order when the block closes. Eight chains of
+/// additions instead of one: the loop is vectorised rather than bound by
+/// the latency of one floating-point sum.
+const LANES: usize = 8;
+
+/// Squared, absolute and largest differences, per lane.
+#[derive(Debug, Clone, Copy, Default)]
+struct Lanes {
+    sq: [f64; LANES],
+    abs: [f64; LANES],
+    max: [f64; LANES],
+}
+
+impl Lanes {
+    #[inline(always)]
+    fn one(&mut self, lane: usize, x: f32, y: f32) {
+        let d = (x as f64 - y as f64).abs();
+        self.sq[lane] += d * d;
+        self.abs[lane] += d;
+        self.max[lane] = self.max[lane].max(d);
     }
-    (sq, abs, max)
+
+    /// Adds a stretch whose first value falls in lane `lane`.
+    fn add(&mut self, lane: usize, a: &[f32], b: &[f32]) {
+        let head = ((LANES - lane) % LANES).min(a.len());
+        for (i, (x, y)) in a[..head].iter().zip(&b[..head]).enumerate() {
+            self.one(lane + i, *x, *y);
+        }
+        let (mut ca, mut cb) = (a[head..].chunks_exact(LANES), b[head..].chunks_exact(LANES));
+        for (x, y) in (&mut ca).zip(&mut cb) {
+            let (x, y): (&[f32; LANES], &[f32; LANES]) = (
+                x.try_into().expect("lane chunk"),
+                y.try_into().expect("lane chunk"),
+            );
+            for l in 0..LANES {
+                self.one(l, x[l], y[l]);
+            }
+        }
+        for (l, (x, y)) in ca.remainder().iter().zip(cb.remainder()).enumerate() {
+            self.one(l, *x, *y);
+        }
+    }
+
+    /// The block's sums: the lanes added in lane order.
+    fn total(&self) -> (f64, f64, f64) {
+        let mut t = (0.0, 0.0, 0.0f64);
+        for l in 0..LANES {
+            t = (t.0 + self.sq[l], t.1 + self.abs[l], t.2.max(self.max[l]));
+        }
+        t
+    }
 }
 
 fn add_sums(a: (f64, f64, f64), b: (f64, f64, f64)) -> (f64, f64, f64) {
@@ -135,21 +179,26 @@ impl ErrorSums {
         let (original, decoded) = (&original[..n], &decoded[..n]);
         // The rest of the block under way.
         let head = ((SUM_BLOCK - self.values % SUM_BLOCK) % SUM_BLOCK).min(n);
-        self.open = block_sums(self.open, &original[..head], &decoded[..head]);
+        self.open
+            .add(self.values % LANES, &original[..head], &decoded[..head]);
         self.values += head;
         if head > 0 && self.values.is_multiple_of(SUM_BLOCK) {
-            self.done = add_sums(self.done, self.open);
-            self.open = Default::default();
+            self.done = add_sums(self.done, self.open.total());
+            self.open = Lanes::default();
         }
         let (a, b) = (&original[head..], &decoded[head..]);
         let whole = a.len() / SUM_BLOCK * SUM_BLOCK;
         let parts: Vec<(f64, f64, f64)> = a[..whole]
             .par_chunks(SUM_BLOCK)
             .zip(b[..whole].par_chunks(SUM_BLOCK))
-            .map(|(a, b)| block_sums(Default::default(), a, b))
+            .map(|(a, b)| {
+                let mut block = Lanes::default();
+                block.add(0, a, b);
+                block.total()
+            })
             .collect();
         self.done = parts.iter().fold(self.done, |s, p| add_sums(s, *p));
-        self.open = block_sums(self.open, &a[whole..], &b[whole..]);
+        self.open.add(0, &a[whole..], &b[whole..]);
         self.values += a.len();
     }
 
@@ -159,7 +208,7 @@ impl ErrorSums {
         let (sq, abs, max) = if self.values.is_multiple_of(SUM_BLOCK) {
             self.done
         } else {
-            add_sums(self.done, self.open)
+            add_sums(self.done, self.open.total())
         };
         let values = self.values.max(1) as f64;
         let mean_abs = abs / values;
@@ -511,4 +560,78 @@ fn diameter(frame: &[f32]) -> f64 {
         })
         .reduce(|| 0.0, f64::max)
         .sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn values(n: usize, seed: u32) -> Vec<f32> {
+        let mut x = seed;
+        (0..n)
+            .map(|_| {
+                x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                (x >> 8) as f32 / (1 << 20) as f32 - 8.0
+            })
+            .collect()
+    }
+
+    fn sums(s: &ErrorSums) -> (u64, u64, u64) {
+        let (sq, abs, max) = if s.values.is_multiple_of(SUM_BLOCK) {
+            s.done
+        } else {
+            add_sums(s.done, s.open.total())
+        };
+        (sq.to_bits(), abs.to_bits(), max.to_bits())
+    }
+
+    #[test]
+    fn error_sums_do_not_depend_on_the_stretches() {
+        let n = 3 * SUM_BLOCK + 1_234;
+        let (a, b) = (values(n, 1), values(n, 2));
+        let mut whole = ErrorSums::default();
+        whole.add(&a, &b);
+        for cuts in [
+            vec![1, 2, 3],
+            vec![7, SUM_BLOCK - 1, SUM_BLOCK + 5],
+            vec![SUM_BLOCK, 2 * SUM_BLOCK + 3],
+            (1..40).map(|i| i * 331).collect(),
+        ] {
+            let mut parts = ErrorSums::default();
+            let mut from = 0;
+            for &to in cuts.iter().chain([n].iter()) {
+                parts.add(&a[from..to], &b[from..to]);
+                from = to;
+            }
+            assert_eq!(parts.values, n);
+            assert_eq!(sums(&parts), sums(&whole), "cuts {cuts:?}");
+        }
+    }
+
+    #[test]
+    fn error_sums_are_the_plain_sums() {
+        for n in [0, 5, LANES, SUM_BLOCK - 3, 2 * SUM_BLOCK + 77] {
+            let (a, b) = (values(n, 3), values(n, 4));
+            let mut s = ErrorSums::default();
+            s.add(&a, &b);
+            let (sq, abs, max) = a
+                .iter()
+                .zip(&b)
+                .fold((0.0f64, 0.0f64, 0.0f64), |t, (x, y)| {
+                    let d = (*x as f64 - *y as f64).abs();
+                    (t.0 + d * d, t.1 + d, t.2.max(d))
+                });
+            let (gsq, gabs, gmax) = (
+                f64::from_bits(sums(&s).0),
+                f64::from_bits(sums(&s).1),
+                f64::from_bits(sums(&s).2),
+            );
+            assert!((gsq - sq).abs() <= 1e-12 * sq.max(1.0), "{gsq} vs {sq}");
+            assert!(
+                (gabs - abs).abs() <= 1e-12 * abs.max(1.0),
+                "{gabs} vs {abs}"
+            );
+            assert_eq!(gmax, max);
+        }
+    }
 }
