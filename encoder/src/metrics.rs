@@ -143,15 +143,25 @@ impl Lanes {
             self.one(lane + i, *x, *y);
         }
         let (mut ca, mut cb) = (a[head..].chunks_exact(LANES), b[head..].chunks_exact(LANES));
+        // In locals, so that the lanes stay in registers through the loop.
+        let (mut sq, mut abs, mut max) = (self.sq, self.abs, self.max);
         for (x, y) in (&mut ca).zip(&mut cb) {
             let (x, y): (&[f32; LANES], &[f32; LANES]) = (
                 x.try_into().expect("lane chunk"),
                 y.try_into().expect("lane chunk"),
             );
             for l in 0..LANES {
-                self.one(l, x[l], y[l]);
+                let d = (x[l] as f64 - y[l] as f64).abs();
+                sq[l] += d * d;
+                abs[l] += d;
+                // As `f64::max` (a NaN never replaces the largest so far),
+                // without its NaN test.
+                if d > max[l] {
+                    max[l] = d;
+                }
             }
         }
+        (self.sq, self.abs, self.max) = (sq, abs, max);
         for (l, (x, y)) in ca.remainder().iter().zip(cb.remainder()).enumerate() {
             self.one(l, *x, *y);
         }
