@@ -339,9 +339,11 @@ fn leading_eigen_or_all(
                 // in the noise: the rate control then trusted a truncation
                 // error 8,000 times too small). Each vector must carry its
                 // value's energy, or the dense solver answers.
+                // (One product for every vector: a blocked kernel, not
+                // `count` matrix-vector products.)
+                let gv = g * &vecs;
                 let honest = (0..count).all(|i| {
-                    let v = vecs.column(i);
-                    let energy = v.dot(&(g * v));
+                    let energy = vecs.column(i).dot(&gv.column(i));
                     (energy - theta[i]).abs() <= RITZ_ENERGY_TOL * trace
                 });
                 if !honest {
