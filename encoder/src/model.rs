@@ -269,9 +269,10 @@ impl<'p> Model<'p> {
         // leave the second thread idle here).
         let ((clus, coef), (basi, mean)) = rayon::join(
             || {
-                let predicted = choose_predicted(traversal, max_basis, &coef_of);
+                let laid = traversal.lay(coef_of);
+                let predicted = choose_predicted(&laid, max_basis);
                 let clus = clusters::chunk(&clusters, traversal);
-                (clus, coefficients::chunk(traversal, &predicted, coef_of))
+                (clus, coefficients::chunk(&laid, &predicted))
             },
             || bases::chunks(&clusters, frames),
         );

@@ -158,6 +158,23 @@ enum Overflow {
     NonFinite,
 }
 
+/// `x.round() as i32` (half away from zero, saturating, NaN to 0): the
+/// same integer, from the truncation and the fraction it leaves (exact
+/// below 2^31) instead of a call to libm's `round`, for the basis values
+/// and coefficients every candidate build rounds.
+#[inline]
+fn round_i32(x: f64) -> i32 {
+    if x.abs() < f64::from(i32::MAX) {
+        let t = x as i32;
+        // Exact: `t` and `x` are within a factor two of each other (or `t`
+        // is zero).
+        let fraction = x - f64::from(t);
+        t + i32::from(fraction >= 0.5) - i32::from(fraction <= -0.5)
+    } else {
+        x.round() as i32
+    }
+}
+
 /// Ratio below which a direction of the dequantised basis counts as
 /// missing in the coefficients' least-squares solve (relative to the
 /// largest eigenvalue of its Gram matrix, about 1).
@@ -210,7 +227,7 @@ fn quantize_with_shift(
             step = (step - (step / 64.0).ceil()).max(1.0);
         }
         for (s, c) in series.iter_mut().zip(&column) {
-            *s = (c / step).round() as i32;
+            *s = round_i32(c / step);
         }
         basis_predictors.push(best_predictor(&series, frames));
         let m = step as i32;
@@ -274,7 +291,7 @@ fn quantize_with_shift(
         }
         // `c` is `n x members`, column-major: each member's coefficients
         // lie together, in the order they are stored.
-        c.iter().map(|x| (x / sigma).round() as i32).collect()
+        c.iter().map(|x| round_i32(x / sigma)).collect()
     };
     Ok(QuantCluster {
         n,
@@ -426,15 +443,23 @@ impl QuantCluster {
         if n == 0 {
             return 0;
         }
-        let mut coef = vec![0i64; n];
-        for (i, &c) in self.coefs.iter().enumerate() {
-            coef[i % n] = coef[i % n].max(i64::from(c).abs());
-        }
-        let mut basis = vec![0i64; n];
-        for (i, &b) in self.basis.iter().enumerate() {
-            basis[i % n] = basis[i % n].max(i64::from(b).abs());
-        }
-        let sum: i64 = coef.iter().zip(&basis).map(|(c, b)| c * b).sum();
+        // Each component's largest magnitude, a row (a member's
+        // coefficients, a basis row) at a time.
+        let largest = |values: &[i32]| {
+            let mut most = vec![0u32; n];
+            for row in values.chunks_exact(n) {
+                for (m, &x) in most.iter_mut().zip(row) {
+                    *m = (*m).max(x.unsigned_abs());
+                }
+            }
+            most
+        };
+        let (coef, basis) = (largest(&self.coefs), largest(&self.basis));
+        let sum: i64 = coef
+            .iter()
+            .zip(&basis)
+            .map(|(&c, &b)| i64::from(c) * i64::from(b))
+            .sum();
         sum + (1i64 << self.shift >> 1)
     }
 
@@ -442,10 +467,22 @@ impl QuantCluster {
     /// `3F` rows of the sum of its components' widths (FORMAT.md section 7).
     pub fn packed_basis_words(&self, frames: usize) -> usize {
         let rows = 3 * frames;
-        let row_bits: usize = (0..self.n)
+        let n = self.n;
+        // Every basis value is its step times the value the decoder packs:
+        // the column's widest packed value is its largest or its smallest
+        // over the step (the division is exact), so two divisions per
+        // column give the width, not one per value.
+        let (mut high, mut low) = (vec![0i32; n], vec![0i32; n]);
+        for row in self.basis.chunks_exact(n.max(1)).take(rows) {
+            for ((h, l), &x) in high.iter_mut().zip(&mut low).zip(row) {
+                *h = (*h).max(x);
+                *l = (*l).min(x);
+            }
+        }
+        let row_bits: usize = (0..n)
             .map(|k| {
                 let step = self.basis_steps[k] as i32;
-                value_width((0..rows).map(|r| self.basis[r * self.n + k] / step)) as usize
+                value_width([high[k] / step, low[k] / step].into_iter()) as usize
             })
             .sum();
         packed_words(rows, row_bits)
@@ -723,6 +760,101 @@ mod tests {
             }
         }
         out
+    }
+
+    /// [`round_i32`] is `round() as i32` on halves, near-halves, integers,
+    /// the ends of the `i32` range and beyond, NaN and random values.
+    #[test]
+    fn round_i32_is_round_as_i32() {
+        let mut cases: Vec<f64> = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            4503599627370495.5,
+            f64::from(i32::MAX),
+            f64::from(i32::MAX) - 0.5,
+            f64::from(i32::MAX) - 0.7,
+            f64::from(i32::MIN),
+            f64::from(i32::MIN) + 0.5,
+            f64::from(i32::MIN) - 0.5,
+            f64::from(i32::MIN) + 0.3,
+            3e9,
+            -3e9,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MIN_POSITIVE,
+            1e-300,
+        ];
+        for i in -2000..2000 {
+            let x = f64::from(i) * 0.5;
+            cases.extend([x, x.next_up(), x.next_down()]);
+        }
+        let mut seed = 7u64;
+        for _ in 0..20_000 {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let unit = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            cases.push(unit * 10f64.powi((seed % 12) as i32));
+        }
+        for x in cases {
+            assert_eq!(round_i32(x), x.round() as i32, "{x:e}");
+        }
+    }
+
+    /// The packed basis widths and the worst-case reconstruction sum, from
+    /// each column's extremes, are what every value gives (a basis value
+    /// over its step, one by one; each component's largest magnitudes), on
+    /// clusters with negative and positive values at several steps, shifts
+    /// and basis sizes, and with no component.
+    #[test]
+    fn basis_widths_and_worst_sums_follow_every_value() {
+        let (members, frames) = (120, 16);
+        let dim = 3 * frames;
+        let r = rows(members, frames, 3e5, 4, 2);
+        let pca = Pca::fit(&r, dim, 30);
+        let mut cases = 0;
+        for n in [0usize, 1, 5, 14] {
+            for step in [0.7, 9.0, 300.0, 5e3] {
+                let q = quantize(&pca, &r, frames, &params(n, step)).expect("representable");
+                let rows_of = 3 * frames;
+                let bits: usize = (0..q.n)
+                    .map(|k| {
+                        let m = q.basis_steps[k] as i32;
+                        value_width((0..rows_of).map(|j| q.basis[j * q.n + k] / m)) as usize
+                    })
+                    .sum();
+                assert_eq!(q.packed_basis_words(frames), packed_words(rows_of, bits));
+                let mut coef = vec![0i64; q.n];
+                let mut basis = vec![0i64; q.n];
+                for (i, &c) in q.coefs.iter().enumerate() {
+                    coef[i % q.n] = coef[i % q.n].max(i64::from(c).abs());
+                }
+                for (i, &b) in q.basis.iter().enumerate() {
+                    basis[i % q.n] = basis[i % q.n].max(i64::from(b).abs());
+                }
+                let sum: i64 = coef.iter().zip(&basis).map(|(c, b)| c * b).sum();
+                let want = if q.n == 0 {
+                    0
+                } else {
+                    sum + (1i64 << q.shift >> 1)
+                };
+                assert_eq!(q.worst_sum(), want, "n {n}, step {step}");
+                if q.n > 0 {
+                    assert!(q.basis.iter().any(|&b| b < 0) && q.basis.iter().any(|&b| b > 0));
+                    cases += 1;
+                }
+            }
+        }
+        assert_eq!(cases, 12);
     }
 
     /// The MorphStressTest collapse: a step far finer than 16-bit

@@ -2,12 +2,13 @@
 //! prices coding choices without output. The models and binarisations are
 //! the decoder's own (re-exported here); only the byte output lives here.
 
-use dymesh_decoder::codec::entropy::PROB_BITS;
 pub use dymesh_decoder::codec::entropy::{
     code_raw, code_uniform, BitCoder, BitModel, SIntModel, UIntModel,
 };
+use dymesh_decoder::codec::entropy::{MAX_SHIFT, PROB_BITS};
 
 const TOP: u32 = 1 << 24;
+const PROB_ONE: u32 = 1 << PROB_BITS;
 
 /// LZMA-style range encoder producing one chunk's bytes.
 #[derive(Debug, Clone)]
@@ -91,9 +92,43 @@ impl BitCoder for RangeEncoder {
         bit
     }
 
+    /// [`BitCoder::bit`] on the model the word holds, with
+    /// [`BitModel::update`] done on the word itself (`p0` in the low 15
+    /// bits, the count in bits 16..22, as [`BitModel::from_word`] reads
+    /// them): the same interval and the same word, without the model taken
+    /// apart and put back together through memory. Every adaptive bit of a
+    /// candidate file's BASI, MEAN and COEF chunks is coded here.
+    #[inline(always)]
+    fn bit_word(&mut self, word: &mut i32, bit: u32) -> u32 {
+        let w = *word as u32;
+        let p = w & (PROB_ONE - 1);
+        let n = (w >> 16) & 0x3f;
+        let shift = (31 - (n + 2).leading_zeros()).min(MAX_SHIFT);
+        let bound = (self.range >> PROB_BITS) * p;
+        let p = if bit == 0 {
+            self.range = bound;
+            p + ((PROB_ONE - p) >> shift)
+        } else {
+            self.low += u64::from(bound);
+            self.range -= bound;
+            p - (p >> shift)
+        };
+        let n = n + u32::from(n < 62);
+        *word = (p | n << 16) as i32;
+        self.normalize();
+        bit
+    }
+
     fn uniform16(&mut self, value: u32, n: u32) -> u32 {
         debug_assert!((1..=1 << 16).contains(&n) && value < n);
-        let r = self.range / n;
+        // Raw bits (`code_raw`, the low bits of every large residual) are
+        // coded over a power of two: a shift, the same quotient as the
+        // division.
+        let r = if n.is_power_of_two() {
+            self.range >> n.trailing_zeros()
+        } else {
+            self.range / n
+        };
         self.low += u64::from(r) * u64::from(value);
         self.range = r;
         self.normalize();
@@ -172,6 +207,51 @@ mod tests {
             assert_eq!(code_raw(&mut dec, 0, 23), v & ((1 << 23) - 1));
         }
         assert!(dec.finish());
+    }
+
+    /// The word path ([`RangeEncoder::bit_word`]) writes the same bytes and
+    /// leaves the same words as the model it stands for, from any word
+    /// (fresh, settled, or not a valid model at all; a zero probability,
+    /// which no update reaches, is left out) and either bit.
+    #[test]
+    fn word_coding_is_the_model_coding() {
+        let starts = [
+            BitModel::new().to_word(),
+            -1,
+            0x3f_7fff,
+            0x003e_0001,
+            0x0040_0001,
+            12345,
+            0x7fff_0001,
+        ];
+        let mut by_word = RangeEncoder::new();
+        let mut by_model = RangeEncoder::new();
+        let mut words = starts;
+        let mut models = starts.map(BitModel::from_word);
+        let mut state = 99u64;
+        for i in 0..20_000 {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let j = (state >> 40) as usize % words.len();
+            // Skewed towards 0 for some words, even for others; any nonzero
+            // bit value is a 1.
+            let bit = match (state >> 20) % 8 {
+                0 => 0,
+                1 => 7,
+                _ if j.is_multiple_of(2) => u32::from((state >> 33).is_multiple_of(16)),
+                _ => ((state >> 33) & 1) as u32,
+            };
+            assert_eq!(by_word.bit_word(&mut words[j], bit), bit, "bit {i}");
+            by_model.bit(&mut models[j], bit);
+            assert_eq!(words[j], models[j].to_word(), "bit {i}");
+            assert_eq!(
+                (by_word.low, by_word.range, by_word.cache_size),
+                (by_model.low, by_model.range, by_model.cache_size),
+                "bit {i}"
+            );
+        }
+        assert_eq!(by_word.finish(), by_model.finish());
     }
 
     #[test]
