@@ -33,6 +33,32 @@ pub(crate) fn product(a: &[f64], m: usize, k: usize, b: &[f64], n: usize) -> DMa
     out
 }
 
+/// `a^T * b`, `a` being `k x m` and `b` `k x n`, both column-major slices
+/// (so a row-major `m x k` matrix is `a` as it lies in memory): the
+/// refinement's products of each block of trajectories, or of their
+/// coordinates, with the clusters' vectors ([`crate::refine`]).
+pub(crate) fn product_tn(a: &[f64], k: usize, m: usize, b: &[f64], n: usize) -> DMatrix<f64> {
+    assert_eq!(a.len(), k * m, "lhs is not {k} x {m}");
+    assert_eq!(b.len(), k * n, "rhs is not {k} x {n}");
+    let mut out = DMatrix::<f64>::zeros(m, n);
+    #[cfg(feature = "faer")]
+    {
+        if m > 0 && n > 0 && k > 0 {
+            let lhs = faer::MatRef::from_column_major_slice(a, k, m).transpose();
+            let rhs = faer::MatRef::from_column_major_slice(b, k, n);
+            let dst = faer::MatMut::from_column_major_slice_mut(out.as_mut_slice(), m, n);
+            faer::linalg::matmul::matmul(dst, faer::Accum::Replace, lhs, rhs, 1.0, faer::Par::Seq);
+        }
+    }
+    #[cfg(not(feature = "faer"))]
+    {
+        let lhs = nalgebra::DMatrixView::<f64>::from_slice(a, k, m);
+        let rhs = nalgebra::DMatrixView::<f64>::from_slice(b, k, n);
+        out.gemm_tr(1.0, &lhs, &rhs, 0.0);
+    }
+    out
+}
+
 /// The Gram matrix `a^T a` of the columns of `a` (`rows x cols`,
 /// column-major): one triangle computed, the other mirrored (exactly
 /// symmetric).
@@ -121,6 +147,10 @@ mod tests {
             assert_eq!(p.shape(), (m, n));
             let scale = 1.0 + want.amax();
             assert!((p - want).amax() <= 1e-12 * scale * k.max(1) as f64);
+            let at = a.transpose();
+            let p = product_tn(at.as_slice(), k, m, b.as_slice(), n);
+            assert_eq!(p.shape(), (m, n));
+            assert!((p - &a * &b).amax() <= 1e-12 * scale * k.max(1) as f64);
         }
         for (rows, cols) in [(0, 3), (3, 0), (7, 5), (300, 64), (40, 200), (513, 469)] {
             let a = matrix(rows, cols, 3);

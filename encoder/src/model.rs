@@ -559,6 +559,7 @@ fn cut(pca: &Pca, window: Range<usize>) -> Pca {
         mean: pca.mean[cols].to_vec(),
         basis,
         eigenvalues,
+        frame_coords: Vec::new(),
     }
 }
 

@@ -16,6 +16,12 @@ pub struct Pca {
     /// `eigenvalues[k]` = sum over the trajectories of their squared
     /// coefficient on `basis[k]`.
     pub eigenvalues: Vec<f64>,
+    /// For a PCA solved in a subspace ([`Pca::fit_in_subspace`]): each
+    /// basis vector's coordinates on the subspace's orthonormal columns
+    /// (`r` values: `basis[k] = frame * frame_coords[k]`), so that a
+    /// trajectory's coefficient can be had from its `r` coordinates instead
+    /// of its `3F` values. Empty for a PCA solved otherwise.
+    pub frame_coords: Vec<Vec<f64>>,
 }
 
 impl Pca {
@@ -71,6 +77,7 @@ impl Pca {
             mean,
             basis,
             eigenvalues,
+            frame_coords: Vec::new(),
         };
         pca.fix_signs();
         pca
@@ -143,19 +150,25 @@ impl Pca {
                 .map(|k| b.column(k).iter().copied().collect())
                 .collect()
         };
+        let frame_coords = weights
+            .iter()
+            .map(|w| w.iter().copied().collect())
+            .collect();
         let mut pca = Pca {
             mean,
             basis,
             eigenvalues,
+            frame_coords,
         };
         pca.fix_signs();
         pca
     }
 
     /// Makes each basis vector's largest-magnitude entry positive, so that the
-    /// result does not depend on the eigen solver's sign choice.
+    /// result does not depend on the eigen solver's sign choice (its
+    /// `frame_coords`, if any, flip with it).
     fn fix_signs(&mut self) {
-        for b in &mut self.basis {
+        for (k, b) in self.basis.iter_mut().enumerate() {
             let (mut best, mut at) = (0.0f64, 0);
             for (i, x) in b.iter().enumerate() {
                 if x.abs() > best {
@@ -165,6 +178,9 @@ impl Pca {
             }
             if b.get(at).is_some_and(|x| *x < 0.0) {
                 for x in b.iter_mut() {
+                    *x = -*x;
+                }
+                for x in self.frame_coords.get_mut(k).into_iter().flatten() {
                     *x = -*x;
                 }
             }

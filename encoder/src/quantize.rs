@@ -636,6 +636,7 @@ mod tests {
             mean: vec![0.0; 3 * frames],
             basis: vec![vec![0.5; 3 * frames]],
             eigenvalues: vec![f64::INFINITY],
+            frame_coords: Vec::new(),
         };
         let rows = vec![1.0; 3 * frames];
         for (coef_step, basis_factor) in [(f64::INFINITY, 1.0), (1.0, f64::NAN), (1e300, 0.0)] {
@@ -808,6 +809,7 @@ mod tests {
                 vec![0.0, 0.0, 1.0],
             ],
             eigenvalues: vec![1e30, 1e30, 1e30],
+            frame_coords: Vec::new(),
         };
         // Coefficients of 1e12 on unit vectors need a step of 3e7, whose
         // basis values (3e7 at shift 0) do not fit 16 bits.
