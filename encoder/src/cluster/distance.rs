@@ -24,6 +24,14 @@ pub(crate) fn lp_pow(a: &[f64], b: &[f64], p: f64) -> f64 {
 /// non-negative, so the sum can only grow.
 #[inline]
 pub(crate) fn lp_pow_within(a: &[f64], b: &[f64], p: f64, bound: f64) -> Option<f64> {
+    lp_pow_or_over(a, b, p, bound).ok()
+}
+
+/// [`lp_pow_within`], giving when it stops the partial sum that passed
+/// `bound` (`Err`): a lower bound of the whole sum, as every term is
+/// non-negative.
+#[inline]
+pub(crate) fn lp_pow_or_over(a: &[f64], b: &[f64], p: f64, bound: f64) -> Result<f64, f64> {
     /// Terms summed between two looks at the bound.
     const STRETCH: usize = 8;
     let term = |x: f64, y: f64| {
@@ -42,10 +50,10 @@ pub(crate) fn lp_pow_within(a: &[f64], b: &[f64], p: f64, bound: f64) -> Option<
             sum += term(x, y);
         }
         if sum > bound {
-            return None;
+            return Err(sum);
         }
     }
-    Some(sum)
+    Ok(sum)
 }
 
 /// The L_p distance itself.

@@ -10,7 +10,12 @@
 //!   farthest-point selection (the vertex whose L_p distance to its nearest
 //!   centre is largest, ties: smallest index).
 //! - Assignment: nearest centre by L_p distance (ties: smallest cluster),
-//!   computed in parallel, one vertex per item.
+//!   computed in parallel, one vertex per item. For the metrics (`p = 1`,
+//!   and `p = 2` on the root) a vertex whose bounds prove that its centre
+//!   is still the nearest (Hamerly's: its distance to its centre and to
+//!   any other one, carried across the centres' moves by the triangle
+//!   inequality, and half the distance from its centre to the next) is not
+//!   searched: the labels are those of searching every vertex.
 //! - Update: the centre minimising the sum of L_p distances^p, which is
 //!   separable by dimension: per-dimension median for `p <= 1` (the L1
 //!   optimum; for `p < 1` an approximation), mean for `p = 2`, otherwise the
@@ -21,7 +26,7 @@
 
 use rayon::prelude::*;
 
-use super::distance::{lp_pow, lp_pow_within};
+use super::distance::{lp_pow, lp_pow_or_over, lp_pow_within};
 use super::input::Points;
 
 /// Iteration cap.
@@ -35,6 +40,12 @@ pub fn used_dims(dim: usize, k: usize) -> usize {
 
 /// k-means labels (`0..k`, possibly with empty clusters) of the points.
 pub fn kmeans(points: &Points, k: usize, p: f64) -> Vec<u32> {
+    kmeans_with(points, k, p, true)
+}
+
+/// [`kmeans`], its assignments pruned by bounds (`prune`, for the metrics)
+/// or not: the same labels either way.
+pub(super) fn kmeans_with(points: &Points, k: usize, p: f64, prune: bool) -> Vec<u32> {
     let n = points.n;
     if n == 0 {
         return Vec::new();
@@ -45,8 +56,12 @@ pub fn kmeans(points: &Points, k: usize, p: f64) -> Vec<u32> {
     let init = initial_centres(&pts, k, p);
     let mut centres: Vec<f64> = init.iter().flat_map(|&v| pts.row(v).to_vec()).collect();
     let mut labels = vec![u32::MAX; n];
+    let mut bounds = (metric(p) && prune).then(|| vec![Bounds::NONE; n]);
     for _ in 0..MAX_ITERATIONS {
-        let changed = assign(&pts, &centres, k, p, &mut labels);
+        let changed = match bounds.as_mut() {
+            Some(b) => assign_pruned(&pts, &centres, k, p, &mut labels, b),
+            None => assign(&pts, &centres, k, p, &mut labels),
+        };
         if changed == 0 {
             break;
         }
@@ -58,24 +73,181 @@ pub fn kmeans(points: &Points, k: usize, p: f64) -> Vec<u32> {
                 if m.is_empty() {
                     return None;
                 }
-                let mut vals = Vec::with_capacity(m.len());
-                let centre = (0..dim)
-                    .map(|j| {
-                        vals.clear();
-                        vals.extend(m.iter().map(|&v| pts.row(v as usize)[j]));
-                        centre_1d(&mut vals, p)
-                    })
+                // The members' values column by column (the rows read
+                // once, in order), each column's in vertex order.
+                let len = m.len();
+                let mut cols = vec![0.0; len * dim];
+                for (i, &v) in m.iter().enumerate() {
+                    for (j, &x) in pts.row(v as usize).iter().enumerate() {
+                        cols[j * len + i] = x;
+                    }
+                }
+                let centre = cols
+                    .chunks_exact_mut(len)
+                    .map(|vals| centre_1d(vals, p))
                     .collect();
                 Some(centre)
             })
             .collect();
+        // How far each centre moved (true distances).
+        let mut moved = vec![0.0; k];
         for (c, nc) in new.into_iter().enumerate() {
             if let Some(nc) = nc {
-                centres[c * dim..(c + 1) * dim].copy_from_slice(&nc);
+                let old = &mut centres[c * dim..(c + 1) * dim];
+                if bounds.is_some() {
+                    moved[c] = root(lp_pow(old, &nc, p), p);
+                }
+                old.copy_from_slice(&nc);
             }
+        }
+        if let Some(b) = bounds.as_mut() {
+            widen(b, &labels, &moved);
         }
     }
     labels
+}
+
+/// Relative slack of the pruning's comparisons (of the scale of the
+/// distances and moves that went into a bound): far above the rounding of
+/// a distance summed over the feature columns and of the bounds' updates,
+/// so that a vertex is passed over only when its centre is surely the
+/// nearest.
+const SLACK: f64 = 1e-9;
+
+/// Whether the `p`-th root of [`lp_pow`] is a metric the pruning may use.
+fn metric(p: f64) -> bool {
+    p == 1.0 || p == 2.0
+}
+
+/// The distance of an [`lp_pow`] sum (`p` 1 or 2).
+fn root(s: f64, p: f64) -> f64 {
+    if p == 2.0 {
+        s.sqrt()
+    } else {
+        s
+    }
+}
+
+/// A vertex's bounds between assignments (true distances).
+#[derive(Debug, Clone, Copy)]
+struct Bounds {
+    /// At least the distance to its centre.
+    upper: f64,
+    /// At most the distance to any other centre.
+    lower: f64,
+    /// The size of the distances and moves that went into both, for the
+    /// slack of their rounding.
+    scale: f64,
+}
+
+impl Bounds {
+    /// Nothing known.
+    const NONE: Bounds = Bounds {
+        upper: f64::INFINITY,
+        lower: 0.0,
+        scale: 0.0,
+    };
+}
+
+/// The bounds after the centres moved by `moved`: a vertex's centre may
+/// be that much farther, any other as much nearer as the farthest moved.
+fn widen(bounds: &mut [Bounds], labels: &[u32], moved: &[f64]) {
+    let (mut first, mut at, mut second) = (0.0f64, usize::MAX, 0.0f64);
+    for (c, &m) in moved.iter().enumerate() {
+        if m > first {
+            (second, first, at) = (first, m, c);
+        } else if m > second {
+            second = m;
+        }
+    }
+    bounds.par_iter_mut().zip(labels).for_each(|(b, &l)| {
+        let own = moved.get(l as usize).copied().unwrap_or(f64::INFINITY);
+        let other = if l as usize == at { second } else { first };
+        b.upper += own;
+        b.lower -= other;
+        b.scale += own + other;
+    });
+}
+
+/// [`assign`] that passes over the vertices whose bounds prove their
+/// centre the nearest, and keeps the bounds (`p` 1 or 2): the same labels.
+///
+/// A vertex is passed over when its upper bound is below both its lower
+/// bound and half the distance from its centre to the next (then every
+/// other centre is farther by the triangle inequality), first as carried,
+/// then with the distance to its centre computed. Otherwise it is searched
+/// as by [`assign`] (the same sums, so the same label), and its bounds are
+/// the distance found and the least of the other centres' distances or
+/// partial sums that passed the best.
+fn assign_pruned(
+    pts: &Points,
+    centres: &[f64],
+    k: usize,
+    p: f64,
+    labels: &mut [u32],
+    bounds: &mut [Bounds],
+) -> usize {
+    let dim = pts.dim;
+    let centre = |c: usize| &centres[c * dim..(c + 1) * dim];
+    let half: Vec<f64> = (0..k)
+        .into_par_iter()
+        .map(|a| {
+            let nearest = (0..k)
+                .filter(|&c| c != a)
+                .map(|c| root(lp_pow(centre(a), centre(c), p), p))
+                .fold(f64::INFINITY, f64::min);
+            0.5 * nearest
+        })
+        .collect();
+    labels
+        .par_iter_mut()
+        .zip(bounds.par_iter_mut())
+        .enumerate()
+        .map(|(v, (l, b))| {
+            let x = pts.row(v);
+            let a = *l as usize;
+            let mut best = (f64::INFINITY, 0u32);
+            if a < k {
+                let far = b.lower.max(half[a]);
+                if b.upper + SLACK * (b.scale + half[a]) < far {
+                    return 0;
+                }
+                best = (lp_pow(x, centre(a), p), *l);
+                let upper = root(best.0, p);
+                if upper + SLACK * (upper + b.scale + half[a]) < far {
+                    b.upper = upper;
+                    return 0;
+                }
+            }
+            // Lower bound of every other centre's sum.
+            let mut second = f64::INFINITY;
+            for c in 0..k {
+                if c as u32 == best.1 && best.0.is_finite() {
+                    continue;
+                }
+                match lp_pow_or_over(x, centre(c), p, best.0) {
+                    Ok(d) if d < best.0 || (d == best.0 && (c as u32) < best.1) => {
+                        second = second.min(best.0);
+                        best = (d, c as u32);
+                    }
+                    Ok(d) | Err(d) => second = second.min(d),
+                }
+            }
+            let (upper, lower) = (root(best.0, p), root(second, p));
+            *b = Bounds {
+                upper,
+                lower,
+                scale: if lower.is_finite() {
+                    upper + lower
+                } else {
+                    upper
+                },
+            };
+            let changed = *l != best.1;
+            *l = best.1;
+            changed as usize
+        })
+        .sum()
 }
 
 /// The initial centres (vertex indices, distinct when the points allow).

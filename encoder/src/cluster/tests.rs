@@ -667,3 +667,32 @@ fn the_bounded_assignment_is_the_full_one() {
         }
     }
 }
+
+#[test]
+fn pruned_kmeans_gives_the_labels_of_searching_every_vertex() {
+    // Clumps of points (so that the bounds prune) and coarse values (so
+    // that exact ties happen), L1 and L2 (pruned) and L1.5 (not).
+    for (n, dim, seed) in [(500, 6, 1usize), (2000, 24, 2), (300, 3, 3)] {
+        let mut rng = super::rng::SplitMix64::new(seed as u64);
+        let mut uniform = move || rng.below(1 << 20) as f64 / (1 << 20) as f64;
+        let clumps: Vec<f64> = (0..8 * dim).map(|_| uniform() * 20.0).collect();
+        let data: Vec<f64> = (0..n)
+            .flat_map(|i| {
+                let c = i * 7 % 8;
+                let noise: Vec<f64> = (0..dim).map(|_| (uniform() * 8.0).round() / 2.0).collect();
+                (0..dim)
+                    .map(|j| clumps[c * dim + j] + noise[j])
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let points = input::Points::new(&data, n, dim);
+        for p in [1.0, 2.0, 1.5] {
+            for k in [1, 2, 5, 12] {
+                let pruned = kmeans::kmeans_with(&points, k, p, true);
+                let searched = kmeans::kmeans_with(&points, k, p, false);
+                assert_eq!(pruned, searched, "n {n}, dim {dim}, p {p}, k {k}");
+                assert_eq!(kmeans::kmeans(&points, k, p), pruned);
+            }
+        }
+    }
+}
