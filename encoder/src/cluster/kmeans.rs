@@ -21,7 +21,8 @@
 //!   optimum; for `p < 1` an approximation), mean for `p = 2`, otherwise the
 //!   1-D minimiser of `sum |x - c|^p` by golden-section search (convex for
 //!   `p > 1`). Each centre is computed sequentially over its members in
-//!   vertex order, centres in parallel. An empty cluster keeps its centre.
+//!   vertex order, centres in parallel. An empty cluster keeps its centre,
+//!   and so does one whose members did not change.
 //! - Stop when no label changes, or after [`MAX_ITERATIONS`].
 
 use rayon::prelude::*;
@@ -57,6 +58,7 @@ pub(super) fn kmeans_with(points: &Points, k: usize, p: f64, prune: bool) -> Vec
     let mut centres: Vec<f64> = init.iter().flat_map(|&v| pts.row(v).to_vec()).collect();
     let mut labels = vec![u32::MAX; n];
     let mut bounds = (metric(p) && prune).then(|| vec![Bounds::NONE; n]);
+    let mut before = labels.clone();
     for _ in 0..MAX_ITERATIONS {
         let changed = match bounds.as_mut() {
             Some(b) => assign_pruned(&pts, &centres, k, p, &mut labels, b),
@@ -65,12 +67,25 @@ pub(super) fn kmeans_with(points: &Points, k: usize, p: f64, prune: bool) -> Vec
         if changed == 0 {
             break;
         }
+        // A cluster that no vertex entered or left keeps its centre (the
+        // same members would give the same one).
+        let mut touched = vec![false; k];
+        for (&was, &is) in before.iter().zip(&labels) {
+            if was != is {
+                for l in [was, is] {
+                    if let Some(t) = touched.get_mut(l as usize) {
+                        *t = true;
+                    }
+                }
+            }
+        }
+        before.copy_from_slice(&labels);
         let members = members_of(&labels, k);
         let new: Vec<Option<Vec<f64>>> = (0..k)
             .into_par_iter()
             .map(|c| {
                 let m = &members[c];
-                if m.is_empty() {
+                if m.is_empty() || !touched[c] {
                     return None;
                 }
                 // The members' values column by column (the rows read
