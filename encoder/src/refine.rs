@@ -26,24 +26,27 @@ pub fn refine(model: &Model, sizes: &[usize], step: f64, small_part: usize) -> V
             .map(|(p, &n)| n.min(p.basis.len()))
             .collect();
         let k = model.pcas().len();
-        let energies = residual_energies(model, &sizes);
-        let mut out: Vec<u32> = energies
-            .par_chunks_exact(k)
-            .zip(model.labels())
-            .map(|(energies, &label)| {
-                let mut best = (f64::INFINITY, label);
-                for (c, (&e, &n)) in energies.iter().zip(&sizes).enumerate() {
-                    let mut cost = e.max(0.0) + REFINE_PRICE * n as f64 * step * step;
-                    if c as u32 == label {
-                        cost *= 0.9;
+        let labels = model.labels();
+        let chosen = residual_energies(model, &sizes, |first, energies| {
+            energies
+                .chunks_exact(k)
+                .zip(&labels[first..])
+                .map(|(energies, &label)| {
+                    let mut best = (f64::INFINITY, label);
+                    for (c, (&e, &n)) in energies.iter().zip(&sizes).enumerate() {
+                        let mut cost = e.max(0.0) + REFINE_PRICE * n as f64 * step * step;
+                        if c as u32 == label {
+                            cost *= 0.9;
+                        }
+                        if cost < best.0 {
+                            best = (cost, c as u32);
+                        }
                     }
-                    if cost < best.0 {
-                        best = (cost, c as u32);
-                    }
-                }
-                best.1
-            })
-            .collect();
+                    best.1
+                })
+                .collect::<Vec<u32>>()
+        });
+        let mut out: Vec<u32> = chosen.concat();
         cluster::repair(
             &mut out,
             prep.anim.vertex_count,
@@ -56,9 +59,11 @@ pub fn refine(model: &Model, sizes: &[usize], step: f64, small_part: usize) -> V
 
 /// Each trajectory's residual energy in each cluster's subspace (the
 /// cluster's mean and its first `sizes[c]` basis vectors, `sizes[c]` at
-/// most the cluster's basis), row-major `V x K`, over all the prepared
-/// frames (those a temporal segment is fitted on too: the PCAs the
-/// refinement compares with are fitted on all of them).
+/// most the cluster's basis) over all the prepared frames (those a
+/// temporal segment is fitted on too: the PCAs the refinement compares
+/// with are fitted on all of them), block by block of vertices (in
+/// parallel): `per_block(first vertex, energies row-major rows x K)`, its
+/// results in block order.
 ///
 /// Two matrix products per block of vertices. With `x = t - global mean`
 /// and `o_c = mean_c - global mean`: `|t - mean_c|^2 = |x|^2 - 2 x.o_c +
@@ -70,7 +75,11 @@ pub fn refine(model: &Model, sizes: &[usize], step: f64, small_part: usize) -> V
 /// ([`Prepared::coords`](crate::prepare::Prepared)) instead of its `3F`
 /// values: the same to rounding, at `r / 3F` of the cost (469 of 1200
 /// values for chicken).
-fn residual_energies(model: &Model, sizes: &[usize]) -> Vec<f64> {
+fn residual_energies<T: Send>(
+    model: &Model,
+    sizes: &[usize],
+    per_block: impl Fn(usize, &[f64]) -> T + Sync,
+) -> Vec<T> {
     let prep = model.prepared();
     let dim = 3 * prep.anim.frame_count;
     let r = prep.subspace_rank();
@@ -118,12 +127,12 @@ fn residual_energies(model: &Model, sizes: &[usize]) -> Vec<f64> {
     }
     const BLOCK: usize = 256;
     let v = prep.anim.vertex_count;
-    let mut out = vec![0.0; v * k];
-    out.par_chunks_mut(BLOCK * k)
-        .enumerate()
-        .for_each(|(block, out)| {
-            let rows = out.len() / k;
+    (0..v.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|block| {
             let first = block * BLOCK;
+            let rows = BLOCK.min(v - first);
+            let mut out = vec![0.0; rows * k];
             let traj = &prep.trajectories[first * dim..(first + rows) * dim];
             let coords = &prep.coords[first * r..(first + rows) * r];
             let mut centred = vec![0.0; rows * dim];
@@ -149,8 +158,9 @@ fn residual_energies(model: &Model, sizes: &[usize]) -> Vec<f64> {
                     }
                 }
             }
-        });
-    out
+            per_block(first, &out)
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -232,7 +242,7 @@ mod tests {
         assert_eq!(model.pcas().len(), 3);
         for sizes in [[0, 0, 0], [1, 4, 2], [6, 6, 6]] {
             let sizes = clamped(&model, &sizes);
-            let got = residual_energies(&model, &sizes);
+            let got = residual_energies(&model, &sizes, |_, e| e.to_vec()).concat();
             let (want, scales) = full_energies(&model, &sizes);
             assert_eq!(got.len(), want.len());
             for (i, ((e, w), s)) in got.iter().zip(&want).zip(&scales).enumerate() {

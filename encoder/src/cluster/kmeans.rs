@@ -88,19 +88,25 @@ pub(super) fn kmeans_with(points: &Points, k: usize, p: f64, prune: bool) -> Vec
                 if m.is_empty() || !touched[c] {
                     return None;
                 }
-                // The members' values column by column (the rows read
-                // once, in order), each column's in vertex order.
+                // The members' values column by column, each column's in
+                // vertex order, `STRIP` columns at a time (a member's row
+                // read once a strip).
+                const STRIP: usize = 8;
                 let len = m.len();
-                let mut cols = vec![0.0; len * dim];
-                for (i, &v) in m.iter().enumerate() {
-                    for (j, &x) in pts.row(v as usize).iter().enumerate() {
-                        cols[j * len + i] = x;
+                let mut cols = vec![0.0; len * STRIP.min(dim)];
+                let mut centre = Vec::with_capacity(dim);
+                for j0 in (0..dim).step_by(STRIP) {
+                    let width = STRIP.min(dim - j0);
+                    for (i, &v) in m.iter().enumerate() {
+                        let row = &pts.row(v as usize)[j0..j0 + width];
+                        for (j, &x) in row.iter().enumerate() {
+                            cols[j * len + i] = x;
+                        }
+                    }
+                    for vals in cols.chunks_exact_mut(len).take(width) {
+                        centre.push(centre_1d(vals, p));
                     }
                 }
-                let centre = cols
-                    .chunks_exact_mut(len)
-                    .map(|vals| centre_1d(vals, p))
-                    .collect();
                 Some(centre)
             })
             .collect();
