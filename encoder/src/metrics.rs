@@ -95,7 +95,10 @@ impl<'a> ErrorAccumulator<'a> {
 /// count), giving the same figure for every number of threads, so that
 /// decisions taken on it are too.
 const SUM_BLOCK: usize = 4096;
-const _: () = assert!(SUM_BLOCK % LANES == 0, "a block holds whole lane rows");
+const _: () = assert!(
+    SUM_BLOCK.is_multiple_of(LANES),
+    "a block holds whole lane rows"
+);
 
 /// The sums behind an [`ErrorReport`], over original and decoded values
 /// that arrive a stretch at a time (the streaming encoder's check of a

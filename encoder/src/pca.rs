@@ -108,7 +108,7 @@ impl Pca {
         min_basis: usize,
     ) -> Pca {
         let r = frame.ncols();
-        let n = if r == 0 { 0 } else { coords.len() / r };
+        let n = coords.len().checked_div(r).unwrap_or(0);
         let ybar = column_mean(coords, r);
         let y = DMatrix::<f64>::from_fn(n, r, |i, j| coords[i * r + j] - ybar[j]);
         let keep = max_basis.min(r).min(n);
