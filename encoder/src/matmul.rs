@@ -12,25 +12,7 @@ use nalgebra::DMatrix;
 
 /// `a * b`, `a` being `m x k` and `b` `k x n`, both column-major slices.
 pub(crate) fn product(a: &[f64], m: usize, k: usize, b: &[f64], n: usize) -> DMatrix<f64> {
-    assert_eq!(a.len(), m * k, "lhs is not {m} x {k}");
-    assert_eq!(b.len(), k * n, "rhs is not {k} x {n}");
-    let mut out = DMatrix::<f64>::zeros(m, n);
-    #[cfg(feature = "faer")]
-    {
-        if m > 0 && n > 0 && k > 0 {
-            let lhs = faer::MatRef::from_column_major_slice(a, m, k);
-            let rhs = faer::MatRef::from_column_major_slice(b, k, n);
-            let dst = faer::MatMut::from_column_major_slice_mut(out.as_mut_slice(), m, n);
-            faer::linalg::matmul::matmul(dst, faer::Accum::Replace, lhs, rhs, 1.0, faer::Par::Seq);
-        }
-    }
-    #[cfg(not(feature = "faer"))]
-    {
-        let lhs = nalgebra::DMatrixView::<f64>::from_slice(a, m, k);
-        let rhs = nalgebra::DMatrixView::<f64>::from_slice(b, k, n);
-        out.gemm(1.0, &lhs, &rhs, 0.0);
-    }
-    out
+    multiply(a, m, k, false, b, n)
 }
 
 /// `a^T * b`, `a` being `k x m` and `b` `k x n`, both column-major slices
@@ -38,13 +20,32 @@ pub(crate) fn product(a: &[f64], m: usize, k: usize, b: &[f64], n: usize) -> DMa
 /// refinement's products of each block of trajectories, or of their
 /// coordinates, with the clusters' vectors ([`crate::refine`]).
 pub(crate) fn product_tn(a: &[f64], k: usize, m: usize, b: &[f64], n: usize) -> DMatrix<f64> {
-    assert_eq!(a.len(), k * m, "lhs is not {k} x {m}");
+    multiply(a, k, m, true, b, n)
+}
+
+/// [`product_tn`] if `transpose` (`a` is `rows x cols` as stored, the
+/// product `cols x n`), else [`product`] (the product `rows x n`).
+fn multiply(
+    a: &[f64],
+    rows: usize,
+    cols: usize,
+    transpose: bool,
+    b: &[f64],
+    n: usize,
+) -> DMatrix<f64> {
+    let (m, k) = if transpose {
+        (cols, rows)
+    } else {
+        (rows, cols)
+    };
+    assert_eq!(a.len(), m * k, "lhs is not {rows} x {cols}");
     assert_eq!(b.len(), k * n, "rhs is not {k} x {n}");
     let mut out = DMatrix::<f64>::zeros(m, n);
     #[cfg(feature = "faer")]
     {
         if m > 0 && n > 0 && k > 0 {
-            let lhs = faer::MatRef::from_column_major_slice(a, k, m).transpose();
+            let a = faer::MatRef::from_column_major_slice(a, rows, cols);
+            let lhs = if transpose { a.transpose() } else { a };
             let rhs = faer::MatRef::from_column_major_slice(b, k, n);
             let dst = faer::MatMut::from_column_major_slice_mut(out.as_mut_slice(), m, n);
             faer::linalg::matmul::matmul(dst, faer::Accum::Replace, lhs, rhs, 1.0, faer::Par::Seq);
@@ -52,9 +53,13 @@ pub(crate) fn product_tn(a: &[f64], k: usize, m: usize, b: &[f64], n: usize) -> 
     }
     #[cfg(not(feature = "faer"))]
     {
-        let lhs = nalgebra::DMatrixView::<f64>::from_slice(a, k, m);
+        let lhs = nalgebra::DMatrixView::<f64>::from_slice(a, rows, cols);
         let rhs = nalgebra::DMatrixView::<f64>::from_slice(b, k, n);
-        out.gemm_tr(1.0, &lhs, &rhs, 0.0);
+        if transpose {
+            out.gemm_tr(1.0, &lhs, &rhs, 0.0);
+        } else {
+            out.gemm(1.0, &lhs, &rhs, 0.0);
+        }
     }
     out
 }
