@@ -240,7 +240,7 @@ fn column_mean(rows: &[f64], dim: usize) -> Vec<f64> {
 }
 
 /// Mean of rows of `dim` values each, summed in the order given (the same
-/// sums as [`column_mean`] over those rows copied one after the other).
+/// sums as over those rows copied one after the other into one slice).
 pub fn row_mean<'a>(rows: impl Iterator<Item = &'a [f64]>, dim: usize) -> Vec<f64> {
     let mut mean = vec![0.0; dim];
     let mut n = 0usize;
