@@ -174,7 +174,7 @@ fn expected_error(file: &[u8], at: usize, flipped: &[u8]) -> Error {
             version: flipped[4],
         };
     }
-    if at == 5 && flipped[5] & !0x1f != 0 {
+    if at == 5 && flipped[5] & !0x3f != 0 {
         return Error::InvalidHeader;
     }
     if at < header_len(file) {

@@ -1,12 +1,15 @@
-//! Temporal segments (format 5): an animation longer than
-//! `--segment-frames` is split into segments of near-equal length, each
-//! with its own model; any frame decodes from the header, the global
-//! chunks, the segment table and its own segment; every malformed table is
-//! a typed error.
+//! Temporal segments (formats 5 and 6): an animation longer than
+//! `--segment-frames` is split into segments of near-equal length, which
+//! share one clustering and one set of coefficients (the shared model, by
+//! default) or each have a model of their own; any frame decodes from the
+//! header, the global chunks, the segment table and its own segment; every
+//! malformed table is a typed error.
 
 use dymesh::reseal;
 use dymesh_cli::synth::{generate, SynthParams};
-use dymesh_decoder::codec::format::{Chunk, FLAG_SEGMENTS, SEGMENT_ENTRY_WORDS, SEGT_TAG};
+use dymesh_decoder::codec::format::{
+    Chunk, FLAG_SEGMENTS, FLAG_SHARED_MODEL, SEGMENT_ENTRY_WORDS, SEGT_TAG,
+};
 use dymesh_decoder::{Decoder, Error, Info};
 use dymesh_encoder::encode::segment_ranges;
 use dymesh_encoder::metrics::{centroid_deviation_sq, kg_error};
@@ -37,14 +40,31 @@ fn options() -> Options {
 }
 
 /// The three-segment file of [`animation`] (90 frames, at most 32 a
-/// segment: 30 + 30 + 30).
+/// segment: 30 + 30 + 30), each segment with its own model.
 fn segmented() -> &'static (Vec<u8>, f64) {
     static FILE: OnceLock<(Vec<u8>, f64)> = OnceLock::new();
-    FILE.get_or_init(|| {
-        let e = encode(animation(), &options()).expect("encodes");
-        assert_eq!(e.segment_frames, vec![30, 30, 30]);
-        (e.bytes, e.kg)
-    })
+    FILE.get_or_init(|| three_segments(false))
+}
+
+/// The same three segments sharing one model (the default).
+fn shared() -> &'static (Vec<u8>, f64) {
+    static FILE: OnceLock<(Vec<u8>, f64)> = OnceLock::new();
+    FILE.get_or_init(|| three_segments(true))
+}
+
+fn three_segments(shared_model: bool) -> (Vec<u8>, f64) {
+    let opts = Options {
+        shared_model,
+        ..options()
+    };
+    let e = encode(animation(), &opts).expect("encodes");
+    assert_eq!(e.segment_frames, vec![30, 30, 30]);
+    (e.bytes, e.kg)
+}
+
+/// Both layouts of the three segments: own models, then the shared one.
+fn both() -> [&'static (Vec<u8>, f64); 2] {
+    [segmented(), shared()]
 }
 
 #[test]
@@ -69,7 +89,12 @@ fn segments_are_near_equal() {
 /// met it against its own denominator), measured independently here.
 #[test]
 fn segmented_file_decodes_within_its_target() {
-    let (bytes, kg) = segmented();
+    for (bytes, kg) in both() {
+        decodes_within_target(bytes, *kg);
+    }
+}
+
+fn decodes_within_target(bytes: &[u8], kg: f64) {
     let info = Info::parse(bytes).unwrap();
     assert!(info.is_segmented());
     assert_eq!(info.flags & FLAG_SEGMENTS, FLAG_SEGMENTS);
@@ -83,13 +108,18 @@ fn segmented_file_decodes_within_its_target() {
         dymesh::canonical_triangles(&decoded.triangles),
         dymesh::canonical_triangles(&animation().triangles)
     );
-    // Segments have their own frames and models.
+    // Segments have their own frames and models, or the shared one.
     let mut first = 0;
     for s in 0..3 {
         let seg = info.segment(bytes, s).unwrap();
         assert_eq!(seg.frames(), first..first + 30);
         assert!(seg.cluster_count <= info.cluster_count);
         assert!(seg.max_basis <= info.max_basis);
+        assert_eq!(seg.shared, info.is_shared());
+        if seg.shared {
+            assert_eq!(seg.cluster_count, info.cluster_count);
+            assert_eq!(seg.chunks[0], info.chunks[Chunk::Clus.index()]);
+        }
         first += 30;
     }
     // The memory is one segment's: the same file as one segment needs more.
@@ -112,7 +142,12 @@ fn segmented_file_decodes_within_its_target() {
 /// are garbage, each segment's frames decode exactly as in the clean file.
 #[test]
 fn a_frame_reads_only_its_segment() {
-    let (bytes, _) = segmented();
+    for (bytes, _) in both() {
+        reads_only_its_segment(bytes);
+    }
+}
+
+fn reads_only_its_segment(bytes: &[u8]) {
     let info = Info::parse(bytes).unwrap();
     let v = info.vertex_count as usize;
     let reference = decode_all(bytes).unwrap().positions;
@@ -121,7 +156,7 @@ fn a_frame_reads_only_its_segment() {
     for s in 0..info.segment_count {
         let seg = info.segment(bytes, s).unwrap();
         let mine = seg.byte_range();
-        let mut garbled = bytes.clone();
+        let mut garbled = bytes.to_vec();
         let mut touched = 0usize;
         for (i, b) in garbled.iter_mut().enumerate() {
             if i >= globals_end && !mine.contains(&i) {
@@ -159,7 +194,12 @@ fn a_frame_reads_only_its_segment() {
 /// seeking switches the segment in the same working memory.
 #[test]
 fn seek_switches_segments() {
-    let (bytes, _) = segmented();
+    for (bytes, _) in both() {
+        seeks(bytes);
+    }
+}
+
+fn seeks(bytes: &[u8]) {
     let info = Info::parse(bytes).unwrap();
     let v = info.vertex_count as usize;
     let reference = decode_all(bytes).unwrap().positions;
@@ -291,6 +331,84 @@ fn malformed_segment_tables_are_refused() {
     );
 }
 
+/// A shared model's segment table repeats the model's counts and stores no
+/// CLUS or COEF of its own: any other entry is corrupt; a segment's BASI is
+/// checked when it is loaded, the shared chunks when the file opens.
+#[test]
+fn malformed_shared_tables_are_refused() {
+    let (bytes, _) = shared();
+    let info = Info::parse(bytes).unwrap();
+    assert_eq!(info.flags & FLAG_SHARED_MODEL, FLAG_SHARED_MODEL);
+    let corrupt = Err(Error::Corrupt { chunk: SEGT_TAG });
+    let edited = |s: usize, w: usize, f: &dyn Fn(u32) -> u32| {
+        let mut b = bytes.clone();
+        let at = entry_at(&info, s, w);
+        let v = f(word(&b, at));
+        set_word(&mut b, at, v);
+        reseal(&mut b);
+        Info::parse(&b).map(|_| ())
+    };
+    // Counts other than the shared model's (fewer is corrupt here, unlike
+    // for a segment of its own).
+    for w in 1..5 {
+        assert_eq!(edited(1, w, &|n| n - 1), corrupt, "word {w}");
+    }
+    // A CLUS or COEF of its own (its CRC, resealed, follows its length).
+    for w in [6, 12] {
+        assert_eq!(edited(2, w, &|n| n + 1), corrupt, "word {w}");
+    }
+    // BASI and MEAN lengths past the end or short of it.
+    assert_eq!(edited(2, 10, &|n| n + 1), Err(Error::Truncated));
+    assert_eq!(edited(2, 10, &|n| n - 1), Err(Error::TrailingBytes));
+    // The flag without segments is an invalid header.
+    let mut b = bytes.clone();
+    b[5] &= !FLAG_SEGMENTS;
+    reseal(&mut b);
+    assert!(Info::parse(&b).is_err());
+    // The shared COEF is a global chunk: checked when the file opens.
+    let coef = info.chunks[Chunk::Coef.index()];
+    let mut b = bytes.clone();
+    b[coef.offset as usize] ^= 0x10;
+    let mut work = vec![0i32; info.work_words()];
+    assert_eq!(
+        Decoder::new(&b, &mut work).map(|_| ()),
+        Err(Error::ChecksumMismatch {
+            chunk: Chunk::Coef.tag()
+        })
+    );
+    // A segment's BASI when it is loaded.
+    let seg = info.segment(bytes, 2).unwrap();
+    let mut b = bytes.clone();
+    b[seg.chunks[1].offset as usize] ^= 0x10;
+    let mut work = vec![0i32; info.work_words()];
+    let mut dec = Decoder::new(&b, &mut work).unwrap();
+    assert_eq!(
+        dec.load_segment(2),
+        Err(Error::ChecksumMismatch {
+            chunk: Chunk::Basi.tag()
+        })
+    );
+    // Resealed, its decoder sees the edit: a typed error, or a decode.
+    reseal(&mut b);
+    let mut work = vec![0i32; info.work_words()];
+    let _ = Decoder::with_segment(&b, &mut work, 2).map(|_| ());
+}
+
+/// The shared model codes the coefficients once: the same three segments
+/// are smaller than with a model each, within the same target.
+#[test]
+fn shared_model_is_smaller_than_own_models() {
+    let (own, own_kg) = segmented();
+    let (shared, shared_kg) = shared();
+    eprintln!(
+        "own models {} B (KG {own_kg:.4}), shared {} B (KG {shared_kg:.4})",
+        own.len(),
+        shared.len()
+    );
+    assert!(shared.len() < own.len());
+    assert!(*shared_kg <= TARGET && *own_kg <= TARGET);
+}
+
 /// A file of at most `segment_frames` frames is one segment in the
 /// layout of format 4 (flag clear, no table).
 #[test]
@@ -332,7 +450,12 @@ fn per_frame_kg(anim: &Animation, decoded: &[f32]) -> Vec<f64> {
 /// that, the frames at the ends of a segment have its largest errors).
 #[test]
 fn border_frames_are_coded_like_inner_ones() {
-    let (bytes, _) = segmented();
+    for (bytes, _) in both() {
+        borders_like_inner(bytes);
+    }
+}
+
+fn borders_like_inner(bytes: &[u8]) {
     let decoded = decode_all(bytes).unwrap();
     let kg = per_frame_kg(animation(), &decoded.positions);
     let mut ratios = Vec::new();
@@ -348,7 +471,13 @@ fn border_frames_are_coded_like_inner_ones() {
     let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
     let most = ratios.iter().fold(0.0f64, |m, r| m.max(*r));
     eprintln!("border frames / their segment's mean KG: {ratios:.3?}");
-    assert!(mean <= 1.0, "{ratios:?}");
+    // Own models weigh their borders up (below 1 on average, 1.47 without);
+    // a shared model fits each frame's basis rows alone, so a border frame
+    // is coded like any other: within a few percent of its segment's mean,
+    // as the content varies.
+    let info = Info::parse(bytes).unwrap();
+    let allowed = if info.is_shared() { 1.05 } else { 1.0 };
+    assert!(mean <= allowed, "{ratios:?}");
     assert!(most <= 1.2, "{ratios:?}");
 }
 

@@ -110,6 +110,10 @@ pub(crate) struct RateArgs {
     /// (one segment per thread is encoded at a time).
     #[arg(long, default_value_t = Options::DEFAULT_SEGMENT_MEMORY >> 20)]
     segment_memory: usize,
+    /// Code every temporal segment with a clustering and coefficients of its own instead of the model the segments
+    /// share by default (format 6: one subsample's clustering and coefficients, each segment its own bases).
+    #[arg(long)]
+    independent_segments: bool,
 }
 
 impl RateArgs {
@@ -137,6 +141,7 @@ impl RateArgs {
                 Some(_) => 0,
                 None => self.segment_memory.saturating_mul(1 << 20),
             },
+            shared_model: !self.independent_segments,
         }
     }
 }

@@ -484,7 +484,7 @@ fn truncations_and_flips_of_the_hand_made_vectors() {
                 Error::BadMagic
             } else if at == 4 {
                 Error::UnsupportedVersion { version: b[4] }
-            } else if at == 5 && b[5] & !0x1f != 0 {
+            } else if at == 5 && b[5] & !0x3f != 0 {
                 // An unknown flag, before the CRC is looked at.
                 Error::InvalidHeader
             } else if at < info.header_bytes() {

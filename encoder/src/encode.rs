@@ -27,11 +27,12 @@ use crate::mesh;
 use crate::metrics::{ErrorReport, ErrorSums, FrameTotals};
 use crate::model::SegmentFigures;
 use crate::model::{goal, verified, Encoded, Model};
-use crate::options::{ClusterCount, Options};
+use crate::options::{ClusterCount, Options, Target};
 use crate::prepare::{check_shape, Grid, Prepared, Segment};
 use crate::ratecontrol::Measured;
 use crate::ratecontrol::{self, Effort, Hint, Outcome, RateModel, Searched};
 use crate::refine::refine;
+use crate::shared::{self, SharedModel};
 use crate::source::{FrameSource, Shape};
 use crate::timing::{Stage, StageTimes};
 use crate::weld::WeldStream;
@@ -249,6 +250,12 @@ fn encode_segmented(
     let scanned = scan(&shape, frames, most)?;
     let mesh = mesh::code_welded(&header_only, scanned.weld, !opts.reorder)?;
     let grid = Grid::fit_box(scanned.lo, scanned.hi, opts.grid_bits);
+    if opts.shared_model {
+        let shared = encode_shared(&shape, frames, opts, &scanned.totals, &mesh, grid, &ranges)?;
+        if let Some(done) = shared {
+            return Ok(done);
+        }
+    }
     let in_flight = rayon::current_num_threads().max(1);
     let mut done: Vec<Done> = Vec::with_capacity(ranges.len());
     for wave in ranges.chunks(in_flight) {
@@ -310,7 +317,7 @@ fn encode_segmented(
         bodies.push(d.body);
         segments.push(d.figures);
     }
-    let bytes = container::write_segmented(&header, globals, &bodies);
+    let bytes = container::write_segmented(&header, globals, None, &bodies);
     drop(bodies);
     let order = opts.reorder.then_some(&mesh.input_of_output[..]);
     let report = measure_source(&bytes, frames, order, &scanned.totals)?;
@@ -342,6 +349,149 @@ fn encode_segmented(
         },
         times,
     ))
+}
+
+/// Share of the KG target's squared error budget the subsample of a
+/// shared model is encoded to: the rest is left to the segments' bases,
+/// fitted and quantised on their own frames.
+const SHARED_SUBSAMPLE_TARGET: f64 = 0.92;
+
+/// Encodes an animation longer than one segment with one model the
+/// segments share (format 6, [`crate::shared`]): the whole pipeline on a
+/// subsample of [`Options::segment_length`] frames spread evenly over the
+/// animation gives the clustering and coefficients; each segment is fitted
+/// against them at every [`crate::shared::factor`], segments in
+/// parallel, each reading its frames just before; the factors are chosen
+/// together so that the file meets the KG target, and the file is decoded
+/// and measured against the whole input. `None` where the shared model
+/// does not serve: a target other than KG, a segment whose bases do not
+/// fit the format at the shared shifts, a budget no choice meets, or a
+/// measured file that misses the target; the caller then codes each
+/// segment on its own.
+fn encode_shared(
+    shape: &Shape,
+    frames: &dyn FrameSource,
+    opts: &Options,
+    totals: &FrameTotals,
+    mesh: &mesh::CodedMesh,
+    grid: Grid,
+    ranges: &[Range<usize>],
+) -> Result<Option<(Encoded, StageTimes)>, EncodeError> {
+    let Target::Kg(target) = opts.target else {
+        return Ok(None);
+    };
+    let (v, f) = (frames.vertex_count(), frames.frame_count());
+    let sampled = opts.segment_length(v).min(f);
+    let mut positions = Vec::with_capacity(3 * v * sampled);
+    let mut frame = Vec::new();
+    for i in 0..sampled {
+        // The middle frame of each of `sampled` equal stretches.
+        let at = ((2 * i + 1) * f / (2 * sampled)).min(f - 1);
+        frames.read_frames(at..at + 1, &mut frame)?;
+        positions.extend_from_slice(&frame);
+    }
+    let sub = shape.with_positions(v, sampled, positions);
+    let sub_opts = Options {
+        target: Target::Kg(target * SHARED_SUBSAMPLE_TARGET),
+        ..opts.clone()
+    };
+    let segment = Segment {
+        mesh: mesh.clone(),
+        grid,
+        fitted: &sub,
+        window: 0..sampled,
+        weights: Vec::new(),
+    };
+    let prep = Prepared::for_segment(&sub, &sub_opts, segment)?;
+    let e = match encode_prepared(&prep, &sub_opts) {
+        Ok(e) => e,
+        Err(EncodeError::Unreachable(_)) => return Ok(None),
+        Err(err) => return Err(err),
+    };
+    let times = prep.stage_times();
+    drop(prep);
+    let order = opts.reorder.then_some(&mesh.input_of_output[..]);
+    let model = SharedModel::fit(e.bytes, order, e.coef_step)?;
+    let in_flight = rayon::current_num_threads().max(1);
+    let mut candidates = Vec::with_capacity(ranges.len());
+    for wave in ranges.chunks(in_flight) {
+        let fitted: Vec<_> = wave
+            .par_iter()
+            .map(|r| {
+                let mut own = Vec::new();
+                frames.read_frames(r.clone(), &mut own)?;
+                model.fit_segment(&own, order)
+            })
+            .collect::<Result<_, EncodeError>>()?;
+        candidates.extend(fitted);
+    }
+    let denominator = totals.kg_denominator();
+    // A hair inside the target: the choice adds the segments' errors, the
+    // file's check sums them in another order.
+    let budget = (target / 100.0 * denominator).powi(2) * (1.0 - 1e-6);
+    let Some(choice) = shared::allocate(&candidates, budget) else {
+        return Ok(None);
+    };
+    let h = model.header();
+    let mut bodies = Vec::with_capacity(ranges.len());
+    let mut segments = Vec::with_capacity(ranges.len());
+    for ((r, seg), &i) in ranges.iter().zip(&candidates).zip(&choice) {
+        let Some(c) = &seg[i] else {
+            return Ok(None);
+        };
+        bodies.push(SegmentBody {
+            frames: r.len() as u32,
+            cluster_count: h.cluster_count,
+            basis_total: h.basis_total,
+            coefficient_count: h.coefficient_count,
+            max_basis: h.max_basis,
+            basis_words: c.basis_words,
+            chunks: [Vec::new(), c.basi.clone(), c.mean.clone(), Vec::new()],
+        });
+        let own = totals.kg_denominator_of(r.clone());
+        segments.push(SegmentFigures {
+            frames: r.len(),
+            basis_sizes: e.basis_sizes.clone(),
+            cluster_sizes: e.cluster_sizes.clone(),
+            coef_step: e.coef_step,
+            kg: 100.0 * c.squared_error.sqrt() / own.max(1e-300),
+            bytes: c.bytes(),
+        });
+    }
+    drop(candidates);
+    let mut header = *h;
+    header.time = shape.time.map(|t| TimeBase {
+        rate_numerator: t.rate.numerator,
+        rate_denominator: t.rate.denominator,
+        start: t.start,
+    });
+    let globals = [Chunk::Conn, Chunk::Vmap, Chunk::Tris, Chunk::Grup].map(|c| model.chunk(c));
+    let (clus, coef) = model.chunks();
+    let bytes = container::write_segmented(&header, globals, Some([clus, coef]), &bodies);
+    drop(bodies);
+    let report = measure_source(&bytes, frames, order, totals)?;
+    let measured = Measured {
+        kg: report.kg_percent,
+        edge: report.edge_error,
+    };
+    if !goal(opts.target).met(&measured) {
+        return Ok(None);
+    }
+    Ok(Some((
+        Encoded {
+            bytes,
+            basis_sizes: e.basis_sizes.clone(),
+            cluster_sizes: e.cluster_sizes.clone(),
+            labels: e.labels.clone(),
+            mesh: mesh.stats,
+            coef_step: e.coef_step,
+            kg: measured.kg,
+            edge_error: measured.edge,
+            segment_frames: ranges.iter().map(Range::len).collect(),
+            segments,
+        },
+        times,
+    )))
 }
 
 /// Decodes `bytes` segment by segment and compares each segment's frames
@@ -841,6 +991,7 @@ mod tests {
     use super::*;
     use crate::io::pc2;
     use crate::metrics::ErrorAccumulator;
+    use dymesh_decoder::Info;
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     /// A wavy grid of `n x n` vertices over `frames` frames, its first
@@ -932,7 +1083,7 @@ mod tests {
             &files[0][e.offset as usize..][..e.length as usize]
         };
         let globals = [Chunk::Conn, Chunk::Vmap, Chunk::Tris, Chunk::Grup].map(global);
-        let bytes = container::write_segmented(&info, globals, &bodies);
+        let bytes = container::write_segmented(&info, globals, None, &bodies);
         let order = opts.reorder.then_some(&mesh.input_of_output[..]);
         let kg = ErrorAccumulator::new(anim)
             .measure(&bytes, order)
@@ -952,10 +1103,15 @@ mod tests {
     #[test]
     fn streaming_is_the_whole_in_memory_encoder_byte_for_byte() {
         let anim = animation(12, 100);
+        // Segments of their own (the shared model has its own test).
         for opts in [
-            options(30),
+            Options {
+                shared_model: false,
+                ..options(30)
+            },
             Options {
                 reorder: true,
+                shared_model: false,
                 ..options(45)
             },
         ] {
@@ -1079,7 +1235,10 @@ mod tests {
             most_at_once: AtomicUsize::new(0),
             frames_read: AtomicUsize::new(0),
         };
-        let opts = options(20);
+        let opts = Options {
+            shared_model: false,
+            ..options(20)
+        };
         let (e, _) = with_threads(2, || encode_source(Shape::of(&anim), &source, &opts)).unwrap();
         assert_eq!(e.segment_frames, vec![20; 6]);
         // A segment reads its frames and those of its neighbours it is
@@ -1099,6 +1258,31 @@ mod tests {
             source.frames_read.load(Ordering::SeqCst),
             3 * 120 + segments
         );
+    }
+
+    /// With the shared model: the scan and the weld's comparison, the
+    /// subsample a frame at a time, each segment's own frames once, and the
+    /// check.
+    #[test]
+    fn the_shared_model_reads_a_subsample_then_one_segment_at_a_time() {
+        let anim = animation(8, 120);
+        let source = Counting {
+            anim: &anim,
+            largest: AtomicUsize::new(0),
+            reading: AtomicUsize::new(0),
+            most_at_once: AtomicUsize::new(0),
+            frames_read: AtomicUsize::new(0),
+        };
+        let opts = options(40);
+        let (e, _) = with_threads(2, || encode_source(Shape::of(&anim), &source, &opts)).unwrap();
+        assert!(Info::parse(&e.bytes).unwrap().is_shared());
+        assert_eq!(e.segment_frames, vec![40; 3]);
+        assert_eq!(source.largest.load(Ordering::SeqCst), 40);
+        assert!(source.most_at_once.load(Ordering::SeqCst) <= 2);
+        assert_eq!(source.frames_read.load(Ordering::SeqCst), 4 * 120 + 40);
+        // The same bytes for any thread count, and from memory.
+        let (one, _) = with_threads(1, || encode_timed(&anim, &opts)).unwrap();
+        assert_eq!(one.bytes, e.bytes);
     }
 
     #[test]

@@ -51,6 +51,7 @@ pub mod prepare;
 pub mod quantize;
 pub mod ratecontrol;
 pub mod refine;
+pub mod shared;
 pub mod source;
 #[cfg(test)]
 mod test_util;

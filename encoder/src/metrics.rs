@@ -287,6 +287,14 @@ impl FrameTotals {
         self.deviation.iter().sum::<f64>().sqrt()
     }
 
+    /// `||B - E(B)||_F` of the frames `frames` of those added (a temporal
+    /// segment's).
+    pub fn kg_denominator_of(&self, frames: std::ops::Range<usize>) -> f64 {
+        self.deviation
+            .get(frames)
+            .map_or(0.0, |d| d.iter().sum::<f64>().sqrt())
+    }
+
     /// Average edge length of the frames added (world units).
     pub fn average_edge(&self) -> f64 {
         let total: f64 = self.edge_sums.iter().sum();

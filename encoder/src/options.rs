@@ -82,6 +82,13 @@ pub struct Options {
     /// flight. The default, [`Options::DEFAULT_SEGMENT_MEMORY`], leaves
     /// meshes of up to about 8,500 vertices at `segment_frames`.
     pub segment_memory: usize,
+    /// Whether the temporal segments of a long animation may share one
+    /// model (format 6, FORMAT.md section 1.1): one clustering and one set
+    /// of coefficients, from an encode of frames spread over the whole
+    /// animation, and per segment only its bases and means. The encoder
+    /// takes it when it meets a KG target, else it codes every segment on
+    /// its own. `false`: every segment on its own.
+    pub shared_model: bool,
 }
 
 impl Default for Options {
@@ -99,6 +106,7 @@ impl Default for Options {
             grid_bits: 20,
             segment_frames: Options::DEFAULT_SEGMENT_FRAMES,
             segment_memory: Options::DEFAULT_SEGMENT_MEMORY,
+            shared_model: true,
         }
     }
 }

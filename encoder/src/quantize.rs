@@ -148,7 +148,7 @@ pub fn quantize_centred(
 }
 
 /// What does not fit at a step and shift.
-enum Overflow {
+pub(crate) enum Overflow {
     /// A basis value beyond 16 bits even at the finest basis step: the
     /// coefficient step must be finer.
     Basis,
@@ -194,7 +194,6 @@ fn quantize_with_shift(
     let dim = 3 * frames;
     let members = centred.len() / dim;
     let scale = sigma * (shift as f64).exp2();
-    let max_value = f64::from(MAX_BASIS_VALUE);
     let mut basis = vec![0i32; dim * n];
     let mut basis_steps = Vec::with_capacity(n);
     let mut basis_predictors = Vec::with_capacity(n);
@@ -204,53 +203,17 @@ fn quantize_with_shift(
         for (c, b) in column.iter_mut().zip(&pca.basis[k]) {
             *c = b * scale;
         }
-        let largest = column.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        if !largest.is_finite() {
-            return Err(Overflow::NonFinite);
-        }
-        if largest.round() > max_value {
-            return Err(Overflow::Basis);
-        }
         let lambda = pca.eigenvalues[k].max(1e-12);
         let raw = p.basis_factor * sigma * scale / lambda.sqrt();
-        // A non-finite ratio (an infinite step times a zero factor, say)
-        // takes the finest step rather than a zero one.
-        let mut step = if raw.is_nan() {
-            1.0
-        } else {
-            raw.round().clamp(1.0, max_value)
-        };
-        // The coarsest step of at most the rate-distortion one at which the
-        // largest value, rounded to a multiple of it, still fits 16 bits
-        // (step 1 always does: `largest` rounds to at most 32767).
-        while step > 1.0 && (largest / step).round() * step > max_value {
-            step = (step - (step / 64.0).ceil()).max(1.0);
-        }
-        for (s, c) in series.iter_mut().zip(&column) {
-            *s = round_i32(c / step);
-        }
-        basis_predictors.push(best_predictor(&series, frames));
-        let m = step as i32;
+        let (m, predictor) = basis_column(&column, raw, frames, &mut series)?;
+        basis_predictors.push(predictor);
         for (j, s) in series.iter().enumerate() {
-            basis[j * n + k] = s * m;
+            basis[j * n + k] = s * m as i32;
         }
-        basis_steps.push(m as u32);
+        basis_steps.push(m);
     }
-    let mean_step = (p.mean_factor * sigma / (members.max(1) as f64).sqrt())
-        .round()
-        .clamp(1.0, (1u32 << 20) as f64) as u32;
-    let mut mean_q = Vec::with_capacity(dim);
-    for x in &pca.mean {
-        let q = (x / mean_step as f64).round();
-        // FORMAT.md section 7: |q * m| <= 2^30 (grid values are far inside).
-        let fits = q.abs() * mean_step as f64 <= (1u32 << 30) as f64;
-        if !fits {
-            return Err(Overflow::NonFinite);
-        }
-        mean_q.push(q as i32);
-    }
-    let mean_predictor = best_predictor(&mean_q, frames);
-    let mean: Vec<i32> = mean_q.iter().map(|q| q * mean_step as i32).collect();
+    let mean_step = mean_step(p.mean_factor, sigma, members);
+    let (mean, mean_predictor) = quantized_mean(&pca.mean, mean_step, frames)?;
 
     // Coefficients: least squares against the dequantised basis. The
     // trajectories minus the quantised mean are `centred + offset`, with
@@ -305,6 +268,71 @@ fn quantize_with_shift(
         basis,
         coefs,
     })
+}
+
+/// Quantises one basis column (`column`: fixed-point values, the basis
+/// times `sigma 2^shift`) with the step `raw` asks for (the rate-distortion
+/// one): the coarsest step of at most `raw` at which every value, rounded
+/// to a multiple of it, fits 16 bits. Gives the step and the column's time
+/// predictor, the quantised values (before the step) in `series`.
+pub(crate) fn basis_column(
+    column: &[f64],
+    raw: f64,
+    frames: usize,
+    series: &mut [i32],
+) -> Result<(u32, TemporalPredictor), Overflow> {
+    let max_value = f64::from(MAX_BASIS_VALUE);
+    let largest = column.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if !largest.is_finite() {
+        return Err(Overflow::NonFinite);
+    }
+    if largest.round() > max_value {
+        return Err(Overflow::Basis);
+    }
+    // A non-finite ratio (an infinite step times a zero factor, say)
+    // takes the finest step rather than a zero one.
+    let mut step = if raw.is_nan() {
+        1.0
+    } else {
+        raw.round().clamp(1.0, max_value)
+    };
+    // Step 1 always fits: `largest` rounds to at most 32767.
+    while step > 1.0 && (largest / step).round() * step > max_value {
+        step = (step - (step / 64.0).ceil()).max(1.0);
+    }
+    for (s, c) in series.iter_mut().zip(column) {
+        *s = round_i32(c / step);
+    }
+    Ok((step as u32, best_predictor(series, frames)))
+}
+
+/// The mean step of a cluster of `members` trajectories: `mean_factor *
+/// sigma / sqrt(members)` in grid units, at least 1.
+pub(crate) fn mean_step(mean_factor: f64, sigma: f64, members: usize) -> u32 {
+    (mean_factor * sigma / (members.max(1) as f64).sqrt())
+        .round()
+        .clamp(1.0, (1u32 << 20) as f64) as u32
+}
+
+/// A mean trajectory (grid units, `3F` values) on the multiples of `step`,
+/// with its time predictor.
+pub(crate) fn quantized_mean(
+    mean: &[f64],
+    step: u32,
+    frames: usize,
+) -> Result<(Vec<i32>, TemporalPredictor), Overflow> {
+    let mut q = Vec::with_capacity(mean.len());
+    for x in mean {
+        let v = (x / step as f64).round();
+        // FORMAT.md section 7: |q * m| <= 2^30 (grid values are far inside).
+        let fits = v.abs() * step as f64 <= (1u32 << 30) as f64;
+        if !fits {
+            return Err(Overflow::NonFinite);
+        }
+        q.push(v as i32);
+    }
+    let predictor = best_predictor(&q, frames);
+    Ok((q.iter().map(|v| v * step as i32).collect(), predictor))
 }
 
 /// The coefficients (`n x members`, a column per member) that best
@@ -438,7 +466,7 @@ fn unrolled_dots(x: &[f64], y: &[[f64; SOLVE_LANES]]) -> [f64; SOLVE_LANES] {
 impl QuantCluster {
     /// The largest magnitude the reconstruction's sum (with its rounding)
     /// can reach: what must fit 32 bits.
-    fn worst_sum(&self) -> i64 {
+    pub(crate) fn worst_sum(&self) -> i64 {
         let n = self.n;
         if n == 0 {
             return 0;

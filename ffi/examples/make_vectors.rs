@@ -205,7 +205,27 @@ const CASES: &[Case] = &[
             along: 8,
         },
         frames: 36,
-        args: &["--clusters", "2", "--segment-frames", "12", "--fps", "24"],
+        args: &[
+            "--clusters",
+            "2",
+            "--segment-frames",
+            "12",
+            "--fps",
+            "24",
+            "--independent-segments",
+        ],
+        skip: None,
+    },
+    // The shared model (format 6): three segments of 12 frames with one
+    // clustering and one set of coefficients, each its own bases and means.
+    Case {
+        name: "tube-cube-shared3.dym",
+        shape: Shape::TubeCube {
+            around: 10,
+            along: 8,
+        },
+        frames: 36,
+        args: &["--clusters", "2", "--segment-frames", "12"],
         skip: None,
     },
     Case {

@@ -18,7 +18,7 @@ use core::fmt;
 
 /// The format version this decoder reads; files of any other version, older
 /// or newer, are refused with [`Error::UnsupportedVersion`].
-pub const FORMAT_VERSION: u8 = 5;
+pub const FORMAT_VERSION: u8 = 6;
 
 /// The four magic bytes at the start of every file.
 pub const MAGIC: [u8; 4] = *b"DYMS";
@@ -123,14 +123,17 @@ impl Chunk {
     /// table entries lists this chunk in its chunk table: TRIS with
     /// [`FLAG_MESH`] or more than one group, GRUP with [`FLAG_GROUPS`];
     /// with [`FLAG_SEGMENTS`] SEGT, and CLUS, BASI, MEAN and COEF not (they
-    /// are in the segments); CONN and VMAP always.
+    /// are in the segments) but for the shared model's CLUS and COEF with
+    /// [`FLAG_SHARED_MODEL`]; CONN and VMAP always.
     pub const fn is_present(self, flags: u8, named_groups: u32) -> bool {
         let segmented = flags & FLAG_SEGMENTS != 0;
+        let shared = flags & FLAG_SHARED_MODEL != 0;
         match self {
             Chunk::Tris => flags & FLAG_MESH != 0 || named_groups > 1,
             Chunk::Grup => flags & FLAG_GROUPS != 0,
             Chunk::Segt => segmented,
-            Chunk::Clus | Chunk::Basi | Chunk::Mean | Chunk::Coef => !segmented,
+            Chunk::Clus | Chunk::Coef => !segmented || shared,
+            Chunk::Basi | Chunk::Mean => !segmented,
             Chunk::Conn | Chunk::Vmap => true,
         }
     }
@@ -154,7 +157,13 @@ pub const FLAG_TIME: u8 = 8;
 /// of a segment) follows, the chunk table ends with SEGT, and each
 /// segment's CLUS, BASI, MEAN and COEF follow the chunks.
 pub const FLAG_SEGMENTS: u8 = 16;
-const KNOWN_FLAGS: u8 = FLAG_KEEPS_ORDER | FLAG_MESH | FLAG_GROUPS | FLAG_TIME | FLAG_SEGMENTS;
+/// Header flag (format 6, only with [`FLAG_SEGMENTS`]): the segments share
+/// one model's clusters and coefficients, the CLUS and COEF chunks stored
+/// once among the global chunks; each segment stores its BASI and MEAN
+/// only (FORMAT.md section 1.1).
+pub const FLAG_SHARED_MODEL: u8 = 32;
+const KNOWN_FLAGS: u8 =
+    FLAG_KEEPS_ORDER | FLAG_MESH | FLAG_GROUPS | FLAG_TIME | FLAG_SEGMENTS | FLAG_SHARED_MODEL;
 
 /// Bytes of the optional header blocks that `flags` switch on.
 pub const fn block_bytes(flags: u8) -> usize {
@@ -371,8 +380,12 @@ pub struct Segment {
     /// Words of its bit-packed bases.
     pub basis_words: u32,
     /// Its CLUS, BASI, MEAN and COEF chunks ([`Chunk::SEGMENT`] order),
-    /// offsets from the start of the file.
+    /// offsets from the start of the file: with [`Segment::shared`], CLUS
+    /// and COEF are the file's global ones.
     pub chunks: [ChunkEntry; 4],
+    /// True if it takes its clusters and coefficients from the file's
+    /// shared model ([`FLAG_SHARED_MODEL`]) and stores only BASI and MEAN.
+    pub shared: bool,
 }
 
 impl Segment {
@@ -381,10 +394,12 @@ impl Segment {
         self.first_frame..self.first_frame + self.frame_count
     }
 
-    /// Its bytes in the file: its four chunks, back to back.
+    /// Its bytes in the file: the chunks it stores, back to back (its
+    /// four, or BASI and MEAN with [`Segment::shared`]).
     pub fn byte_range(&self) -> core::ops::Range<usize> {
-        let start = self.chunks[0].offset as usize;
-        let end = self.chunks[3].offset as usize + self.chunks[3].length as usize;
+        let (first, last) = if self.shared { (1, 2) } else { (0, 3) };
+        let start = self.chunks[first].offset as usize;
+        let end = self.chunks[last].offset as usize + self.chunks[last].length as usize;
         start..end
     }
 
@@ -409,7 +424,9 @@ impl Segment {
         file.get(start..end).ok_or(Error::Truncated)
     }
 
-    /// Checks its four chunks' CRC-32s against the bytes of `file`.
+    /// Checks its four chunks' CRC-32s against the bytes of `file` (the
+    /// shared model's CLUS and COEF again with [`Segment::shared`]: they
+    /// are global chunks, in every prefix that opens).
     pub fn check_chunks(&self, file: &[u8]) -> Result<(), Error> {
         for c in Chunk::SEGMENT {
             if crc32(self.chunk(file, c)?) != self.entry(c).crc {
@@ -686,7 +703,7 @@ impl Header {
     /// The flags that describe this header's counts: [`FLAG_KEEPS_ORDER`]
     /// as set, the block flags from what the blocks would hold.
     fn derived_flags(&self) -> u8 {
-        let mut f = self.flags & (FLAG_KEEPS_ORDER | FLAG_SEGMENTS);
+        let mut f = self.flags & (FLAG_KEEPS_ORDER | FLAG_SEGMENTS | FLAG_SHARED_MODEL);
         if self.connectivity.vertex_count != self.vertex_count
             || self.alias_count != 0
             || self.side_triangle_count != 0
@@ -1044,6 +1061,7 @@ impl Header {
             && self.segment_frames <= self.frame_count
             && (self.flags & FLAG_SEGMENTS != 0
                 || (self.segment_count == 1 && self.segment_frames == self.frame_count))
+            && (self.flags & FLAG_SHARED_MODEL == 0 || self.flags & FLAG_SEGMENTS != 0)
             && self.max_basis <= MAX_BASIS
             && self.max_basis <= 3 * self.segment_frames
             && u64::from(self.basis_total)
@@ -1174,6 +1192,14 @@ impl Header {
         self.flags & FLAG_SEGMENTS != 0
     }
 
+    /// True for a file whose segments share one model's clusters and
+    /// coefficients ([`FLAG_SHARED_MODEL`]): every segment has the
+    /// header's cluster count, basis total, coefficient count and largest
+    /// basis, and stores only its BASI and MEAN.
+    pub fn is_shared(&self) -> bool {
+        self.flags & FLAG_SHARED_MODEL != 0
+    }
+
     /// The segment table's bytes (SEGT), empty for a file of one segment.
     fn segment_table<'a>(&self, file: &'a [u8]) -> Result<&'a [u8], Error> {
         if !self.is_segmented() {
@@ -1205,6 +1231,7 @@ impl Header {
                 max_basis: self.max_basis,
                 basis_words: self.basis_words,
                 chunks,
+                shared: false,
             };
             return if stop(&seg) {
                 Ok(seg)
@@ -1213,6 +1240,7 @@ impl Header {
             };
         }
         let table = self.segment_table(file)?;
+        let shared = self.is_shared();
         let segt = &self.chunks[Chunk::Segt.index()];
         let mut offset = u64::from(segt.offset) + u64::from(segt.length);
         let mut first = 0u32;
@@ -1224,13 +1252,22 @@ impl Header {
             }
             let mut chunks = [ChunkEntry::default(); 4];
             for (k, (e, c)) in chunks.iter_mut().zip(Chunk::SEGMENT).enumerate() {
+                let (length, crc) = (w[6 + 2 * k], w[7 + 2 * k]);
+                if shared && matches!(c, Chunk::Clus | Chunk::Coef) {
+                    // The shared model's: stored once, among the globals.
+                    if length != 0 || crc != 0 {
+                        return Err(Chunk::Segt.corrupt());
+                    }
+                    *e = self.chunks[c.index()];
+                    continue;
+                }
                 *e = ChunkEntry {
                     tag: c.tag(),
                     offset: u32::try_from(offset).map_err(|_| Chunk::Segt.corrupt())?,
-                    length: w[6 + 2 * k],
-                    crc: w[7 + 2 * k],
+                    length,
+                    crc,
                 };
-                offset += u64::from(e.length);
+                offset += u64::from(length);
             }
             let seg = Segment {
                 index: i as u32,
@@ -1242,6 +1279,7 @@ impl Header {
                 max_basis: w[4],
                 basis_words: w[5],
                 chunks,
+                shared,
             };
             if stop(&seg) {
                 return Ok(seg);
@@ -1293,21 +1331,28 @@ impl Header {
                 u64::from(s.max_basis),
                 u64::from(s.frame_count),
             );
+            let same_model = s.cluster_count == self.cluster_count
+                && s.basis_total == self.basis_total
+                && s.coefficient_count == self.coefficient_count
+                && s.max_basis == self.max_basis;
             let ok = s.frame_count >= 1
                 && s.frame_count <= self.segment_frames
+                && (!s.shared || same_model)
                 && s.cluster_count >= 1
                 && s.cluster_count <= self.cluster_count
                 && s.basis_total <= self.basis_total
                 && s.coefficient_count <= self.coefficient_count
                 && s.max_basis <= self.max_basis
                 && s.basis_words <= self.basis_words
-                && n <= 3 * f
+                // A shared model's basis sizes are bounded by the
+                // header's `segment_frames`, not by a short segment's.
+                && (s.shared || n <= 3 * f)
                 && u64::from(s.basis_total) <= n * k
                 && u64::from(s.coefficient_count) <= n * geometry
                 && u64::from(s.basis_words) <= u64::from(s.basis_total) * (3 * f / 2 + 1);
             bad |= !ok;
             frames += f;
-            total += s.chunks.iter().map(|c| u64::from(c.length)).sum::<u64>();
+            total += s.byte_range().len() as u64;
             bad || s.index + 1 == self.segment_count
         })?;
         if bad || last.index + 1 != self.segment_count || frames != u64::from(self.frame_count) {
@@ -1317,11 +1362,13 @@ impl Header {
     }
 
     /// Checks the CRC-32s of the global chunks (CONN, VMAP, TRIS, GRUP, and
-    /// SEGT in a file of several segments) against the bytes of `file`: a
-    /// prefix of [`Header::open_bytes`] bytes or more will do.
+    /// SEGT in a file of several segments, with the shared model's CLUS and
+    /// COEF) against the bytes of `file`: a prefix of
+    /// [`Header::open_bytes`] bytes or more will do.
     pub fn check_global_chunks(&self, file: &[u8]) -> Result<(), Error> {
         for (e, chunk) in self.chunks.iter().zip(Chunk::ALL) {
-            if !chunk.is_present(self.flags, self.named_groups) || Chunk::SEGMENT.contains(&chunk) {
+            let in_segment = Chunk::SEGMENT.contains(&chunk) && !self.is_segmented();
+            if !chunk.is_present(self.flags, self.named_groups) || in_segment {
                 continue;
             }
             if crc32(self.chunk(file, chunk)?) != e.crc {
@@ -1439,7 +1486,7 @@ mod tests {
         );
         // Byte for byte where FORMAT.md puts the fields.
         let word = |at: usize| u32::from_le_bytes(file[at..at + 4].try_into().unwrap());
-        assert_eq!(&file[..8], b"DYMS\x05\x01\x06\x00");
+        assert_eq!(&file[..8], b"DYMS\x06\x01\x06\x00");
         assert_eq!(
             [word(8), word(36), word(48), word(52)],
             [70_001, 29, 83, 98_765]
@@ -1493,7 +1540,8 @@ mod tests {
         assert_eq!([word(72), word(76), word(80), word(84)], [60_017, 13, 5, 3]);
         assert_eq!([word(88), word(92)], [30_000, 1001]);
         // Unknown flags and a zero rate are refused.
-        for (at, value) in [(5usize, 0x2fu8), (88, 0)] {
+        // 0x20 alone is the shared model, which needs temporal segments.
+        for (at, value) in [(5usize, 0x4fu8), (5, 0x2f), (88, 0)] {
             let mut bad = file.clone();
             bad[at] = value;
             if at == 88 {
@@ -1567,6 +1615,95 @@ mod tests {
         assert_eq!(parsed.segment_of_frame(&file, 251).unwrap().index, 1);
         assert_eq!(parsed.layout().unwrap().means.len(), 3 * 251 * 17);
         assert!(parsed.segment(&file, 2).is_err());
+    }
+
+    /// A file of two segments sharing one model (format 6): CLUS and COEF
+    /// among the globals, each segment its BASI and MEAN only, both with the
+    /// header's counts; a segment entry that stores a CLUS of its own, or
+    /// other counts than the shared model's, is corrupt.
+    #[test]
+    fn shared_model_header_round_trips() {
+        let mut h = sample();
+        h.flags |= FLAG_SEGMENTS | FLAG_SHARED_MODEL;
+        h.segment_count = 2;
+        h.segment_frames = 251;
+        let counts = [
+            h.cluster_count,
+            h.basis_total,
+            h.coefficient_count,
+            h.max_basis,
+        ];
+        let entry = |frames: u32, words: u32, basi: u32, mean: u32| {
+            let mut e = [0u32; SEGMENT_ENTRY_WORDS];
+            e[0] = frames;
+            e[1..5].copy_from_slice(&counts);
+            e[5] = words;
+            e[8] = basi;
+            e[10] = mean;
+            e
+        };
+        let build = |entries: &[[u32; SEGMENT_ENTRY_WORDS]]| {
+            let mut h = h;
+            let mut bodies: std::vec::Vec<std::vec::Vec<u8>> =
+                std::vec![std::vec![0u8; 0]; CHUNK_COUNT];
+            bodies[Chunk::Conn.index()] = std::vec![1; 7];
+            bodies[Chunk::Vmap.index()] = std::vec![2; 3];
+            bodies[Chunk::Clus.index()] = std::vec![3; 11];
+            bodies[Chunk::Coef.index()] = std::vec![4; 13];
+            let mut tail = std::vec::Vec::new();
+            let mut table = std::vec::Vec::new();
+            for e in entries {
+                let mut e = *e;
+                for k in 0..4 {
+                    let chunk: std::vec::Vec<u8> = (0..e[6 + 2 * k]).map(|i| i as u8 + 1).collect();
+                    e[7 + 2 * k] = crc32(&chunk);
+                    tail.extend_from_slice(&chunk);
+                }
+                table.extend(e.iter().flat_map(|w| w.to_le_bytes()));
+            }
+            bodies[Chunk::Segt.index()] = table;
+            let refs: [&[u8]; CHUNK_COUNT] = core::array::from_fn(|i| bodies[i].as_slice());
+            h.set_chunks(refs).unwrap();
+            let mut file = std::vec![0u8; h.header_bytes()];
+            h.write_into(&mut file).unwrap();
+            for b in &bodies {
+                file.extend_from_slice(b);
+            }
+            file.extend_from_slice(&tail);
+            (h, file)
+        };
+        let (h, file) = build(&[entry(251, 90_000, 20, 5), entry(50, 9_000, 8, 2)]);
+        assert_eq!(h.chunk_count(), 5);
+        assert_eq!(h.file_size, file.len() as u64);
+        let parsed = Header::parse(&file).unwrap();
+        assert_eq!(parsed, h);
+        assert!(parsed.is_shared());
+        assert_eq!(
+            file[5],
+            FLAG_KEEPS_ORDER | FLAG_SEGMENTS | FLAG_SHARED_MODEL
+        );
+        // The shared model is opened with the globals.
+        let segt = parsed.chunks[Chunk::Segt.index()];
+        assert_eq!(parsed.open_bytes(), (segt.offset + segt.length) as usize);
+        assert!(parsed.chunks[Chunk::Coef.index()].offset < segt.offset);
+        assert_eq!(parsed.check_global_chunks(&file), Ok(()));
+        let s = parsed.segment(&file, 1).unwrap();
+        assert!(s.shared);
+        assert_eq!(s.byte_range(), file.len() - 10..file.len());
+        assert_eq!(s.chunk(&file, Chunk::Clus).unwrap(), &[3; 11]);
+        assert_eq!(s.chunk(&file, Chunk::Coef).unwrap(), &[4; 13]);
+        assert_eq!(s.chunk(&file, Chunk::Mean).unwrap(), &[1, 2]);
+        assert_eq!(s.check_chunks(&file), Ok(()));
+        assert_eq!(parsed.segment(&file, 0).unwrap().byte_range().len(), 25);
+        // A segment storing a CLUS of its own, or a model of other counts.
+        let mut own = entry(50, 9_000, 8, 2);
+        own[6] = 3;
+        let mut fewer = entry(50, 9_000, 8, 2);
+        fewer[1] -= 1;
+        for bad in [own, fewer] {
+            let (_, file) = build(&[entry(251, 90_000, 20, 5), bad]);
+            assert_eq!(Header::parse(&file), Err(Chunk::Segt.corrupt()));
+        }
     }
 
     /// `Info`'s `Debug` names each chunk by its tag.

@@ -4,7 +4,9 @@
 //! segment table and the segments' chunks.
 
 pub use dymesh_decoder::codec::format::Header;
-use dymesh_decoder::codec::format::{Chunk, CHUNK_COUNT, FLAG_SEGMENTS, SEGMENT_ENTRY_WORDS};
+use dymesh_decoder::codec::format::{
+    Chunk, CHUNK_COUNT, FLAG_SEGMENTS, FLAG_SHARED_MODEL, SEGMENT_ENTRY_WORDS,
+};
 
 /// Assembles header, chunk table and chunks (`chunks` in
 /// [`dymesh_decoder::codec::format::Chunk::ALL`] order, those the header's
@@ -88,12 +90,22 @@ impl SegmentBody {
 
 /// Assembles a file of several temporal segments: `h`'s global fields
 /// (mesh, grid, time, connectivity) and `globals` (CONN, VMAP, TRIS, GRUP,
-/// as [`write()`] takes them), the segment table, then each segment's
-/// chunks. The header's frame count becomes the segments' sum and its
-/// per-segment counts their maxima.
-pub fn write_segmented(h: &Header, globals: [&[u8]; 4], segments: &[SegmentBody]) -> Vec<u8> {
+/// as [`write()`] takes them), with `shared` the shared model's CLUS and
+/// COEF (format 6: then each segment's CLUS and COEF are empty), the
+/// segment table, then each segment's chunks. The header's frame count
+/// becomes the segments' sum and its per-segment counts their maxima.
+pub fn write_segmented(
+    h: &Header,
+    globals: [&[u8]; 4],
+    shared: Option<[&[u8]; 2]>,
+    segments: &[SegmentBody],
+) -> Vec<u8> {
     let mut h = *h;
     h.flags |= FLAG_SEGMENTS;
+    h.flags &= !FLAG_SHARED_MODEL;
+    if shared.is_some() {
+        h.flags |= FLAG_SHARED_MODEL;
+    }
     h.segment_count = segments.len() as u32;
     let max = |f: fn(&SegmentBody) -> u32| segments.iter().map(f).max().unwrap_or(0);
     h.segment_frames = max(|s| s.frames);
@@ -114,6 +126,10 @@ pub fn write_segmented(h: &Header, globals: [&[u8]; 4], segments: &[SegmentBody]
         .zip(globals)
     {
         chunks[c.index()] = g.to_vec();
+    }
+    if let Some([clus, coef]) = shared {
+        chunks[Chunk::Clus.index()] = clus.to_vec();
+        chunks[Chunk::Coef.index()] = coef.to_vec();
     }
     chunks[Chunk::Segt.index()] = table;
     let mut out = write(&h, &chunks);
