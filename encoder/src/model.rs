@@ -560,18 +560,106 @@ fn centred_rows(prep: &Prepared, members: &[u32], mean: &[f64]) -> (Vec<f64>, f6
     let cols = 3 * prep.window.start..3 * prep.window.end;
     let own = cols.len();
     let mut out = vec![0.0; members.len() * own];
-    let row_energies: Vec<f64> = out
-        .par_chunks_mut(own.max(1))
-        .zip(members.par_iter())
-        .map(|(row, &v)| {
-            let t = &prep.trajectory(v as usize)[cols.clone()];
-            let mut energy = 0.0;
-            for ((x, &y), m) in row.iter_mut().zip(t).zip(mean) {
-                *x = y - m;
-                energy += *x * *x;
+    let row_energies: Vec<[f64; CENTRED_TOGETHER]> = out
+        .par_chunks_mut((CENTRED_TOGETHER * own).max(1))
+        .zip(members.par_chunks(CENTRED_TOGETHER))
+        .map(|(rows, vs)| {
+            let mut energies = [0.0; CENTRED_TOGETHER];
+            if vs.len() < CENTRED_TOGETHER || own == 0 {
+                for ((row, &v), e) in rows.chunks_exact_mut(own.max(1)).zip(vs).zip(&mut energies) {
+                    let t = &prep.trajectory(v as usize)[cols.clone()];
+                    for ((x, &y), m) in row.iter_mut().zip(t).zip(mean) {
+                        *x = y - m;
+                        *e += *x * *x;
+                    }
+                }
+                return energies;
             }
-            energy
+            // Four rows side by side: each row's energy is still summed in
+            // its own column order (the same bits), but four chains of
+            // additions run at once instead of one bound by the latency of
+            // a floating-point add.
+            let t: [&[f64]; CENTRED_TOGETHER] =
+                std::array::from_fn(|r| &prep.trajectory(vs[r] as usize)[cols.clone()]);
+            let (r0, rest) = rows.split_at_mut(own);
+            let (r1, rest) = rest.split_at_mut(own);
+            let (r2, r3) = rest.split_at_mut(own);
+            let mut e = energies;
+            for (i, m) in mean.iter().enumerate().take(own) {
+                let x = [t[0][i] - m, t[1][i] - m, t[2][i] - m, t[3][i] - m];
+                r0[i] = x[0];
+                r1[i] = x[1];
+                r2[i] = x[2];
+                r3[i] = x[3];
+                for r in 0..CENTRED_TOGETHER {
+                    e[r] += x[r] * x[r];
+                }
+            }
+            e
         })
         .collect();
-    (out, row_energies.iter().sum())
+    let total = row_energies
+        .iter()
+        .zip(members.chunks(CENTRED_TOGETHER))
+        .flat_map(|(e, vs)| e.iter().take(vs.len()))
+        .sum();
+    (out, total)
+}
+
+/// Rows [`centred_rows`] centres side by side.
+const CENTRED_TOGETHER: usize = 4;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Animation, Options};
+
+    /// Four rows centred side by side give each row, and the energy, the
+    /// bits of one row at a time (member counts that do and do not fill
+    /// the last group of four).
+    #[test]
+    fn centred_rows_are_one_row_at_a_time() {
+        let (nx, ny, frames) = (5usize, 3usize, 7usize);
+        let v = nx * ny;
+        let positions: Vec<f32> = (0..frames * v * 3)
+            .map(|i| ((i * 37 % 101) as f32 * 0.173).sin() + (i % 3) as f32)
+            .collect();
+        let anim = Animation {
+            vertex_count: v,
+            frame_count: frames,
+            positions,
+            triangles: crate::test_util::grid_triangles(nx, ny, 0),
+            ..Default::default()
+        };
+        let prep = Prepared::new(&anim, &Options::default()).expect("prepares");
+        let dim = 3 * frames;
+        let mean: Vec<f64> = (0..dim).map(|j| j as f64 * 1.5e3 + 0.25).collect();
+        let count = prep.trajectories.len() / dim;
+        for members in [
+            (0..count as u32).collect::<Vec<_>>(),
+            (0..count as u32).rev().take(9).collect(),
+            vec![2, 0, 1],
+            vec![],
+        ] {
+            let (rows, energy) = centred_rows(&prep, &members, &mean);
+            let mut expected = Vec::new();
+            let mut energies = Vec::new();
+            for &m in &members {
+                let mut e = 0.0;
+                for (y, mu) in prep.trajectory(m as usize).iter().zip(&mean) {
+                    let x = y - mu;
+                    expected.push(x);
+                    e += x * x;
+                }
+                energies.push(e);
+            }
+            let total: f64 = energies.iter().sum();
+            assert_eq!(rows.len(), expected.len());
+            assert!(rows
+                .iter()
+                .zip(&expected)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert_eq!(energy.to_bits(), total.to_bits(), "{members:?}");
+        }
+    }
 }

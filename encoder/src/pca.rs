@@ -4,6 +4,7 @@
 //! Gram matrices.
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use rayon::prelude::*;
 
 /// The PCA of a set of trajectories.
 #[derive(Debug, Clone)]
@@ -132,7 +133,7 @@ impl Pca {
                 if vals[k] <= 1e-12 * vals[0].max(1e-300) {
                     break;
                 }
-                let w = &yt * vecs.column(k);
+                let w = times_vector(&yt, &vecs.column(k).into_owned());
                 let norm = w.norm();
                 weights.push(w / norm);
                 eigenvalues.push(vals[k]);
@@ -214,7 +215,7 @@ fn gram(a: &DMatrix<f64>) -> DMatrix<f64> {
         return a.transpose() * a;
     }
     let at = a.transpose();
-    let mut g = DMatrix::<f64>::zeros(n, n);
+    let mut strips: Vec<(usize, usize)> = Vec::new();
     let mut i0 = 0;
     while i0 < n {
         let w = if n - i0 < GRAM_STRIP + NARROWEST {
@@ -222,10 +223,21 @@ fn gram(a: &DMatrix<f64>) -> DMatrix<f64> {
         } else {
             GRAM_STRIP
         };
-        // Into `g` itself: no strip is allocated.
-        g.view_mut((i0, i0), (w, n - i0))
-            .gemm(1.0, &at.rows(i0, w), &a.columns(i0, n - i0), 0.0);
+        strips.push((i0, w));
         i0 += w;
+    }
+    // The strips are independent products (each entry is summed over the
+    // rows of `a` in the kernel's order, whatever strip or thread computes
+    // it), so they run in parallel: chicken's global Gram matrix (3,030 x
+    // 1,200) was a serial tenth of its encode. Each strip is its own
+    // `w x (n - i0)` matrix (half of `g` in all), copied into place.
+    let parts: Vec<DMatrix<f64>> = strips
+        .par_iter()
+        .map(|&(i0, w)| at.rows(i0, w) * a.columns(i0, n - i0))
+        .collect();
+    let mut g = DMatrix::<f64>::zeros(n, n);
+    for (&(i0, w), part) in strips.iter().zip(&parts) {
+        g.view_mut((i0, i0), (w, n - i0)).copy_from(part);
     }
     for j in 0..n {
         for i in j + 1..n {
@@ -233,6 +245,50 @@ fn gram(a: &DMatrix<f64>) -> DMatrix<f64> {
         }
     }
     g
+}
+
+/// `g * v`, the same bits as nalgebra's product (its
+/// `gemv`: each entry the products of a row with `v` added one column after
+/// the other, from the first), on plain slices so that the loop is
+/// vectorised over the rows; four columns per pass over the output. The
+/// Lanczos steps of the cluster PCAs spent a tenth of chicken's encode in
+/// nalgebra's strided loop.
+fn times_vector(g: &DMatrix<f64>, v: &DVector<f64>) -> DVector<f64> {
+    let n = g.nrows();
+    let cols = g.ncols();
+    debug_assert_eq!(cols, v.len());
+    let s = g.as_slice();
+    let v = v.as_slice();
+    let mut out = vec![0.0f64; n];
+    if cols == 0 || n == 0 {
+        return DVector::from_vec(out);
+    }
+    let col = |j: usize| &s[j * n..(j + 1) * n];
+    for (o, x) in out.iter_mut().zip(col(0)) {
+        *o = x * v[0];
+    }
+    let mut j = 1;
+    while j + 4 <= cols {
+        let (c0, c1, c2, c3) = (col(j), col(j + 1), col(j + 2), col(j + 3));
+        let (v0, v1, v2, v3) = (v[j], v[j + 1], v[j + 2], v[j + 3]);
+        for i in 0..n {
+            let mut t = out[i];
+            t += c0[i] * v0;
+            t += c1[i] * v1;
+            t += c2[i] * v2;
+            t += c3[i] * v3;
+            out[i] = t;
+        }
+        j += 4;
+    }
+    while j < cols {
+        let vj = v[j];
+        for (o, x) in out.iter_mut().zip(col(j)) {
+            *o += x * vj;
+        }
+        j += 1;
+    }
+    DVector::from_vec(out)
 }
 
 fn column_mean(rows: &[f64], dim: usize) -> Vec<f64> {
@@ -304,7 +360,12 @@ fn leading_eigen_or_all(
         for _ in 0..2 {
             for qi in q {
                 let d = qi.dot(w);
-                w.axpy(-d, qi, 1.0);
+                // nalgebra's `w.axpy(-d, qi, 1.0)` (`-d * qi + w`, entry by
+                // entry), on slices so that it is vectorised.
+                let a = -d;
+                for (y, x) in w.as_mut_slice().iter_mut().zip(qi.as_slice()) {
+                    *y = a * x + *y;
+                }
             }
         }
     };
@@ -313,7 +374,7 @@ fn leading_eigen_or_all(
     let mut next_check = (min_count + 8).max(16);
     loop {
         let j = q.len();
-        let mut w = g * &v;
+        let mut w = times_vector(g, &v);
         let a = v.dot(&w);
         q.push(v);
         alpha.push(a);
@@ -428,6 +489,45 @@ fn eigenvectors(g: &DMatrix<f64>) -> DMatrix<f64> {
     SymmetricEigen::new(g.clone()).eigenvectors
 }
 
+/// Columns of `vecs` per product in [`rayleigh_quotients`].
+const QUOTIENT_COLUMNS: usize = 128;
+
+/// `v^T g v` for every column `v` of `vecs`: from the product `g * vecs`,
+/// taken [`QUOTIENT_COLUMNS`] columns at a time in parallel when there are
+/// many (chicken's 1,200 x 1,200 global problem: a serial product as large
+/// as its Gram matrix). A column of a product does not depend on the other
+/// columns multiplied with it (each entry is one sum over `g`'s row, in the
+/// kernel's order), so the values are the whole product's bits. Blocks are
+/// never narrower than nalgebra's blocked kernel takes (6 columns).
+fn rayleigh_quotients(g: &DMatrix<f64>, vecs: &DMatrix<f64>) -> Vec<f64> {
+    let m = vecs.ncols();
+    let quotients = |c0: usize, w: usize| -> Vec<f64> {
+        let v = vecs.columns(c0, w);
+        let gv = g * v;
+        (0..w).map(|i| v.column(i).dot(&gv.column(i))).collect()
+    };
+    if m < 2 * QUOTIENT_COLUMNS {
+        return quotients(0, m);
+    }
+    let blocks: Vec<(usize, usize)> = (0..m)
+        .step_by(QUOTIENT_COLUMNS)
+        .map(|c0| (c0, QUOTIENT_COLUMNS.min(m - c0)))
+        .collect();
+    // A last block narrower than 6 columns goes with the one before.
+    let mut blocks = blocks;
+    if let [.., a, b] = blocks.as_mut_slice() {
+        if b.1 < 6 {
+            a.1 += b.1;
+            b.1 = 0;
+        }
+    }
+    blocks.retain(|b| b.1 > 0);
+    blocks
+        .par_iter()
+        .flat_map_iter(|&(c0, w)| quotients(c0, w))
+        .collect()
+}
+
 /// Eigenvalues and eigenvectors of a symmetric matrix, by decreasing value.
 fn eigen_pairs(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let eigenvectors = eigenvectors(&g);
@@ -435,10 +535,7 @@ fn eigen_pairs(g: DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     // vector (nalgebra issue 1109; seen here on two components of 8.2e8
     // and 7.2e8 beside one of 4e14). The vectors are right: each one's
     // value is its own Rayleigh quotient, one matrix product.
-    let gv = &g * &eigenvectors;
-    let values: Vec<f64> = (0..eigenvectors.ncols())
-        .map(|i| eigenvectors.column(i).dot(&gv.column(i)))
-        .collect();
+    let values = rayleigh_quotients(&g, &eigenvectors);
     let mut order: Vec<usize> = (0..values.len()).collect();
     order.sort_by(|&a, &b| values[b].total_cmp(&values[a]).then(a.cmp(&b)));
     let vals = order.iter().map(|&i| values[i]).collect();
@@ -481,6 +578,49 @@ mod tests {
                     );
                     assert_eq!(g[(i, j)].to_bits(), g[(j, i)].to_bits());
                 }
+            }
+        }
+    }
+
+    /// The Lanczos step's product is nalgebra's `g * v`, bit for bit, at
+    /// orders around its four-column passes.
+    #[test]
+    fn times_vector_is_nalgebras_product() {
+        for n in [1usize, 2, 5, 7, 8, 49, 130, 469] {
+            let g = DMatrix::<f64>::from_fn(n, n, |i, j| {
+                ((i * 131 + j * 71) as f64 * 0.7345).sin() * (1.0 + (i + j) as f64).sqrt()
+            });
+            let v = DVector::<f64>::from_fn(n, |i, _| (i as f64 * 1.37).cos() * 1e3);
+            let ours = times_vector(&g, &v);
+            let theirs = &g * &v;
+            for i in 0..n {
+                assert_eq!(ours[i].to_bits(), theirs[i].to_bits(), "{i} of {n}");
+            }
+        }
+    }
+
+    /// The Rayleigh quotients taken in parallel blocks of columns are the
+    /// whole product's, bit for bit (with a last block too narrow to stand
+    /// alone, and one that does).
+    #[test]
+    fn rayleigh_quotients_are_the_whole_products() {
+        for (n, m) in [
+            (300usize, 300usize),
+            (260, 2 * QUOTIENT_COLUMNS + 3),
+            (40, 2 * QUOTIENT_COLUMNS + 9),
+            (20, 7),
+        ] {
+            let g = DMatrix::<f64>::from_fn(n, n, |i, j| {
+                ((i.min(j) * 37 + i.max(j) * 113) as f64 * 0.4123).sin()
+            });
+            let vecs =
+                DMatrix::<f64>::from_fn(n, m, |i, j| ((i * 17 + j * 29) as f64 * 0.917).cos());
+            let gv = &g * &vecs;
+            let whole: Vec<f64> = (0..m).map(|i| vecs.column(i).dot(&gv.column(i))).collect();
+            let ours = rayleigh_quotients(&g, &vecs);
+            assert_eq!(ours.len(), m);
+            for i in 0..m {
+                assert_eq!(ours[i].to_bits(), whole[i].to_bits(), "{i} of {n} x {m}");
             }
         }
     }
