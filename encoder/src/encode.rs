@@ -486,12 +486,27 @@ fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
     // The two smallest clusterings judged (size, count, labels, search),
     // the best first: the runner-up is kept as its labels, not its model.
     let mut finalists: Vec<(usize, usize, Vec<u32>, Searched)> = Vec::new();
-    let mut at = |ks: &[usize]| -> Result<Vec<Option<Trial>>, EncodeError> {
+    // What each clustering judged so far gave, by its labels as they came
+    // and the hint it started from: counts whose clusterings come out the
+    // same (a count above what the mesh's parts hold: the 30k demo's 5, 6
+    // and 8 clusters all merge to the same 5) would repeat the same
+    // deterministic work for the same result.
+    let mut judged_before: Vec<(Vec<u32>, HintBits, Judgement)> = Vec::new();
+    let mut at = |ks: &[usize]| -> Result<Vec<Option<Judged>>, EncodeError> {
         // Every count of a batch starts from the same hint (the best
         // clustering's so far), so that they may be judged at the same time.
         let start = hint;
-        let judge = |k: usize| -> Result<Result<Trial, Option<Reached>>, EncodeError> {
-            let model = Model::new(prep, cluster_vertices(prep, opts, k));
+        let clusterings: Vec<Vec<u32>> = if together {
+            ks.par_iter()
+                .map(|&k| cluster_vertices(prep, opts, k))
+                .collect()
+        } else {
+            ks.iter()
+                .map(|&k| cluster_vertices(prep, opts, k))
+                .collect()
+        };
+        let judge = |labels: Vec<u32>| -> Result<Result<Trial, Option<Reached>>, EncodeError> {
+            let model = Model::new(prep, labels);
             if during_descent > 0 {
                 if let Some((t, as_it_came)) = refine_planned(prep, opts, &model, start)? {
                     if as_it_came.is_none_or(|n| n >= t.len()) {
@@ -516,23 +531,73 @@ fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
                 },
             )
         };
-        let judged: Vec<_> = if together {
-            ks.par_iter().map(|&k| judge(k)).collect()
+        // Each count's clustering is judged once: the counts of the batch
+        // whose clustering was judged before (from the same hint), or comes
+        // earlier in the batch, take that judgement.
+        let key = HintBits::of(&start);
+        let first_of = first_judgements(&clusterings, |labels| {
+            judged_before
+                .iter()
+                .any(|(l, h, _)| *h == key && l == labels)
+        });
+        let todo: Vec<Vec<u32>> = clusterings
+            .iter()
+            .zip(&first_of)
+            .filter(|(_, f)| f.is_some())
+            .map(|(l, _)| l.clone())
+            .collect();
+        let fresh: Vec<_> = if together {
+            todo.into_par_iter().map(judge).collect()
         } else {
-            ks.iter().map(|&k| judge(k)).collect()
+            todo.into_iter().map(judge).collect()
         };
-        let mut out = Vec::with_capacity(judged.len());
-        for (&k, j) in ks.iter().zip(judged) {
-            match j? {
+        let mut fresh: Vec<Option<Result<Result<Trial, Option<Reached>>, EncodeError>>> =
+            fresh.into_iter().map(Some).collect();
+        let mut out = Vec::with_capacity(ks.len());
+        for ((&k, labels), first) in ks.iter().zip(clusterings).zip(first_of) {
+            let judgement = match first.and_then(|i| fresh[i].take()) {
+                Some(j) => {
+                    let j = j?;
+                    let record = match &j {
+                        Ok(t) => Judgement::Met {
+                            len: t.len(),
+                            labels: t.model.labels().to_vec(),
+                            searched: t.searched.clone(),
+                        },
+                        Err(c) => Judgement::Missed(c.clone()),
+                    };
+                    judged_before.push((labels, key, record));
+                    j.map(Judged::Trial)
+                }
+                None => {
+                    let (_, _, record) = judged_before
+                        .iter()
+                        .find(|(l, h, _)| *h == key && *l == labels)
+                        .expect("a clustering judged before is recorded");
+                    match record {
+                        Judgement::Met {
+                            len,
+                            labels,
+                            searched,
+                        } => Ok(Judged::Again {
+                            len: *len,
+                            labels: labels.clone(),
+                            searched: searched.clone(),
+                        }),
+                        Judgement::Missed(c) => Err(c.clone()),
+                    }
+                }
+            };
+            match judgement {
                 Ok(trial) => {
                     if finalists.first().is_none_or(|f| trial.len() < f.0) {
-                        hint = trial.searched.hint;
+                        hint = trial.searched().hint;
                     }
                     let entry = (
                         trial.len(),
                         k,
-                        trial.model.labels().to_vec(),
-                        trial.searched.clone(),
+                        trial.labels().to_vec(),
+                        trial.searched().clone(),
                     );
                     let at = finalists.partition_point(|f| f.0 <= entry.0);
                     finalists.insert(at, entry);
@@ -553,12 +618,13 @@ fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
             .flatten()
             .map(|t| (t, k)),
         ClusterCount::Auto => {
-            ratecontrol::descend_cluster_count(prep.anim.vertex_count, &mut at, Trial::len)?
+            ratecontrol::descend_cluster_count(prep.anim.vertex_count, &mut at, Judged::len)?
         }
     };
     let Some((best, best_k)) = best else {
         return Ok(Err(closest));
     };
+    let best = best.into_trial(prep);
     let rounds = opts.refine_rounds - during_descent;
     // The runner-up, if its judged file is within `RUNNER_UP_MARGIN` of the
     // best's: the remaining rounds may reverse their order. Only when its
@@ -593,6 +659,105 @@ fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
         _ => searched.candidate,
     };
     verified(prep, opts.target, model.encoded(candidate)).map(Ok)
+}
+
+/// A count's judgement in the cluster-count descent: its trial, or that of
+/// an earlier count whose clustering came out the same (from the same
+/// hint), kept as the labels of its model and its search.
+enum Judged<'p> {
+    Trial(Trial<'p>),
+    Again {
+        len: usize,
+        labels: Vec<u32>,
+        searched: Searched,
+    },
+}
+
+impl<'p> Judged<'p> {
+    fn len(&self) -> usize {
+        match self {
+            Judged::Trial(t) => t.len(),
+            Judged::Again { len, .. } => *len,
+        }
+    }
+
+    fn labels(&self) -> &[u32] {
+        match self {
+            Judged::Trial(t) => t.model.labels(),
+            Judged::Again { labels, .. } => labels,
+        }
+    }
+
+    fn searched(&self) -> &Searched {
+        match self {
+            Judged::Trial(t) => &t.searched,
+            Judged::Again { searched, .. } => searched,
+        }
+    }
+
+    /// The trial: a repeated judgement's model made again from its labels
+    /// (a model is a function of its labels, so it is the first one's).
+    /// (The descent keeps a count only when it is strictly smaller than
+    /// the best so far, so the count it returns is never a repeat; this
+    /// only keeps that from being an assumption.)
+    fn into_trial(self, prep: &'p Prepared) -> Trial<'p> {
+        match self {
+            Judged::Trial(t) => t,
+            Judged::Again {
+                labels, searched, ..
+            } => Trial {
+                model: Model::new(prep, labels),
+                searched,
+            },
+        }
+    }
+}
+
+/// What judging one clustering gave, kept for the counts whose
+/// clusterings come out the same.
+enum Judgement {
+    Met {
+        len: usize,
+        labels: Vec<u32>,
+        searched: Searched,
+    },
+    Missed(Option<Reached>),
+}
+
+/// Which clusterings of a batch are judged: for each, `Some(i)` (the `i`-th
+/// to judge) if neither `judged_before` it nor an earlier one of the batch
+/// is the same, else `None` (it takes that judgement).
+fn first_judgements(
+    clusterings: &[Vec<u32>],
+    judged_before: impl Fn(&[u32]) -> bool,
+) -> Vec<Option<usize>> {
+    let mut count = 0;
+    clusterings
+        .iter()
+        .enumerate()
+        .map(|(i, labels)| {
+            let repeat = judged_before(labels) || clusterings[..i].contains(labels);
+            (!repeat).then(|| {
+                count += 1;
+                count - 1
+            })
+        })
+        .collect()
+}
+
+/// A [`Hint`]'s bits: judgements are reused only from exactly the same
+/// start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct HintBits(u64, u64, Option<u64>);
+
+impl HintBits {
+    fn of(h: &Hint) -> HintBits {
+        HintBits(
+            h.step_scale.to_bits(),
+            h.truncation.to_bits(),
+            h.kg_per_edge.map(f64::to_bits),
+        )
+    }
 }
 
 /// How much larger than the best clustering's the runner-up's judged file
@@ -842,6 +1007,47 @@ mod tests {
     use crate::io::pc2;
     use crate::metrics::ErrorAccumulator;
     use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// A batch's clusterings are judged once each: repeats of an earlier
+    /// one of the batch, or of one judged before, take that judgement.
+    #[test]
+    fn repeated_clusterings_are_judged_once() {
+        let a = vec![0u32, 0, 1];
+        let b = vec![0u32, 1, 1];
+        let c = vec![0u32, 1, 2];
+        let batch = vec![a.clone(), b.clone(), a.clone(), c.clone()];
+        assert_eq!(
+            first_judgements(&batch, |_| false),
+            vec![Some(0), Some(1), None, Some(2)]
+        );
+        assert_eq!(
+            first_judgements(&batch, |l| l == b.as_slice()),
+            vec![Some(0), None, None, Some(1)]
+        );
+        assert_eq!(
+            first_judgements(&[c.clone(), c], |_| false),
+            vec![Some(0), None]
+        );
+        assert!(first_judgements(&[], |_| true).is_empty());
+    }
+
+    /// Counts that cluster the same give the same file as when each is
+    /// judged on its own: a fixed count and the descent agree with
+    /// themselves run twice, and `Auto` on a mesh of a few vertices
+    /// (where the larger counts collapse to the vertex count) still
+    /// meets its target.
+    #[test]
+    fn descent_with_repeated_clusterings_meets_its_target() {
+        let anim = animation(4, 12);
+        let opts = Options::default();
+        let a = encode(&anim, &opts).expect("encodes");
+        let b = encode(&anim, &opts).expect("encodes");
+        assert_eq!(a.bytes, b.bytes);
+        let m = ErrorAccumulator::new(&anim)
+            .measure(&a.bytes, None)
+            .expect("decodes");
+        assert!(m.kg_percent <= 0.1 + 1e-12, "{}", m.kg_percent);
+    }
 
     /// A wavy grid of `n x n` vertices over `frames` frames, its first
     /// column repeated as extra vertices (welded copies, as at a UV seam).
