@@ -900,12 +900,16 @@ fn reassign<'p>(
     if labels == model.labels() {
         return None;
     }
-    let mut model = Model::new(prep, labels);
-    let again = refine(&model, sizes, step, opts.small_part);
-    if again != model.labels() {
-        model = Model::new(prep, again);
-    }
-    Some(model)
+    // The first step's model is only read for its PCAs unless the second
+    // step moves nothing: its centred trajectories are made only then.
+    let first = Model::fit(prep, labels);
+    let again = refine(&first, sizes, step, opts.small_part);
+    Some(if again != first.labels() {
+        drop(first);
+        Model::new(prep, again)
+    } else {
+        first.with_rows()
+    })
 }
 
 /// The first refinement round of a clustering that the descent judges,

@@ -17,6 +17,7 @@ use crate::timing::Stage;
 use dymesh_decoder::codec::format::{TimeBase, CHUNK_COUNT, FLAG_KEEPS_ORDER};
 use rayon::prelude::*;
 use std::ops::Range;
+use std::sync::OnceLock;
 
 /// Most basis vectors a cluster's PCA keeps (far beyond what any useful
 /// KG target needs: one cluster of chicken needs 76 at KG 0.1 %).
@@ -107,9 +108,12 @@ pub struct Model<'p> {
     labels: Vec<u32>,
     /// Input vertices of each cluster.
     members: Vec<Vec<u32>>,
-    /// Trajectories (grid units) of each cluster's members minus the
-    /// cluster's mean, row-major: what every candidate build quantises.
-    centred: Vec<Vec<f64>>,
+    /// Per cluster: the trajectories (grid units) of its members minus
+    /// its mean, row-major (what every candidate build quantises), and
+    /// their total squared deviation over the frames the file codes. Made
+    /// on first use ([`Model::rows`]): a model fitted only for a
+    /// refinement step ([`Model::fit`]) never needs them.
+    rows: OnceLock<CentredRows>,
     /// Each cluster's PCA, fitted on all the prepared frames (what the
     /// refinement compares trajectories with).
     pcas: Vec<Pca>,
@@ -117,15 +121,26 @@ pub struct Model<'p> {
     /// candidate build quantises. The same as `pcas` unless a temporal
     /// segment was fitted with its neighbours' border frames.
     coded: Vec<Pca>,
-    /// Total squared deviation of each cluster's trajectories from its mean,
-    /// over the frames the file codes.
-    energies: Vec<f64>,
 }
+
+/// Each cluster's centred trajectories and its energy (see `Model::rows`).
+type CentredRows = (Vec<Vec<f64>>, Vec<f64>);
 
 impl<'p> Model<'p> {
     /// The model of a clustering (`labels[v]` in `0..K`, contiguous): every
-    /// cluster's PCA, solved in the global subspace.
+    /// cluster's PCA, solved in the global subspace, and its members'
+    /// centred trajectories.
     pub fn new(prep: &'p Prepared<'p>, labels: Vec<u32>) -> Model<'p> {
+        let model = Model::fit(prep, labels);
+        model.rows();
+        model
+    }
+
+    /// [`Model::new`] without the centred trajectories, which are made
+    /// when first asked for: what a refinement step that only reads the
+    /// PCAs needs (the centred trajectories of a 30k-vertex segment are
+    /// hundreds of MB, written and faulted in anew for every model).
+    pub(crate) fn fit(prep: &'p Prepared<'p>, labels: Vec<u32>) -> Model<'p> {
         prep.clock.timed(Stage::ClusterPca, || {
             let k = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(1);
             let dim = 3 * prep.anim.frame_count;
@@ -164,20 +179,34 @@ impl<'p> Model<'p> {
             };
             let window = prep.window.clone();
             let coded: Vec<Pca> = pcas.iter().map(|p| cut(p, window.clone())).collect();
-            let (centred, energies): (Vec<Vec<f64>>, Vec<f64>) = members
-                .iter()
-                .zip(&coded)
-                .map(|(m, p)| centred_rows(prep, m, &p.mean))
-                .unzip();
             Model {
                 prep,
                 labels,
                 members,
-                centred,
+                rows: OnceLock::new(),
                 pcas,
                 coded,
-                energies,
             }
+        })
+    }
+
+    /// This model with its centred trajectories made now (a
+    /// [`Model::fit`] kept for building files).
+    pub(crate) fn with_rows(self) -> Model<'p> {
+        self.rows();
+        self
+    }
+
+    /// Each cluster's centred trajectories and energy, made on first use.
+    fn rows(&self) -> &CentredRows {
+        self.rows.get_or_init(|| {
+            self.prep.clock.timed(Stage::ClusterPca, || {
+                self.members
+                    .iter()
+                    .zip(&self.coded)
+                    .map(|(m, p)| centred_rows(self.prep, m, &p.mean))
+                    .unzip()
+            })
         })
     }
 
@@ -227,7 +256,7 @@ impl<'p> Model<'p> {
         let clusters: Vec<QuantCluster> = self
             .coded
             .par_iter()
-            .zip(&self.centred)
+            .zip(&self.rows().0)
             .zip(params)
             .map(|((pca, centred), p)| quantize_centred(pca, centred, frames, p, &prep.weights))
             .collect::<Result<_, _>>()
@@ -452,7 +481,7 @@ impl RateModel for Model<'_> {
         let residual: f64 = self
             .coded
             .iter()
-            .zip(&self.energies)
+            .zip(&self.rows().1)
             .zip(sizes)
             .map(|((p, &e), &n)| p.residual_energy(n, e))
             .sum();
@@ -612,7 +641,45 @@ const CENTRED_TOGETHER: usize = 4;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ratecontrol::RateModel;
     use crate::{Animation, Options};
+
+    /// A model fitted without its centred trajectories makes them when a
+    /// file is first built from it: the same files and truncation errors
+    /// as a model made whole.
+    #[test]
+    fn a_fitted_model_builds_what_a_whole_one_does() {
+        let (nx, ny, frames) = (6usize, 5usize, 9usize);
+        let v = nx * ny;
+        let positions: Vec<f32> = (0..frames * v * 3)
+            .map(|i| {
+                let (f, c) = (i / (3 * v), i % (3 * v));
+                (c as f32 * 0.37).sin() + 0.2 * ((f * (c % 7 + 1)) as f32 * 0.3).cos()
+            })
+            .collect();
+        let anim = Animation {
+            vertex_count: v,
+            frame_count: frames,
+            positions,
+            triangles: crate::test_util::grid_triangles(nx, ny, 0),
+            ..Default::default()
+        };
+        let prep = Prepared::new(&anim, &Options::default()).expect("prepares");
+        let count = prep.trajectories.len() / (3 * frames);
+        let labels: Vec<u32> = (0..count as u32).map(|i| u32::from(i % 3 == 0)).collect();
+        let whole = Model::new(&prep, labels.clone());
+        let fitted = Model::fit(&prep, labels);
+        assert!(fitted.rows.get().is_none());
+        let sizes = whole.max_sizes();
+        assert_eq!(
+            whole.truncation_kg(&sizes).to_bits(),
+            fitted.truncation_kg(&sizes).to_bits()
+        );
+        for step in [0.5, 2.0, 8.0] {
+            assert_eq!(whole.build(&sizes, step), fitted.build(&sizes, step));
+        }
+        assert!(fitted.rows.get().is_some());
+    }
 
     /// Four rows centred side by side give each row, and the energy, the
     /// bits of one row at a time (member counts that do and do not fill
