@@ -551,8 +551,7 @@ fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
         } else {
             todo.into_iter().map(judge).collect()
         };
-        let mut fresh: Vec<Option<Result<Result<Trial, Option<Reached>>, EncodeError>>> =
-            fresh.into_iter().map(Some).collect();
+        let mut fresh: Vec<Option<Judging>> = fresh.into_iter().map(Some).collect();
         let mut out = Vec::with_capacity(ks.len());
         for ((&k, labels), first) in ks.iter().zip(clusterings).zip(first_of) {
             let judgement = match first.and_then(|i| fresh[i].take()) {
@@ -712,6 +711,10 @@ impl<'p> Judged<'p> {
         }
     }
 }
+
+/// One clustering judged: its trial, or (missing the target) the closest
+/// file it measured.
+type Judging<'p> = Result<Result<Trial<'p>, Option<Reached>>, EncodeError>;
 
 /// What judging one clustering gave, kept for the counts whose
 /// clusterings come out the same.

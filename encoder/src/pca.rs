@@ -361,10 +361,11 @@ fn leading_eigen_or_all(
             for qi in q {
                 let d = qi.dot(w);
                 // nalgebra's `w.axpy(-d, qi, 1.0)` (`-d * qi + w`, entry by
-                // entry), on slices so that it is vectorised.
+                // entry; addition commutes, so the same bits), on slices so
+                // that it is vectorised.
                 let a = -d;
                 for (y, x) in w.as_mut_slice().iter_mut().zip(qi.as_slice()) {
-                    *y = a * x + *y;
+                    *y += a * x;
                 }
             }
         }
