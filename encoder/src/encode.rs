@@ -412,10 +412,19 @@ fn encode_shared(
     drop(prep);
     let order = opts.reorder.then_some(&mesh.input_of_output[..]);
     let model = SharedModel::fit(e.bytes, order, e.coef_step)?;
+    let denominator = totals.kg_denominator();
+    // A hair inside the target: the choice adds the segments' errors, the
+    // file's check sums them in another order.
+    let budget = (target / 100.0 * denominator).powi(2) * (1.0 - 1e-6);
     let in_flight = rayon::current_num_threads().max(1);
     let mut candidates = Vec::with_capacity(ranges.len());
+    // The least error each segment can have, summed: once it passes the
+    // budget, no choice meets the target (a subsample too sparse for the
+    // motion), and the segments are coded on their own without fitting
+    // the rest.
+    let mut least = 0.0;
     for wave in ranges.chunks(in_flight) {
-        let fitted: Vec<_> = wave
+        let fitted: Vec<Vec<Option<shared::Fitted>>> = wave
             .par_iter()
             .map(|r| {
                 let mut own = Vec::new();
@@ -423,12 +432,20 @@ fn encode_shared(
                 model.fit_segment(&own, order)
             })
             .collect::<Result<_, EncodeError>>()?;
+        for seg in &fitted {
+            least += seg
+                .iter()
+                .flatten()
+                .map(|c| c.squared_error)
+                .fold(f64::INFINITY, f64::min);
+        }
+        // (A NaN, or a segment with no candidate, is a miss too.)
+        let within = least <= budget;
+        if !within {
+            return Ok(None);
+        }
         candidates.extend(fitted);
     }
-    let denominator = totals.kg_denominator();
-    // A hair inside the target: the choice adds the segments' errors, the
-    // file's check sums them in another order.
-    let budget = (target / 100.0 * denominator).powi(2) * (1.0 - 1e-6);
     let Some(choice) = shared::allocate(&candidates, budget) else {
         return Ok(None);
     };
