@@ -253,6 +253,24 @@ fn word(bytes: &[u8], at: usize) -> u32 {
     u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap())
 }
 
+/// The header parse of `bytes` with word `w` of segment table entry `s`
+/// replaced by `f` of it, resealed (so that the table's checks and not its
+/// CRC see the edit).
+fn edit_entry(
+    bytes: &[u8],
+    info: &Info,
+    s: usize,
+    w: usize,
+    f: &dyn Fn(u32) -> u32,
+) -> Result<(), Error> {
+    let mut b = bytes.to_vec();
+    let at = entry_at(info, s, w);
+    let v = f(word(&b, at));
+    set_word(&mut b, at, v);
+    reseal(&mut b);
+    Info::parse(&b).map(|_| ())
+}
+
 /// Every malformed segment table is a typed error from the header parse
 /// (resealed, so that the table's checks and not its CRC see the edit).
 #[test]
@@ -260,14 +278,7 @@ fn malformed_segment_tables_are_refused() {
     let (bytes, _) = segmented();
     let info = Info::parse(bytes).unwrap();
     let corrupt = Err(Error::Corrupt { chunk: SEGT_TAG });
-    let edited = |s: usize, w: usize, f: &dyn Fn(u32) -> u32| {
-        let mut b = bytes.clone();
-        let at = entry_at(&info, s, w);
-        let v = f(word(&b, at));
-        set_word(&mut b, at, v);
-        reseal(&mut b);
-        Info::parse(&b).map(|_| ())
-    };
+    let edited = |s: usize, w: usize, f: &dyn Fn(u32) -> u32| edit_entry(bytes, &info, s, w, f);
     // Frame counts: zero, not summing to the header's, above the maximum.
     assert_eq!(edited(1, 0, &|_| 0), corrupt);
     assert_eq!(edited(1, 0, &|f| f - 1), corrupt);
@@ -340,14 +351,7 @@ fn malformed_shared_tables_are_refused() {
     let info = Info::parse(bytes).unwrap();
     assert_eq!(info.flags & FLAG_SHARED_MODEL, FLAG_SHARED_MODEL);
     let corrupt = Err(Error::Corrupt { chunk: SEGT_TAG });
-    let edited = |s: usize, w: usize, f: &dyn Fn(u32) -> u32| {
-        let mut b = bytes.clone();
-        let at = entry_at(&info, s, w);
-        let v = f(word(&b, at));
-        set_word(&mut b, at, v);
-        reseal(&mut b);
-        Info::parse(&b).map(|_| ())
-    };
+    let edited = |s: usize, w: usize, f: &dyn Fn(u32) -> u32| edit_entry(bytes, &info, s, w, f);
     // Counts other than the shared model's (fewer is corrupt here, unlike
     // for a segment of its own).
     for w in 1..5 {

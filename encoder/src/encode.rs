@@ -1409,6 +1409,18 @@ mod tests {
         frames_read: AtomicUsize,
     }
 
+    impl<'a> Counting<'a> {
+        fn new(anim: &'a Animation) -> Counting<'a> {
+            Counting {
+                anim,
+                largest: AtomicUsize::new(0),
+                reading: AtomicUsize::new(0),
+                most_at_once: AtomicUsize::new(0),
+                frames_read: AtomicUsize::new(0),
+            }
+        }
+    }
+
     impl FrameSource for Counting<'_> {
         fn vertex_count(&self) -> usize {
             self.anim.vertex_count
@@ -1458,13 +1470,7 @@ mod tests {
     #[test]
     fn the_streaming_encoder_asks_for_one_segment_at_a_time() {
         let anim = animation(8, 120);
-        let source = Counting {
-            anim: &anim,
-            largest: AtomicUsize::new(0),
-            reading: AtomicUsize::new(0),
-            most_at_once: AtomicUsize::new(0),
-            frames_read: AtomicUsize::new(0),
-        };
+        let source = Counting::new(&anim);
         let opts = Options {
             shared_model: false,
             ..options(20)
@@ -1496,13 +1502,7 @@ mod tests {
     #[test]
     fn the_shared_model_reads_a_subsample_then_one_segment_at_a_time() {
         let anim = animation(8, 120);
-        let source = Counting {
-            anim: &anim,
-            largest: AtomicUsize::new(0),
-            reading: AtomicUsize::new(0),
-            most_at_once: AtomicUsize::new(0),
-            frames_read: AtomicUsize::new(0),
-        };
+        let source = Counting::new(&anim);
         let opts = options(40);
         let (e, _) = with_threads(2, || encode_source(Shape::of(&anim), &source, &opts)).unwrap();
         assert!(Info::parse(&e.bytes).unwrap().is_shared());

@@ -82,7 +82,8 @@ pub struct SegmentFigures {
     /// KG error (percent) of the segment against its own frames, measured.
     pub kg: f64,
     /// Bytes of the file the segment was encoded as on its own (header and
-    /// mesh included).
+    /// mesh included); for a segment sharing the file's model, of its BASI
+    /// and MEAN chunks.
     pub bytes: usize,
 }
 

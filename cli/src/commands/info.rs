@@ -7,6 +7,7 @@ use crate::failure::{bad_file, read_dym, Failure};
 use crate::gltf_report::{clip_json, clip_label, rate_fraction, rate_text, seconds};
 use crate::progress::report;
 use clap::Args;
+use dymesh_decoder::codec::format::Chunk;
 use dymesh_decoder::{Decoder, Info};
 use dymesh_encoder::io::gltf_import;
 use dymesh_encoder::metrics::bpfv;
@@ -155,10 +156,25 @@ pub fn run(a: InfoArgs) -> Result<(), Failure> {
     let clusters = (0..info.cluster_count).filter_map(|c| dec.cluster(c));
     let basis: Vec<u32> = clusters.clone().map(|c| c.basis_size()).collect();
     let cluster_sizes: Vec<u32> = clusters.map(|c| c.vertex_count()).collect();
-    let chunks: Vec<(String, u32)> = info
+    // Each chunk's bytes in the whole file: a segmented file's CLUS, BASI,
+    // MEAN and COEF summed over the segments that store them (a segment
+    // sharing the file's model stores its BASI and MEAN only).
+    let mut lengths: Vec<u64> = info.chunks.iter().map(|c| u64::from(c.length)).collect();
+    if info.is_segmented() {
+        for s in 0..info.segment_count {
+            let seg = info.segment(&bytes, s).map_err(|e| bad_file(&a.input, e))?;
+            for (e, c) in seg.chunks.iter().zip(Chunk::SEGMENT) {
+                if !(seg.shared && matches!(c, Chunk::Clus | Chunk::Coef)) {
+                    lengths[c.index()] += u64::from(e.length);
+                }
+            }
+        }
+    }
+    let chunks: Vec<(String, u64)> = info
         .chunks
         .iter()
-        .map(|c| (tag_name(c.tag), c.length))
+        .zip(lengths)
+        .map(|(c, l)| (tag_name(c.tag), l))
         .collect();
     let names = [
         "connectivity",
@@ -169,6 +185,7 @@ pub fn run(a: InfoArgs) -> Result<(), Failure> {
         "basis",
         "means",
         "coefficients",
+        "segment_table",
     ];
     let memory = info.work_bytes();
     let groups: Vec<(String, std::ops::Range<u32>, std::ops::Range<u32>)> = (0..info.group_count())
@@ -204,6 +221,8 @@ pub fn run(a: InfoArgs) -> Result<(), Failure> {
                 "start_seconds": info.start_time(),
                 "duration_seconds": info.duration(),
                 "clusters": info.cluster_count,
+                "segments": info.segment_count,
+                "shared_model": info.is_shared(),
                 "keeps_order": info.keeps_order(),
                 "basis_sizes": basis,
                 "cluster_sizes": cluster_sizes,
@@ -231,7 +250,12 @@ pub fn run(a: InfoArgs) -> Result<(), Failure> {
             "  {} vertices, {} triangles, {} frames, {} cluster(s), basis sizes {:?}, vertices per cluster {:?}",
             info.vertex_count, info.triangle_count, info.frame_count, info.cluster_count, basis, cluster_sizes
         );
-        if info.is_segmented() {
+        if info.is_shared() {
+            report!(
+                "  temporal segments: {} of at most {} frames sharing one model (clusters and coefficients stored once, each segment its bases and means)",
+                info.segment_count, info.segment_frames
+            );
+        } else if info.is_segmented() {
             report!(
                 "  temporal segments: {} of at most {} frames (the cluster count is the largest segment's; basis sizes and vertices per cluster are the first segment's)",
                 info.segment_count, info.segment_frames

@@ -1554,6 +1554,44 @@ mod tests {
         }
     }
 
+    /// A file of `h` (with the segment flag) of CONN and VMAP, the chunks
+    /// `more`, a segment table of `entries` (their CRCs filled in) and each
+    /// segment's chunks of the lengths the entries give.
+    fn segmented_file(
+        mut h: Header,
+        more: &[(Chunk, std::vec::Vec<u8>)],
+        entries: &[[u32; SEGMENT_ENTRY_WORDS]],
+    ) -> (Header, std::vec::Vec<u8>) {
+        let mut bodies: std::vec::Vec<std::vec::Vec<u8>> =
+            std::vec![std::vec![0u8; 0]; CHUNK_COUNT];
+        bodies[Chunk::Conn.index()] = std::vec![1; 7];
+        bodies[Chunk::Vmap.index()] = std::vec![2; 3];
+        for (c, body) in more {
+            bodies[c.index()] = body.clone();
+        }
+        let mut tail = std::vec::Vec::new();
+        let mut table = std::vec::Vec::new();
+        for e in entries {
+            let mut e = *e;
+            for k in 0..4 {
+                let chunk: std::vec::Vec<u8> = (0..e[6 + 2 * k]).map(|i| i as u8 + 1).collect();
+                e[7 + 2 * k] = crc32(&chunk);
+                tail.extend_from_slice(&chunk);
+            }
+            table.extend(e.iter().flat_map(|w| w.to_le_bytes()));
+        }
+        bodies[Chunk::Segt.index()] = table;
+        let refs: [&[u8]; CHUNK_COUNT] = core::array::from_fn(|i| bodies[i].as_slice());
+        h.set_chunks(refs).unwrap();
+        let mut file = std::vec![0u8; h.header_bytes()];
+        h.write_into(&mut file).unwrap();
+        for b in &bodies {
+            file.extend_from_slice(b);
+        }
+        file.extend_from_slice(&tail);
+        (h, file)
+    }
+
     /// A file of two segments: the segment block, a chunk table of the
     /// globals and SEGT, each segment's counts and chunks where the table
     /// puts them, and a file size that counts the segments.
@@ -1568,30 +1606,7 @@ mod tests {
             [50, 9, 200, 1_000_000, 40, 10_000, 1, 0, 1, 0, 2, 0, 2, 0],
         ];
         let segment_bytes: u32 = entries.iter().map(|e| e[6] + e[8] + e[10] + e[12]).sum();
-        let mut bodies: std::vec::Vec<std::vec::Vec<u8>> =
-            std::vec![std::vec![0u8; 0]; CHUNK_COUNT];
-        bodies[Chunk::Conn.index()] = std::vec![1; 7];
-        bodies[Chunk::Vmap.index()] = std::vec![2; 3];
-        let mut tail = std::vec::Vec::new();
-        let mut table = std::vec::Vec::new();
-        for mut e in entries {
-            for k in 0..4 {
-                let chunk: std::vec::Vec<u8> = (0..e[6 + 2 * k]).map(|i| i as u8 + 1).collect();
-                e[7 + 2 * k] = crc32(&chunk);
-                tail.extend_from_slice(&chunk);
-            }
-            table.extend(e.iter().flat_map(|w| w.to_le_bytes()));
-        }
-        bodies[Chunk::Segt.index()] = table;
-        let refs: [&[u8]; CHUNK_COUNT] = core::array::from_fn(|i| bodies[i].as_slice());
-        h.set_chunks(refs).unwrap();
-        assert_eq!(h.chunk_count(), 3);
-        let mut file = std::vec![0u8; h.header_bytes()];
-        h.write_into(&mut file).unwrap();
-        for b in &bodies {
-            file.extend_from_slice(b);
-        }
-        file.extend_from_slice(&tail);
+        let (h, file) = segmented_file(h, &[], &entries);
         assert_eq!(h.header_bytes(), 72 + 8 + 3 * 12 + 4);
         assert_eq!(h.file_size, file.len() as u64);
         let parsed = Header::parse(&file).unwrap();
@@ -1642,36 +1657,11 @@ mod tests {
             e[10] = mean;
             e
         };
-        let build = |entries: &[[u32; SEGMENT_ENTRY_WORDS]]| {
-            let mut h = h;
-            let mut bodies: std::vec::Vec<std::vec::Vec<u8>> =
-                std::vec![std::vec![0u8; 0]; CHUNK_COUNT];
-            bodies[Chunk::Conn.index()] = std::vec![1; 7];
-            bodies[Chunk::Vmap.index()] = std::vec![2; 3];
-            bodies[Chunk::Clus.index()] = std::vec![3; 11];
-            bodies[Chunk::Coef.index()] = std::vec![4; 13];
-            let mut tail = std::vec::Vec::new();
-            let mut table = std::vec::Vec::new();
-            for e in entries {
-                let mut e = *e;
-                for k in 0..4 {
-                    let chunk: std::vec::Vec<u8> = (0..e[6 + 2 * k]).map(|i| i as u8 + 1).collect();
-                    e[7 + 2 * k] = crc32(&chunk);
-                    tail.extend_from_slice(&chunk);
-                }
-                table.extend(e.iter().flat_map(|w| w.to_le_bytes()));
-            }
-            bodies[Chunk::Segt.index()] = table;
-            let refs: [&[u8]; CHUNK_COUNT] = core::array::from_fn(|i| bodies[i].as_slice());
-            h.set_chunks(refs).unwrap();
-            let mut file = std::vec![0u8; h.header_bytes()];
-            h.write_into(&mut file).unwrap();
-            for b in &bodies {
-                file.extend_from_slice(b);
-            }
-            file.extend_from_slice(&tail);
-            (h, file)
-        };
+        let shared = [
+            (Chunk::Clus, std::vec![3; 11]),
+            (Chunk::Coef, std::vec![4; 13]),
+        ];
+        let build = |entries: &[[u32; SEGMENT_ENTRY_WORDS]]| segmented_file(h, &shared, entries);
         let (h, file) = build(&[entry(251, 90_000, 20, 5), entry(50, 9_000, 8, 2)]);
         assert_eq!(h.chunk_count(), 5);
         assert_eq!(h.file_size, file.len() as u64);
