@@ -219,6 +219,15 @@ struct Done {
     file: Option<Vec<u8>>,
 }
 
+/// The header's time block for `shape`'s frame rate, if it has one.
+fn time_base(shape: &Shape) -> Option<TimeBase> {
+    shape.time.map(|t| TimeBase {
+        rate_numerator: t.rate.numerator,
+        rate_denominator: t.rate.denominator,
+        start: t.start,
+    })
+}
+
 /// Encodes an animation longer than one segment as temporal segments
 /// (format 5), reading its frames from `frames` (the input in memory, or
 /// a file read by range).
@@ -304,11 +313,7 @@ fn encode_segmented(
     };
     let globals = [Chunk::Conn, Chunk::Vmap, Chunk::Tris, Chunk::Grup].map(global);
     let mut header = info;
-    header.time = shape.time.map(|t| TimeBase {
-        rate_numerator: t.rate.numerator,
-        rate_denominator: t.rate.denominator,
-        start: t.start,
-    });
+    header.time = time_base(&shape);
     let mut times = StageTimes::default();
     let mut bodies = Vec::with_capacity(done.len());
     let mut segments = Vec::with_capacity(done.len());
@@ -477,11 +482,7 @@ fn encode_shared(
     }
     drop(candidates);
     let mut header = *h;
-    header.time = shape.time.map(|t| TimeBase {
-        rate_numerator: t.rate.numerator,
-        rate_denominator: t.rate.denominator,
-        start: t.start,
-    });
+    header.time = time_base(shape);
     let globals = [Chunk::Conn, Chunk::Vmap, Chunk::Tris, Chunk::Grup].map(|c| model.chunk(c));
     let (clus, coef) = model.chunks();
     let bytes = container::write_segmented(&header, globals, Some([clus, coef]), &bodies);

@@ -62,6 +62,8 @@ struct SharedCluster {
     solve_mean: DMatrix<f64>,
     /// Per component, `sqrt(sum_v C_vk^2)`: its energy in coefficient units.
     norms: Vec<f64>,
+    /// Per component, `sum_v C_vk`: what a mean's change moves `C^T X` by.
+    sums: Vec<f64>,
 }
 
 /// The clustering and coefficients every segment of a file shares, as the
@@ -122,6 +124,7 @@ impl SharedModel {
                     solve: DMatrix::zeros(0, 0),
                     solve_mean: DMatrix::zeros(0, 0),
                     norms: Vec::new(),
+                    sums: Vec::new(),
                 })
                 .collect();
             dec.for_each_vertex(|output, c, coefs| {
@@ -138,6 +141,7 @@ impl SharedModel {
             c.matrix = DMatrix::from_fn(m, c.n, |i, k| f64::from(c.coefs[i * c.n + k]));
             let gram = c.matrix.tr_mul(&c.matrix);
             c.norms = (0..c.n).map(|k| gram[(k, k)].sqrt()).collect();
+            c.sums = (0..c.n).map(|k| c.matrix.column(k).sum()).collect();
             c.solve = pseudo_inverse(gram);
             let a = DMatrix::from_fn(
                 m,
@@ -277,8 +281,7 @@ impl SharedModel {
         let (mean_q, mean_predictor) = quantized_mean(mean, mstep, f).ok()?;
         // `C^T (X - 1 m^T) = C^T X - (C^T 1) m^T`.
         let mut centred = products.clone();
-        for k in 0..c.n {
-            let sum: f64 = c.matrix.column(k).sum();
+        for (k, &sum) in c.sums.iter().enumerate() {
             for (j, &m) in mean_q.iter().enumerate() {
                 centred[(k, j)] -= sum * f64::from(m);
             }
