@@ -101,9 +101,10 @@ pub(crate) struct RateArgs {
     /// Bits of the quantisation grid over the animation's largest extent.
     #[arg(long, default_value = "20")]
     grid_bits: u32,
-    /// Most frames of a temporal segment: longer animations are split into segments of near-equal length, each with
-    /// its own PCA, encoded in parallel [default: 512, fewer for meshes so wide that a segment would need more than
-    /// --segment-memory; given explicitly, exactly this maximum]
+    /// Most frames of a temporal segment: longer animations are split into segments of near-equal length, encoded in
+    /// parallel; a segment is what a decoder holds and seeks within [default: 512, fewer for meshes so wide that a
+    /// segment would need more than --segment-memory; given explicitly, exactly this maximum; shorter segments keep
+    /// the default length's subsample for the model they share, and cost a few percent of size]
     #[arg(long)]
     segment_frames: Option<usize>,
     /// Working memory (MiB) one segment's encoding may be estimated to need, when --segment-frames is not given

@@ -363,7 +363,7 @@ const SHARED_SUBSAMPLE_TARGET: f64 = 0.92;
 
 /// Encodes an animation longer than one segment with one model the
 /// segments share (format 6, [`crate::shared`]): the whole pipeline on a
-/// subsample of [`Options::segment_length`] frames spread evenly over the
+/// subsample of [`Options::shared_sample_length`] frames spread evenly over the
 /// animation gives the clustering and coefficients; each segment is fitted
 /// against them at every [`crate::shared::factor`], segments in
 /// parallel, each reading its frames just before; the factors are chosen
@@ -386,7 +386,7 @@ fn encode_shared(
         return Ok(None);
     };
     let (v, f) = (frames.vertex_count(), frames.frame_count());
-    let sampled = opts.segment_length(v).min(f);
+    let sampled = opts.shared_sample_length(v).min(f);
     let mut positions = Vec::with_capacity(3 * v * sampled);
     let mut frame = Vec::new();
     for i in 0..sampled {
@@ -1498,19 +1498,27 @@ mod tests {
     }
 
     /// With the shared model: the scan and the weld's comparison, the
-    /// subsample a frame at a time, each segment's own frames once, and the
-    /// check.
+    /// subsample a frame at a time (60 frames: the default segment length
+    /// within this memory budget, longer than the 40-frame segments asked),
+    /// each segment's own frames once, and the check.
     #[test]
     fn the_shared_model_reads_a_subsample_then_one_segment_at_a_time() {
         let anim = animation(8, 120);
         let source = Counting::new(&anim);
-        let opts = options(40);
+        let v = anim.vertex_count;
+        let opts = Options {
+            // 60 frames at 128 bytes per vertex and frame, 1.2 times.
+            segment_memory: 60 * v * Options::SEGMENT_BYTES_PER_VERTEX_FRAME * 6 / 5,
+            ..options(40)
+        };
+        assert_eq!(opts.segment_length(v), 40);
+        assert_eq!(opts.shared_sample_length(v), 60);
         let (e, _) = with_threads(2, || encode_source(Shape::of(&anim), &source, &opts)).unwrap();
         assert!(Info::parse(&e.bytes).unwrap().is_shared());
         assert_eq!(e.segment_frames, vec![40; 3]);
         assert_eq!(source.largest.load(Ordering::SeqCst), 40);
         assert!(source.most_at_once.load(Ordering::SeqCst) <= 2);
-        assert_eq!(source.frames_read.load(Ordering::SeqCst), 4 * 120 + 40);
+        assert_eq!(source.frames_read.load(Ordering::SeqCst), 4 * 120 + 60);
         // The same bytes for any thread count, and from memory.
         let (one, _) = with_threads(1, || encode_timed(&anim, &opts)).unwrap();
         assert_eq!(one.bytes, e.bytes);
@@ -1528,6 +1536,15 @@ mod tests {
             ..o
         };
         assert_eq!(unbounded.segment_length(100_000), 512);
+        // Short segments asked keep the default subsample, in the budget.
+        let short = Options {
+            segment_frames: 128,
+            ..unbounded
+        };
+        assert_eq!(short.segment_length(3030), 128);
+        assert_eq!(short.shared_sample_length(3030), 512);
+        assert_eq!(short.shared_sample_length(100_000), 128);
+        assert_eq!(o.shared_sample_length(100_000), 43);
     }
 
     #[test]

@@ -143,12 +143,36 @@ impl Options {
     /// segment is fitted on its frames and up to a tenth more on either
     /// side, so the budget holds 1.2 times its length.
     pub fn segment_length(&self, vertex_count: usize) -> usize {
-        if self.segment_memory == 0 {
-            return self.segment_frames;
+        Self::frames_within(self.segment_frames, self.segment_memory, vertex_count)
+    }
+
+    /// Frames of the subsample that a model the segments share is fitted
+    /// on (format 6, [`Options::shared_model`]): [`Options::segment_length`],
+    /// or the default segment length within the same memory budget (the
+    /// default one if none is set) when that is longer. Short segments are
+    /// asked for their random access and decoder memory; the shared model
+    /// codes the segments only as well as its subsample samples the motion
+    /// (dance-2000 in segments of 128 frames: 576,696 bytes with a
+    /// subsample of 128 frames, 306,273 with 500; BENCHMARKS.md).
+    pub fn shared_sample_length(&self, vertex_count: usize) -> usize {
+        let memory = match self.segment_memory {
+            0 => Self::DEFAULT_SEGMENT_MEMORY,
+            m => m,
+        };
+        let default = Self::frames_within(Self::DEFAULT_SEGMENT_FRAMES, memory, vertex_count);
+        self.segment_length(vertex_count).max(default)
+    }
+
+    /// At most `frames`, fewer so that one segment's estimated working
+    /// memory stays within `memory` bytes (0: no bound), and not below
+    /// [`Options::MIN_SEGMENT_FRAMES`].
+    fn frames_within(frames: usize, memory: usize, vertex_count: usize) -> usize {
+        if memory == 0 {
+            return frames;
         }
         let per_frame = Self::SEGMENT_BYTES_PER_VERTEX_FRAME.saturating_mul(vertex_count.max(1));
-        let fit = (self.segment_memory / 6 * 5 / per_frame).max(Self::MIN_SEGMENT_FRAMES);
-        self.segment_frames.min(fit)
+        let fit = (memory / 6 * 5 / per_frame).max(Self::MIN_SEGMENT_FRAMES);
+        frames.min(fit)
     }
 
     /// Checks that every option is in its range.
