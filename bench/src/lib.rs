@@ -439,6 +439,20 @@ pub fn log_log_slope(points: &[(f64, f64)]) -> Option<f64> {
 /// (Linux `VmHWM`), bytes: the figure `dymesh encode --json` reports.
 pub use dymesh_cli::bench::peak_memory_bytes as peak_rss_bytes;
 
+/// CPU time (user and system, every thread) this process has used so far,
+/// seconds (Linux `/proc/self/stat`, in the kernel's `USER_HZ` = 100 ticks
+/// per second); `None` elsewhere. On a shared machine it says what work an
+/// encode did where its wall time says how long it waited.
+pub fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The fields after the command name (which may hold spaces), from
+    // field 3 (state): utime and stime are fields 14 and 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i)?.parse::<u64>().ok();
+    Some((ticks(11)? + ticks(12)?) as f64 / 100.0)
+}
+
 /// Resets the peak resident memory (`VmHWM`) to the current one (Linux).
 pub fn reset_peak_rss() -> bool {
     std::fs::write("/proc/self/clear_refs", "5").is_ok()
@@ -447,6 +461,19 @@ pub fn reset_peak_rss() -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn process_cpu_time_is_read_and_grows_with_work() {
+        let before = process_cpu_seconds().expect("/proc/self/stat");
+        let t = Instant::now();
+        let mut x = 0u64;
+        while t.elapsed() < Duration::from_millis(300) {
+            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+        }
+        let after = process_cpu_seconds().unwrap();
+        assert!(after >= before + 0.05, "{before} -> {after}");
+    }
     use dymesh_cli::synth::{generate, SynthParams};
     use dymesh_encoder::metrics::kg_error;
 

@@ -13,7 +13,8 @@
 
 use dymesh_bench::{
     best_of, corpus_files, data_dir, log_log_slope, meshopt_encode, meshopt_zstd_encode,
-    peak_rss_bytes, peer_decode, reset_peak_rss, zstd_encode, PeerData, Quantised, Scratch,
+    peak_rss_bytes, peer_decode, process_cpu_seconds, reset_peak_rss, zstd_encode, PeerData,
+    Quantised, Scratch,
 };
 use dymesh_cli::bench::bench_file;
 use dymesh_cli::synth::{generate, SynthParams};
@@ -670,6 +671,7 @@ struct StreamedPoint {
     segment_frames: usize,
     most_clusters: usize,
     encode_s: f64,
+    encode_cpu_s: Option<f64>,
     encoder_peak_rss_bytes: Option<u64>,
     decoder_memory_bytes: usize,
     one_frame_decode_ms: f64,
@@ -741,10 +743,12 @@ fn streamed_scaling(flags: &Flags) -> ExitCode {
                 };
                 eprintln!("  {pc2_bytes} bytes in {generate_s:.1} s; encoding ...");
                 reset_peak_rss();
+                let cpu_before = process_cpu_seconds();
                 let t = Instant::now();
                 let (enc, _) = encode_source(Shape::of(&anim_shape), &cache, &opts)
                     .map_err(|e| e.to_string())?;
                 let encode_s = t.elapsed().as_secs_f64();
+                let encode_cpu_s = cpu_before.zip(process_cpu_seconds()).map(|(a, b)| b - a);
                 let rss = peak_rss_bytes();
                 let info = dymesh_decoder::Info::parse(&enc.bytes).map_err(|e| e.to_string())?;
                 let mut work = vec![0i32; info.work_words()];
@@ -772,6 +776,7 @@ fn streamed_scaling(flags: &Flags) -> ExitCode {
                     segment_frames: enc.segment_frames.iter().copied().max().unwrap_or(0),
                     most_clusters: enc.clusters(),
                     encode_s,
+                    encode_cpu_s,
                     encoder_peak_rss_bytes: rss,
                     decoder_memory_bytes: info.work_bytes(),
                     one_frame_decode_ms,
@@ -790,10 +795,11 @@ fn streamed_scaling(flags: &Flags) -> ExitCode {
                 return ExitCode::FAILURE;
             }
             eprintln!(
-                "  {} bytes, KG {:.4} %, {:.1} s, peak RSS {:.0} MB ({} deleted)",
+                "  {} bytes, KG {:.4} %, {:.1} s ({:.1} s CPU), peak RSS {:.0} MB ({} deleted)",
                 point.bytes,
                 point.kg_percent,
                 point.encode_s,
+                point.encode_cpu_s.unwrap_or(f64::NAN),
                 point.encoder_peak_rss_bytes.unwrap_or(0) as f64 / 1e6,
                 path.display()
             );
@@ -813,11 +819,11 @@ fn streamed_scaling(flags: &Flags) -> ExitCode {
     }
     if !flags.json {
         println!("load average before {load_before}, after {load_after}; encoder on {} threads, streamed from a PC2 file\n", std::thread::available_parallelism().map_or(1, |n| n.get()));
-        println!("| clusters | V | F | PC2 MB | bytes | bpfv | KG % | segments x frames | most clusters | encode s | encoder peak RSS MB | decoder memory bytes | one frame ms |");
-        println!("|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|");
+        println!("| clusters | V | F | PC2 MB | bytes | bpfv | KG % | segments x frames | most clusters | encode s | encode CPU s | encoder peak RSS MB | decoder memory bytes | one frame ms |");
+        println!("|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|");
         for p in &points {
             println!(
-                "| {} | {} | {} | {:.0} | {} | {:.4} | {:.4} | {} x {} | {} | {:.1} | {:.0} | {} | {:.2} |",
+                "| {} | {} | {} | {:.0} | {} | {:.4} | {:.4} | {} x {} | {} | {:.1} | {:.1} | {:.0} | {} | {:.2} |",
                 p.clusters,
                 p.vertices,
                 p.frames,
@@ -829,6 +835,7 @@ fn streamed_scaling(flags: &Flags) -> ExitCode {
                 p.segment_frames,
                 p.most_clusters,
                 p.encode_s,
+                p.encode_cpu_s.unwrap_or(f64::NAN),
                 p.encoder_peak_rss_bytes.unwrap_or(0) as f64 / 1e6,
                 p.decoder_memory_bytes,
                 p.one_frame_decode_ms
