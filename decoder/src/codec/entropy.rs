@@ -62,18 +62,64 @@ impl BitModel {
 
     /// Learns from one coded bit.
     pub fn update(&mut self, bit: u32) {
-        let n = u32::from(self.count);
+        let m = PackedBit {
+            p0: u32::from(self.p0),
+            count: u32::from(self.count),
+        }
+        .adapted(bit);
+        self.p0 = m.p0 as u16;
+        self.count = m.count as u8;
+    }
+}
+
+/// A [`BitModel`] read straight from its word ([`BitModel::to_word`]):
+/// the one adaptation rule, which both range coders apply to the models
+/// they keep as words without taking them apart through memory.
+#[derive(Debug, Clone, Copy)]
+pub struct PackedBit {
+    p0: u32,
+    count: u32,
+}
+
+impl PackedBit {
+    /// The model word `w` holds (as [`BitModel::from_word`] reads it).
+    #[inline(always)]
+    pub fn of(w: i32) -> PackedBit {
+        let w = w as u32;
+        PackedBit {
+            p0: w & (PROB_ONE - 1),
+            count: (w >> 16) & 0x3f,
+        }
+    }
+
+    /// The probability of a 0, in units of 2^-15.
+    #[inline(always)]
+    pub fn p0(self) -> u32 {
+        self.p0
+    }
+
+    /// The model after coding `bit`: the probability moves toward it by a
+    /// shift of `min(floor(log2(count + 2)), MAX_SHIFT)`, the count grows
+    /// to at most 62.
+    #[inline(always)]
+    pub fn adapted(self, bit: u32) -> PackedBit {
+        let (p, n) = (self.p0, self.count);
         let shift = (31 - (n + 2).leading_zeros()).min(MAX_SHIFT);
-        let p = u32::from(self.p0);
         let p = if bit == 0 {
             p + ((PROB_ONE - p) >> shift)
         } else {
             p - (p >> shift)
         };
-        self.p0 = p as u16;
-        if n < 62 {
-            self.count += 1;
+        PackedBit {
+            p0: p,
+            count: n + u32::from(n < 62),
         }
+    }
+
+    /// The model as its word.
+    #[inline(always)]
+    pub fn word(self) -> i32 {
+        (self.p0 | self.count << 16) as i32
     }
 }
 
@@ -454,21 +500,20 @@ impl<'a> BitCoder for RangeDecoder<'a> {
     /// in bits 16..22).
     #[inline(always)]
     fn bit_word(&mut self, word: &mut i32, _bit: u32) -> u32 {
-        let w = *word as u32;
-        let p = w & (PROB_ONE - 1);
-        let n = (w >> 16) & 0x3f;
-        let shift = (31 - (n + 2).leading_zeros()).min(MAX_SHIFT);
-        let bound = (self.range >> PROB_BITS) * p;
-        let (bit, p) = if self.code < bound {
+        let m = PackedBit::of(*word);
+        let bound = (self.range >> PROB_BITS) * m.p0();
+        // Each branch adapts with its constant bit (one branch, as before
+        // the rule was shared).
+        let bit = if self.code < bound {
             self.range = bound;
-            (0, p + ((PROB_ONE - p) >> shift))
+            *word = m.adapted(0).word();
+            0
         } else {
             self.code -= bound;
             self.range -= bound;
-            (1, p - (p >> shift))
+            *word = m.adapted(1).word();
+            1
         };
-        let n = n + u32::from(n < 62);
-        *word = (p | n << 16) as i32;
         self.normalize();
         bit
     }

@@ -5,10 +5,9 @@
 pub use dymesh_decoder::codec::entropy::{
     code_raw, code_uniform, BitCoder, BitModel, SIntModel, UIntModel,
 };
-use dymesh_decoder::codec::entropy::{MAX_SHIFT, PROB_BITS};
+use dymesh_decoder::codec::entropy::{PackedBit, PROB_BITS};
 
 const TOP: u32 = 1 << 24;
-const PROB_ONE: u32 = 1 << PROB_BITS;
 
 /// LZMA-style range encoder producing one chunk's bytes.
 #[derive(Debug, Clone)]
@@ -100,21 +99,15 @@ impl BitCoder for RangeEncoder {
     /// candidate file's BASI, MEAN and COEF chunks is coded here.
     #[inline(always)]
     fn bit_word(&mut self, word: &mut i32, bit: u32) -> u32 {
-        let w = *word as u32;
-        let p = w & (PROB_ONE - 1);
-        let n = (w >> 16) & 0x3f;
-        let shift = (31 - (n + 2).leading_zeros()).min(MAX_SHIFT);
-        let bound = (self.range >> PROB_BITS) * p;
-        let p = if bit == 0 {
+        let m = PackedBit::of(*word);
+        let bound = (self.range >> PROB_BITS) * m.p0();
+        if bit == 0 {
             self.range = bound;
-            p + ((PROB_ONE - p) >> shift)
         } else {
             self.low += u64::from(bound);
             self.range -= bound;
-            p - (p >> shift)
-        };
-        let n = n + u32::from(n < 62);
-        *word = (p | n << 16) as i32;
+        }
+        *word = m.adapted(bit).word();
         self.normalize();
         bit
     }
