@@ -41,6 +41,7 @@ pub mod decode;
 pub mod encode;
 pub mod error;
 pub mod io;
+mod kernels;
 mod matmul;
 pub mod mesh;
 pub mod metrics;

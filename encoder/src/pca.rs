@@ -134,7 +134,7 @@ impl Pca {
                     break;
                 }
                 let w = times_vector(&yt, &vecs.column(k).into_owned());
-                let norm = w.norm();
+                let norm = norm(&w);
                 weights.push(w / norm);
                 eigenvalues.push(vals[k]);
             }
@@ -249,46 +249,25 @@ fn gram(a: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// `g * v`, the same bits as nalgebra's product (its
 /// `gemv`: each entry the products of a row with `v` added one column after
-/// the other, from the first), on plain slices so that the loop is
-/// vectorised over the rows; four columns per pass over the output. The
+/// the other, from the first), by [`crate::kernels::times_vector`]: on
+/// plain slices, vectorised over the rows (AVX2 where the CPU has it),
+/// and split between threads for the global PCA's large order. The
 /// Lanczos steps of the cluster PCAs spent a tenth of chicken's encode in
 /// nalgebra's strided loop.
 fn times_vector(g: &DMatrix<f64>, v: &DVector<f64>) -> DVector<f64> {
-    let n = g.nrows();
-    let cols = g.ncols();
-    debug_assert_eq!(cols, v.len());
-    let s = g.as_slice();
-    let v = v.as_slice();
-    let mut out = vec![0.0f64; n];
-    if cols == 0 || n == 0 {
-        return DVector::from_vec(out);
-    }
-    let col = |j: usize| &s[j * n..(j + 1) * n];
-    for (o, x) in out.iter_mut().zip(col(0)) {
-        *o = x * v[0];
-    }
-    let mut j = 1;
-    while j + 4 <= cols {
-        let (c0, c1, c2, c3) = (col(j), col(j + 1), col(j + 2), col(j + 3));
-        let (v0, v1, v2, v3) = (v[j], v[j + 1], v[j + 2], v[j + 3]);
-        for i in 0..n {
-            let mut t = out[i];
-            t += c0[i] * v0;
-            t += c1[i] * v1;
-            t += c2[i] * v2;
-            t += c3[i] * v3;
-            out[i] = t;
-        }
-        j += 4;
-    }
-    while j < cols {
-        let vj = v[j];
-        for (o, x) in out.iter_mut().zip(col(j)) {
-            *o += x * vj;
-        }
-        j += 1;
-    }
+    let mut out = vec![0.0f64; g.nrows()];
+    crate::kernels::times_vector(g.as_slice(), g.nrows(), g.ncols(), v.as_slice(), &mut out);
     DVector::from_vec(out)
+}
+
+/// `v . w`, nalgebra's bits ([`crate::kernels::dot`]).
+fn dot(v: &DVector<f64>, w: &DVector<f64>) -> f64 {
+    crate::kernels::dot(v.as_slice(), w.as_slice())
+}
+
+/// `|v|`, nalgebra's `norm` bits (the square root of [`dot`]).
+fn norm(v: &DVector<f64>) -> f64 {
+    dot(v, v).sqrt()
 }
 
 fn column_mean(rows: &[f64], dim: usize) -> Vec<f64> {
@@ -359,28 +338,24 @@ fn leading_eigen_or_all(
     let orthogonalise = |w: &mut DVector<f64>, q: &[DVector<f64>]| {
         for _ in 0..2 {
             for qi in q {
-                let d = qi.dot(w);
+                let d = dot(qi, w);
                 // nalgebra's `w.axpy(-d, qi, 1.0)` (`-d * qi + w`, entry by
-                // entry; addition commutes, so the same bits), on slices so
-                // that it is vectorised.
-                let a = -d;
-                for (y, x) in w.as_mut_slice().iter_mut().zip(qi.as_slice()) {
-                    *y += a * x;
-                }
+                // entry; addition commutes, so the same bits), vectorised.
+                crate::kernels::axpy(-d, qi.as_slice(), w.as_mut_slice());
             }
         }
     };
     let mut v = DVector::from_fn(n, |_, _| random());
-    v /= v.norm();
+    v /= norm(&v);
     let mut next_check = (min_count + 8).max(16);
     loop {
         let j = q.len();
         let mut w = times_vector(g, &v);
-        let a = v.dot(&w);
+        let a = dot(&v, &w);
         q.push(v);
         alpha.push(a);
         orthogonalise(&mut w, &q);
-        let b = w.norm();
+        let b = norm(&w);
         let steps = j + 1;
         if steps > give_up {
             return sorted_eigen(g.clone());
@@ -435,7 +410,7 @@ fn leading_eigen_or_all(
             // The Krylov space is invariant: go on from a new direction.
             let mut w = DVector::from_fn(n, |_, _| random());
             orthogonalise(&mut w, &q);
-            let norm = w.norm();
+            let norm = norm(&w);
             if norm <= 1e-8 {
                 // Cannot happen before `steps == n` in exact arithmetic.
                 let (theta, s) = sorted_eigen(g.clone());
