@@ -92,6 +92,11 @@ pub struct Prepared<'a> {
     pub(crate) trajectories: Vec<f64>,
     /// PCA of all trajectories (the one-cluster model and the clustering features).
     pub(crate) global: Pca,
+    /// Each trajectory's energy about the global mean, `|t - mean|^2`
+    /// summed over its `3F` values in order: the same for every model the
+    /// refinement judges (it was summed again for each), and the
+    /// subspace's total.
+    pub(crate) centred_energy: Vec<f64>,
     /// Coordinates of every trajectory on the leading `rank` global
     /// components, row-major V x rank: the clustering features, and the
     /// subspace in which each cluster's PCA is solved.
@@ -212,7 +217,7 @@ impl<'a> Prepared<'a> {
         };
         let min_basis = opts.basis_size.unwrap_or(0);
         let dim = 3 * anim.frame_count;
-        let (trajectories, global, frame, coords, average_edge) =
+        let (trajectories, global, centred_energy, frame, coords, average_edge) =
             clock.timed(Stage::GlobalPca, || {
                 let trajectories = trajectories(&anim, &grid);
                 // The global PCA serves as the one-cluster model and gives the
@@ -225,10 +230,18 @@ impl<'a> Prepared<'a> {
                 let kg_of = |residual: f64| {
                     100.0 * (residual.max(0.0) * step * step).sqrt() / errors.kg_denominator()
                 };
-                let frame = subspace(&trajectories, dim, &global, kg_of);
+                let centred_energy = centred_energies(&trajectories, dim, &global.mean);
+                let frame = subspace(&centred_energy, dim, &global, kg_of);
                 let coords = coordinates(&trajectories, dim, &global, &frame);
                 let average_edge = errors.average_edge();
-                (trajectories, global, frame, coords, average_edge)
+                (
+                    trajectories,
+                    global,
+                    centred_energy,
+                    frame,
+                    coords,
+                    average_edge,
+                )
             });
         Ok(Prepared {
             clock,
@@ -242,6 +255,7 @@ impl<'a> Prepared<'a> {
             keeps_order,
             trajectories,
             global,
+            centred_energy,
             average_edge,
             tail_energy,
             min_basis,
@@ -317,20 +331,12 @@ fn trajectories(anim: &Animation, grid: &Grid) -> Vec<f64> {
 /// residual energy): its global components as the columns of a `3F x rank`
 /// matrix.
 fn subspace(
-    trajectories: &[f64],
+    centred_energy: &[f64],
     dim: usize,
     global: &Pca,
     kg_of: impl Fn(f64) -> f64,
 ) -> DMatrix<f64> {
-    let total: f64 = trajectories
-        .chunks_exact(dim)
-        .map(|t| {
-            t.iter()
-                .zip(&global.mean)
-                .map(|(x, m)| (x - m) * (x - m))
-                .sum::<f64>()
-        })
-        .sum();
+    let total: f64 = centred_energy.iter().sum();
     let mut rank = global.basis.len();
     let mut kept = 0.0;
     for (k, l) in global.eigenvalues.iter().enumerate() {
@@ -341,6 +347,15 @@ fn subspace(
         }
     }
     DMatrix::from_fn(dim, rank, |j, k| global.basis[k][j])
+}
+
+/// `|t - mean|^2` of every trajectory `t` (`dim` values each), each summed
+/// over its values in order (in parallel over the trajectories).
+fn centred_energies(trajectories: &[f64], dim: usize, mean: &[f64]) -> Vec<f64> {
+    trajectories
+        .par_chunks_exact(dim.max(1))
+        .map(|t| t.iter().zip(mean).map(|(x, m)| (x - m) * (x - m)).sum())
+        .collect()
 }
 
 /// Coordinates of every trajectory in the subspace `frame`, row-major V x

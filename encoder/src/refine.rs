@@ -144,12 +144,10 @@ fn residual_energies<T: Send>(
             // `k x rows` and `kept x rows`: one column per vertex.
             let dots = crate::matmul::product_tn(&offsets, dim, k, &centred, rows);
             let coefs = crate::matmul::product_tn(&weights, r, kept, coords, rows);
-            for (i, (out, x)) in out
-                .chunks_exact_mut(k)
-                .zip(centred.chunks_exact(dim))
-                .enumerate()
-            {
-                let x2: f64 = x.iter().map(|x| x * x).sum();
+            for (i, out) in out.chunks_exact_mut(k).enumerate() {
+                // `|x|^2` (`x = t - mean`, summed in order): the same for
+                // every model, summed once by the preparation.
+                let x2 = prep.centred_energy[first + i];
                 for (c, e) in out.iter_mut().enumerate() {
                     *e = x2 - 2.0 * dots[(c, i)] + offset_norm[c];
                     for j in starts[c]..starts[c] + sizes[c] {
