@@ -333,6 +333,9 @@ fn leading_eigen_or_all(
         (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     };
     let mut q: Vec<DVector<f64>> = Vec::new();
+    // `g q_j` for every Lanczos vector, as the step computed it (before
+    // its orthogonalisation): `n x steps`, column-major.
+    let mut gq: Vec<f64> = Vec::new();
     let mut alpha: Vec<f64> = Vec::new();
     let mut beta: Vec<f64> = Vec::new();
     let orthogonalise = |w: &mut DVector<f64>, q: &[DVector<f64>]| {
@@ -351,6 +354,7 @@ fn leading_eigen_or_all(
     loop {
         let j = q.len();
         let mut w = times_vector(g, &v);
+        gq.extend_from_slice(w.as_slice());
         let a = dot(&v, &w);
         q.push(v);
         alpha.push(a);
@@ -392,9 +396,19 @@ fn leading_eigen_or_all(
                 // in the noise: the rate control then trusted a truncation
                 // error 8,000 times too small). Each vector must carry its
                 // value's energy, or the dense solver answers.
-                // (One product for every vector: a blocked kernel, not
-                // `count` matrix-vector products.)
-                let gv = g * &vecs;
+                // `g * vecs` is `(g * basis) * s`, and the steps made
+                // `g * basis` already (`gq`): one `n x steps x count`
+                // product instead of `n x n x count`, the same in exact
+                // arithmetic whatever `basis`'s loss of orthogonality (what
+                // this check is for), a rounding apart in floating point
+                // (the check's tolerance is a million times coarser).
+                let gv = crate::matmul::product(
+                    &gq,
+                    n,
+                    steps,
+                    &s.as_slice()[..steps * count],
+                    count,
+                );
                 let honest = (0..count).all(|i| {
                     let energy = vecs.column(i).dot(&gv.column(i));
                     (energy - theta[i]).abs() <= RITZ_ENERGY_TOL * trace
