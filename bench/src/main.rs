@@ -715,6 +715,13 @@ fn streamed_scaling(flags: &Flags) -> ExitCode {
         return usage();
     };
     let dir = flags.dir.clone().unwrap_or_else(std::env::temp_dir);
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        eprintln!(
+            "{}: cannot create the directory for the generated point caches: {e}",
+            dir.display()
+        );
+        return ExitCode::FAILURE;
+    }
     let mut points = Vec::new();
     for (mode, clusters) in modes {
         for &(v_target, f) in &flags.sizes {
@@ -730,58 +737,61 @@ fn streamed_scaling(flags: &Flags) -> ExitCode {
             let t = Instant::now();
             let written = write_pc2_streaming(&p, &path);
             let generate_s = t.elapsed().as_secs_f64();
-            let result = written.map_err(|e| e.to_string()).and_then(|pc2_bytes| {
-                let cache = io::pc2::open(&path).map_err(|e| e.to_string())?;
-                let anim_shape = Animation {
-                    vertex_count: dymesh_cli::synth::vertex_count(&p),
-                    triangles: dymesh_cli::synth::triangles(&p),
-                    ..Default::default()
-                };
-                let opts = Options {
-                    clusters,
-                    ..Options::default()
-                };
-                eprintln!("  {pc2_bytes} bytes in {generate_s:.1} s; encoding ...");
-                reset_peak_rss();
-                let cpu_before = process_cpu_seconds();
-                let t = Instant::now();
-                let (enc, _) = encode_source(Shape::of(&anim_shape), &cache, &opts)
-                    .map_err(|e| e.to_string())?;
-                let encode_s = t.elapsed().as_secs_f64();
-                let encode_cpu_s = cpu_before.zip(process_cpu_seconds()).map(|(a, b)| b - a);
-                let rss = peak_rss_bytes();
-                let info = dymesh_decoder::Info::parse(&enc.bytes).map_err(|e| e.to_string())?;
-                let mut work = vec![0i32; info.work_words()];
-                let mut dec = dymesh_decoder::Decoder::new(&enc.bytes, &mut work)
-                    .map_err(|e| e.to_string())?;
-                let mut out = vec![[0f32; 3]; info.vertex_count as usize];
-                let last = info.frame_count - 1;
-                let t = Instant::now();
-                dec.seek(last).map_err(|e| e.to_string())?;
-                dec.decode_frame_f32(last, &mut out)
-                    .map_err(|e| e.to_string())?;
-                let one_frame_decode_ms = t.elapsed().as_secs_f64() * 1e3;
-                let vertices = anim_shape.vertex_count;
-                Ok(StreamedPoint {
-                    clusters: mode.into(),
-                    vertices,
-                    frames: f,
-                    vertex_frames: vertices * f,
-                    pc2_bytes,
-                    generate_s,
-                    bytes: enc.bytes.len(),
-                    bpfv: bpfv(enc.bytes.len(), vertices, f),
-                    kg_percent: enc.kg,
-                    segments: enc.segments.len(),
-                    segment_frames: enc.segment_frames.iter().copied().max().unwrap_or(0),
-                    most_clusters: enc.clusters(),
-                    encode_s,
-                    encode_cpu_s,
-                    encoder_peak_rss_bytes: rss,
-                    decoder_memory_bytes: info.work_bytes(),
-                    one_frame_decode_ms,
-                })
-            });
+            let result = written
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))
+                .and_then(|pc2_bytes| {
+                    let cache = io::pc2::open(&path).map_err(|e| e.to_string())?;
+                    let anim_shape = Animation {
+                        vertex_count: dymesh_cli::synth::vertex_count(&p),
+                        triangles: dymesh_cli::synth::triangles(&p),
+                        ..Default::default()
+                    };
+                    let opts = Options {
+                        clusters,
+                        ..Options::default()
+                    };
+                    eprintln!("  {pc2_bytes} bytes in {generate_s:.1} s; encoding ...");
+                    reset_peak_rss();
+                    let cpu_before = process_cpu_seconds();
+                    let t = Instant::now();
+                    let (enc, _) = encode_source(Shape::of(&anim_shape), &cache, &opts)
+                        .map_err(|e| e.to_string())?;
+                    let encode_s = t.elapsed().as_secs_f64();
+                    let encode_cpu_s = cpu_before.zip(process_cpu_seconds()).map(|(a, b)| b - a);
+                    let rss = peak_rss_bytes();
+                    let info =
+                        dymesh_decoder::Info::parse(&enc.bytes).map_err(|e| e.to_string())?;
+                    let mut work = vec![0i32; info.work_words()];
+                    let mut dec = dymesh_decoder::Decoder::new(&enc.bytes, &mut work)
+                        .map_err(|e| e.to_string())?;
+                    let mut out = vec![[0f32; 3]; info.vertex_count as usize];
+                    let last = info.frame_count - 1;
+                    let t = Instant::now();
+                    dec.seek(last).map_err(|e| e.to_string())?;
+                    dec.decode_frame_f32(last, &mut out)
+                        .map_err(|e| e.to_string())?;
+                    let one_frame_decode_ms = t.elapsed().as_secs_f64() * 1e3;
+                    let vertices = anim_shape.vertex_count;
+                    Ok(StreamedPoint {
+                        clusters: mode.into(),
+                        vertices,
+                        frames: f,
+                        vertex_frames: vertices * f,
+                        pc2_bytes,
+                        generate_s,
+                        bytes: enc.bytes.len(),
+                        bpfv: bpfv(enc.bytes.len(), vertices, f),
+                        kg_percent: enc.kg,
+                        segments: enc.segments.len(),
+                        segment_frames: enc.segment_frames.iter().copied().max().unwrap_or(0),
+                        most_clusters: enc.clusters(),
+                        encode_s,
+                        encode_cpu_s,
+                        encoder_peak_rss_bytes: rss,
+                        decoder_memory_bytes: info.work_bytes(),
+                        one_frame_decode_ms,
+                    })
+                });
             let removed = std::fs::remove_file(&path);
             let point = match result {
                 Ok(pt) => pt,

@@ -402,13 +402,8 @@ fn leading_eigen_or_all(
                 // arithmetic whatever `basis`'s loss of orthogonality (what
                 // this check is for), a rounding apart in floating point
                 // (the check's tolerance is a million times coarser).
-                let gv = crate::matmul::product(
-                    &gq,
-                    n,
-                    steps,
-                    &s.as_slice()[..steps * count],
-                    count,
-                );
+                let gv =
+                    crate::matmul::product(&gq, n, steps, &s.as_slice()[..steps * count], count);
                 let honest = (0..count).all(|i| {
                     let energy = vecs.column(i).dot(&gv.column(i));
                     (energy - theta[i]).abs() <= RITZ_ENERGY_TOL * trace
