@@ -115,6 +115,11 @@ pub(crate) struct RateArgs {
     /// share by default (format 6: one subsample's clustering and coefficients, each segment its own bases).
     #[arg(long)]
     independent_segments: bool,
+    /// Also try rate-distortion optimised quantisation (each coefficient's and basis value's level chosen by error
+    /// plus its bits under the coder's adaptive models) and keep the smaller file: 0.5-5 % smaller at most points,
+    /// never larger, about twice the encode time (docs/experiments.md, section 3.9).
+    #[arg(long)]
+    rdoq: bool,
 }
 
 impl RateArgs {
@@ -143,6 +148,7 @@ impl RateArgs {
                 None => self.segment_memory.saturating_mul(1 << 20),
             },
             shared_model: !self.independent_segments,
+            rdoq: self.rdoq,
         }
     }
 }

@@ -83,8 +83,8 @@ pub fn encode_source(
 
 /// One segment: the whole pipeline on the whole animation.
 fn encode_whole(anim: &Animation, opts: &Options) -> Result<(Encoded, StageTimes), EncodeError> {
-    let prep = Prepared::new(anim, opts)?;
-    let encoded = encode_prepared(&prep, opts)?;
+    let mut prep = Prepared::new(anim, opts)?;
+    let encoded = encode_prepared(&mut prep, opts)?;
     Ok((encoded, prep.stage_times()))
 }
 
@@ -288,8 +288,8 @@ fn encode_segmented(
                     window,
                     weights: border_weights(r, f),
                 };
-                let prep = Prepared::for_segment(&part, opts, segment)?;
-                let e = encode_prepared(&prep, opts)?;
+                let mut prep = Prepared::for_segment(&part, opts, segment)?;
+                let e = encode_prepared(&mut prep, opts)?;
                 let body = SegmentBody::of_file(&e.bytes)
                     .ok_or(EncodeError::Internal(dymesh_decoder::Error::InvalidHeader))?;
                 Ok(Done {
@@ -407,8 +407,8 @@ fn encode_shared(
         window: 0..sampled,
         weights: Vec::new(),
     };
-    let prep = Prepared::for_segment(&sub, &sub_opts, segment)?;
-    let e = match encode_prepared(&prep, &sub_opts) {
+    let mut prep = Prepared::for_segment(&sub, &sub_opts, segment)?;
+    let e = match encode_prepared(&mut prep, &sub_opts) {
         Ok(e) => e,
         Err(EncodeError::Unreachable(_)) => return Ok(None),
         Err(err) => return Err(err),
@@ -630,8 +630,23 @@ fn search_model(
 /// learned ([`Hint`]), so that they do not depend on each other: the
 /// counts of a batch are judged at the same time when memory allows
 /// (`judge_together`), with the same result as one after the other.
-pub fn encode_prepared(prep: &Prepared, opts: &Options) -> Result<Encoded, EncodeError> {
-    match attempt(prep, opts)? {
+///
+/// With [`Options::rdoq`] the search runs twice, with the plain rounding
+/// and with the rate-distortion optimised requantisation, and the smaller
+/// file is kept (both meet the target, each having been decoded and
+/// checked): the requantisation is smaller at most points, not at every
+/// one (docs/experiments.md, section 3.9), and never costs bytes this way.
+pub fn encode_prepared(prep: &mut Prepared, opts: &Options) -> Result<Encoded, EncodeError> {
+    let outcome = match prep.rdoq.take() {
+        None => attempt(prep, opts)?,
+        Some(slopes) => {
+            let plain = attempt(prep, opts)?;
+            prep.rdoq = Some(slopes);
+            let requantised = attempt(prep, opts)?;
+            smaller(plain, requantised, opts)
+        }
+    };
+    match outcome {
         Ok(e) => Ok(e),
         Err(closest) => Err(EncodeError::Unreachable(Box::new(alternatives(
             prep.input, opts, closest,
@@ -641,6 +656,17 @@ pub fn encode_prepared(prep: &Prepared, opts: &Options) -> Result<Encoded, Encod
 
 /// The file, or the closest one measured.
 type Attempt = Result<Encoded, Option<Reached>>;
+
+/// The smaller of two files that meet the same target (`a` on a tie), else
+/// the one that does, else the closer miss.
+fn smaller(a: Attempt, b: Attempt, opts: &Options) -> Attempt {
+    match (a, b) {
+        (Ok(a), Ok(b)) => Ok(if b.bytes.len() < a.bytes.len() { b } else { a }),
+        (Ok(a), Err(_)) => Ok(a),
+        (Err(_), Ok(b)) => Ok(b),
+        (Err(a), Err(b)) => Err(closer(a, b, opts)),
+    }
+}
 
 /// [`encode_prepared`] without the alternatives.
 fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
@@ -1225,6 +1251,37 @@ mod tests {
         assert!(m.kg_percent <= 0.1 + 1e-12, "{}", m.kg_percent);
     }
 
+    /// `Options::rdoq` keeps the smaller of the plain and the requantised
+    /// file, so it never writes a larger file than without it, at any
+    /// target, and what it writes still meets the target (decoded here);
+    /// the requantised file is the one kept somewhere among these points
+    /// (else the option would do nothing).
+    #[test]
+    fn rdoq_never_writes_a_larger_file_and_meets_its_target() {
+        let anim = animation(12, 40);
+        let mut requantised_won = false;
+        for kg in [0.1, 0.3, 1.0, 3.0] {
+            let plain = Options {
+                target: crate::options::Target::Kg(kg),
+                ..Options::default()
+            };
+            let rdoq = Options {
+                rdoq: true,
+                ..plain.clone()
+            };
+            let a = encode(&anim, &plain).expect("encodes");
+            let b = encode(&anim, &rdoq).expect("encodes");
+            assert!(b.bytes.len() <= a.bytes.len(), "--kg {kg}");
+            requantised_won |= b.bytes.len() < a.bytes.len();
+            let m = ErrorAccumulator::new(&anim)
+                .measure(&b.bytes, None)
+                .expect("decodes");
+            assert!(m.kg_percent <= kg + 1e-12, "--kg {kg}: {}", m.kg_percent);
+            assert_eq!(encode(&anim, &rdoq).expect("encodes").bytes, b.bytes);
+        }
+        assert!(requantised_won, "the requantised file was never smaller");
+    }
+
     /// A wavy grid of `n x n` vertices over `frames` frames, its first
     /// column repeated as extra vertices (welded copies, as at a UV seam).
     fn animation(n: usize, frames: usize) -> Animation {
@@ -1300,8 +1357,8 @@ mod tests {
                     window: r.start - wide.start..r.end - wide.start,
                     weights: border_weights(r, anim.frame_count),
                 };
-                let prep = Prepared::for_segment(&part, opts, segment).unwrap();
-                encode_prepared(&prep, opts).unwrap().bytes
+                let mut prep = Prepared::for_segment(&part, opts, segment).unwrap();
+                encode_prepared(&mut prep, opts).unwrap().bytes
             })
             .collect();
         let bodies: Vec<SegmentBody> = files

@@ -11,7 +11,7 @@ use crate::error::{EncodeError, Reached, Unreachable};
 use crate::options::Target;
 use crate::pca::{self, Pca};
 use crate::prepare::Prepared;
-use crate::quantize::{quantize_centred, QuantCluster, QuantParams};
+use crate::quantize::{quantize_centred_exact, ExactCoefficients, QuantCluster, QuantParams};
 use crate::ratecontrol::{self, Candidate, Effort, Goal, Hint, Measured, Outcome, RateModel};
 use crate::timing::Stage;
 use dymesh_decoder::codec::format::{TimeBase, CHUNK_COUNT, FLAG_KEEPS_ORDER};
@@ -254,25 +254,29 @@ impl<'p> Model<'p> {
     fn write(&self, params: &[QuantParams]) -> Option<Vec<u8>> {
         let prep = self.prep;
         let frames = self.frames();
-        let clusters: Vec<QuantCluster> = self
+        let rdoq = prep.rdoq;
+        let (mut clusters, exact): (Vec<QuantCluster>, Vec<ExactCoefficients>) = self
             .coded
             .par_iter()
             .zip(&self.rows().0)
             .zip(params)
-            .map(|((pca, centred), p)| quantize_centred(pca, centred, frames, p, &prep.weights))
-            .collect::<Result<_, _>>()
-            .ok()?;
+            .map(|((pca, centred), p)| {
+                quantize_centred_exact(pca, centred, frames, p, &prep.weights, rdoq.map(|s| s.1))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .ok()?
+            .into_iter()
+            .unzip();
+        // The coefficients go to the COEF coder, the rest of each cluster
+        // to the BASI and MEAN coders beside it.
+        let coefs: Vec<Vec<i32>> = clusters
+            .iter_mut()
+            .map(|c| std::mem::take(&mut c.coefs))
+            .collect();
+        let coefficient_count = coefs.iter().map(|c| c.len() as u32).sum();
+        let sizes: Vec<usize> = clusters.iter().map(|c| c.n).collect();
         let v = prep.anim.vertex_count;
-        // Each geometry vertex's coefficients, looked up once: the coders
-        // read a vertex's and its references' many times.
-        let mut of_vertex: Vec<&[i32]> = vec![&[]; v];
-        for (m, c) in self.members.iter().zip(&clusters) {
-            for (&vert, coefs) in m.iter().zip(c.coefs.chunks_exact(c.n.max(1))) {
-                of_vertex[vert as usize] = &coefs[..c.n];
-            }
-        }
-        let coef_of = |vert: usize| of_vertex[vert];
-        let max_basis = clusters.iter().map(|c| c.n).max().unwrap_or(0);
+        let max_basis = sizes.iter().copied().max().unwrap_or(0);
         let k = clusters.len() as u32;
         let mesh = &prep.mesh;
         let traversal = Traversal {
@@ -282,14 +286,32 @@ impl<'p> Model<'p> {
             labels: &self.labels,
             cluster_count: k,
         };
+        let members = &self.members;
         // The coefficients and the bases are coded by separate coders: one
         // beside the other (the rate search's builds one after the other
         // leave the second thread idle here).
         let ((clus, coef), (basi, mean)) = rayon::join(
             || {
-                let laid = traversal.lay(coef_of);
+                let of_vertex = vertex_rows(v, members, &coefs, &sizes);
+                let laid = traversal.lay(|vert| of_vertex[vert]);
                 let predicted = choose_predicted(&laid, max_basis);
                 let clus = clusters::chunk(&clusters, traversal);
+                let Some((slope, _)) = rdoq else {
+                    let coef = coefficients::chunk(&laid, &predicted);
+                    return (clus, coef);
+                };
+                let mut place = vec![0u32; v];
+                for m in members {
+                    for (i, &vert) in m.iter().enumerate() {
+                        place[vert as usize] = i as u32;
+                    }
+                }
+                let mut coefs = coefs;
+                coefficients::requantize(
+                    traversal, &place, &sizes, &mut coefs, &exact, &predicted, slope,
+                );
+                let of_vertex = vertex_rows(v, members, &coefs, &sizes);
+                let laid = traversal.lay(|vert| of_vertex[vert]);
                 (clus, coefficients::chunk(&laid, &predicted))
             },
             || bases::chunks(&clusters, frames),
@@ -300,7 +322,7 @@ impl<'p> Model<'p> {
             frame_count: frames as u32,
             cluster_count: k,
             basis_total: clusters.iter().map(|c| c.n as u32).sum(),
-            coefficient_count: clusters.iter().map(|c| c.coefs.len() as u32).sum(),
+            coefficient_count,
             max_basis: max_basis as u32,
             basis_words: clusters
                 .iter()
@@ -634,6 +656,24 @@ fn centred_rows(prep: &Prepared, members: &[u32], mean: &[f64]) -> (Vec<f64>, f6
         .flat_map(|(e, vs)| e.iter().take(vs.len()))
         .sum();
     (out, total)
+}
+
+/// Each geometry vertex's coefficients (of `v`), looked up once from its
+/// cluster's (`coefs[c]`, `sizes[c]` per member of `members[c]`): the
+/// coders read a vertex's and its references' many times.
+fn vertex_rows<'c>(
+    v: usize,
+    members: &[Vec<u32>],
+    coefs: &'c [Vec<i32>],
+    sizes: &[usize],
+) -> Vec<&'c [i32]> {
+    let mut of_vertex: Vec<&[i32]> = vec![&[]; v];
+    for ((m, c), &n) in members.iter().zip(coefs).zip(sizes) {
+        for (&vert, row) in m.iter().zip(c.chunks_exact(n.max(1))) {
+            of_vertex[vert as usize] = &row[..n];
+        }
+    }
+    of_vertex
 }
 
 /// Rows [`centred_rows`] centres side by side.

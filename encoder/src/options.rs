@@ -89,6 +89,18 @@ pub struct Options {
     /// takes it when it meets a KG target, else it codes every segment on
     /// its own. `false`: every segment on its own.
     pub shared_model: bool,
+    /// Also try rate-distortion optimised quantisation and keep the
+    /// smaller file: every candidate file's coefficients are requantised
+    /// in coding order against their prediction, and every basis column
+    /// along time against its temporal predictor, each level chosen by
+    /// squared error plus [`Options::RDOQ_COEF_SLOPE`] (or
+    /// [`Options::RDOQ_BASIS_SLOPE`]) squared coefficient steps per bit of
+    /// the adaptive models; the rate control finds the step that meets the
+    /// target with it, and [`crate::encode::encode_prepared`] keeps whichever of
+    /// the plain and the requantised file is smaller. Off by default: the
+    /// gain (0.5 % to 5 % where it pays, docs/experiments.md section 3.9)
+    /// costs about twice the encode time.
+    pub rdoq: bool,
 }
 
 impl Default for Options {
@@ -107,6 +119,7 @@ impl Default for Options {
             segment_frames: Options::DEFAULT_SEGMENT_FRAMES,
             segment_memory: Options::DEFAULT_SEGMENT_MEMORY,
             shared_model: true,
+            rdoq: false,
         }
     }
 }
@@ -132,6 +145,15 @@ impl Options {
     /// input frames; measured at 107-127 on the scaling study's animations
     /// (BENCHMARKS.md, "Scaling").
     pub const SEGMENT_BYTES_PER_VERTEX_FRAME: usize = 128;
+
+    /// The slope of [`Options::rdoq`] on the coefficients: a bit is worth
+    /// this many squared coefficient steps of trajectory error (one value
+    /// for every sequence, from the corpus: docs/experiments.md, section 3.9).
+    pub const RDOQ_COEF_SLOPE: f64 = 0.1;
+
+    /// The slope of [`Options::rdoq`] on the basis values, in the same
+    /// units as [`Options::RDOQ_COEF_SLOPE`].
+    pub const RDOQ_BASIS_SLOPE: f64 = 0.05;
 
     /// Fewest frames [`Options::segment_length`] gives.
     pub const MIN_SEGMENT_FRAMES: usize = 16;

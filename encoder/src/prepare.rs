@@ -117,6 +117,9 @@ pub struct Prepared<'a> {
     /// Weight of each coded frame's squared error in the coefficients'
     /// fit (none: all 1): a temporal segment weighs its border frames up.
     pub(crate) weights: Vec<f64>,
+    /// The rate-distortion slopes of the coefficients' and the basis
+    /// values' requantisation ([`Options::rdoq`]), if on.
+    pub(crate) rdoq: Option<(f64, f64)>,
 }
 
 impl<'a> Prepared<'a> {
@@ -170,6 +173,9 @@ impl<'a> Prepared<'a> {
         validate(anim)?;
         let clock = Clock::default();
         let keeps_order = !opts.reorder;
+        let rdoq = opts
+            .rdoq
+            .then_some((Options::RDOQ_COEF_SLOPE, Options::RDOQ_BASIS_SLOPE));
         let input = anim;
         let Segment {
             mesh,
@@ -261,6 +267,7 @@ impl<'a> Prepared<'a> {
             min_basis,
             window,
             weights,
+            rdoq,
         })
     }
 

@@ -3,11 +3,17 @@
 //! integers the decoder will hold (fixed-point basis with its steps and time
 //! predictors, mean, coefficients), ready for [`crate::bitstream`].
 
+use crate::bitstream::range::{Learn, PeekCost};
 use crate::pca::Pca;
 use dymesh_decoder::codec::clusters::MAX_SHIFT;
 use dymesh_decoder::codec::coefficients::MAX_COEF;
+use dymesh_decoder::codec::entropy::{
+    code_sint_in, fresh_words, RecentMagnitudes, SIntWords, MAGNITUDE_BUCKETS, UINT_BITS,
+};
 use dymesh_decoder::codec::packing::{packed_words, value_width};
-use dymesh_decoder::codec::series::{TemporalPredictor, MAX_BASIS_VALUE};
+use dymesh_decoder::codec::series::{
+    TemporalPredictor, BASIS_COMPONENT_CONTEXTS, MAX_BASIS_VALUE, SERIES_MODEL_WORDS,
+};
 use nalgebra::DMatrix;
 
 /// How one cluster is quantised.
@@ -105,6 +111,39 @@ pub fn quantize_centred(
     p: &QuantParams,
     weights: &[f64],
 ) -> Result<QuantCluster, Unrepresentable> {
+    quantize_centred_exact(pca, centred, frames, p, weights, None).map(|(q, _)| q)
+}
+
+/// What the coefficients were before rounding: what a rate-distortion
+/// optimised requantisation ([`crate::bitstream::coefficients::requantize`])
+/// weighs each choice of level against.
+#[derive(Debug, Clone, Default)]
+pub struct ExactCoefficients {
+    /// The least-squares coefficients over the step used
+    /// ([`QuantCluster::coef_step`]), in the layout of
+    /// [`QuantCluster::coefs`].
+    pub values: Vec<f64>,
+    /// The Gram matrix of the dequantised basis (`n x n`, row-major; each
+    /// frame weighed as the fit weighs it), in grid units per coefficient
+    /// unit: a vertex's squared trajectory error, in squared steps, is
+    /// `d^T G d` for `d` its coefficients' errors in steps.
+    pub gram: Vec<f64>,
+}
+
+/// [`quantize_centred`], for a rate-distortion optimised quantisation
+/// (`basis_slope` some): with the coefficients before rounding and the
+/// Gram matrix of the basis they were fitted to (both empty for `None`).
+/// A `basis_slope` above 0 requantises each basis column along time at
+/// that rate-distortion slope (`basis_column_rdo`); otherwise it is
+/// rounded.
+pub fn quantize_centred_exact(
+    pca: &Pca,
+    centred: &[f64],
+    frames: usize,
+    p: &QuantParams,
+    weights: &[f64],
+    basis_slope: Option<f64>,
+) -> Result<(QuantCluster, ExactCoefficients), Unrepresentable> {
     let n = p.basis_size.min(pca.basis.len());
     let max_b = pca
         .basis
@@ -130,8 +169,17 @@ pub fn quantize_centred(
             .floor()
             .clamp(0.0, MAX_SHIFT as f64) as u32;
         let retry = loop {
-            match quantize_with_shift(pca, centred, frames, p, weights, n, sigma, shift) {
-                Ok(q) if q.worst_sum() <= i64::from(i32::MAX) => return Ok(q),
+            match quantize_with_shift(
+                pca,
+                centred,
+                frames,
+                p,
+                weights,
+                n,
+                (sigma, shift),
+                basis_slope,
+            ) {
+                Ok(q) if q.0.worst_sum() <= i64::from(i32::MAX) => return Ok(q),
                 Ok(_) | Err(Overflow::Basis) if shift > 0 => shift -= 1,
                 Ok(_) => return Err(Unrepresentable),
                 Err(Overflow::Basis) => break (sigma * 0.5).min(coarsest),
@@ -148,6 +196,7 @@ pub fn quantize_centred(
 }
 
 /// What does not fit at a step and shift.
+#[derive(Debug)]
 pub(crate) enum Overflow {
     /// A basis value beyond 16 bits even at the finest basis step: the
     /// coefficient step must be finer.
@@ -188,9 +237,10 @@ fn quantize_with_shift(
     p: &QuantParams,
     weights: &[f64],
     n: usize,
-    sigma: f64,
-    shift: u32,
-) -> Result<QuantCluster, Overflow> {
+    (sigma, shift): (f64, u32),
+    rdo: Option<f64>,
+) -> Result<(QuantCluster, ExactCoefficients), Overflow> {
+    let basis_slope = rdo.unwrap_or(0.0);
     let dim = 3 * frames;
     let members = centred.len() / dim;
     let scale = sigma * (shift as f64).exp2();
@@ -199,13 +249,35 @@ fn quantize_with_shift(
     let mut basis_predictors = Vec::with_capacity(n);
     let mut series = vec![0i32; dim];
     let mut column = vec![0f64; dim];
+    // The BASI models as this cluster's series would leave them, coded
+    // from fresh models (what the requantisation prices its bits with).
+    let mut series_models = if basis_slope > 0.0 {
+        vec![0i32; SERIES_MODEL_WORDS]
+    } else {
+        Vec::new()
+    };
+    fresh_words(&mut series_models);
     for k in 0..n {
         for (c, b) in column.iter_mut().zip(&pca.basis[k]) {
             *c = b * scale;
         }
         let lambda = pca.eigenvalues[k].max(1e-12);
         let raw = p.basis_factor * sigma * scale / lambda.sqrt();
-        let (m, predictor) = basis_column(&column, raw, frames, &mut series)?;
+        let (m, predictor) = if basis_slope > 0.0 {
+            // A value's error of one basis step moves every member by its
+            // coefficient times the step: `lambda m^2 / scale^2` squared
+            // grid units, in squared coefficient steps.
+            let weight = |m: u32| lambda * f64::from(m).powi(2) / (scale * sigma).powi(2);
+            let rdo = SeriesRdo {
+                slope: basis_slope,
+                weight: &weight,
+                component: k,
+                models: &mut series_models,
+            };
+            basis_column_rdo(&column, raw, frames, &mut series, rdo)?
+        } else {
+            basis_column(&column, raw, frames, &mut series)?
+        };
         basis_predictors.push(predictor);
         for (j, s) in series.iter().enumerate() {
             basis[j * n + k] = s * m as i32;
@@ -220,6 +292,7 @@ fn quantize_with_shift(
     // `offset` the PCA's mean minus the quantised one; their products with
     // the basis come from one matrix product on `centred` as it lies in
     // memory (each trajectory a column), without a copy.
+    let mut exact = ExactCoefficients::default();
     let coefs = if n == 0 {
         Vec::new()
     } else {
@@ -240,7 +313,13 @@ fn quantize_with_shift(
         for mut col in proj.column_iter_mut() {
             col += &shifted;
         }
-        let c = least_squares(&btt * &bt, proj);
+        // The weighted columns' products with the plain ones: the weighted
+        // Gram matrix.
+        let gram = &btt * &bt;
+        if rdo.is_some() {
+            exact.gram = gram.as_slice().to_vec();
+        }
+        let c = least_squares(gram, proj);
         let limit = f64::from(MAX_COEF);
         let largest = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         if !largest.is_finite() {
@@ -254,9 +333,14 @@ fn quantize_with_shift(
         }
         // `c` is `n x members`, column-major: each member's coefficients
         // lie together, in the order they are stored.
-        c.iter().map(|x| round_i32(x / sigma)).collect()
+        if rdo.is_some() {
+            exact.values = c.iter().map(|x| x / sigma).collect();
+            exact.values.iter().map(|&x| round_i32(x)).collect()
+        } else {
+            c.iter().map(|x| round_i32(x / sigma)).collect()
+        }
     };
-    Ok(QuantCluster {
+    let q = QuantCluster {
         n,
         shift,
         coef_step: sigma,
@@ -267,7 +351,8 @@ fn quantize_with_shift(
         basis_predictors,
         basis,
         coefs,
-    })
+    };
+    Ok((q, exact))
 }
 
 /// Quantises one basis column (`column`: fixed-point values, the basis
@@ -304,6 +389,87 @@ pub(crate) fn basis_column(
         *s = round_i32(c / step);
     }
     Ok((step as u32, best_predictor(series, frames)))
+}
+
+/// How [`basis_column_rdo`] weighs a series' levels.
+pub(crate) struct SeriesRdo<'a> {
+    /// A bit is worth this many units of distortion.
+    pub slope: f64,
+    /// The distortion of an error of one level at step multiplier `m`.
+    pub weight: &'a dyn Fn(u32) -> f64,
+    /// The component (its residual context, FORMAT.md section 7).
+    pub component: usize,
+    /// The series models (`SERIES_MODEL_WORDS`), learning every value
+    /// chosen.
+    pub models: &'a mut [i32],
+}
+
+/// [`basis_column`] with the levels chosen along time by rate and
+/// distortion: the step and predictor as [`basis_column`] chooses them
+/// (from the rounded values), then, axis by axis in coding order, each
+/// value takes the level of least `weight(m) e^2 + slope R` among its
+/// rounded level, that level one towards its temporal prediction (from
+/// the levels already chosen) and the prediction itself, `e` the level's
+/// error and `R` the residual's bits with `models` as they stand; no level
+/// beyond 16 bits.
+pub(crate) fn basis_column_rdo(
+    column: &[f64],
+    raw: f64,
+    frames: usize,
+    series: &mut [i32],
+    rdo: SeriesRdo<'_>,
+) -> Result<(u32, TemporalPredictor), Overflow> {
+    let (m, predictor) = basis_column(column, raw, frames, series)?;
+    let step = f64::from(m);
+    let weight = (rdo.weight)(m) as f32;
+    let slope = rdo.slope as f32;
+    let limit = i64::from(MAX_BASIS_VALUE / m as i32);
+    let base = rdo.component.min(BASIS_COMPONENT_CONTEXTS - 1) * MAGNITUDE_BUCKETS;
+    let residuals = &mut rdo.models[UINT_BITS..];
+    let mut history = vec![0i32; frames];
+    for axis in 0..3 {
+        let mut recent = RecentMagnitudes::new();
+        for f in 0..frames {
+            let at = 3 * f + axis;
+            let pred = predictor.predict(&history, f);
+            let wanted = column[at] / step;
+            let rounded = i64::from(series[at]);
+            let Some(mut model) = SIntWords::of(residuals, base + recent.bucket()) else {
+                return Ok((m, predictor));
+            };
+            let mut cost = |v: i64| {
+                let e = (wanted - v as f64) as f32;
+                let mut peek = PeekCost::default();
+                let r = (v - pred).clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32;
+                code_sint_in(&mut peek, &mut model, r);
+                weight * e * e + slope * peek.bits
+            };
+            let mut best = (cost(rounded), rounded);
+            if rounded != pred {
+                let toward = rounded + (pred - rounded).signum();
+                let tried = if toward == pred {
+                    [Some(toward), None]
+                } else {
+                    [Some(toward), Some(pred)]
+                };
+                for v in tried.into_iter().flatten() {
+                    if v.abs() <= limit {
+                        let j = cost(v);
+                        if j < best.0 {
+                            best = (j, v);
+                        }
+                    }
+                }
+            }
+            let v = best.1;
+            let r = (v - pred) as i32;
+            code_sint_in(&mut Learn, &mut model, r);
+            recent.push(f == 0, r);
+            history[f] = v as i32;
+            series[at] = v as i32;
+        }
+    }
+    Ok((m, predictor))
 }
 
 /// The mean step of a cluster of `members` trajectories: `mean_factor *
@@ -664,6 +830,73 @@ mod tests {
         }
         // The cases reach more than one predictor.
         assert!(chosen.iter().filter(|&&n| n > 0).count() >= 3, "{chosen:?}");
+    }
+
+    /// The requantised basis column keeps the rounded levels at a
+    /// negligible slope, and at a large one moves levels towards their
+    /// temporal prediction: fewer distinct residuals, none beyond 16 bits.
+    #[test]
+    fn basis_column_rdo_trades_error_for_rate() {
+        let frames = 40;
+        let column: Vec<f64> = (0..3 * frames)
+            .map(|j| {
+                let (f, a) = ((j / 3) as f64, (j % 3) as f64);
+                3000.0 * (f * 0.2 + a).sin() + 37.0 * (f * 1.7).cos()
+            })
+            .collect();
+        let mut plain = vec![0i32; 3 * frames];
+        let (m, predictor) = basis_column(&column, 9.0, frames, &mut plain).unwrap();
+        let weight = |_: u32| 1.0;
+        for (slope, same) in [(1e-9, true), (50.0, false)] {
+            let mut models = vec![0i32; SERIES_MODEL_WORDS];
+            fresh_words(&mut models);
+            let mut series = vec![0i32; 3 * frames];
+            let rdo = SeriesRdo {
+                slope,
+                weight: &weight,
+                component: 1,
+                models: &mut models,
+            };
+            let got = basis_column_rdo(&column, 9.0, frames, &mut series, rdo).unwrap();
+            assert_eq!(got, (m, predictor));
+            assert_eq!(series == plain, same, "slope {slope}");
+            // The bits of the series' residuals with fresh models, in
+            // coding order and context (FORMAT.md section 7), and the
+            // squared error of its levels.
+            let bits = |s: &[i32]| -> f64 {
+                let mut table = vec![0i32; SERIES_MODEL_WORDS];
+                fresh_words(&mut table);
+                let mut total = 0.0;
+                for axis in 0..3 {
+                    let h: Vec<i32> = (0..frames).map(|f| s[3 * f + axis]).collect();
+                    let mut recent = RecentMagnitudes::new();
+                    for f in 0..frames {
+                        let r = (i64::from(h[f]) - predictor.predict(&h, f)) as i32;
+                        let ctx = MAGNITUDE_BUCKETS + recent.bucket();
+                        let mut model = SIntWords::of(&mut table[UINT_BITS..], ctx).unwrap();
+                        let mut peek = PeekCost::default();
+                        code_sint_in(&mut peek, &mut model, r);
+                        total += f64::from(peek.bits);
+                        code_sint_in(&mut Learn, &mut model, r);
+                        recent.push(f == 0, r);
+                    }
+                }
+                total
+            };
+            let error = |s: &[i32]| -> f64 {
+                s.iter()
+                    .zip(&column)
+                    .map(|(&v, &c)| (c / f64::from(m) - f64::from(v)).powi(2))
+                    .sum()
+            };
+            if !same {
+                assert!(bits(&series) < bits(&plain));
+                assert!(error(&series) > error(&plain));
+                assert!(series
+                    .iter()
+                    .all(|&v| (v * m as i32).abs() <= MAX_BASIS_VALUE));
+            }
+        }
     }
 
     /// The slice solve gives nalgebra's `Cholesky::solve_mut` bit for bit

@@ -2,12 +2,15 @@
 //! predicted along the traversal (thesis eq. 2.44) with the decoder's own
 //! predictor and models.
 
-use super::range::RangeEncoder;
-use crate::quantize::log2_1p;
+use super::range::{Learn, PeekCost, RangeEncoder};
+use crate::quantize::{log2_1p, ExactCoefficients};
 use dymesh_decoder::codec::coefficients::{
-    code_coefficients, coef_model_words, CoefficientModels, References,
+    code_coefficients, coef_model_words, CoefficientModels, References, COEF_COMPONENT_CONTEXTS,
 };
 use dymesh_decoder::codec::connectivity::Prediction;
+use dymesh_decoder::codec::entropy::{
+    code_sint_in, fresh_words, RecentMagnitudes, SIntWords, MAGNITUDE_BUCKETS,
+};
 
 /// The connectivity traversal with the clustering: what the coefficient
 /// stream is laid along.
@@ -118,4 +121,245 @@ pub fn choose_predicted(laid: &Laid<'_>, max_basis: usize) -> Vec<bool> {
         }
     }
     with.iter().zip(&without).map(|(w, wo)| w <= wo).collect()
+}
+
+/// Rate-distortion optimised requantisation of every cluster's
+/// coefficients, in the coding order of the COEF chunk: each coefficient,
+/// against its prediction from the values already chosen (what the decoder
+/// will have decoded), takes the level of least `D + slope R` among its
+/// rounded value, that value one step towards the prediction, and the
+/// prediction itself. `D` is the squared trajectory error in squared steps
+/// that the level leaves, `d^T G d` over the vertex's components with the
+/// cluster's Gram matrix (the components after `k` counted at their
+/// least-squares values), and `R` the bits the residual costs with the
+/// chunk's adaptive models as they stand at that point of the stream
+/// (models that learn every value chosen, as the writer's will). A level
+/// never exceeds the largest rounded magnitude of its cluster's component,
+/// so the reconstruction's worst sum (what the quantiser checked against
+/// 32 bits) does not grow.
+///
+/// `coefs[c]` holds cluster `c`'s rounded coefficients (`sizes[c]` per
+/// member, in member order), `exact[c]` what they were before rounding;
+/// `place[v]` is geometry vertex `v`'s index among its cluster's members;
+/// `predicted` the components predicted along the traversal (as
+/// [`choose_predicted`] chose them for the rounded values). A slope of 0
+/// leaves every rounded value.
+pub fn requantize(
+    t: Traversal<'_>,
+    place: &[u32],
+    sizes: &[usize],
+    coefs: &mut [Vec<i32>],
+    exact: &[ExactCoefficients],
+    predicted: &[bool],
+    slope: f64,
+) {
+    if slope.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return;
+    }
+    let slope = slope as f32;
+    let max_basis = predicted.len();
+    let mut table = vec![0i32; coef_model_words(max_basis).saturating_sub(1)];
+    fresh_words(&mut table);
+    // Per cluster and component, the largest rounded magnitude.
+    let limits: Vec<Vec<i32>> = coefs
+        .iter()
+        .zip(sizes)
+        .map(|(c, &n)| {
+            let mut l = vec![0i32; n];
+            for row in c.chunks_exact(n.max(1)) {
+                for (m, &v) in l.iter_mut().zip(row) {
+                    *m = (*m).max(v.abs());
+                }
+            }
+            l
+        })
+        .collect();
+    let mut last_in_cluster: Vec<Option<u32>> = vec![None; t.cluster_count as usize];
+    // The current vertex's errors (in steps) of the components chosen.
+    let mut errors = vec![0f64; max_basis];
+    for (id, (&row, &prediction)) in t.order.iter().zip(t.predictions).enumerate() {
+        if t.alias[id] {
+            continue;
+        }
+        let label = t.labels[row as usize];
+        let last = last_in_cluster[label as usize];
+        let refs = References::resolve(prediction, label, |x| t.label_of(x), last);
+        last_in_cluster[label as usize] = Some(id as u32);
+        let l = label as usize;
+        let n = sizes[l];
+        let base = place[row as usize] as usize * n;
+        let gram = &exact[l].gram;
+        let wanted = &exact[l].values[base..base + n];
+        let mut recent = RecentMagnitudes::new();
+        for k in 0..n {
+            let cluster = &coefs[l];
+            let pred = if predicted[k] {
+                refs.predict(k, |x, k| {
+                    cluster[place[t.order[x as usize] as usize] as usize * n + k]
+                })
+            } else {
+                0
+            };
+            let rounded = i64::from(cluster[base + k]);
+            let limit = i64::from(limits[l][k]);
+            let g = &gram[k * n..k * n + n];
+            let cross: f64 = g[..k].iter().zip(&errors[..k]).map(|(a, b)| a * b).sum();
+            let ctx = k.min(COEF_COMPONENT_CONTEXTS - 1) * MAGNITUDE_BUCKETS + recent.bucket();
+            let Some(mut model) = SIntWords::of(&mut table, ctx) else {
+                return;
+            };
+            let x = wanted[k];
+            let mut cost = |v: i64| {
+                let e = x - v as f64;
+                let mut peek = PeekCost::default();
+                let r = (v - pred).clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32;
+                code_sint_in(&mut peek, &mut model, r);
+                (g[k] * e * e + 2.0 * e * cross) as f32 + slope * peek.bits
+            };
+            let mut best = (cost(rounded), rounded);
+            if rounded != pred {
+                let toward = rounded + (pred - rounded).signum();
+                let tried = if toward == pred {
+                    [Some(toward), None]
+                } else {
+                    [Some(toward), Some(pred)]
+                };
+                for v in tried.into_iter().flatten() {
+                    if v.abs() <= limit {
+                        let j = cost(v);
+                        if j < best.0 {
+                            best = (j, v);
+                        }
+                    }
+                }
+            }
+            let v = best.1;
+            let r = (v - pred) as i32;
+            code_sint_in(&mut Learn, &mut model, r);
+            recent.push(k == 0, r);
+            errors[k] = x - v as f64;
+            coefs[l][base + k] = v as i32;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Six vertices of one cluster along a traversal that reaches every
+    /// kind of prediction, with `n` components each.
+    fn traversal_parts() -> (Vec<u32>, Vec<bool>, Vec<Prediction>, Vec<u32>) {
+        let order: Vec<u32> = (0..6).collect();
+        let alias = vec![false; 6];
+        let predictions = vec![
+            Prediction::None,
+            Prediction::Delta(0),
+            Prediction::Average(0, 1),
+            Prediction::Parallelogram {
+                left: 1,
+                right: 2,
+                opposite: 0,
+            },
+            Prediction::Parallelogram {
+                left: 2,
+                right: 3,
+                opposite: 1,
+            },
+            Prediction::Delta(4),
+        ];
+        (order, alias, predictions, vec![0; 6])
+    }
+
+    fn exact(n: usize) -> ExactCoefficients {
+        let values: Vec<f64> = (0..6 * n)
+            .map(|i| ((i * 37 % 23) as f64 - 11.0) * 0.83 + 0.31 * (i as f64).sin())
+            .collect();
+        let mut gram = vec![0.0; n * n];
+        for k in 0..n {
+            gram[k * n + k] = 1.0;
+        }
+        ExactCoefficients { values, gram }
+    }
+
+    /// With a negligible slope every level stays the rounded one (the
+    /// least squared error, the Gram matrix being the identity); with a
+    /// slope of 0 nothing is touched.
+    #[test]
+    fn a_tiny_slope_keeps_the_rounded_levels() {
+        let n = 4;
+        let (order, alias, predictions, labels) = traversal_parts();
+        let t = Traversal {
+            order: &order,
+            alias: &alias,
+            predictions: &predictions,
+            labels: &labels,
+            cluster_count: 1,
+        };
+        let e = exact(n);
+        let rounded: Vec<i32> = e.values.iter().map(|x| x.round() as i32).collect();
+        let place: Vec<u32> = (0..6).collect();
+        for slope in [0.0, 1e-9] {
+            let mut coefs = vec![rounded.clone()];
+            requantize(
+                t,
+                &place,
+                &[n],
+                &mut coefs,
+                std::slice::from_ref(&e),
+                &[true; 4],
+                slope,
+            );
+            assert_eq!(coefs[0], rounded, "slope {slope}");
+        }
+    }
+
+    /// With a large slope each level moves to (or towards) its prediction
+    /// from the levels chosen before it: no residual grows, some shrink,
+    /// no level passes its component's largest rounded magnitude, and the
+    /// chunk of the requantised values costs less.
+    #[test]
+    fn a_large_slope_moves_levels_towards_their_predictions() {
+        let n = 4;
+        let (order, alias, predictions, labels) = traversal_parts();
+        let t = Traversal {
+            order: &order,
+            alias: &alias,
+            predictions: &predictions,
+            labels: &labels,
+            cluster_count: 1,
+        };
+        let e = exact(n);
+        let rounded: Vec<i32> = e.values.iter().map(|x| x.round() as i32).collect();
+        let place: Vec<u32> = (0..6).collect();
+        let mut coefs = vec![rounded.clone()];
+        requantize(t, &place, &[n], &mut coefs, &[e], &[true; 4], 1e3);
+        let chosen = &coefs[0];
+        assert_ne!(chosen, &rounded);
+        let limit: Vec<i32> = (0..n)
+            .map(|k| (0..6).map(|v| rounded[v * n + k].abs()).max().unwrap())
+            .collect();
+        let refs: Vec<References> = t
+            .lay(|v| &chosen[v * n..(v + 1) * n])
+            .vertices
+            .iter()
+            .map(|&(_, r)| r)
+            .collect();
+        for (v, r) in refs.iter().enumerate() {
+            for k in 0..n {
+                let pred = r.predict(k, |x, k| chosen[x as usize * n + k]);
+                let c = i64::from(chosen[v * n + k]);
+                let was = i64::from(rounded[v * n + k]);
+                assert!((c - pred).abs() <= (was - pred).abs(), "vertex {v}, {k}");
+                assert!(c.abs() <= i64::from(limit[k]));
+                // Between the rounded level and the prediction.
+                assert!((c - was).abs() <= (pred - was).abs());
+            }
+        }
+        let bytes = |values: &[i32]| {
+            let laid = t.lay(|v| &values[v * n..(v + 1) * n]);
+            chunk(&laid, &[true; 4]).len()
+        };
+        assert!(bytes(chosen) < bytes(&rounded));
+    }
 }

@@ -8,6 +8,7 @@ pub use dymesh_decoder::codec::entropy::{
 use dymesh_decoder::codec::entropy::{PackedBit, PROB_BITS};
 
 const TOP: u32 = 1 << 24;
+const PROB_ONE: u32 = 1 << PROB_BITS;
 
 /// LZMA-style range encoder producing one chunk's bytes.
 #[derive(Debug, Clone)]
@@ -159,6 +160,72 @@ impl BitCoder for CostCounter {
 
     fn uniform16(&mut self, value: u32, n: u32) -> u32 {
         self.cost += ((n as f64).log2() * 65536.0) as u64;
+        value
+    }
+
+    fn corrupt(&mut self) {}
+}
+
+/// Prices one coding with adaptive models at their current state, without
+/// learning from it: each adaptive bit costs `-log2 p` of its model as it
+/// stands (to about 0.003 bits), each raw bit one. Exact for one value of
+/// the decoder's binarisations, which use no adaptive bit twice per value;
+/// the models are left as they were.
+#[derive(Debug, Clone, Default)]
+pub struct PeekCost {
+    /// Accumulated cost in bits.
+    pub bits: f32,
+}
+
+/// `-log2` of a probability `(8 i + 4) / 2^15`: the cost of a bit whose
+/// model gives it probability `p`, at `p >> 3`.
+fn cost_table() -> &'static [f32; 1 << (PROB_BITS - 3)] {
+    static TABLE: std::sync::OnceLock<[f32; 1 << (PROB_BITS - 3)]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        std::array::from_fn(|i| -((8 * i + 4) as f64 / f64::from(PROB_ONE)).log2() as f32)
+    })
+}
+
+impl BitCoder for PeekCost {
+    fn bit(&mut self, model: &mut BitModel, bit: u32) -> u32 {
+        let p0 = model.p0();
+        let p = if bit == 0 { p0 } else { PROB_ONE - p0 };
+        self.bits += cost_table()[(p >> 3) as usize];
+        bit
+    }
+
+    #[inline(always)]
+    fn bit_word(&mut self, word: &mut i32, bit: u32) -> u32 {
+        let p0 = (*word as u32) & (PROB_ONE - 1);
+        let p = if bit == 0 { p0 } else { PROB_ONE - p0 };
+        self.bits += cost_table()[((p >> 3) as usize).min((1 << (PROB_BITS - 3)) - 1)];
+        bit
+    }
+
+    fn uniform16(&mut self, value: u32, n: u32) -> u32 {
+        self.bits += if n.is_power_of_two() {
+            n.trailing_zeros() as f32
+        } else {
+            (n as f32).log2()
+        };
+        value
+    }
+
+    fn corrupt(&mut self) {}
+}
+
+/// Learns a coding into the adaptive models without output or cost: the
+/// models end as a [`RangeEncoder`] coding the same values leaves them.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Learn;
+
+impl BitCoder for Learn {
+    fn bit(&mut self, model: &mut BitModel, bit: u32) -> u32 {
+        model.update(bit);
+        bit
+    }
+
+    fn uniform16(&mut self, value: u32, _n: u32) -> u32 {
         value
     }
 
