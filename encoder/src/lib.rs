@@ -51,6 +51,7 @@ pub mod pca;
 pub mod prepare;
 pub mod quantize;
 pub mod ratecontrol;
+mod rdo;
 pub mod refine;
 pub mod shared;
 pub mod source;

@@ -3,12 +3,12 @@
 //! integers the decoder will hold (fixed-point basis with its steps and time
 //! predictors, mean, coefficients), ready for [`crate::bitstream`].
 
-use crate::bitstream::range::{Learn, PeekCost};
 use crate::pca::Pca;
+use crate::rdo::choose_level;
 use dymesh_decoder::codec::clusters::MAX_SHIFT;
 use dymesh_decoder::codec::coefficients::MAX_COEF;
 use dymesh_decoder::codec::entropy::{
-    code_sint_in, fresh_words, RecentMagnitudes, SIntWords, MAGNITUDE_BUCKETS, UINT_BITS,
+    fresh_words, RecentMagnitudes, SIntWords, MAGNITUDE_BUCKETS, UINT_BITS,
 };
 use dymesh_decoder::codec::packing::{packed_words, value_width};
 use dymesh_decoder::codec::series::{
@@ -437,33 +437,11 @@ pub(crate) fn basis_column_rdo(
             let Some(mut model) = SIntWords::of(residuals, base + recent.bucket()) else {
                 return Ok((m, predictor));
             };
-            let mut cost = |v: i64| {
+            let distortion = |v: i64| {
                 let e = (wanted - v as f64) as f32;
-                let mut peek = PeekCost::default();
-                let r = (v - pred).clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32;
-                code_sint_in(&mut peek, &mut model, r);
-                weight * e * e + slope * peek.bits
+                weight * e * e
             };
-            let mut best = (cost(rounded), rounded);
-            if rounded != pred {
-                let toward = rounded + (pred - rounded).signum();
-                let tried = if toward == pred {
-                    [Some(toward), None]
-                } else {
-                    [Some(toward), Some(pred)]
-                };
-                for v in tried.into_iter().flatten() {
-                    if v.abs() <= limit {
-                        let j = cost(v);
-                        if j < best.0 {
-                            best = (j, v);
-                        }
-                    }
-                }
-            }
-            let v = best.1;
-            let r = (v - pred) as i32;
-            code_sint_in(&mut Learn, &mut model, r);
+            let (v, r) = choose_level(rounded, pred, limit, slope, &mut model, distortion);
             recent.push(f == 0, r);
             history[f] = v as i32;
             series[at] = v as i32;
@@ -760,6 +738,8 @@ fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bitstream::range::{Learn, PeekCost};
+    use dymesh_decoder::codec::entropy::code_sint_in;
 
     /// The predictor choice as `TemporalPredictor::predict` defines it:
     /// each predictor's summed `log2(1 + |residual|)`, smallest first.

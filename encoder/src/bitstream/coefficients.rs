@@ -2,15 +2,14 @@
 //! predicted along the traversal (thesis eq. 2.44) with the decoder's own
 //! predictor and models.
 
-use super::range::{Learn, PeekCost, RangeEncoder};
+use super::range::RangeEncoder;
 use crate::quantize::{log2_1p, ExactCoefficients};
+use crate::rdo::choose_level;
 use dymesh_decoder::codec::coefficients::{
     code_coefficients, coef_model_words, CoefficientModels, References, COEF_COMPONENT_CONTEXTS,
 };
 use dymesh_decoder::codec::connectivity::Prediction;
-use dymesh_decoder::codec::entropy::{
-    code_sint_in, fresh_words, RecentMagnitudes, SIntWords, MAGNITUDE_BUCKETS,
-};
+use dymesh_decoder::codec::entropy::{fresh_words, RecentMagnitudes, SIntWords, MAGNITUDE_BUCKETS};
 
 /// The connectivity traversal with the clustering: what the coefficient
 /// stream is laid along.
@@ -209,33 +208,11 @@ pub fn requantize(
                 return;
             };
             let x = wanted[k];
-            let mut cost = |v: i64| {
+            let distortion = |v: i64| {
                 let e = x - v as f64;
-                let mut peek = PeekCost::default();
-                let r = (v - pred).clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32;
-                code_sint_in(&mut peek, &mut model, r);
-                (g[k] * e * e + 2.0 * e * cross) as f32 + slope * peek.bits
+                (g[k] * e * e + 2.0 * e * cross) as f32
             };
-            let mut best = (cost(rounded), rounded);
-            if rounded != pred {
-                let toward = rounded + (pred - rounded).signum();
-                let tried = if toward == pred {
-                    [Some(toward), None]
-                } else {
-                    [Some(toward), Some(pred)]
-                };
-                for v in tried.into_iter().flatten() {
-                    if v.abs() <= limit {
-                        let j = cost(v);
-                        if j < best.0 {
-                            best = (j, v);
-                        }
-                    }
-                }
-            }
-            let v = best.1;
-            let r = (v - pred) as i32;
-            code_sint_in(&mut Learn, &mut model, r);
+            let (v, r) = choose_level(rounded, pred, limit, slope, &mut model, distortion);
             recent.push(k == 0, r);
             errors[k] = x - v as f64;
             coefs[l][base + k] = v as i32;
@@ -282,45 +259,10 @@ mod tests {
         ExactCoefficients { values, gram }
     }
 
-    /// With a negligible slope every level stays the rounded one (the
-    /// least squared error, the Gram matrix being the identity); with a
-    /// slope of 0 nothing is touched.
-    #[test]
-    fn a_tiny_slope_keeps_the_rounded_levels() {
-        let n = 4;
-        let (order, alias, predictions, labels) = traversal_parts();
-        let t = Traversal {
-            order: &order,
-            alias: &alias,
-            predictions: &predictions,
-            labels: &labels,
-            cluster_count: 1,
-        };
-        let e = exact(n);
-        let rounded: Vec<i32> = e.values.iter().map(|x| x.round() as i32).collect();
-        let place: Vec<u32> = (0..6).collect();
-        for slope in [0.0, 1e-9] {
-            let mut coefs = vec![rounded.clone()];
-            requantize(
-                t,
-                &place,
-                &[n],
-                &mut coefs,
-                std::slice::from_ref(&e),
-                &[true; 4],
-                slope,
-            );
-            assert_eq!(coefs[0], rounded, "slope {slope}");
-        }
-    }
-
-    /// With a large slope each level moves to (or towards) its prediction
-    /// from the levels chosen before it: no residual grows, some shrink,
-    /// no level passes its component's largest rounded magnitude, and the
-    /// chunk of the requantised values costs less.
-    #[test]
-    fn a_large_slope_moves_levels_towards_their_predictions() {
-        let n = 4;
+    /// The six vertices' rounded levels (`n` components each) and what
+    /// [`requantize`] makes of them at `slope`, given to `check` with
+    /// their traversal.
+    fn requantized(n: usize, slope: f64, check: impl FnOnce(Traversal<'_>, &[i32], &[i32])) {
         let (order, alias, predictions, labels) = traversal_parts();
         let t = Traversal {
             order: &order,
@@ -333,33 +275,57 @@ mod tests {
         let rounded: Vec<i32> = e.values.iter().map(|x| x.round() as i32).collect();
         let place: Vec<u32> = (0..6).collect();
         let mut coefs = vec![rounded.clone()];
-        requantize(t, &place, &[n], &mut coefs, &[e], &[true; 4], 1e3);
-        let chosen = &coefs[0];
-        assert_ne!(chosen, &rounded);
-        let limit: Vec<i32> = (0..n)
-            .map(|k| (0..6).map(|v| rounded[v * n + k].abs()).max().unwrap())
-            .collect();
-        let refs: Vec<References> = t
-            .lay(|v| &chosen[v * n..(v + 1) * n])
-            .vertices
-            .iter()
-            .map(|&(_, r)| r)
-            .collect();
-        for (v, r) in refs.iter().enumerate() {
-            for k in 0..n {
-                let pred = r.predict(k, |x, k| chosen[x as usize * n + k]);
-                let c = i64::from(chosen[v * n + k]);
-                let was = i64::from(rounded[v * n + k]);
-                assert!((c - pred).abs() <= (was - pred).abs(), "vertex {v}, {k}");
-                assert!(c.abs() <= i64::from(limit[k]));
-                // Between the rounded level and the prediction.
-                assert!((c - was).abs() <= (pred - was).abs());
-            }
+        let exact = std::slice::from_ref(&e);
+        requantize(t, &place, &[n], &mut coefs, exact, &[true; 4], slope);
+        check(t, &rounded, &coefs[0]);
+    }
+
+    /// With a negligible slope every level stays the rounded one (the
+    /// least squared error, the Gram matrix being the identity); with a
+    /// slope of 0 nothing is touched.
+    #[test]
+    fn a_tiny_slope_keeps_the_rounded_levels() {
+        for slope in [0.0, 1e-9] {
+            requantized(4, slope, |_, rounded, chosen| {
+                assert_eq!(chosen, rounded, "slope {slope}");
+            });
         }
-        let bytes = |values: &[i32]| {
-            let laid = t.lay(|v| &values[v * n..(v + 1) * n]);
-            chunk(&laid, &[true; 4]).len()
-        };
-        assert!(bytes(chosen) < bytes(&rounded));
+    }
+
+    /// With a large slope each level moves to (or towards) its prediction
+    /// from the levels chosen before it: no residual grows, some shrink,
+    /// no level passes its component's largest rounded magnitude, and the
+    /// chunk of the requantised values costs less.
+    #[test]
+    fn a_large_slope_moves_levels_towards_their_predictions() {
+        let n = 4;
+        requantized(n, 1e3, |t, rounded, chosen| {
+            assert_ne!(chosen, rounded);
+            let limit: Vec<i32> = (0..n)
+                .map(|k| (0..6).map(|v| rounded[v * n + k].abs()).max().unwrap())
+                .collect();
+            let refs: Vec<References> = t
+                .lay(|v| &chosen[v * n..(v + 1) * n])
+                .vertices
+                .iter()
+                .map(|&(_, r)| r)
+                .collect();
+            for (v, r) in refs.iter().enumerate() {
+                for k in 0..n {
+                    let pred = r.predict(k, |x, k| chosen[x as usize * n + k]);
+                    let c = i64::from(chosen[v * n + k]);
+                    let was = i64::from(rounded[v * n + k]);
+                    assert!((c - pred).abs() <= (was - pred).abs(), "vertex {v}, {k}");
+                    assert!(c.abs() <= i64::from(limit[k]));
+                    // Between the rounded level and the prediction.
+                    assert!((c - was).abs() <= (pred - was).abs());
+                }
+            }
+            let bytes = |values: &[i32]| {
+                let laid = t.lay(|v| &values[v * n..(v + 1) * n]);
+                chunk(&laid, &[true; 4]).len()
+            };
+            assert!(bytes(chosen) < bytes(rounded));
+        });
     }
 }
