@@ -506,3 +506,42 @@ fn segments_of_two_frames_keep_at_most_six_basis_vectors() {
     let decoded = decode_all(&e.bytes).unwrap();
     assert!(kg_error(&anim, &decoded.positions) <= TARGET);
 }
+
+/// Regression (session 26): chicken played forward then backward (800
+/// frames, two segments of 400) lost the shared model. A segment's
+/// least-squares basis row passed 16 bits by 0.4 % at the subsample's
+/// shift, so every step factor failed and the file fell back to
+/// independent segments, 35 % larger (146,956 B against 109,258). The
+/// value now saturates, its error measured with the rest.
+#[test]
+fn shared_model_saturates_a_basis_value_a_segment_pushes_past_16_bits() {
+    let Some(dir) = dymesh::corpus_dir() else {
+        return;
+    };
+    let anim =
+        dymesh_encoder::io::load_animation(&[dir.join("chicken.obj"), dir.join("chicken.pc2")])
+            .unwrap();
+    let per_frame = 3 * anim.vertex_count;
+    let mut positions = anim.positions.clone();
+    for f in (0..anim.frame_count).rev() {
+        positions.extend_from_slice(&anim.positions[f * per_frame..(f + 1) * per_frame]);
+    }
+    let there_and_back = Animation {
+        frame_count: 2 * anim.frame_count,
+        positions,
+        ..anim.clone()
+    };
+    let e = encode(&there_and_back, &Options::default()).unwrap();
+    let info = Info::parse(&e.bytes).unwrap();
+    assert_eq!(info.segment_count, 2);
+    assert!(
+        info.is_shared(),
+        "{} bytes, independent segments",
+        e.bytes.len()
+    );
+    let decoded = decode_all(&e.bytes).unwrap();
+    let measured = kg_error(&there_and_back, &decoded.positions);
+    assert!(measured <= 0.1, "{measured}");
+    // Smaller than the independent segments that met the target before.
+    assert!(e.bytes.len() < 120_000, "{} bytes", e.bytes.len());
+}

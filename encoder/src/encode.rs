@@ -53,10 +53,40 @@ pub fn encode_timed(
     opts: &Options,
 ) -> Result<(Encoded, StageTimes), EncodeError> {
     opts.check()?;
-    if anim.frame_count > opts.segment_length(anim.vertex_count) {
-        return encode_segmented(Shape::of(anim), anim, opts);
+    either_quantisation(opts, |opts| {
+        if anim.frame_count > opts.segment_length(anim.vertex_count) {
+            return encode_segmented(Shape::of(anim), anim, opts);
+        }
+        encode_whole(anim, opts)
+    })
+}
+
+/// `encode(opts)`, or with [`Options::rdoq`] the smaller of the plain and
+/// the requantised file: both meet the target (each was decoded and
+/// checked), and the requantisation is smaller at most points, not at
+/// every one (docs/experiments.md, section 3.9), so kept this way it never
+/// costs bytes. The times are both encodes'.
+fn either_quantisation(
+    opts: &Options,
+    encode: impl Fn(&Options) -> Result<(Encoded, StageTimes), EncodeError>,
+) -> Result<(Encoded, StageTimes), EncodeError> {
+    if !opts.rdoq {
+        return encode(opts);
     }
-    encode_whole(anim, opts)
+    let plain = encode(&Options {
+        rdoq: false,
+        ..opts.clone()
+    });
+    let requantised = encode(opts);
+    match (plain, requantised) {
+        (Ok((a, mut times)), Ok((b, more))) => {
+            times.add(&more);
+            Ok((if b.bytes.len() < a.bytes.len() { b } else { a }, times))
+        }
+        // The other's error (a target one of the two missed) is moot.
+        (Ok(a), Err(_)) | (Err(_), Ok(a)) => Ok(a),
+        (Err(e), Err(_)) => Err(e),
+    }
 }
 
 /// Encodes the animation of `shape` whose frames `frames` gives, reading
@@ -74,17 +104,18 @@ pub fn encode_source(
     opts.check()?;
     let (v, f) = (frames.vertex_count(), frames.frame_count());
     if f > opts.segment_length(v) {
-        return encode_segmented(shape, frames, opts);
+        return either_quantisation(opts, |opts| encode_segmented(shape, frames, opts));
     }
     let mut positions = Vec::new();
     frames.read_frames(0..f, &mut positions)?;
-    encode_whole(&shape.with_positions(v, f, positions), opts)
+    let anim = shape.with_positions(v, f, positions);
+    either_quantisation(opts, |opts| encode_whole(&anim, opts))
 }
 
 /// One segment: the whole pipeline on the whole animation.
 fn encode_whole(anim: &Animation, opts: &Options) -> Result<(Encoded, StageTimes), EncodeError> {
-    let mut prep = Prepared::new(anim, opts)?;
-    let encoded = encode_prepared(&mut prep, opts)?;
+    let prep = Prepared::new(anim, opts)?;
+    let encoded = encode_prepared(&prep, opts)?;
     Ok((encoded, prep.stage_times()))
 }
 
@@ -288,8 +319,8 @@ fn encode_segmented(
                     window,
                     weights: border_weights(r, f),
                 };
-                let mut prep = Prepared::for_segment(&part, opts, segment)?;
-                let e = encode_prepared(&mut prep, opts)?;
+                let prep = Prepared::for_segment(&part, opts, segment)?;
+                let e = encode_prepared(&prep, opts)?;
                 let body = SegmentBody::of_file(&e.bytes)
                     .ok_or(EncodeError::Internal(dymesh_decoder::Error::InvalidHeader))?;
                 Ok(Done {
@@ -407,8 +438,8 @@ fn encode_shared(
         window: 0..sampled,
         weights: Vec::new(),
     };
-    let mut prep = Prepared::for_segment(&sub, &sub_opts, segment)?;
-    let e = match encode_prepared(&mut prep, &sub_opts) {
+    let prep = Prepared::for_segment(&sub, &sub_opts, segment)?;
+    let e = match encode_prepared(&prep, &sub_opts) {
         Ok(e) => e,
         Err(EncodeError::Unreachable(_)) => return Ok(None),
         Err(err) => return Err(err),
@@ -630,23 +661,8 @@ fn search_model(
 /// learned ([`Hint`]), so that they do not depend on each other: the
 /// counts of a batch are judged at the same time when memory allows
 /// (`judge_together`), with the same result as one after the other.
-///
-/// With [`Options::rdoq`] the search runs twice, with the plain rounding
-/// and with the rate-distortion optimised requantisation, and the smaller
-/// file is kept (both meet the target, each having been decoded and
-/// checked): the requantisation is smaller at most points, not at every
-/// one (docs/experiments.md, section 3.9), and never costs bytes this way.
-pub fn encode_prepared(prep: &mut Prepared, opts: &Options) -> Result<Encoded, EncodeError> {
-    let outcome = match prep.rdoq.take() {
-        None => attempt(prep, opts)?,
-        Some(slopes) => {
-            let plain = attempt(prep, opts)?;
-            prep.rdoq = Some(slopes);
-            let requantised = attempt(prep, opts)?;
-            smaller(plain, requantised, opts)
-        }
-    };
-    match outcome {
+pub fn encode_prepared(prep: &Prepared, opts: &Options) -> Result<Encoded, EncodeError> {
+    match attempt(prep, opts)? {
         Ok(e) => Ok(e),
         Err(closest) => Err(EncodeError::Unreachable(Box::new(alternatives(
             prep.input, opts, closest,
@@ -656,17 +672,6 @@ pub fn encode_prepared(prep: &mut Prepared, opts: &Options) -> Result<Encoded, E
 
 /// The file, or the closest one measured.
 type Attempt = Result<Encoded, Option<Reached>>;
-
-/// The smaller of two files that meet the same target (`a` on a tie), else
-/// the one that does, else the closer miss.
-fn smaller(a: Attempt, b: Attempt, opts: &Options) -> Attempt {
-    match (a, b) {
-        (Ok(a), Ok(b)) => Ok(if b.bytes.len() < a.bytes.len() { b } else { a }),
-        (Ok(a), Err(_)) => Ok(a),
-        (Err(_), Ok(b)) => Ok(b),
-        (Err(a), Err(b)) => Err(closer(a, b, opts)),
-    }
-}
 
 /// [`encode_prepared`] without the alternatives.
 fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
@@ -1260,9 +1265,11 @@ mod tests {
     fn rdoq_never_writes_a_larger_file_and_meets_its_target() {
         let anim = animation(12, 40);
         let mut requantised_won = false;
-        for kg in [0.1, 0.3, 1.0, 3.0] {
+        // One segment, and two sharing a model.
+        for (kg, segment_frames) in [(0.1, 40), (0.3, 40), (1.0, 40), (3.0, 40), (0.3, 20)] {
             let plain = Options {
                 target: crate::options::Target::Kg(kg),
+                segment_frames,
                 ..Options::default()
             };
             let rdoq = Options {
@@ -1357,8 +1364,8 @@ mod tests {
                     window: r.start - wide.start..r.end - wide.start,
                     weights: border_weights(r, anim.frame_count),
                 };
-                let mut prep = Prepared::for_segment(&part, opts, segment).unwrap();
-                encode_prepared(&mut prep, opts).unwrap().bytes
+                let prep = Prepared::for_segment(&part, opts, segment).unwrap();
+                encode_prepared(&prep, opts).unwrap().bytes
             })
             .collect();
         let bodies: Vec<SegmentBody> = files

@@ -96,7 +96,7 @@ pub struct Options {
     /// squared error plus [`Options::RDOQ_COEF_SLOPE`] (or
     /// [`Options::RDOQ_BASIS_SLOPE`]) squared coefficient steps per bit of
     /// the adaptive models; the rate control finds the step that meets the
-    /// target with it, and [`crate::encode::encode_prepared`] keeps whichever of
+    /// target with it, and the encoder keeps whichever of
     /// the plain and the requantised file is smaller. Off by default: the
     /// gain (0.5 % to 5 % where it pays, docs/experiments.md section 3.9)
     /// costs about twice the encode time.

@@ -24,6 +24,7 @@ use crate::error::EncodeError;
 use crate::metrics::ErrorSums;
 use crate::quantize::{basis_column, mean_step, quantized_mean, QuantCluster};
 use dymesh_decoder::codec::format::{Chunk, Header, CHUNK_COUNT};
+use dymesh_decoder::codec::series::MAX_BASIS_VALUE;
 use dymesh_decoder::{Decoder, Info};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -295,8 +296,16 @@ impl SharedModel {
         let mut column = vec![0f64; dim];
         let mut series = vec![0i32; dim];
         for k in 0..c.n {
+            // The shift is the subsample's, chosen so that its largest
+            // basis value just fits 16 bits; a segment's least-squares rows
+            // may pass that by a little (chicken played forward then
+            // backward: 32,884 against 32,767), which failed every factor
+            // and sent the whole file to independent segments. Saturated,
+            // the value costs a little error, which the decode below
+            // measures with the rest.
+            let limit = f64::from(MAX_BASIS_VALUE);
             for (j, x) in column.iter_mut().enumerate() {
-                *x = rows[(k, j)] * scale;
+                *x = (rows[(k, j)] * scale).clamp(-limit, limit);
             }
             // `basis_factor * sigma * scale / sqrt(lambda)` of
             // `quantize_with_shift`, with the coefficients in their own
