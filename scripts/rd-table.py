@@ -26,7 +26,7 @@ def main():
     ap.add_argument("--extra", default="--clusters 1", help="extra encode arguments")
     a = ap.parse_args()
     tmp = tempfile.mkdtemp()
-    print("| sequence | command | bytes | bpfv | KG % | STED | basis | CONN | PERM | CLUS | BASI | MEAN | COEF | encode s |")
+    print("| sequence | command | bytes | bpfv | KG % | STED | basis | CONN | VMAP | CLUS | BASI | MEAN | COEF | encode s |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in a.names:
         obj, pc2 = os.path.join(data, name + ".obj"), os.path.join(data, name + ".pc2")
@@ -39,9 +39,9 @@ def main():
             i = run([a.bin, "info", out, "--json"])
             v = run([a.bin, "eval", obj, pc2, out, "--json"])
             c = i["chunk_bytes"]
-            shown = f"`dymesh encode {name}.obj {name}.pc2 -o out.dym --kg {kg} {a.extra}`".replace(" `", "`")
+            shown = f"`dymesh encode {name}.obj {name}.pc2 -o out.dym --kg {kg} {a.extra}".rstrip() + "`"
             print(f"| {name} | {shown} | {v['bytes']} | {v['bpfv']:.4f} | {v['kg_percent']:.4f} | {v['sted']:.5f} | "
-                  f"{','.join(map(str, i['basis_sizes']))} | {c['connectivity']} | {c['permutation']} | "
+                  f"{','.join(map(str, i['basis_sizes']))} | {c['connectivity']} | {c['vertex_map']} | "
                   f"{c['cluster_table']} | {c['basis']} | {c['means']} | {c['coefficients']} | {secs:.2f} |")
             sys.stdout.flush()
 
