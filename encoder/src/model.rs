@@ -300,15 +300,9 @@ impl<'p> Model<'p> {
                     let coef = coefficients::chunk(&laid, &predicted);
                     return (clus, coef);
                 };
-                let mut place = vec![0u32; v];
-                for m in members {
-                    for (i, &vert) in m.iter().enumerate() {
-                        place[vert as usize] = i as u32;
-                    }
-                }
                 let mut coefs = coefs;
                 coefficients::requantize(
-                    traversal, &place, &sizes, &mut coefs, &exact, &predicted, slope,
+                    traversal, members, &sizes, &mut coefs, &exact, &predicted, slope,
                 );
                 let of_vertex = vertex_rows(v, members, &coefs, &sizes);
                 let laid = traversal.lay(|vert| of_vertex[vert]);

@@ -45,6 +45,15 @@ impl Traversal<'_> {
         // Each traversal id's coefficients (an alias's are its geometry
         // vertex's), which the references name.
         let by_id: Vec<&'c [i32]> = self.order.iter().map(|&v| coef_of(v as usize)).collect();
+        Laid {
+            by_id,
+            vertices: self.resolved(),
+        }
+    }
+
+    /// The coded vertices but the aliases, in traversal order: traversal
+    /// id and references, resolved as the decoder resolves them.
+    fn resolved(&self) -> Vec<(u32, References)> {
         let mut vertices = Vec::with_capacity(self.order.len());
         let mut last_in_cluster: Vec<Option<u32>> = vec![None; self.cluster_count as usize];
         for (id, (&row, &prediction)) in self.order.iter().zip(self.predictions).enumerate() {
@@ -57,7 +66,7 @@ impl Traversal<'_> {
             vertices.push((id as u32, refs));
             last_in_cluster[label as usize] = Some(id as u32);
         }
-        Laid { by_id, vertices }
+        vertices
     }
 }
 
@@ -139,13 +148,13 @@ pub fn choose_predicted(laid: &Laid<'_>, max_basis: usize) -> Vec<bool> {
 ///
 /// `coefs[c]` holds cluster `c`'s rounded coefficients (`sizes[c]` per
 /// member, in member order), `exact[c]` what they were before rounding;
-/// `place[v]` is geometry vertex `v`'s index among its cluster's members;
+/// `members[c]` the geometry vertices of cluster `c`, in member order;
 /// `predicted` the components predicted along the traversal (as
 /// [`choose_predicted`] chose them for the rounded values). A slope of 0
 /// leaves every rounded value.
 pub fn requantize(
     t: Traversal<'_>,
-    place: &[u32],
+    members: &[Vec<u32>],
     sizes: &[usize],
     coefs: &mut [Vec<i32>],
     exact: &[ExactCoefficients],
@@ -156,6 +165,13 @@ pub fn requantize(
         return;
     }
     let slope = slope as f32;
+    // Each geometry vertex's index among its cluster's members.
+    let mut place = vec![0u32; t.labels.len()];
+    for m in members {
+        for (i, &vert) in m.iter().enumerate() {
+            place[vert as usize] = i as u32;
+        }
+    }
     let max_basis = predicted.len();
     let mut table = vec![0i32; coef_model_words(max_basis).saturating_sub(1)];
     fresh_words(&mut table);
@@ -173,18 +189,11 @@ pub fn requantize(
             l
         })
         .collect();
-    let mut last_in_cluster: Vec<Option<u32>> = vec![None; t.cluster_count as usize];
     // The current vertex's errors (in steps) of the components chosen.
     let mut errors = vec![0f64; max_basis];
-    for (id, (&row, &prediction)) in t.order.iter().zip(t.predictions).enumerate() {
-        if t.alias[id] {
-            continue;
-        }
-        let label = t.labels[row as usize];
-        let last = last_in_cluster[label as usize];
-        let refs = References::resolve(prediction, label, |x| t.label_of(x), last);
-        last_in_cluster[label as usize] = Some(id as u32);
-        let l = label as usize;
+    for (id, refs) in t.resolved() {
+        let row = t.order[id as usize];
+        let l = t.labels[row as usize] as usize;
         let n = sizes[l];
         let base = place[row as usize] as usize * n;
         let gram = &exact[l].gram;
@@ -273,10 +282,10 @@ mod tests {
         };
         let e = exact(n);
         let rounded: Vec<i32> = e.values.iter().map(|x| x.round() as i32).collect();
-        let place: Vec<u32> = (0..6).collect();
+        let members: Vec<Vec<u32>> = vec![(0..6).collect()];
         let mut coefs = vec![rounded.clone()];
         let exact = std::slice::from_ref(&e);
-        requantize(t, &place, &[n], &mut coefs, exact, &[true; 4], slope);
+        requantize(t, &members, &[n], &mut coefs, exact, &[true; 4], slope);
         check(t, &rounded, &coefs[0]);
     }
 

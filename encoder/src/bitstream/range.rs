@@ -188,15 +188,12 @@ fn cost_table() -> &'static [f32; 1 << (PROB_BITS - 3)] {
 
 impl BitCoder for PeekCost {
     fn bit(&mut self, model: &mut BitModel, bit: u32) -> u32 {
-        let p0 = model.p0();
-        let p = if bit == 0 { p0 } else { PROB_ONE - p0 };
-        self.bits += cost_table()[(p >> 3) as usize];
-        bit
+        self.bit_word(&mut model.to_word(), bit)
     }
 
     #[inline(always)]
     fn bit_word(&mut self, word: &mut i32, bit: u32) -> u32 {
-        let p0 = (*word as u32) & (PROB_ONE - 1);
+        let p0 = PackedBit::of(*word).p0();
         let p = if bit == 0 { p0 } else { PROB_ONE - p0 };
         self.bits += cost_table()[((p >> 3) as usize).min((1 << (PROB_BITS - 3)) - 1)];
         bit
