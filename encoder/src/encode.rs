@@ -389,7 +389,9 @@ fn encode_segmented(
 
 /// Share of the KG target's squared error budget the subsample of a
 /// shared model is encoded to: the rest is left to the segments' bases,
-/// fitted and quantised on their own frames.
+/// fitted and quantised on their own frames. Against 0.85 and 0.97 on
+/// three long sequences, the smallest files on two and within 0.4 % on the
+/// third (BENCHMARKS.md, "The shared model").
 const SHARED_SUBSAMPLE_TARGET: f64 = 0.92;
 
 /// Encodes an animation longer than one segment with one model the
