@@ -116,8 +116,8 @@ pub(crate) struct RateArgs {
     #[arg(long)]
     independent_segments: bool,
     /// Also try rate-distortion optimised quantisation (each coefficient's and basis value's level chosen by error
-    /// plus its bits under the coder's adaptive models) and keep the smaller file: 0.5-5 % smaller at most points,
-    /// never larger, about twice the encode time (docs/experiments.md, section 3.9).
+    /// plus its bits under the coder's adaptive models) and keep the smallest file: 0.5-5 % smaller at most points,
+    /// never larger, about 2.5 times the encode time (docs/experiments.md, section 3.9).
     #[arg(long)]
     rdoq: bool,
 }

@@ -28,7 +28,7 @@ use crate::metrics::{ErrorReport, ErrorSums, FrameTotals};
 use crate::model::SegmentFigures;
 use crate::model::{goal, verified, Encoded, Model};
 use crate::options::{ClusterCount, Options, Target};
-use crate::prepare::{check_shape, Grid, Prepared, Segment};
+use crate::prepare::{check_shape, Grid, Prepared, Requantise, Segment};
 use crate::ratecontrol::Measured;
 use crate::ratecontrol::{self, Effort, Hint, Outcome, RateModel, Searched};
 use crate::refine::refine;
@@ -53,31 +53,30 @@ pub fn encode_timed(
     opts: &Options,
 ) -> Result<(Encoded, StageTimes), EncodeError> {
     opts.check()?;
-    either_quantisation(opts, |opts| {
+    either_quantisation(opts, |rq| {
         if anim.frame_count > opts.segment_length(anim.vertex_count) {
-            return encode_segmented(Shape::of(anim), anim, opts);
+            return encode_segmented(Shape::of(anim), anim, opts, rq);
         }
-        encode_whole(anim, opts)
+        encode_whole(anim, opts, rq)
     })
 }
 
-/// `encode(opts)`, or with [`Options::rdoq`] the smaller of the plain and
-/// the requantised file: both meet the target (each was decoded and
-/// checked), and the requantisation is smaller at most points, not at
-/// every one (docs/experiments.md, section 3.9), so kept this way it never
-/// costs bytes. The times are both encodes'.
+/// `encode`, or with [`Options::rdoq`] the smaller of two encodes: the
+/// plain search with its chosen model searched once more requantised
+/// ([`Requantise::Last`], the smaller of those two files), and the search
+/// over requantised files ([`Requantise::Everywhere`]). Every file meets
+/// the target (each was decoded and checked); neither way is the smaller
+/// at every point (docs/experiments.md, section 3.9), so kept this way the
+/// requantisation never costs bytes. The times are both encodes'.
 fn either_quantisation(
     opts: &Options,
-    encode: impl Fn(&Options) -> Result<(Encoded, StageTimes), EncodeError>,
+    encode: impl Fn(Requantise) -> Result<(Encoded, StageTimes), EncodeError>,
 ) -> Result<(Encoded, StageTimes), EncodeError> {
     if !opts.rdoq {
-        return encode(opts);
+        return encode(Requantise::Everywhere);
     }
-    let plain = encode(&Options {
-        rdoq: false,
-        ..opts.clone()
-    });
-    let requantised = encode(opts);
+    let plain = encode(Requantise::Last);
+    let requantised = encode(Requantise::Everywhere);
     match (plain, requantised) {
         (Ok((a, mut times)), Ok((b, more))) => {
             times.add(&more);
@@ -104,17 +103,21 @@ pub fn encode_source(
     opts.check()?;
     let (v, f) = (frames.vertex_count(), frames.frame_count());
     if f > opts.segment_length(v) {
-        return either_quantisation(opts, |opts| encode_segmented(shape, frames, opts));
+        return either_quantisation(opts, |rq| encode_segmented(shape, frames, opts, rq));
     }
     let mut positions = Vec::new();
     frames.read_frames(0..f, &mut positions)?;
     let anim = shape.with_positions(v, f, positions);
-    either_quantisation(opts, |opts| encode_whole(&anim, opts))
+    either_quantisation(opts, |rq| encode_whole(&anim, opts, rq))
 }
 
 /// One segment: the whole pipeline on the whole animation.
-fn encode_whole(anim: &Animation, opts: &Options) -> Result<(Encoded, StageTimes), EncodeError> {
-    let prep = Prepared::new(anim, opts)?;
+fn encode_whole(
+    anim: &Animation,
+    opts: &Options,
+    rq: Requantise,
+) -> Result<(Encoded, StageTimes), EncodeError> {
+    let prep = Prepared::new(anim, opts)?.requantising(rq);
     let encoded = encode_prepared(&prep, opts)?;
     Ok((encoded, prep.stage_times()))
 }
@@ -280,6 +283,7 @@ fn encode_segmented(
     shape: Shape,
     frames: &dyn FrameSource,
     opts: &Options,
+    rq: Requantise,
 ) -> Result<(Encoded, StageTimes), EncodeError> {
     let (v, f) = (frames.vertex_count(), frames.frame_count());
     let most = opts.segment_length(v);
@@ -291,7 +295,16 @@ fn encode_segmented(
     let mesh = mesh::code_welded(&header_only, scanned.weld, !opts.reorder)?;
     let grid = Grid::fit_box(scanned.lo, scanned.hi, opts.grid_bits);
     if opts.shared_model {
-        let shared = encode_shared(&shape, frames, opts, &scanned.totals, &mesh, grid, &ranges)?;
+        let shared = encode_shared(
+            &shape,
+            frames,
+            opts,
+            rq,
+            &scanned.totals,
+            &mesh,
+            grid,
+            &ranges,
+        )?;
         if let Some(done) = shared {
             return Ok(done);
         }
@@ -319,7 +332,7 @@ fn encode_segmented(
                     window,
                     weights: border_weights(r, f),
                 };
-                let prep = Prepared::for_segment(&part, opts, segment)?;
+                let prep = Prepared::for_segment(&part, opts, segment)?.requantising(rq);
                 let e = encode_prepared(&prep, opts)?;
                 let body = SegmentBody::of_file(&e.bytes)
                     .ok_or(EncodeError::Internal(dymesh_decoder::Error::InvalidHeader))?;
@@ -406,10 +419,12 @@ const SHARED_SUBSAMPLE_TARGET: f64 = 0.92;
 /// fit the format at the shared shifts, a budget no choice meets, or a
 /// measured file that misses the target; the caller then codes each
 /// segment on its own.
+#[allow(clippy::too_many_arguments)]
 fn encode_shared(
     shape: &Shape,
     frames: &dyn FrameSource,
     opts: &Options,
+    rq: Requantise,
     totals: &FrameTotals,
     mesh: &mesh::CodedMesh,
     grid: Grid,
@@ -440,7 +455,7 @@ fn encode_shared(
         window: 0..sampled,
         weights: Vec::new(),
     };
-    let prep = Prepared::for_segment(&sub, &sub_opts, segment)?;
+    let prep = Prepared::for_segment(&sub, &sub_opts, segment)?.requantising(rq);
     let e = match encode_prepared(&prep, &sub_opts) {
         Ok(e) => e,
         Err(EncodeError::Unreachable(_)) => return Ok(None),
@@ -854,9 +869,20 @@ fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
         _ => first,
     };
     // The full search starts over from the estimates; keep the smaller.
-    let candidate = match search_model(prep, &model, opts, Effort::Full, searched.hint)? {
-        Ok(last) if last.candidate.bytes.len() <= searched.candidate.bytes.len() => last.candidate,
-        _ => searched.candidate,
+    let (candidate, hint) = match search_model(prep, &model, opts, Effort::Full, searched.hint)? {
+        Ok(last) if last.candidate.bytes.len() <= searched.candidate.bytes.len() => {
+            (last.candidate, last.hint)
+        }
+        _ => (searched.candidate, searched.hint),
+    };
+    if prep.rdoq.is_none() || prep.requantise != Requantise::Last {
+        return verified(prep, opts.target, model.encoded(candidate)).map(Ok);
+    }
+    // The chosen model searched again with its files requantised.
+    let model = model.requantised();
+    let candidate = match search_model(prep, &model, opts, Effort::Full, hint)? {
+        Ok(last) if last.candidate.bytes.len() < candidate.bytes.len() => last.candidate,
+        _ => candidate,
     };
     verified(prep, opts.target, model.encoded(candidate)).map(Ok)
 }
@@ -1258,15 +1284,17 @@ mod tests {
         assert!(m.kg_percent <= 0.1 + 1e-12, "{}", m.kg_percent);
     }
 
-    /// `Options::rdoq` keeps the smaller of the plain and the requantised
-    /// file, so it never writes a larger file than without it, at any
+    /// `Options::rdoq` keeps the smallest of the plain and the requantised
+    /// files, so it never writes a larger file than without it, at any
     /// target, and what it writes still meets the target (decoded here);
-    /// the requantised file is the one kept somewhere among these points
-    /// (else the option would do nothing).
+    /// a requantised file is the one kept somewhere among these points
+    /// (else the option would do nothing), and so is the last search's
+    /// (`Requantise::Last`) of its own.
     #[test]
     fn rdoq_never_writes_a_larger_file_and_meets_its_target() {
         let anim = animation(12, 40);
         let mut requantised_won = false;
+        let mut last_won = false;
         // One segment, and two sharing a model.
         for (kg, segment_frames) in [(0.1, 40), (0.3, 40), (1.0, 40), (3.0, 40), (0.3, 20)] {
             let plain = Options {
@@ -1279,16 +1307,28 @@ mod tests {
                 ..plain.clone()
             };
             let a = encode(&anim, &plain).expect("encodes");
+            // Not larger than the plain file, and within the target.
+            let check = |bytes: &[u8]| {
+                assert!(bytes.len() <= a.bytes.len(), "--kg {kg}");
+                let m = ErrorAccumulator::new(&anim)
+                    .measure(bytes, None)
+                    .expect("decodes");
+                assert!(m.kg_percent <= kg + 1e-12, "--kg {kg}: {}", m.kg_percent);
+                bytes.len() < a.bytes.len()
+            };
             let b = encode(&anim, &rdoq).expect("encodes");
-            assert!(b.bytes.len() <= a.bytes.len(), "--kg {kg}");
-            requantised_won |= b.bytes.len() < a.bytes.len();
-            let m = ErrorAccumulator::new(&anim)
-                .measure(&b.bytes, None)
-                .expect("decodes");
-            assert!(m.kg_percent <= kg + 1e-12, "--kg {kg}: {}", m.kg_percent);
+            requantised_won |= check(&b.bytes);
             assert_eq!(encode(&anim, &rdoq).expect("encodes").bytes, b.bytes);
+            if segment_frames == anim.frame_count {
+                // Half of it: the plain search's model searched again
+                // requantised keeps the plain file unless it beats it.
+                let (c, _) = encode_whole(&anim, &rdoq, Requantise::Last).expect("encodes");
+                last_won |= check(&c.bytes);
+                assert!(b.bytes.len() <= c.bytes.len(), "--kg {kg}");
+            }
         }
         assert!(requantised_won, "the requantised file was never smaller");
+        assert!(last_won, "the last requantised search never won");
     }
 
     /// A wavy grid of `n x n` vertices over `frames` frames, its first

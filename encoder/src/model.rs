@@ -10,7 +10,7 @@ use crate::bitstream::{bases, clusters};
 use crate::error::{EncodeError, Reached, Unreachable};
 use crate::options::Target;
 use crate::pca::{self, Pca};
-use crate::prepare::Prepared;
+use crate::prepare::{Prepared, Requantise};
 use crate::quantize::{quantize_centred_exact, ExactCoefficients, QuantCluster, QuantParams};
 use crate::ratecontrol::{self, Candidate, Effort, Goal, Hint, Measured, Outcome, RateModel};
 use crate::timing::Stage;
@@ -122,6 +122,8 @@ pub struct Model<'p> {
     /// candidate build quantises. The same as `pcas` unless a temporal
     /// segment was fitted with its neighbours' border frames.
     coded: Vec<Pca>,
+    /// Whether its builds requantise ([`crate::Options::rdoq`]).
+    requantise: bool,
 }
 
 /// Each cluster's centred trajectories and its energy (see `Model::rows`).
@@ -187,8 +189,18 @@ impl<'p> Model<'p> {
                 rows: OnceLock::new(),
                 pcas,
                 coded,
+                requantise: prep.requantise == Requantise::Everywhere,
             }
         })
+    }
+
+    /// This model, its builds requantised if [`crate::Options::rdoq`] is
+    /// on.
+    pub(crate) fn requantised(self) -> Model<'p> {
+        Model {
+            requantise: true,
+            ..self
+        }
     }
 
     /// This model with its centred trajectories made now (a
@@ -254,7 +266,7 @@ impl<'p> Model<'p> {
     fn write(&self, params: &[QuantParams]) -> Option<Vec<u8>> {
         let prep = self.prep;
         let frames = self.frames();
-        let rdoq = prep.rdoq;
+        let rdoq = prep.rdoq.filter(|_| self.requantise);
         let (mut clusters, exact): (Vec<QuantCluster>, Vec<ExactCoefficients>) = self
             .coded
             .par_iter()

@@ -95,11 +95,13 @@ pub struct Options {
     /// along time against its temporal predictor, each level chosen by
     /// squared error plus [`Options::RDOQ_COEF_SLOPE`] (or
     /// [`Options::RDOQ_BASIS_SLOPE`]) squared coefficient steps per bit of
-    /// the adaptive models; the rate control finds the step that meets the
-    /// target with it, and the encoder keeps whichever of
-    /// the plain and the requantised file is smaller. Off by default: the
-    /// gain (0.5 % to 5 % where it pays, docs/experiments.md section 3.9)
-    /// costs about twice the encode time.
+    /// the adaptive models. Two encodes: the plain search, whose chosen
+    /// model is then searched once more with requantised files, and a
+    /// search whose every candidate is requantised (the rate control
+    /// finds the step that meets the target with it); the encoder keeps
+    /// the smallest of the plain and the two requantised files. Off by
+    /// default: the gain (0.5 % to 5 % where it pays, docs/experiments.md
+    /// section 3.9) costs about 2.5 times the encode time.
     pub rdoq: bool,
 }
 

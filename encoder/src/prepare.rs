@@ -120,6 +120,19 @@ pub struct Prepared<'a> {
     /// The rate-distortion slopes of the coefficients' and the basis
     /// values' requantisation ([`Options::rdoq`]), if on.
     pub(crate) rdoq: Option<(f64, f64)>,
+    /// Which searches requantise, when `rdoq` is on.
+    pub(crate) requantise: Requantise,
+}
+
+/// Which searches of an encoding requantise ([`Options::rdoq`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Requantise {
+    /// Every candidate build: the search chooses clustering, sizes and step
+    /// for the requantised files.
+    Everywhere,
+    /// Only a last full search on the model the plain search chose,
+    /// kept if its file is smaller.
+    Last,
 }
 
 impl<'a> Prepared<'a> {
@@ -268,7 +281,13 @@ impl<'a> Prepared<'a> {
             window,
             weights,
             rdoq,
+            requantise: Requantise::Everywhere,
         })
+    }
+
+    /// This preparation with `requantise` for its searches.
+    pub(crate) fn requantising(self, requantise: Requantise) -> Prepared<'a> {
+        Prepared { requantise, ..self }
     }
 
     /// For a file that does not keep the input's vertex order, the input
