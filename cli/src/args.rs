@@ -115,9 +115,10 @@ pub(crate) struct RateArgs {
     /// share by default (format 6: one subsample's clustering and coefficients, each segment its own bases).
     #[arg(long)]
     independent_segments: bool,
-    /// Also try rate-distortion optimised quantisation (each coefficient's and basis value's level chosen by error
-    /// plus its bits under the coder's adaptive models) and keep the smallest file: 0.5-5 % smaller at most points,
-    /// never larger, about 2.5 times the encode time (docs/experiments.md, section 3.9).
+    /// Also search with every candidate requantised (rate-distortion optimised quantisation: each coefficient's
+    /// and basis value's level chosen by error plus its bits under the coder's adaptive models; by default only the
+    /// last search requantises) and keep the smaller file: up to 5 % smaller, never larger, about twice the encode
+    /// time (docs/experiments.md, section 3.9).
     #[arg(long)]
     rdoq: bool,
 }

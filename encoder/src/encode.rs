@@ -61,19 +61,19 @@ pub fn encode_timed(
     })
 }
 
-/// `encode`, or with [`Options::rdoq`] the smaller of two encodes: the
-/// plain search with its chosen model searched once more requantised
-/// ([`Requantise::Last`], the smaller of those two files), and the search
-/// over requantised files ([`Requantise::Everywhere`]). Every file meets
-/// the target (each was decoded and checked); neither way is the smaller
-/// at every point (docs/experiments.md, section 3.9), so kept this way the
-/// requantisation never costs bytes. The times are both encodes'.
+/// `encode` ([`Requantise::Last`]: the plain search, its chosen model's
+/// last full search requantised), or with [`Options::rdoq`] the smaller
+/// of that file and the search over requantised files
+/// ([`Requantise::Everywhere`]). Every file meets the target (each was
+/// decoded and checked); neither way is the smaller at every point
+/// (docs/experiments.md, section 3.9), so kept this way `--rdoq` never
+/// costs bytes. The times are both encodes'.
 fn either_quantisation(
     opts: &Options,
     encode: impl Fn(Requantise) -> Result<(Encoded, StageTimes), EncodeError>,
 ) -> Result<(Encoded, StageTimes), EncodeError> {
     if !opts.rdoq {
-        return encode(Requantise::Everywhere);
+        return encode(Requantise::Last);
     }
     let plain = encode(Requantise::Last);
     let requantised = encode(Requantise::Everywhere);
@@ -868,21 +868,12 @@ fn attempt(prep: &Prepared, opts: &Options) -> Result<Attempt, EncodeError> {
         Some(s) if s.len() < first.len() => s,
         _ => first,
     };
-    // The full search starts over from the estimates; keep the smaller.
-    let (candidate, hint) = match search_model(prep, &model, opts, Effort::Full, searched.hint)? {
-        Ok(last) if last.candidate.bytes.len() <= searched.candidate.bytes.len() => {
-            (last.candidate, last.hint)
-        }
-        _ => (searched.candidate, searched.hint),
-    };
-    if prep.rdoq.is_none() || prep.requantise != Requantise::Last {
-        return verified(prep, opts.target, model.encoded(candidate)).map(Ok);
-    }
-    // The chosen model searched again with its files requantised.
+    // The full search starts over from the estimates, its files
+    // requantised (unless every build already was); keep the smaller.
     let model = model.requantised();
-    let candidate = match search_model(prep, &model, opts, Effort::Full, hint)? {
-        Ok(last) if last.candidate.bytes.len() < candidate.bytes.len() => last.candidate,
-        _ => candidate,
+    let candidate = match search_model(prep, &model, opts, Effort::Full, searched.hint)? {
+        Ok(last) if last.candidate.bytes.len() <= searched.candidate.bytes.len() => last.candidate,
+        _ => searched.candidate,
     };
     verified(prep, opts.target, model.encoded(candidate)).map(Ok)
 }
@@ -1284,17 +1275,16 @@ mod tests {
         assert!(m.kg_percent <= 0.1 + 1e-12, "{}", m.kg_percent);
     }
 
-    /// `Options::rdoq` keeps the smallest of the plain and the requantised
-    /// files, so it never writes a larger file than without it, at any
-    /// target, and what it writes still meets the target (decoded here);
-    /// a requantised file is the one kept somewhere among these points
-    /// (else the option would do nothing), and so is the last search's
-    /// (`Requantise::Last`) of its own.
+    /// `Options::rdoq` keeps the smaller of the default file and the
+    /// search over requantised files, so it never writes a larger file
+    /// than without it, at any target, and what it writes still meets the
+    /// target (decoded here); the search over requantised files is the one
+    /// kept somewhere among these points (else the option would do
+    /// nothing).
     #[test]
     fn rdoq_never_writes_a_larger_file_and_meets_its_target() {
         let anim = animation(12, 40);
         let mut requantised_won = false;
-        let mut last_won = false;
         // One segment, and two sharing a model.
         for (kg, segment_frames) in [(0.1, 40), (0.3, 40), (1.0, 40), (3.0, 40), (0.3, 20)] {
             let plain = Options {
@@ -1319,16 +1309,8 @@ mod tests {
             let b = encode(&anim, &rdoq).expect("encodes");
             requantised_won |= check(&b.bytes);
             assert_eq!(encode(&anim, &rdoq).expect("encodes").bytes, b.bytes);
-            if segment_frames == anim.frame_count {
-                // Half of it: the plain search's model searched again
-                // requantised keeps the plain file unless it beats it.
-                let (c, _) = encode_whole(&anim, &rdoq, Requantise::Last).expect("encodes");
-                last_won |= check(&c.bytes);
-                assert!(b.bytes.len() <= c.bytes.len(), "--kg {kg}");
-            }
         }
         assert!(requantised_won, "the requantised file was never smaller");
-        assert!(last_won, "the last requantised search never won");
     }
 
     /// A wavy grid of `n x n` vertices over `frames` frames, its first

@@ -8,7 +8,7 @@ use crate::bitstream::coefficients::{self, choose_predicted, Traversal};
 use crate::bitstream::container::{self, Header};
 use crate::bitstream::{bases, clusters};
 use crate::error::{EncodeError, Reached, Unreachable};
-use crate::options::Target;
+use crate::options::{Options, Target};
 use crate::pca::{self, Pca};
 use crate::prepare::{Prepared, Requantise};
 use crate::quantize::{quantize_centred_exact, ExactCoefficients, QuantCluster, QuantParams};
@@ -122,7 +122,7 @@ pub struct Model<'p> {
     /// candidate build quantises. The same as `pcas` unless a temporal
     /// segment was fitted with its neighbours' border frames.
     coded: Vec<Pca>,
-    /// Whether its builds requantise ([`crate::Options::rdoq`]).
+    /// Whether its builds requantise ([`Requantise`]).
     requantise: bool,
 }
 
@@ -194,8 +194,8 @@ impl<'p> Model<'p> {
         })
     }
 
-    /// This model, its builds requantised if [`crate::Options::rdoq`] is
-    /// on.
+    /// This model, its builds requantised (the last search of
+    /// [`Requantise::Last`]).
     pub(crate) fn requantised(self) -> Model<'p> {
         Model {
             requantise: true,
@@ -266,7 +266,13 @@ impl<'p> Model<'p> {
     fn write(&self, params: &[QuantParams]) -> Option<Vec<u8>> {
         let prep = self.prep;
         let frames = self.frames();
-        let rdoq = prep.rdoq.filter(|_| self.requantise);
+        let basis_slope = match prep.requantise {
+            Requantise::Last => Options::LAST_SEARCH_BASIS_SLOPE,
+            Requantise::Everywhere => Options::RDOQ_BASIS_SLOPE,
+        };
+        let rdoq = self
+            .requantise
+            .then_some((Options::RDOQ_COEF_SLOPE, basis_slope));
         let (mut clusters, exact): (Vec<QuantCluster>, Vec<ExactCoefficients>) = self
             .coded
             .par_iter()

@@ -89,19 +89,19 @@ pub struct Options {
     /// takes it when it meets a KG target, else it codes every segment on
     /// its own. `false`: every segment on its own.
     pub shared_model: bool,
-    /// Also try rate-distortion optimised quantisation and keep the
-    /// smaller file: every candidate file's coefficients are requantised
-    /// in coding order against their prediction, and every basis column
-    /// along time against its temporal predictor, each level chosen by
-    /// squared error plus [`Options::RDOQ_COEF_SLOPE`] (or
+    /// Also search with every candidate file requantised, and keep the
+    /// smaller file. Rate-distortion optimised quantisation requantises
+    /// the coefficients in coding order against their prediction, and
+    /// every basis column along time against its temporal predictor, each
+    /// level chosen by squared error plus [`Options::RDOQ_COEF_SLOPE`] (or
     /// [`Options::RDOQ_BASIS_SLOPE`]) squared coefficient steps per bit of
-    /// the adaptive models. Two encodes: the plain search, whose chosen
-    /// model is then searched once more with requantised files, and a
-    /// search whose every candidate is requantised (the rate control
-    /// finds the step that meets the target with it); the encoder keeps
-    /// the smallest of the plain and the two requantised files. Off by
-    /// default: the gain (0.5 % to 5 % where it pays, docs/experiments.md
-    /// section 3.9) costs about 2.5 times the encode time.
+    /// the adaptive models. By default only the last full search (on the
+    /// model the plain search chose) requantises its files; with `rdoq`
+    /// a second encode searches with every candidate requantised (the rate
+    /// control finds the step that meets the target with it) and the
+    /// encoder keeps the smaller of the two files. Off by default: the
+    /// gain (up to 5 %, docs/experiments.md section 3.9) costs about twice
+    /// the encode time.
     pub rdoq: bool,
 }
 
@@ -156,6 +156,14 @@ impl Options {
     /// The slope of [`Options::rdoq`] on the basis values, in the same
     /// units as [`Options::RDOQ_COEF_SLOPE`].
     pub const RDOQ_BASIS_SLOPE: f64 = 0.05;
+
+    /// The slope on the basis values of the default's last search (the
+    /// model the plain search chose, searched with its files
+    /// requantised): twice [`Options::RDOQ_BASIS_SLOPE`], which keeps the
+    /// file's STED at or below the plain file's where the latter would
+    /// raise it (a coarser basis moves a cluster's vertices together;
+    /// docs/experiments.md, section 3.9).
+    pub const LAST_SEARCH_BASIS_SLOPE: f64 = 0.1;
 
     /// Fewest frames [`Options::segment_length`] gives.
     pub const MIN_SEGMENT_FRAMES: usize = 16;

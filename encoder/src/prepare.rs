@@ -117,22 +117,22 @@ pub struct Prepared<'a> {
     /// Weight of each coded frame's squared error in the coefficients'
     /// fit (none: all 1): a temporal segment weighs its border frames up.
     pub(crate) weights: Vec<f64>,
-    /// The rate-distortion slopes of the coefficients' and the basis
-    /// values' requantisation ([`Options::rdoq`]), if on.
-    pub(crate) rdoq: Option<(f64, f64)>,
-    /// Which searches requantise, when `rdoq` is on.
+    /// Which searches requantise their files.
     pub(crate) requantise: Requantise,
 }
 
-/// Which searches of an encoding requantise ([`Options::rdoq`]).
+/// Which searches of an encoding requantise their files: each coefficient
+/// and basis level chosen by squared error plus [`Options::RDOQ_COEF_SLOPE`]
+/// (or [`Options::RDOQ_BASIS_SLOPE`]) squared coefficient steps per bit
+/// of the adaptive models (docs/experiments.md, section 3.9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Requantise {
-    /// Every candidate build: the search chooses clustering, sizes and step
-    /// for the requantised files.
-    Everywhere,
-    /// Only a last full search on the model the plain search chose,
-    /// kept if its file is smaller.
+    /// Only the last full search, on the model the plain search chose
+    /// (kept if its file is smaller than the plain search's): the default.
     Last,
+    /// Every candidate build: the search chooses clustering, sizes and step
+    /// for the requantised files ([`Options::rdoq`]'s second encode).
+    Everywhere,
 }
 
 impl<'a> Prepared<'a> {
@@ -186,9 +186,6 @@ impl<'a> Prepared<'a> {
         validate(anim)?;
         let clock = Clock::default();
         let keeps_order = !opts.reorder;
-        let rdoq = opts
-            .rdoq
-            .then_some((Options::RDOQ_COEF_SLOPE, Options::RDOQ_BASIS_SLOPE));
         let input = anim;
         let Segment {
             mesh,
@@ -280,8 +277,7 @@ impl<'a> Prepared<'a> {
             min_basis,
             window,
             weights,
-            rdoq,
-            requantise: Requantise::Everywhere,
+            requantise: Requantise::Last,
         })
     }
 
