@@ -32,7 +32,7 @@
 /**
  * The .dym format version this library decodes (`dymesh_format_version()`).
  */
-#define DYMESH_FORMAT_VERSION 6
+#define DYMESH_FORMAT_VERSION 7
 
 /**
  * Number of chunks a file may have (the length of `dymesh_info::chunk_tags`

@@ -160,10 +160,42 @@ fn a_header_claiming_2_pow_31_vertices_is_refused_from_the_header() {
 /// step above 32767 is now `Corrupt { BASI }`, like 32768 always was.
 #[test]
 fn basis_steps_beyond_16_bits_are_corrupt() {
-    use dymesh_decoder::codec::format::{tag, Chunk};
+    for step in [1u32 << 31, u32::MAX, 32768] {
+        assert_basi_corrupt(&with_zero_basis_columns(step, 0), &format!("step {step}"));
+    }
+}
+
+/// `file` decodes, without a panic, to `Corrupt { BASI }`.
+fn assert_basi_corrupt(file: &[u8], what: &str) {
+    let r = std::panic::catch_unwind(|| decode_everything(file));
+    assert_eq!(
+        r.unwrap_or_else(|_| panic!("{what}: decoder panicked")),
+        Err(Error::Corrupt {
+            chunk: dymesh_decoder::codec::format::tag(b"BASI")
+        }),
+        "{what}"
+    );
+}
+
+/// Format 7's series lag (FORMAT.md section 7) names a frame before the
+/// one it predicts: a lag of the frame count or more is `Corrupt { BASI }`,
+/// and one below it decodes.
+#[test]
+fn a_series_lag_past_the_frames_is_corrupt() {
+    let frames = Info::parse(&sample_file()).unwrap().frame_count;
+    for lag in [frames, frames + 1, 1 << 20] {
+        assert_basi_corrupt(&with_zero_basis_columns(1, lag), &format!("lag {lag}"));
+    }
+    assert!(decode_everything(&with_zero_basis_columns(1, frames - 1)).is_ok());
+}
+
+/// [`sample_file`] with every basis column zero, each coded with step
+/// multiplier `step` and lag `lag`.
+fn with_zero_basis_columns(step: u32, lag: u32) -> Vec<u8> {
+    use dymesh_decoder::codec::format::Chunk;
     use dymesh_decoder::codec::packing::packed_words;
     use dymesh_decoder::codec::series::{
-        code_series, Series, SeriesModels, TemporalPredictor, SERIES_MODEL_WORDS,
+        code_series, Series, SeriesModels, TemporalPredictor, TimePrediction, SERIES_MODEL_WORDS,
     };
     use dymesh_encoder::bitstream::range::RangeEncoder;
     let bytes = sample_file();
@@ -181,42 +213,43 @@ fn basis_steps_beyond_16_bits_are_corrupt() {
         let e = info.chunks[c.index()];
         bytes[e.offset as usize..][..e.length as usize].to_vec()
     };
-    for step in [1u32 << 31, u32::MAX, 32768] {
-        // Every column zero with this step: one bit per column and row.
-        let mut basi = RangeEncoder::new();
-        let mut model_words = vec![0i32; SERIES_MODEL_WORDS];
-        let mut models = SeriesModels::new(&mut model_words);
-        let mut history = vec![0i32; frames];
-        let mut words = 0;
-        for &n in &sizes {
-            for k in 0..n as usize {
-                let series = Series {
-                    values: &mut vec![0i32; 3 * frames],
-                    stride: 1,
-                    frames,
-                };
-                let zero = (step, TemporalPredictor::Zero);
-                code_series(&mut basi, &mut models, k, zero, series, &mut history);
-            }
-            words += packed_words(3 * frames, n as usize) as u32;
+    // Every column zero: one bit per column and row.
+    let mut basi = RangeEncoder::new();
+    let mut model_words = vec![0i32; SERIES_MODEL_WORDS];
+    let mut models = SeriesModels::new(&mut model_words);
+    let mut history = vec![0i32; frames];
+    let mut words = 0;
+    let prediction = TimePrediction {
+        predictor: TemporalPredictor::Zero,
+        lag,
+    };
+    for &n in &sizes {
+        for k in 0..n as usize {
+            let series = Series {
+                values: &mut vec![0i32; 3 * frames],
+                stride: 1,
+                frames,
+            };
+            code_series(
+                &mut basi,
+                &mut models,
+                k,
+                (step, prediction),
+                series,
+                &mut history,
+            );
         }
-        let mut bodies = Chunk::ALL.map(body);
-        bodies[Chunk::Basi.index()] = basi.finish();
-        let mut header = info;
-        header.basis_words = words;
-        header
-            .set_chunks(bodies.each_ref().map(Vec::as_slice))
-            .unwrap();
-        let mut file = vec![0u8; header.header_bytes()];
-        header.write_into(&mut file).unwrap();
-        file.extend(bodies.concat());
-        let r = std::panic::catch_unwind(|| decode_everything(&file));
-        assert_eq!(
-            r.unwrap_or_else(|_| panic!("step {step}: decoder panicked")),
-            Err(Error::Corrupt {
-                chunk: tag(b"BASI")
-            }),
-            "step {step}"
-        );
+        words += packed_words(3 * frames, n as usize) as u32;
     }
+    let mut bodies = Chunk::ALL.map(body);
+    bodies[Chunk::Basi.index()] = basi.finish();
+    let mut header = info;
+    header.basis_words = words;
+    header
+        .set_chunks(bodies.each_ref().map(Vec::as_slice))
+        .unwrap();
+    let mut file = vec![0u8; header.header_bytes()];
+    header.write_into(&mut file).unwrap();
+    file.extend(bodies.concat());
+    file
 }

@@ -54,7 +54,7 @@ const OUT_GRID = 2;
 const OUT_GROUP = 3;
 const OUT_MESSAGE = 4;
 const ALL_COMPONENTS = 0xffffffff;
-const FORMAT_VERSION = 6;
+const FORMAT_VERSION = 7;
 
 // The smallest module using i32x4.dot_i16x8_s, the instruction of the
 // SIMD128 kernel: () -> v128 { i32x4.dot_i16x8_s(i32x4.splat(0), i32x4.splat(0)) }.

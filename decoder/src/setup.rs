@@ -18,7 +18,7 @@ use crate::codec::format::limits::MAX_BASIS;
 use crate::codec::format::{Chunk, Header, Segment};
 use crate::codec::groups;
 use crate::codec::packing::{pack, packed_words, value_width};
-use crate::codec::series::{code_series, Series, SeriesModels, TemporalPredictor, MAX_BASIS_VALUE};
+use crate::codec::series::{code_series, Series, SeriesModels, TimePrediction, MAX_BASIS_VALUE};
 use crate::codec::vertex_map::{self, VertexMapCounts, VertexMapOut};
 use crate::kernel::{coef_word, half, pair, LANES};
 use crate::layout::{regions, ClusterRecord, Component, Layout, GROUP_WORDS};
@@ -187,7 +187,7 @@ impl<'a> Setup<'a> {
                 stride: 1,
                 frames,
             };
-            let zero = (0, TemporalPredictor::Zero);
+            let zero = (0, TimePrediction::ZERO);
             if code_series(&mut mean, &mut models, 0, zero, series, history).is_none() {
                 return Err(Chunk::Mean.corrupt());
             }
@@ -504,7 +504,7 @@ impl<'f, 'w> Bases<'f, 'w> {
             stride: 1,
             frames: history.len(),
         };
-        let zero = (0, TemporalPredictor::Zero);
+        let zero = (0, TimePrediction::ZERO);
         let step = code_series(
             &mut self.decoder,
             &mut self.models,

@@ -10,7 +10,7 @@ use dymesh_decoder::{ChunkEntry, ConnectivityCounts, Error, Info};
 #[rustfmt::skip]
 const FILE: [u8; 163] = [
     0x44, 0x59, 0x4d, 0x53, // magic
-    0x06, 0x01, // version 6, flags KEEPS_ORDER (no blocks: a manifold, indexed file of one group without time)
+    0x07, 0x01, // version 7, flags KEEPS_ORDER (no blocks: a manifold, indexed file of one group without time)
     0x06, 0x00, // chunk_count 6
     0xe8, 0x03, 0x00, 0x00, // vertex_count 1000
     0xc6, 0x07, 0x00, 0x00, // triangle_count 1990
@@ -34,7 +34,7 @@ const FILE: [u8; 163] = [
     0x42, 0x41, 0x53, 0x49, 0x02, 0x00, 0x00, 0x00, 0x9f, 0x68, 0xdd, 0x00, // BASI: length 2, crc 0x00dd689f
     0x4d, 0x45, 0x41, 0x4e, 0x01, 0x00, 0x00, 0x00, 0x8d, 0xef, 0x02, 0xd2, // MEAN: length 1, crc 0xd202ef8d
     0x43, 0x4f, 0x45, 0x46, 0x04, 0x00, 0x00, 0x00, 0x38, 0xfb, 0x28, 0x78, // COEF: length 4, crc 0x7828fb38
-    0x81, 0x56, 0xf7, 0x36, // header crc 0x36f75681
+    0x58, 0x52, 0x2f, 0x5b, // header crc 0x5b2f5258
     0x00, 0x12, 0x34, 0x56, 0x78, // CONN
     0x00, 0x01, 0x02, // CLUS
     0x00, 0xab, // BASI
@@ -49,7 +49,7 @@ fn tag(name: &[u8; 4]) -> u32 {
 #[test]
 fn a_literal_header_parses_to_its_fields() {
     let i = Info::parse(&FILE).unwrap();
-    assert_eq!((i.version, i.flags, i.keeps_order()), (6, 1, true));
+    assert_eq!((i.version, i.flags, i.keeps_order()), (7, 1, true));
     assert_eq!(
         (i.geometry_vertex_count(), i.group_count(), i.frame_rate()),
         (1000, 1, None)
@@ -159,7 +159,7 @@ fn headers_are_refused_from_their_bytes_alone() {
     b[0] = b'd';
     assert_eq!(parse(&b), Some(Error::BadMagic));
     // Any other version, before its CRC is looked at.
-    for version in [0u8, 1, 2, 3, 4, 5, 7, 255] {
+    for version in [0u8, 1, 2, 3, 4, 5, 6, 8, 255] {
         let mut b = FILE;
         b[4] = version;
         assert_eq!(parse(&b), Some(Error::UnsupportedVersion { version }));

@@ -27,7 +27,7 @@ fn formula(i: &Info) -> u64 {
     let temporaries = v + 2 * g + 1 + (v + 1).max(4 * f);
     // The models (format 4): a series chunk's (step and 24 residual
     // models) or COEF's (`predicted` and 6 per component context).
-    let models = (127 + 24 * 128).max(1 + u64::from(i.max_basis).min(24) * 6 * 128);
+    let models = (2 * 127 + 24 * 128).max(1 + u64::from(i.max_basis).min(24) * 6 * 128);
     11 * k
         + 2 * n
         + slots

@@ -1354,6 +1354,43 @@ mod tests {
         }
     }
 
+    /// `animation(n, cycle)` played `loops` times (a loop exported
+    /// several times).
+    fn looped(n: usize, cycle: usize, loops: usize) -> Animation {
+        let once = animation(n, cycle);
+        let positions = (0..loops).flat_map(|_| once.positions.clone()).collect();
+        Animation {
+            frame_count: cycle * loops,
+            positions,
+            ..once
+        }
+    }
+
+    /// Format 7's series lag: a loop played twice costs little more than
+    /// once (its basis and mean series predict the second cycle from the
+    /// first), at the same target; without the lag the basis values of the
+    /// second cycle cost about as much as the first's.
+    #[test]
+    fn a_loop_played_twice_costs_little_more_than_once() {
+        let opts = Options {
+            clusters: ClusterCount::Fixed(2),
+            ..Options::default()
+        };
+        let once = encode(&looped(8, 30, 1), &opts).expect("encodes");
+        let twice_anim = looped(8, 30, 2);
+        let twice = encode(&twice_anim, &opts).expect("encodes");
+        let m = ErrorAccumulator::new(&twice_anim)
+            .measure(&twice.bytes, None)
+            .expect("decodes");
+        assert!(m.kg_percent <= 0.1 + 1e-12, "{}", m.kg_percent);
+        assert!(
+            twice.bytes.len() * 100 <= once.bytes.len() * 110,
+            "{} against {}",
+            twice.bytes.len(),
+            once.bytes.len()
+        );
+    }
+
     fn options(segment_frames: usize) -> Options {
         Options {
             target: crate::options::Target::Kg(0.3),

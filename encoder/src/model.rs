@@ -257,6 +257,7 @@ impl<'p> Model<'p> {
                 coef_step: step,
                 basis_factor: 1.0,
                 mean_factor: 1.0,
+                period: self.prep.period,
             })
             .collect()
     }

@@ -119,6 +119,10 @@ pub struct Prepared<'a> {
     pub(crate) weights: Vec<f64>,
     /// Which searches requantise their files.
     pub(crate) requantise: Requantise,
+    /// The lag (frames) at which the coded frames repeat best, if that
+    /// beats the previous frame ([`period`]; 0: none): what a series may
+    /// be predicted from (`QuantParams::period`).
+    pub(crate) period: usize,
 }
 
 /// Which searches of an encoding requantise their files: each coefficient
@@ -233,6 +237,7 @@ impl<'a> Prepared<'a> {
         };
         let min_basis = opts.basis_size.unwrap_or(0);
         let dim = 3 * anim.frame_count;
+        let period = period(&anim, window.clone());
         let (trajectories, global, centred_energy, frame, coords, average_edge) =
             clock.timed(Stage::GlobalPca, || {
                 let trajectories = trajectories(&anim, &grid);
@@ -278,6 +283,7 @@ impl<'a> Prepared<'a> {
             window,
             weights,
             requantise: Requantise::Last,
+            period,
         })
     }
 
@@ -467,3 +473,84 @@ fn check_rest(anim: &Animation, frames: usize) -> Result<(), AnimationError> {
 
 /// Average edge length over all frames (world units), for eq. 3.6.
 pub use crate::metrics::average_edge_length;
+
+/// Vertices [`period`] compares frames on: spread over the animation.
+const PERIOD_VERTICES: usize = 128;
+
+/// The lag at which the frames `window` of `anim` repeat best: the lag
+/// `L` (2 to half the frames) of the least mean squared difference between
+/// each frame and the one `L` before, over [`PERIOD_VERTICES`] vertices
+/// spread over the mesh (ties: the shorter lag), if that is below the
+/// difference at lag 1 (else 0: nothing repeats better than the motion
+/// continues). A loop exported twice repeats exactly (horse-gallop's 48
+/// frames are one 24-frame gallop twice).
+fn period(anim: &Animation, window: Range<usize>) -> usize {
+    let frames = window.len();
+    let v = anim.vertex_count;
+    if frames < 4 || v == 0 {
+        return 0;
+    }
+    let picked: Vec<usize> = (0..PERIOD_VERTICES.min(v))
+        .map(|i| i * v / PERIOD_VERTICES.min(v))
+        .collect();
+    let at = |f: usize, vert: usize| {
+        let p = &anim.positions[3 * (v * (window.start + f) + vert)..][..3];
+        [f64::from(p[0]), f64::from(p[1]), f64::from(p[2])]
+    };
+    let difference = |lag: usize| {
+        let mut sum = 0.0;
+        for f in lag..frames {
+            for &vert in &picked {
+                let (a, b) = (at(f, vert), at(f - lag, vert));
+                sum += (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2);
+            }
+        }
+        sum / (frames - lag) as f64
+    };
+    let continues = difference(1);
+    let mut best = (continues, 0);
+    for lag in 2..=frames / 2 {
+        let d = difference(lag);
+        if d < best.0 {
+            best = (d, lag);
+        }
+    }
+    best.1
+}
+
+#[cfg(test)]
+mod period_tests {
+    use super::*;
+
+    /// Points moving on `frames` frames of `motion(f, vertex)`.
+    fn moving(vertices: usize, frames: usize, motion: impl Fn(usize, usize) -> f32) -> Animation {
+        let mut positions = Vec::with_capacity(3 * vertices * frames);
+        for f in 0..frames {
+            for v in 0..vertices {
+                positions.extend([v as f32, motion(f, v), 0.0]);
+            }
+        }
+        Animation {
+            vertex_count: vertices,
+            frame_count: frames,
+            positions,
+            ..Default::default()
+        }
+    }
+
+    /// A cycle of 7 frames played three times and a bit is found at 7,
+    /// in any window; a motion that only continues (a drift, a slow
+    /// swing) repeats at no lag.
+    #[test]
+    fn period_finds_a_loop_and_nothing_in_a_motion_that_continues() {
+        let cycle = |f: usize, v: usize| ((f % 7) as f32 * 0.9 + v as f32).sin();
+        let looped = moving(50, 24, cycle);
+        assert_eq!(period(&looped, 0..24), 7);
+        assert_eq!(period(&looped, 3..20), 7);
+        let drift = moving(50, 24, |f, v| f as f32 * 0.1 + v as f32);
+        assert_eq!(period(&drift, 0..24), 0);
+        let swing = moving(50, 24, |f, v| (f as f32 * 0.05 + v as f32).sin());
+        assert_eq!(period(&swing, 0..24), 0);
+        assert_eq!(period(&looped, 0..3), 0);
+    }
+}

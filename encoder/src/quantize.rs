@@ -7,12 +7,11 @@ use crate::pca::Pca;
 use crate::rdo::choose_level;
 use dymesh_decoder::codec::clusters::MAX_SHIFT;
 use dymesh_decoder::codec::coefficients::MAX_COEF;
-use dymesh_decoder::codec::entropy::{
-    fresh_words, RecentMagnitudes, SIntWords, MAGNITUDE_BUCKETS, UINT_BITS,
-};
+use dymesh_decoder::codec::entropy::{fresh_words, RecentMagnitudes, SIntWords, MAGNITUDE_BUCKETS};
 use dymesh_decoder::codec::packing::{packed_words, value_width};
 use dymesh_decoder::codec::series::{
-    TemporalPredictor, BASIS_COMPONENT_CONTEXTS, MAX_BASIS_VALUE, SERIES_MODEL_WORDS,
+    TemporalPredictor, TimePrediction, BASIS_COMPONENT_CONTEXTS, MAX_BASIS_VALUE,
+    SERIES_MODEL_WORDS, SERIES_RESIDUALS_AT,
 };
 use nalgebra::DMatrix;
 
@@ -29,6 +28,11 @@ pub struct QuantParams {
     pub basis_factor: f64,
     /// Mean step factor: the mean step is `mean_factor * coef_step / sqrt(vertices)`.
     pub mean_factor: f64,
+    /// The animation's period in frames ([`crate::prepare`]'s
+    /// `period`; 0: none): a basis or mean series may predict each frame
+    /// from this many frames before (FORMAT.md section 7), where that is
+    /// cheaper.
+    pub period: usize,
 }
 
 /// A quantised cluster, as the decoder will hold it.
@@ -44,13 +48,13 @@ pub struct QuantCluster {
     /// Mean step (grid units).
     pub mean_step: u32,
     /// Mean predictor.
-    pub mean_predictor: TemporalPredictor,
+    pub mean_predictor: TimePrediction,
     /// Dequantised mean, `3F` values (grid units).
     pub mean: Vec<i32>,
     /// Per component: basis step multiplier.
     pub basis_steps: Vec<u32>,
     /// Per component: time predictor.
-    pub basis_predictors: Vec<TemporalPredictor>,
+    pub basis_predictors: Vec<TimePrediction>,
     /// Dequantised fixed-point basis, `basis[row * n + k]`.
     pub basis: Vec<i32>,
     /// Coefficients of the cluster's vertices, `n` each, in the order of the
@@ -274,9 +278,9 @@ fn quantize_with_shift(
                 component: k,
                 models: &mut series_models,
             };
-            basis_column_rdo(&column, raw, frames, &mut series, rdo)?
+            basis_column_rdo(&column, raw, (frames, p.period), &mut series, rdo)?
         } else {
-            basis_column(&column, raw, frames, &mut series)?
+            basis_column(&column, raw, (frames, p.period), &mut series)?
         };
         basis_predictors.push(predictor);
         for (j, s) in series.iter().enumerate() {
@@ -285,7 +289,7 @@ fn quantize_with_shift(
         basis_steps.push(m);
     }
     let mean_step = mean_step(p.mean_factor, sigma, members);
-    let (mean, mean_predictor) = quantized_mean(&pca.mean, mean_step, frames)?;
+    let (mean, mean_predictor) = quantized_mean(&pca.mean, mean_step, (frames, p.period))?;
 
     // Coefficients: least squares against the dequantised basis. The
     // trajectories minus the quantised mean are `centred + offset`, with
@@ -359,13 +363,14 @@ fn quantize_with_shift(
 /// times `sigma 2^shift`) with the step `raw` asks for (the rate-distortion
 /// one): the coarsest step of at most `raw` at which every value, rounded
 /// to a multiple of it, fits 16 bits. Gives the step and the column's time
-/// predictor, the quantised values (before the step) in `series`.
+/// prediction, the quantised values (before the step) in `series`;
+/// `(frames, period)` the column's frames and the animation's period.
 pub(crate) fn basis_column(
     column: &[f64],
     raw: f64,
-    frames: usize,
+    (frames, period): (usize, usize),
     series: &mut [i32],
-) -> Result<(u32, TemporalPredictor), Overflow> {
+) -> Result<(u32, TimePrediction), Overflow> {
     let max_value = f64::from(MAX_BASIS_VALUE);
     let largest = column.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     if !largest.is_finite() {
@@ -388,7 +393,7 @@ pub(crate) fn basis_column(
     for (s, c) in series.iter_mut().zip(column) {
         *s = round_i32(c / step);
     }
-    Ok((step as u32, best_predictor(series, frames)))
+    Ok((step as u32, best_prediction(series, frames, period)))
 }
 
 /// How [`basis_column_rdo`] weighs a series' levels.
@@ -415,17 +420,17 @@ pub(crate) struct SeriesRdo<'a> {
 pub(crate) fn basis_column_rdo(
     column: &[f64],
     raw: f64,
-    frames: usize,
+    (frames, period): (usize, usize),
     series: &mut [i32],
     rdo: SeriesRdo<'_>,
-) -> Result<(u32, TemporalPredictor), Overflow> {
-    let (m, predictor) = basis_column(column, raw, frames, series)?;
+) -> Result<(u32, TimePrediction), Overflow> {
+    let (m, predictor) = basis_column(column, raw, (frames, period), series)?;
     let step = f64::from(m);
     let weight = (rdo.weight)(m) as f32;
     let slope = rdo.slope as f32;
     let limit = i64::from(MAX_BASIS_VALUE / m as i32);
     let base = rdo.component.min(BASIS_COMPONENT_CONTEXTS - 1) * MAGNITUDE_BUCKETS;
-    let residuals = &mut rdo.models[UINT_BITS..];
+    let residuals = &mut rdo.models[SERIES_RESIDUALS_AT..];
     let mut history = vec![0i32; frames];
     for axis in 0..3 {
         let mut recent = RecentMagnitudes::new();
@@ -459,12 +464,12 @@ pub(crate) fn mean_step(mean_factor: f64, sigma: f64, members: usize) -> u32 {
 }
 
 /// A mean trajectory (grid units, `3F` values) on the multiples of `step`,
-/// with its time predictor.
+/// with its time prediction (`(frames, period)` as [`basis_column`]'s).
 pub(crate) fn quantized_mean(
     mean: &[f64],
     step: u32,
-    frames: usize,
-) -> Result<(Vec<i32>, TemporalPredictor), Overflow> {
+    (frames, period): (usize, usize),
+) -> Result<(Vec<i32>, TimePrediction), Overflow> {
     let mut q = Vec::with_capacity(mean.len());
     for x in mean {
         let v = (x / step as f64).round();
@@ -475,7 +480,7 @@ pub(crate) fn quantized_mean(
         }
         q.push(v as i32);
     }
-    let predictor = best_predictor(&q, frames);
+    let predictor = best_prediction(&q, frames, period);
     Ok((q.iter().map(|v| v * step as i32).collect(), predictor))
 }
 
@@ -680,7 +685,36 @@ fn log_table() -> &'static [f64] {
     TABLE.get_or_init(|| (0..LOG_TABLE).map(|r| (1.0 + r as f64).log2()).collect())
 }
 
-/// The time predictor with the smallest estimated residual cost: the sum of
+/// The time prediction with the smallest estimated residual cost: the
+/// predictor of [`best_predictor`] over every frame, or, with `period`
+/// (not 0, below `frames`), the value `period` frames earlier from there
+/// on and the best predictor before, if that costs less, the lag's own
+/// code counted (twice `log2(1 + period)`, an Exp-Golomb code).
+fn best_prediction(series: &[i32], frames: usize, period: usize) -> TimePrediction {
+    if period == 0 || period >= frames {
+        return TimePrediction::of(best_predictor(series, frames, frames).0);
+    }
+    let (plain, whole) = best_predictor(series, frames, frames);
+    let (before, head) = best_predictor(series, frames, period);
+    let mut repeats = 2.0 * log2_1p(period as u64);
+    for axis in 0..3 {
+        let x = |f: usize| i64::from(series[3 * f + axis]);
+        for f in period..frames {
+            repeats += log2_1p((x(f) - x(f - period)).unsigned_abs());
+        }
+    }
+    if head + repeats < whole {
+        TimePrediction {
+            predictor: before,
+            lag: period as u32,
+        }
+    } else {
+        TimePrediction::of(plain)
+    }
+}
+
+/// The time predictor with the smallest estimated residual cost over the
+/// first `until` frames, and that cost: the sum of
 /// `log2(1 + |residual|)` over the three axes' series, each predictor's
 /// residuals formed directly on the axis's samples (the same sums, in the
 /// same order, as [`TemporalPredictor::predict`]'s residuals give).
@@ -690,7 +724,7 @@ fn log_table() -> &'static [f64] {
 /// orders near the start), and each predictor's costs are added in the
 /// order of one pass per predictor (axis by axis, frame by frame), so the
 /// sums are the same bits.
-fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
+fn best_predictor(series: &[i32], frames: usize, until: usize) -> (TemporalPredictor, f64) {
     let table = log_table();
     let cost_of = |r: i64| match usize::try_from(r.unsigned_abs())
         .ok()
@@ -704,7 +738,7 @@ fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
         let x = |f: usize| i64::from(series[3 * f + axis]);
         // The last four samples, newest first.
         let (mut x1, mut x2, mut x3, mut x4) = (0i64, 0i64, 0i64, 0i64);
-        for f in 0..frames {
+        for f in 0..until.min(frames) {
             let x0 = x(f);
             // Residual of each order (orders above `f` are not used).
             let r = [
@@ -732,7 +766,7 @@ fn best_predictor(series: &[i32], frames: usize) -> TemporalPredictor {
             best = (cost, p);
         }
     }
-    best.1
+    (best.1, best.0)
 }
 
 #[cfg(test)]
@@ -798,7 +832,7 @@ mod tests {
                             (base + jitter).clamp(-32767, 32767) as i32
                         })
                         .collect();
-                    let p = best_predictor(&series, frames);
+                    let p = best_predictor(&series, frames, frames).0;
                     assert_eq!(
                         p,
                         reference_predictor(&series, frames),
@@ -810,6 +844,32 @@ mod tests {
         }
         // The cases reach more than one predictor.
         assert!(chosen.iter().filter(|&&n| n > 0).count() >= 3, "{chosen:?}");
+    }
+
+    /// A series that repeats every `period` frames predicts its repeats
+    /// from one period back (and the frames before with the best
+    /// predictor); a smooth series that does not repeat keeps its
+    /// predictor alone, and so does any series without a period.
+    #[test]
+    fn a_repeating_series_predicts_from_one_period_back() {
+        let frames = 30;
+        let series = |value: &dyn Fn(usize, usize) -> f64| -> Vec<i32> {
+            (0..3 * frames)
+                .map(|j| value(j / 3, j % 3).round() as i32)
+                .collect()
+        };
+        let looped = series(&|f, a| 900.0 * ((f % 10) as f64 * 0.7 + a as f64).sin());
+        let p = best_prediction(&looped, frames, 10);
+        assert_eq!(p.lag, 10);
+        assert_eq!(p.predictor, best_predictor(&looped, frames, 10).0);
+        assert_eq!(best_prediction(&looped, frames, 0).lag, 0);
+        assert_eq!(best_prediction(&looped, frames, frames).lag, 0);
+        let smooth = series(&|f, a| 50.0 * f as f64 + 3.0 * a as f64);
+        let p = best_prediction(&smooth, frames, 10);
+        assert_eq!(
+            p,
+            TimePrediction::of(best_predictor(&smooth, frames, frames).0)
+        );
     }
 
     /// The requantised basis column keeps the rounded levels at a
@@ -825,7 +885,7 @@ mod tests {
             })
             .collect();
         let mut plain = vec![0i32; 3 * frames];
-        let (m, predictor) = basis_column(&column, 9.0, frames, &mut plain).unwrap();
+        let (m, predictor) = basis_column(&column, 9.0, (frames, 0), &mut plain).unwrap();
         let weight = |_: u32| 1.0;
         for (slope, same) in [(1e-9, true), (50.0, false)] {
             let mut models = vec![0i32; SERIES_MODEL_WORDS];
@@ -837,7 +897,7 @@ mod tests {
                 component: 1,
                 models: &mut models,
             };
-            let got = basis_column_rdo(&column, 9.0, frames, &mut series, rdo).unwrap();
+            let got = basis_column_rdo(&column, 9.0, (frames, 0), &mut series, rdo).unwrap();
             assert_eq!(got, (m, predictor));
             assert_eq!(series == plain, same, "slope {slope}");
             // The bits of the series' residuals with fresh models, in
@@ -853,7 +913,8 @@ mod tests {
                     for f in 0..frames {
                         let r = (i64::from(h[f]) - predictor.predict(&h, f)) as i32;
                         let ctx = MAGNITUDE_BUCKETS + recent.bucket();
-                        let mut model = SIntWords::of(&mut table[UINT_BITS..], ctx).unwrap();
+                        let mut model =
+                            SIntWords::of(&mut table[SERIES_RESIDUALS_AT..], ctx).unwrap();
                         let mut peek = PeekCost::default();
                         code_sint_in(&mut peek, &mut model, r);
                         total += f64::from(peek.bits);
@@ -923,6 +984,7 @@ mod tests {
                 coef_step,
                 basis_factor,
                 mean_factor: 1.0,
+                period: 0,
             };
             let q = quantize(&pca, &rows, frames, &p).expect("representable");
             assert!(q.basis_steps.iter().all(|&m| m >= 1), "{:?}", q.basis_steps);
@@ -958,6 +1020,7 @@ mod tests {
             coef_step: step,
             basis_factor: 1.0,
             mean_factor: 1.0,
+            period: 0,
         }
     }
 

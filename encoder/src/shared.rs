@@ -279,7 +279,7 @@ impl SharedModel {
     ) -> Option<QuantCluster> {
         let dim = 3 * f;
         let mstep = mean_step(g, self.sigma, c.members.len());
-        let (mean_q, mean_predictor) = quantized_mean(mean, mstep, f).ok()?;
+        let (mean_q, mean_predictor) = quantized_mean(mean, mstep, (f, 0)).ok()?;
         // `C^T (X - 1 m^T) = C^T X - (C^T 1) m^T`.
         let mut centred = products.clone();
         for (k, &sum) in c.sums.iter().enumerate() {
@@ -311,7 +311,7 @@ impl SharedModel {
             // `quantize_with_shift`, with the coefficients in their own
             // units: `lambda = sigma^2 sum_v C_vk^2`, `scale = sigma 2^S`.
             let raw = g * self.sigma * scale / c.norms[k].max(1e-12);
-            let (m, predictor) = basis_column(&column, raw, f, &mut series).ok()?;
+            let (m, predictor) = basis_column(&column, raw, (f, 0), &mut series).ok()?;
             for (j, s) in series.iter().enumerate() {
                 basis[j * c.n + k] = s * m as i32;
             }

@@ -35,6 +35,13 @@ enum Shape {
     Torus { major: usize, minor: usize },
     /// Several components: an open sheet waving and `cubes` tumbling cubes.
     Parts { cubes: usize, sheet: usize },
+    /// The torus' wobble of `cycle` frames played over and over (a loop
+    /// exported several times: format 7's series lag).
+    TorusLoop {
+        major: usize,
+        minor: usize,
+        cycle: usize,
+    },
 }
 
 /// One vector: its file name, shape, frames and `dymesh encode` options.
@@ -228,6 +235,19 @@ const CASES: &[Case] = &[
         args: &["--clusters", "2", "--segment-frames", "12"],
         skip: None,
     },
+    // A loop played twice and a half (format 7): the basis and mean
+    // series predict their repeats from the frames one cycle before.
+    Case {
+        name: "torus-loop.dym",
+        shape: Shape::TorusLoop {
+            major: 12,
+            minor: 8,
+            cycle: 8,
+        },
+        frames: 20,
+        args: &["--clusters", "2", "--kg", "0.3"],
+        skip: None,
+    },
     Case {
         name: "parts-groups-reorder.dym",
         shape: Shape::Parts { cubes: 2, sheet: 5 },
@@ -404,6 +424,22 @@ fn make(shape: Shape, frames: usize) -> Anim {
         Shape::TubeCube { around, along } => tube_cube(around, along, frames),
         Shape::Torus { major, minor } => torus(major, minor, frames),
         Shape::Parts { cubes, sheet } => parts(cubes, sheet, frames),
+        Shape::TorusLoop {
+            major,
+            minor,
+            cycle,
+        } => {
+            let once = torus(major, minor, cycle);
+            let per_frame = 3 * once.vertices;
+            let positions = (0..frames)
+                .flat_map(|f| once.positions[f % cycle * per_frame..][..per_frame].to_vec())
+                .collect();
+            Anim {
+                frames,
+                positions,
+                ..once
+            }
+        }
     }
 }
 

@@ -35,7 +35,7 @@ pub const DYMESH_VERSION_MINOR: u32 = 3;
 pub const DYMESH_VERSION_PATCH: u32 = 0;
 
 /// The .dym format version this library decodes (`dymesh_format_version()`).
-pub const DYMESH_FORMAT_VERSION: u32 = 6;
+pub const DYMESH_FORMAT_VERSION: u32 = 7;
 
 /// Number of chunks a file may have (the length of `dymesh_info::chunk_tags`
 /// and `dymesh_info::chunk_sizes`; a chunk the file does not store has size 0).

@@ -93,7 +93,7 @@ fn versions_and_sizes() {
     assert_eq!(dymesh_version(), 0x0000_0300); // 0.3.0
     let s = unsafe { CStr::from_ptr(dymesh_version_string()) };
     assert_eq!(s.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
-    assert_eq!(dymesh_format_version(), 6);
+    assert_eq!(dymesh_format_version(), 7);
     assert!(dymesh_decoder_size() <= DYMESH_DECODER_MAX_SIZE);
     assert!(dymesh_decoder_align() <= DYMESH_DECODER_MAX_ALIGN);
     assert!(dymesh_decoder_align().is_power_of_two());
@@ -207,7 +207,7 @@ fn info_read_and_work_words() {
     assert_eq!(info.work_words, words as u64);
     assert_eq!(info.work_bytes, 4 * words as u64);
     assert_eq!(info.file_size, VECTOR.len() as u64);
-    assert_eq!(info.version, 6);
+    assert_eq!(info.version, 7);
     assert!(info.cluster_count > 1);
     assert_eq!(info.keeps_order, 1);
     assert_eq!(&info.chunk_tags[0].to_le_bytes(), b"CONN");

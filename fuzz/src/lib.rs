@@ -18,7 +18,7 @@ pub const MAX_POSITIONS: usize = 1 << 16;
 
 /// The conformance vectors, the seeds of every decoding target (among them
 /// welded, cut, side-triangle, grouped and timed files).
-pub const VECTORS: [&[u8]; 18] = [
+pub const VECTORS: [&[u8]; 19] = [
     include_bytes!("../../tests/vectors/bowtie.dym"),
     include_bytes!("../../tests/vectors/degenerate-duplicate.dym"),
     include_bytes!("../../tests/vectors/flipped.dym"),
@@ -30,6 +30,7 @@ pub const VECTORS: [&[u8]; 18] = [
     include_bytes!("../../tests/vectors/parts-one-frame.dym"),
     include_bytes!("../../tests/vectors/torus-basis3.dym"),
     include_bytes!("../../tests/vectors/torus-clusters6-reorder.dym"),
+    include_bytes!("../../tests/vectors/torus-loop.dym"),
     include_bytes!("../../tests/vectors/torus-fine-reorder.dym"),
     include_bytes!("../../tests/vectors/tube-cube-clusters4.dym"),
     include_bytes!("../../tests/vectors/tube-cube-keep.dym"),

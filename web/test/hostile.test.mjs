@@ -114,7 +114,7 @@ test('corruption with the CRCs recomputed: a typed error or a decode within boun
 test('wrong magic, other format versions, empty and random input', async () => {
   const v = vectors()[0];
   for (const build of builds) {
-    for (const version of [0, 1, 2, 3, 4, 5, 7, 255]) {
+    for (const version of [0, 1, 2, 3, 4, 5, 6, 8, 255]) {
       const bytes = v.bytes.slice();
       bytes[4] = version;
       reseal(bytes);
@@ -189,7 +189,7 @@ test('a trap in the module becomes DYMESH_PANIC and retires the decoder', () => 
   let calls = 0;
   const exports = {
     memory,
-    dym_format_version: () => 6,
+    dym_format_version: () => 7,
     dym_file: () => 1024,
     dym_open: () => {
       calls++;

@@ -40,7 +40,7 @@ export function vectors() {
       if (line === '' || line.startsWith('#')) continue;
       const f = line.split(' ');
       if (f[0] === 'format') {
-        if (f[1] !== '6') throw new Error(`${set}manifest.txt is for format ${f[1]}`);
+        if (f[1] !== '7') throw new Error(`${set}manifest.txt is for format ${f[1]}`);
       } else if (f[0] === 'vector') {
         current = { name: f[1], path: fileURLToPath(new URL(f[1], dir)), fields: f, lines: [] };
         current.bytes = new Uint8Array(readFileSync(current.path));

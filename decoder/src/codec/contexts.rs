@@ -15,8 +15,12 @@ pub const BASIS_COMPONENT_CONTEXTS: usize = 4;
 pub const SERIES_CONTEXTS: usize = BASIS_COMPONENT_CONTEXTS * MAGNITUDE_BUCKETS;
 
 /// Words of a series' model table ([`SeriesModels`](crate::codec::series::SeriesModels)): the step's UInt
-/// model, then one SInt model per residual context.
-pub const SERIES_MODEL_WORDS: usize = UINT_BITS + SERIES_CONTEXTS * SINT_BITS;
+/// model, the lag's UInt model, then one SInt model per residual context.
+pub const SERIES_MODEL_WORDS: usize = SERIES_RESIDUALS_AT + SERIES_CONTEXTS * SINT_BITS;
+
+/// Where a series' residual models start in its table: after the step's
+/// and the lag's UInt models.
+pub const SERIES_RESIDUALS_AT: usize = 2 * UINT_BITS;
 
 /// Component contexts of the coefficient residuals: component `k` uses
 /// `min(k, COEF_COMPONENT_CONTEXTS - 1)`.

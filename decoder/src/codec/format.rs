@@ -18,7 +18,7 @@ use core::fmt;
 
 /// The format version this decoder reads; files of any other version, older
 /// or newer, are refused with [`Error::UnsupportedVersion`].
-pub const FORMAT_VERSION: u8 = 6;
+pub const FORMAT_VERSION: u8 = 7;
 
 /// The four magic bytes at the start of every file.
 pub const MAGIC: [u8; 4] = *b"DYMS";
@@ -1486,7 +1486,7 @@ mod tests {
         );
         // Byte for byte where FORMAT.md puts the fields.
         let word = |at: usize| u32::from_le_bytes(file[at..at + 4].try_into().unwrap());
-        assert_eq!(&file[..8], b"DYMS\x06\x01\x06\x00");
+        assert_eq!(&file[..8], b"DYMS\x07\x01\x06\x00");
         assert_eq!(
             [word(8), word(36), word(48), word(52)],
             [70_001, 29, 83, 98_765]

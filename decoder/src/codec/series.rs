@@ -4,7 +4,9 @@
 //! with its own step and predicted along time with one of the
 //! [`TemporalPredictor`]s.
 
-pub use crate::codec::contexts::{BASIS_COMPONENT_CONTEXTS, SERIES_CONTEXTS, SERIES_MODEL_WORDS};
+pub use crate::codec::contexts::{
+    BASIS_COMPONENT_CONTEXTS, SERIES_CONTEXTS, SERIES_MODEL_WORDS, SERIES_RESIDUALS_AT,
+};
 use crate::codec::entropy::{
     code_sint_in, code_uint_in, code_uniform, fresh_words, BitCoder, RecentMagnitudes, SIntWords,
     WordModel, MAGNITUDE_BUCKETS, UINT_BITS,
@@ -66,9 +68,46 @@ impl TemporalPredictor {
     }
 }
 
+/// How a series is predicted along time: a [`TemporalPredictor`], and
+/// from frame `lag` on (if `lag` is not 0) the value `lag` frames earlier
+/// instead (format 7: an animation whose motion repeats, such as a loop
+/// exported twice, codes its repeats as near-zero residuals).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TimePrediction {
+    /// The predictor of the frames before `lag` (of all of them when `lag`
+    /// is 0).
+    pub predictor: TemporalPredictor,
+    /// Frames back from which a frame at or after it is predicted; 0: none.
+    pub lag: u32,
+}
+
+impl TimePrediction {
+    /// Predict 0 everywhere (what a decoder passes: it reads the choice).
+    pub const ZERO: TimePrediction = TimePrediction {
+        predictor: TemporalPredictor::Zero,
+        lag: 0,
+    };
+
+    /// `predictor` alone.
+    pub const fn of(predictor: TemporalPredictor) -> TimePrediction {
+        TimePrediction { predictor, lag: 0 }
+    }
+
+    /// Predicts sample `t` of `series` from the samples before it.
+    pub fn predict(self, series: &[i32], t: usize) -> i64 {
+        let lag = self.lag as usize;
+        if lag != 0 && t >= lag {
+            i64::from(series[t - lag])
+        } else {
+            self.predictor.predict(series, t)
+        }
+    }
+}
+
 /// The adaptive models of a basis or mean stream, kept as words
 /// ([`WordModel`]): [`SERIES_MODEL_WORDS`] of them, the step model first,
-/// then residual context `x` at `UINT_BITS + x SINT_BITS`. The decoder
+/// then the lag model, then residual context `x` at `2 UINT_BITS + x
+/// SINT_BITS`. The decoder
 /// keeps them in its working memory, the encoder in a vector.
 pub struct SeriesModels<'a> {
     words: &'a mut [i32],
@@ -101,8 +140,9 @@ pub struct Series<'a> {
 }
 
 /// Codes one quantised vector of `3 * frames` values: its step multiplier,
-/// its predictor and the residuals of each axis along time, with residual
-/// context `(min(component, 3), bucket of the axis' last two residuals)`.
+/// its predictor, its lag (below `frames`) and the residuals of each axis
+/// along time, with residual context `(min(component, 3), bucket of the
+/// axis' last two residuals)`.
 /// `history` is scratch of `frames` values. When decoding, the values are
 /// written multiplied by the step. Returns the step, or `None` on a value
 /// out of range.
@@ -110,7 +150,7 @@ pub fn code_series<C: BitCoder>(
     c: &mut C,
     models: &mut SeriesModels<'_>,
     component: usize,
-    (step, predictor): (u32, TemporalPredictor),
+    (step, prediction): (u32, TimePrediction),
     series: Series<'_>,
     history: &mut [i32],
 ) -> Option<u32> {
@@ -119,20 +159,26 @@ pub fn code_series<C: BitCoder>(
         stride,
         frames,
     } = series;
-    let (step_model, residuals) = models.words.split_at_mut(UINT_BITS);
+    let (step_model, rest) = models.words.split_at_mut(UINT_BITS);
+    let (lag_model, residuals) = rest.split_at_mut(UINT_BITS);
     let step = i64::from(code_uint_in(
         c,
         &mut WordModel(step_model),
         step.wrapping_sub(1),
     )) + 1;
-    let code = code_uniform(c, predictor as u32, PREDICTOR_COUNT);
+    let code = code_uniform(c, prediction.predictor as u32, PREDICTOR_COUNT);
     let predictor = TemporalPredictor::from_code(code)?;
+    let lag = code_uint_in(c, &mut WordModel(lag_model), prediction.lag);
+    if lag as usize >= frames.max(1) {
+        return None;
+    }
+    let prediction = TimePrediction { predictor, lag };
     let base = component.min(BASIS_COMPONENT_CONTEXTS - 1) * MAGNITUDE_BUCKETS;
     for axis in 0..3 {
         let mut recent = RecentMagnitudes::new();
         for f in 0..frames {
             let at = (3 * f + axis) * stride;
-            let pred = predictor.predict(history, f);
+            let pred = prediction.predict(history, f);
             // When encoding, `values` holds value * step; recover the value.
             let value = if C::DECODES {
                 0

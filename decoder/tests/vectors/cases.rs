@@ -49,6 +49,7 @@ fn series(frames: usize, step: u32, predictor: u32, q: impl Fn(usize, usize) -> 
     Series {
         step,
         predictor,
+        lag: 0,
         q: (0..3 * frames).map(|j| q(j / 3, j % 3)).collect(),
     }
 }
@@ -97,17 +98,20 @@ fn tetra() -> Vector {
             mean: Series {
                 step: 1,
                 predictor: 1,
+                lag: 0,
                 q: vec![100, 200, -50, 104, 198, -47, 110, 195, -45],
             },
             basis: vec![
                 Series {
                     step: 2,
                     predictor: 2,
+                    lag: 0,
                     q: vec![8, 0, -4, 10, 2, -3, 12, 4, -2],
                 },
                 Series {
                     step: 1,
                     predictor: 0,
+                    lag: 0,
                     q: vec![3, -5, 7, -2, 6, 1, 0, 9, -16],
                 },
             ],
@@ -271,31 +275,40 @@ fn predictors() -> Vector {
     let clusters = (0..5u32)
         .map(|c| Cluster {
             shift: shifts[c as usize],
-            mean: trajectory(
-                frames,
-                mean_steps[c as usize],
-                c,
-                50 + u64::from(c),
-                100_000,
-            ),
+            mean: Series {
+                // Format 7: cluster 3's mean from frame 4 on by the
+                // frame 4 before.
+                lag: if c == 3 { 4 } else { 0 },
+                ..trajectory(
+                    frames,
+                    mean_steps[c as usize],
+                    c,
+                    50 + u64::from(c),
+                    100_000,
+                )
+            },
             basis: (0..sizes[c as usize] as u32)
                 .map(|k| {
                     let step = [1u32, 2, 7, 100][((c + k) % 4) as usize];
                     let seed = 60 + u64::from(10 * c + k);
-                    trajectory(
-                        frames,
-                        step,
-                        (c + k + 1) % 5,
-                        seed,
-                        32_000 / i64::from(step) / 6,
-                    )
+                    Series {
+                        // Format 7: lags 1 and 3 on two components.
+                        lag: [0, 1, 0, 3][((c + 2 * k) % 4) as usize],
+                        ..trajectory(
+                            frames,
+                            step,
+                            (c + k + 1) % 5,
+                            seed,
+                            32_000 / i64::from(step) / 6,
+                        )
+                    }
                 })
                 .collect(),
         })
         .collect();
     Vector {
         name: "predictors.dym",
-        about: "MEAN and BASI predictors 0..4 reaching orders 0..4, steps above 1, five clusters, labels of every kind",
+        about: "MEAN and BASI predictors 0..4 reaching orders 0..4, lags (format 7), steps above 1, five clusters, labels of every kind",
         frames,
         mesh,
         clusters,
@@ -401,6 +414,7 @@ fn wrap() -> Vector {
     let big = |v: [i64; 6]| Series {
         step: 1,
         predictor: 0,
+        lag: 0,
         q: v.to_vec(),
     };
     Vector {
@@ -427,6 +441,7 @@ fn wrap() -> Vector {
                     Series {
                         step: 3,
                         predictor: 1,
+                        lag: 0,
                         q: vec![10922, -10922, 10922, 10922, 0, -10922],
                     },
                     big([X, X, X, -X, X, -X]),
@@ -468,6 +483,7 @@ fn wide() -> Vector {
             Series {
                 step,
                 predictor: (k % 5) as u32,
+                lag: 0,
                 q,
             }
         })

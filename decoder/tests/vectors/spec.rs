@@ -534,6 +534,9 @@ pub struct Series {
     pub step: u32,
     /// The predictor code, `0..5`.
     pub predictor: u32,
+    /// The lag `L < F` (0: none): frames `f >= L` are predicted by `q[f - L]`
+    /// (format 7).
+    pub lag: u32,
     /// `3F` quantised values, `j = 3 f + a`.
     pub q: Vec<i64>,
 }
@@ -583,10 +586,11 @@ fn recent_magnitude(r: &[i64], i: usize) -> u64 {
     }
 }
 
-/// One chunk's series models: the step, then residuals by context
-/// `min(k, 3) x 6 + bucket`.
+/// One chunk's series models: the step, the lag, then residuals by
+/// context `min(k, 3) x 6 + bucket`.
 struct SeriesModels {
     step: UIntModel,
+    lag: UIntModel,
     residual: [SIntModel; 24],
 }
 
@@ -594,6 +598,7 @@ impl SeriesModels {
     fn new() -> SeriesModels {
         SeriesModels {
             step: UIntModel::new(),
+            lag: UIntModel::new(),
             residual: [SIntModel::new(); 24],
         }
     }
@@ -609,10 +614,14 @@ impl SeriesModels {
         paths: &mut Paths,
     ) {
         let frames = s.q.len() / 3;
-        assert!(s.step >= 1 && s.predictor < 5);
+        assert!(s.step >= 1 && s.predictor < 5 && (s.lag as usize) < frames.max(1));
         self.step.code(e, s.step - 1);
         code_uniform(e, s.predictor, 5);
         reach(paths, &format!("{chunk}-predictor-{}", s.predictor));
+        self.lag.code(e, s.lag);
+        if s.lag > 0 {
+            reach(paths, &format!("{chunk}-lag"));
+        }
         if s.step > 1 {
             reach(paths, &format!("{chunk}-step-above-1"));
         }
@@ -620,8 +629,15 @@ impl SeriesModels {
             let x: Vec<i64> = (0..frames).map(|f| s.q[3 * f + a]).collect();
             let mut r = Vec::new();
             for f in 0..frames {
-                let (order, pred) = predict(s.predictor, &x, f);
-                reach(paths, &format!("{chunk}-order-{order}"));
+                let lag = s.lag as usize;
+                let pred = if lag > 0 && f >= lag {
+                    reach(paths, &format!("{chunk}-lagged"));
+                    x[f - lag]
+                } else {
+                    let (order, pred) = predict(s.predictor, &x, f);
+                    reach(paths, &format!("{chunk}-order-{order}"));
+                    pred
+                };
                 let residual = i32::try_from(x[f] - pred).expect("residual fits 32 bits");
                 let b = bucket(recent_magnitude(&r, f));
                 reach(paths, &format!("{chunk}-bucket-{b}"));

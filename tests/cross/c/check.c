@@ -80,7 +80,7 @@ int main(int argc, char **argv) {
     return 2;
   }
   target = argv[1];
-  if (dymesh_format_version() != 6) fail("format", "library", "not format 6");
+  if (dymesh_format_version() != 7) fail("format", "library", "not format 7");
   /* The header's macros are the library's own values. */
   if (dymesh_format_version() != DYMESH_FORMAT_VERSION)
     fail("format", "header", "DYMESH_FORMAT_VERSION differs from the library's");

@@ -81,7 +81,7 @@ int main(int argc, char **argv) {
   target = argv[1];
   // The header's macros are the library's own values, and usable in
   // constant expressions.
-  static_assert(DYMESH_FORMAT_VERSION == 6, "the header is of format 6");
+  static_assert(DYMESH_FORMAT_VERSION == 7, "the header is of format 7");
   constexpr uint32_t header_version =
       (DYMESH_VERSION_MAJOR << 16) | (DYMESH_VERSION_MINOR << 8) | DYMESH_VERSION_PATCH;
   if (dymesh_version() != header_version) fail("DYMESH_VERSION_* differ from the library's");
