@@ -482,8 +482,8 @@ const PERIOD_VERTICES: usize = 128;
 /// each frame and the one `L` before, over [`PERIOD_VERTICES`] vertices
 /// spread over the mesh (ties: the shorter lag), if that is below the
 /// difference at lag 1 (else 0: nothing repeats better than the motion
-/// continues). A loop exported twice repeats exactly (horse-gallop's 48
-/// frames are one 24-frame gallop twice).
+/// continues). A loop exported twice repeats (horse-gallop's 48 frames
+/// are one 24-frame gallop twice, to within 1e-4 of a coordinate).
 fn period(anim: &Animation, window: Range<usize>) -> usize {
     let frames = window.len();
     let v = anim.vertex_count;
