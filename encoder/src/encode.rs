@@ -1377,17 +1377,46 @@ mod tests {
             ..Options::default()
         };
         let once = encode(&looped(8, 30, 1), &opts).expect("encodes");
-        let twice_anim = looped(8, 30, 2);
-        let twice = encode(&twice_anim, &opts).expect("encodes");
-        let m = ErrorAccumulator::new(&twice_anim)
-            .measure(&twice.bytes, None)
+        let twice = looped(8, 30, 2);
+        assert_within_and_at_most(&twice, &opts, once.bytes.len(), 110);
+    }
+
+    /// `anim` encoded with `opts` meets KG 0.1 % and takes at most
+    /// `percent` % of `bytes`; gives the file.
+    fn assert_within_and_at_most(
+        anim: &Animation,
+        opts: &Options,
+        bytes: usize,
+        percent: usize,
+    ) -> Vec<u8> {
+        let e = encode(anim, opts).expect("encodes");
+        let m = ErrorAccumulator::new(anim)
+            .measure(&e.bytes, None)
             .expect("decodes");
         assert!(m.kg_percent <= 0.1 + 1e-12, "{}", m.kg_percent);
-        assert!(
-            twice.bytes.len() * 100 <= once.bytes.len() * 110,
-            "{} against {}",
-            twice.bytes.len(),
-            once.bytes.len()
+        let len = e.bytes.len();
+        assert!(len * 100 <= bytes * percent, "{len} against {bytes}");
+        e.bytes
+    }
+
+    /// The same in a long file whose segments share a model: each
+    /// segment's bases and means are fitted on its own frames and lag by
+    /// its own period: six cycles in three segments cost under 2.2 times
+    /// two cycles in one (1.95; 2.72 without the lag, every segment's
+    /// bases then costing the full price).
+    #[test]
+    fn a_shared_model_lags_its_segments_series_too() {
+        let opts = |segment_frames| Options {
+            clusters: ClusterCount::Fixed(2),
+            segment_frames,
+            ..Options::default()
+        };
+        let two = encode(&looped(8, 30, 2), &opts(60)).expect("encodes");
+        let six = assert_within_and_at_most(&looped(8, 30, 6), &opts(60), two.bytes.len(), 220);
+        let info = dymesh_decoder::Info::parse(&six).expect("parses");
+        assert_ne!(
+            info.flags & dymesh_decoder::codec::format::FLAG_SHARED_MODEL,
+            0
         );
     }
 

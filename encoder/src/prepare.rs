@@ -485,8 +485,13 @@ const PERIOD_VERTICES: usize = 128;
 /// continues). A loop exported twice repeats (horse-gallop's 48 frames
 /// are one 24-frame gallop twice, to within 1e-4 of a coordinate).
 fn period(anim: &Animation, window: Range<usize>) -> usize {
+    period_of(&anim.positions, anim.vertex_count, window)
+}
+
+/// [`period`] of the frames `window` of `positions` (frame-major, `v`
+/// vertices a frame).
+pub(crate) fn period_of(positions: &[f32], v: usize, window: Range<usize>) -> usize {
     let frames = window.len();
-    let v = anim.vertex_count;
     if frames < 4 || v == 0 {
         return 0;
     }
@@ -494,7 +499,7 @@ fn period(anim: &Animation, window: Range<usize>) -> usize {
         .map(|i| i * v / PERIOD_VERTICES.min(v))
         .collect();
     let at = |f: usize, vert: usize| {
-        let p = &anim.positions[3 * (v * (window.start + f) + vert)..][..3];
+        let p = &positions[3 * (v * (window.start + f) + vert)..][..3];
         [f64::from(p[0]), f64::from(p[1]), f64::from(p[2])]
     };
     let difference = |lag: usize| {

@@ -200,6 +200,8 @@ impl SharedModel {
         }
         let (origin, step) = (self.header.grid_origin, f64::from(self.header.grid_step));
         let dim = 3 * f;
+        // The segment's own period, for its series' lag (format 7).
+        let period = crate::prepare::period_of(frames, v, 0..f);
         // Per cluster: the members' mean trajectory (grid units) and the
         // products `C^T X` of the coefficients with the trajectories, from
         // which each factor's basis rows follow once its mean is quantised.
@@ -236,7 +238,7 @@ impl SharedModel {
                 let g = factor(i);
                 let mut quantized = Vec::with_capacity(self.clusters.len());
                 for (c, (mean, products)) in self.clusters.iter().zip(&fits) {
-                    match self.quantize(c, mean, products, f, g) {
+                    match self.quantize(c, mean, products, (f, period), g) {
                         Some(q) => quantized.push(q),
                         None => return Ok(None),
                     }
@@ -265,7 +267,8 @@ impl SharedModel {
             .collect()
     }
 
-    /// Cluster `c` of a segment of `f` frames quantised at step factor `g`:
+    /// Cluster `c` of a segment of `f` frames (repeating every `period`, or
+    /// 0) quantised at step factor `g`:
     /// the mean on its step, then the basis rows fitted to the trajectories
     /// minus that mean (from `products`, `C^T X` in grid units) and put on
     /// the shared shift.
@@ -274,12 +277,12 @@ impl SharedModel {
         c: &SharedCluster,
         mean: &[f64],
         products: &DMatrix<f64>,
-        f: usize,
+        (f, period): (usize, usize),
         g: f64,
     ) -> Option<QuantCluster> {
         let dim = 3 * f;
         let mstep = mean_step(g, self.sigma, c.members.len());
-        let (mean_q, mean_predictor) = quantized_mean(mean, mstep, (f, 0)).ok()?;
+        let (mean_q, mean_predictor) = quantized_mean(mean, mstep, (f, period)).ok()?;
         // `C^T (X - 1 m^T) = C^T X - (C^T 1) m^T`.
         let mut centred = products.clone();
         for (k, &sum) in c.sums.iter().enumerate() {
@@ -311,7 +314,7 @@ impl SharedModel {
             // `quantize_with_shift`, with the coefficients in their own
             // units: `lambda = sigma^2 sum_v C_vk^2`, `scale = sigma 2^S`.
             let raw = g * self.sigma * scale / c.norms[k].max(1e-12);
-            let (m, predictor) = basis_column(&column, raw, (f, 0), &mut series).ok()?;
+            let (m, predictor) = basis_column(&column, raw, (f, period), &mut series).ok()?;
             for (j, s) in series.iter().enumerate() {
                 basis[j * c.n + k] = s * m as i32;
             }
