@@ -120,7 +120,7 @@ pub struct Prepared<'a> {
     /// Which searches requantise their files.
     pub(crate) requantise: Requantise,
     /// The lag (frames) at which the coded frames repeat best, if that
-    /// beats the previous frame ([`period`]; 0: none): what a series may
+    /// beats the previous frame ([`period_of`]; 0: none): what a series may
     /// be predicted from (`QuantParams::period`).
     pub(crate) period: usize,
 }
@@ -237,7 +237,7 @@ impl<'a> Prepared<'a> {
         };
         let min_basis = opts.basis_size.unwrap_or(0);
         let dim = 3 * anim.frame_count;
-        let period = period(&anim, window.clone());
+        let period = period_of(&anim.positions, anim.vertex_count, window.clone());
         let (trajectories, global, centred_energy, frame, coords, average_edge) =
             clock.timed(Stage::GlobalPca, || {
                 let trajectories = trajectories(&anim, &grid);
@@ -474,22 +474,17 @@ fn check_rest(anim: &Animation, frames: usize) -> Result<(), AnimationError> {
 /// Average edge length over all frames (world units), for eq. 3.6.
 pub use crate::metrics::average_edge_length;
 
-/// Vertices [`period`] compares frames on: spread over the animation.
+/// Vertices [`period_of`] compares frames on: spread over the animation.
 const PERIOD_VERTICES: usize = 128;
 
-/// The lag at which the frames `window` of `anim` repeat best: the lag
+/// The lag at which the frames `window` of `positions` (frame-major, `v`
+/// vertices a frame) repeat best: the lag
 /// `L` (2 to half the frames) of the least mean squared difference between
 /// each frame and the one `L` before, over [`PERIOD_VERTICES`] vertices
 /// spread over the mesh (ties: the shorter lag), if that is below the
 /// difference at lag 1 (else 0: nothing repeats better than the motion
 /// continues). A loop exported twice repeats (horse-gallop's 48 frames
 /// are one 24-frame gallop twice, to within 1e-4 of a coordinate).
-fn period(anim: &Animation, window: Range<usize>) -> usize {
-    period_of(&anim.positions, anim.vertex_count, window)
-}
-
-/// [`period`] of the frames `window` of `positions` (frame-major, `v`
-/// vertices a frame).
 pub(crate) fn period_of(positions: &[f32], v: usize, window: Range<usize>) -> usize {
     let frames = window.len();
     if frames < 4 || v == 0 {
@@ -526,6 +521,11 @@ pub(crate) fn period_of(positions: &[f32], v: usize, window: Range<usize>) -> us
 #[cfg(test)]
 mod period_tests {
     use super::*;
+
+    /// [`period_of`] of the frames `window` of `anim`.
+    fn period(anim: &Animation, window: Range<usize>) -> usize {
+        period_of(&anim.positions, anim.vertex_count, window)
+    }
 
     /// Points moving on `frames` frames of `motion(f, vertex)`.
     fn moving(vertices: usize, frames: usize, motion: impl Fn(usize, usize) -> f32) -> Animation {

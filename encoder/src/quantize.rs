@@ -694,8 +694,10 @@ fn best_prediction(series: &[i32], frames: usize, period: usize) -> TimePredicti
     if period == 0 || period >= frames {
         return TimePrediction::of(best_predictor(series, frames, frames).0);
     }
-    let (plain, whole) = best_predictor(series, frames, frames);
-    let (before, head) = best_predictor(series, frames, period);
+    // One pass prices every predictor before the period and over all frames.
+    let (prefix, all) = predictor_costs(series, frames, period);
+    let (plain, whole) = cheapest(&all);
+    let (before, head) = cheapest(&prefix);
     let mut repeats = 2.0 * log2_1p(period as u64);
     for axis in 0..3 {
         let x = |f: usize| i64::from(series[3 * f + axis]);
@@ -714,17 +716,35 @@ fn best_prediction(series: &[i32], frames: usize, period: usize) -> TimePredicti
 }
 
 /// The time predictor with the smallest estimated residual cost over the
-/// first `until` frames, and that cost: the sum of
-/// `log2(1 + |residual|)` over the three axes' series, each predictor's
-/// residuals formed directly on the axis's samples (the same sums, in the
-/// same order, as [`TemporalPredictor::predict`]'s residuals give).
+/// first `until` frames, and that cost ([`predictor_costs`]).
+fn best_predictor(series: &[i32], frames: usize, until: usize) -> (TemporalPredictor, f64) {
+    cheapest(&predictor_costs(series, frames, until).0)
+}
+
+/// The predictor of least cost in `costs` (by code), and that cost.
+fn cheapest(costs: &[f64; 5]) -> (TemporalPredictor, f64) {
+    let mut best = (f64::INFINITY, TemporalPredictor::Zero);
+    for p in TemporalPredictor::ALL {
+        let cost = costs[p as usize];
+        if cost < best.0 {
+            best = (cost, p);
+        }
+    }
+    (best.1, best.0)
+}
+
+/// Each predictor's estimated residual cost over the frames before
+/// `split` and over every frame: the sum of `log2(1 + |residual|)` over
+/// the three axes' series, each predictor's residuals formed directly on
+/// the axis's samples (the same sums, in the same order, as
+/// [`TemporalPredictor::predict`]'s residuals give).
 ///
 /// One pass over the samples prices all five predictors: at frame `f`,
 /// predictor order `p` leaves the residual of order `min(p, f)` (lower
 /// orders near the start), and each predictor's costs are added in the
 /// order of one pass per predictor (axis by axis, frame by frame), so the
 /// sums are the same bits.
-fn best_predictor(series: &[i32], frames: usize, until: usize) -> (TemporalPredictor, f64) {
+fn predictor_costs(series: &[i32], frames: usize, split: usize) -> ([f64; 5], [f64; 5]) {
     let table = log_table();
     let cost_of = |r: i64| match usize::try_from(r.unsigned_abs())
         .ok()
@@ -733,12 +753,12 @@ fn best_predictor(series: &[i32], frames: usize, until: usize) -> (TemporalPredi
         Some(&c) => c,
         None => (1.0 + r.unsigned_abs() as f64).log2(),
     };
-    let mut costs = [0.0f64; 5];
+    let (mut before, mut costs) = ([0.0f64; 5], [0.0f64; 5]);
     for axis in 0..3 {
         let x = |f: usize| i64::from(series[3 * f + axis]);
         // The last four samples, newest first.
         let (mut x1, mut x2, mut x3, mut x4) = (0i64, 0i64, 0i64, 0i64);
-        for f in 0..until.min(frames) {
+        for f in 0..frames {
             let x0 = x(f);
             // Residual of each order (orders above `f` are not used).
             let r = [
@@ -755,18 +775,14 @@ fn best_predictor(series: &[i32], frames: usize, until: usize) -> (TemporalPredi
                     last = cost_of(r[p]);
                 }
                 *cost += last;
+                if f < split {
+                    before[p] += last;
+                }
             }
             (x4, x3, x2, x1) = (x3, x2, x1, x0);
         }
     }
-    let mut best = (f64::INFINITY, TemporalPredictor::Zero);
-    for p in TemporalPredictor::ALL {
-        let cost = costs[p as usize];
-        if cost < best.0 {
-            best = (cost, p);
-        }
-    }
-    (best.1, best.0)
+    (before, costs)
 }
 
 #[cfg(test)]
