@@ -22,7 +22,7 @@ import { mkdir, writeFile, mkdtemp, rm } from 'node:fs/promises';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import test from 'node:test';
+import test, { before } from 'node:test';
 import assert from 'node:assert/strict';
 import * as Dymesh from '../web/dymesh.js';
 import { cleanup, fixtures, missing } from '../web/test/fixtures.mjs';
@@ -54,8 +54,18 @@ const maxDiff = (a, b) => {
   return m;
 };
 
-test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 180000, skip: why ?? false }, async () => {
-  const f = await fixtures();
+// The timeouts only catch a hang: a CI machine shared with other jobs ran this test in 220 s (the
+// encodes of the fixtures included), where an idle one takes well under a minute. The fixtures are
+// built first, on their own clock, so the test's time is the browser's.
+let f = null;
+before(async () => {
+  if (why) return;
+  const t0 = Date.now();
+  f = await fixtures();
+  console.log(`# fixtures built in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+}, { timeout: 600000 });
+
+test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 600000, skip: why ?? false }, async () => {
   const server = await serveRepo({ '/fox.glb': f.fox, '/prims.glb': f.prims, '/morph.glb': f.morph });
   const profile = await mkdtemp(path.join(tmpdir(), 'dymesh-chromium-'));
   let browser = null;

@@ -15,7 +15,8 @@ const model = path.resolve(process.argv[2] || process.env.DYMESH_VIEWER_MODEL ||
 const shots = path.resolve(process.argv[3] || process.env.DYMESH_VIEWER_SHOTS || path.join(here, 'out'));
 
 
-test('viewer plays an exported glb and the mesh moves', { timeout: 120000 }, async () => {
+// The timeout only catches a hang (see test-dymesh.mjs): a shared CI machine runs far slower than an idle one.
+test('viewer plays an exported glb and the mesh moves', { timeout: 600000 }, async () => {
   assert.ok(model && model !== path.resolve(''), 'give the .glb to play');
   const server = await serve({ base: here, models: { '/model.glb': model } });
   const profile = await mkdtemp(path.join(tmpdir(), 'dymesh-chromium-'));
