@@ -26,7 +26,7 @@ import test, { before } from 'node:test';
 import assert from 'node:assert/strict';
 import * as Dymesh from '../web/dymesh.js';
 import { cleanup, fixtures, missing } from '../web/test/fixtures.mjs';
-import { launch, pixels, serve } from './test-util.mjs';
+import { launch, pixelDiff, serve } from './test-util.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const root = path.resolve(here, '..');
@@ -39,14 +39,6 @@ function serveRepo(models) {
   return serve({ base: root, allow: [path.join(root, 'viewer'), path.join(root, 'web')], models });
 }
 
-const diff = (p, q) => {
-  let n = 0;
-  for (let i = 0; i < p.length; i += 4) {
-    if (Math.abs(p[i] - q[i]) + Math.abs(p[i + 1] - q[i + 1]) + Math.abs(p[i + 2] - q[i + 2]) > 30) n++;
-  }
-  return n / (p.length / 4);
-};
-
 const maxDiff = (a, b) => {
   assert.equal(a.length, b.length);
   let m = 0;
@@ -54,9 +46,9 @@ const maxDiff = (a, b) => {
   return m;
 };
 
-// The timeouts only catch a hang: a CI machine shared with other jobs ran this test in 220 s (the
-// encodes of the fixtures included), where an idle one takes well under a minute. The fixtures are
-// built first, on their own clock, so the test's time is the browser's.
+// The timeout only catches a hang. The fixtures are built first, on their own clock (13 to 46 s
+// here, by the CLI), so that the test's time is the browser's (17 s here since the screenshots are
+// compared in the page; handing their pixels to Node took 225 s, past the old 180 s limit on CI).
 let f = null;
 before(async () => {
   if (why) return;
@@ -103,12 +95,12 @@ test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 6000
         await page.evaluate((p) => window.dymeshViewer.showReference(p), Array.from(want));
         const ref = await render();
         await page.evaluate(() => window.dymeshViewer.clearReference());
-        const dr = diff(await pixels(page, png), await pixels(page, ref));
+        const dr = await pixelDiff(page, png, ref);
         console.log(`# ${c.name} frame ${k}: ${(100 * dr).toFixed(3)} % of the pixels differ from the reference render`);
         assert.ok(dr <= 0.001, `${c.name} frame ${k}: the render matches the decoder's positions`);
         shots.push(png);
       }
-      const dab = diff(await pixels(page, shots[0]), await pixels(page, shots[1]));
+      const dab = await pixelDiff(page, shots[0], shots[1]);
       console.log(`# ${c.name}: frames ${a} and ${b} differ in ${(100 * dab).toFixed(1)} % of the pixels`);
       assert.ok(dab > 0.002, `${c.name}: the rendered fox moves between frames ${a} and ${b}`);
       // Between frames: the lerp.
@@ -156,12 +148,12 @@ test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 6000
       await page.evaluate(([p]) => window.dymeshViewer.showReference(p, 0), [Array.from(want.subarray(0, 3 * d.groups[0].vertices.count))]);
       const ref = await render();
       await page.evaluate(() => window.dymeshViewer.clearReference());
-      const dr = diff(await pixels(page, png), await pixels(page, ref));
+      const dr = await pixelDiff(page, png, ref);
       console.log(`# Wave frame ${k}: ${(100 * dr).toFixed(3)} % of the pixels differ from the reference render (Body/Skin at the decoder's positions)`);
       assert.ok(dr <= 0.001, `Wave frame ${k}: the render matches`);
       shots.push(png);
     }
-    const dw = diff(await pixels(page, shots[0]), await pixels(page, shots[1]));
+    const dw = await pixelDiff(page, shots[0], shots[1]);
     console.log(`# Wave: frames 20 and 70 differ in ${(100 * dw).toFixed(1)} % of the pixels`);
     assert.ok(dw > 0.002, 'Wave moves the character');
     await writeFile(path.join(path.dirname(shot), 'viewer-prims-dymesh.png'), shots[1]);
@@ -191,12 +183,12 @@ test('dymesh.html plays the fox through the plugin in Chromium', { timeout: 6000
         await page.evaluate((p) => window.dymeshViewer.showReference(p), Array.from(want));
         const ref = await render();
         await page.evaluate(() => window.dymeshViewer.clearReference());
-        const dr = diff(await pixels(page, png), await pixels(page, ref));
+        const dr = await pixelDiff(page, png, ref);
         console.log(`# Gallop frame ${k}: ${(100 * dr).toFixed(3)} % of the pixels differ from the reference render`);
         assert.ok(dr <= 0.001, `Gallop frame ${k}: the render matches the decoder's positions`);
         mshots.push(png);
       }
-      const dm = diff(await pixels(page, mshots[0]), await pixels(page, mshots[1]));
+      const dm = await pixelDiff(page, mshots[0], mshots[1]);
       console.log(`# Gallop: frames 3 and 10 differ in ${(100 * dm).toFixed(1)} % of the pixels`);
       assert.ok(dm > 0.002, 'Gallop moves the creature');
       await writeFile(path.join(path.dirname(shot), 'viewer-morph-dymesh.png'), mshots[1]);

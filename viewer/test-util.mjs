@@ -43,6 +43,33 @@ export async function pixels(page, png) {
 }
 
 /**
+ * The fraction of the pixels of two PNG screenshots of one size whose R+G+B
+ * differ by more than `threshold`, counted in the page itself: handing the
+ * pixels to Node as arrays took 1.7 s a screenshot, most of the Chromium
+ * test's time.
+ */
+export async function pixelDiff(page, a, b, threshold = 30) {
+  return page.evaluate(async ([a64, b64, threshold]) => {
+    const rgba = async (b64) => {
+      const img = new Image();
+      img.src = 'data:image/png;base64,' + b64;
+      await img.decode();
+      const c = new OffscreenCanvas(img.width, img.height);
+      const g = c.getContext('2d');
+      g.drawImage(img, 0, 0);
+      return g.getImageData(0, 0, img.width, img.height).data;
+    };
+    const [p, q] = [await rgba(a64), await rgba(b64)];
+    if (p.length !== q.length) throw new Error(`screenshots of different sizes (${p.length / 4} and ${q.length / 4} pixels)`);
+    let n = 0;
+    for (let i = 0; i < p.length; i += 4) {
+      if (Math.abs(p[i] - q[i]) + Math.abs(p[i + 1] - q[i + 1]) + Math.abs(p[i + 2] - q[i + 2]) > threshold) n++;
+    }
+    return n / (p.length / 4);
+  }, [a.toString('base64'), b.toString('base64'), threshold]);
+}
+
+/**
  * Debian's headless Chromium ($CHROMIUM to override) with software WebGL, on
  * a fresh profile directory `profile`, pages of `viewport` size.
  */

@@ -15,7 +15,7 @@ const model = path.resolve(process.argv[2] || process.env.DYMESH_VIEWER_MODEL ||
 const shots = path.resolve(process.argv[3] || process.env.DYMESH_VIEWER_SHOTS || path.join(here, 'out'));
 
 
-// The timeout only catches a hang (see test-dymesh.mjs): a shared CI machine runs far slower than an idle one.
+// The timeout only catches a hang (a shared CI machine may run several times slower than an idle one).
 test('viewer plays an exported glb and the mesh moves', { timeout: 600000 }, async () => {
   assert.ok(model && model !== path.resolve(''), 'give the .glb to play');
   const server = await serve({ base: here, models: { '/model.glb': model } });
