@@ -554,33 +554,56 @@ pub fn sted(original: &Animation, decoded: &[f32], p: StedParams) -> f64 {
 
 /// Largest distance between two points of a frame (exact up to 20,000
 /// points; beyond, the bounding-box diagonal, which bounds it from above).
+///
+/// No point lies farther from `a` than `a`'s farthest bounding-box corner
+/// (per axis the larger of its distances to the box's faces, and the
+/// rounded squares and sums keep that order), so only the points whose
+/// corner reaches past the farthest pair found so far are searched against
+/// all others, farthest-reaching first, a batch at a time in parallel: the
+/// same maximum as searching every pair, for a fraction of the pairs
+/// (horse-gallop: 8431 points, the STED's 5 % of the encoder's time).
 fn diameter(frame: &[f32]) -> f64 {
     let pts: Vec<[f64; 3]> = frame
         .chunks_exact(3)
         .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
         .collect();
-    if pts.len() > 20_000 {
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for p in &pts {
-            for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &pts {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
         }
-        return ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2))
-            .sqrt();
     }
-    pts.par_iter()
-        .enumerate()
-        .map(|(i, a)| {
-            pts[i + 1..]
-                .iter()
-                .map(|b| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2))
-                .fold(0.0f64, f64::max)
-        })
-        .reduce(|| 0.0, f64::max)
-        .sqrt()
+    let squared = |d: [f64; 3]| d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    if pts.len() > 20_000 {
+        return squared([hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]]).sqrt();
+    }
+    let reach = |p: &[f64; 3]| squared([0, 1, 2].map(|a| (p[a] - lo[a]).max(hi[a] - p[a])));
+    let mut order: Vec<(f64, usize)> = pts.iter().map(reach).zip(0..).collect();
+    order.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+    let farthest = |a: &[f64; 3]| {
+        pts.iter()
+            .map(|b| squared([a[0] - b[0], a[1] - b[1], a[2] - b[2]]))
+            .fold(0.0f64, f64::max)
+    };
+    const BATCH: usize = 64;
+    let mut best = 0.0f64;
+    for batch in order.chunks(BATCH) {
+        let open: Vec<usize> = batch
+            .iter()
+            .take_while(|(r, _)| *r > best)
+            .map(|&(_, i)| i)
+            .collect();
+        if open.is_empty() {
+            break;
+        }
+        best = open
+            .par_iter()
+            .map(|&i| farthest(&pts[i]))
+            .reduce(|| best, f64::max);
+    }
+    best.sqrt()
 }
 
 #[cfg(test)]
@@ -604,6 +627,40 @@ mod tests {
             add_sums(s.done, s.open.total())
         };
         (sq.to_bits(), abs.to_bits(), max.to_bits())
+    }
+
+    /// The largest distance of every pair, as the pruned search must find.
+    fn every_pair(frame: &[f32]) -> f64 {
+        let p: Vec<[f64; 3]> = frame
+            .chunks_exact(3)
+            .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+            .collect();
+        let mut best = 0.0f64;
+        for (i, a) in p.iter().enumerate() {
+            for b in &p[i + 1..] {
+                best =
+                    best.max((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2));
+            }
+        }
+        best.sqrt()
+    }
+
+    #[test]
+    fn the_pruned_diameter_is_that_of_every_pair() {
+        // Points in a cube, on a sphere (where every bounding-box corner
+        // reaches past the diameter: nothing is pruned), one point, two.
+        let cube = values(3 * 3000, 7);
+        let sphere: Vec<f32> = (0..2000)
+            .flat_map(|i| {
+                let t = i as f32 * 0.618_034 * std::f32::consts::TAU;
+                let z = 1.0 - 2.0 * (i as f32 + 0.5) / 2000.0;
+                let r = (1.0 - z * z).sqrt();
+                [r * t.cos(), r * t.sin(), z]
+            })
+            .collect();
+        for frame in [&cube[..], &sphere[..], &cube[..3], &cube[..6], &[]] {
+            assert_eq!(diameter(frame).to_bits(), every_pair(frame).to_bits());
+        }
     }
 
     #[test]

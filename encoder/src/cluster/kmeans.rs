@@ -15,7 +15,9 @@
 //!   is still the nearest (Hamerly's: its distance to its centre and to
 //!   any other one, carried across the centres' moves by the triangle
 //!   inequality, and half the distance from its centre to the next) is not
-//!   searched: the labels are those of searching every vertex.
+//!   searched, and a searched one skips the centres more than twice as far
+//!   from its centre as it is: the labels are those of searching every
+//!   vertex and centre.
 //! - Update: the centre minimising the sum of L_p distances^p, which is
 //!   separable by dimension: per-dimension median for `p <= 1` (the L1
 //!   optimum; for `p < 1` an approximation), mean for `p = 2`, otherwise the
@@ -95,6 +97,7 @@ pub(super) fn kmeans_with(points: &Points, k: usize, p: f64, prune: bool) -> Vec
                 let len = m.len();
                 let mut cols = vec![0.0; len * STRIP.min(dim)];
                 let mut centre = Vec::with_capacity(dim);
+                let mut keys = Vec::new();
                 for j0 in (0..dim).step_by(STRIP) {
                     let width = STRIP.min(dim - j0);
                     for (i, &v) in m.iter().enumerate() {
@@ -103,8 +106,8 @@ pub(super) fn kmeans_with(points: &Points, k: usize, p: f64, prune: bool) -> Vec
                             cols[j * len + i] = x;
                         }
                     }
-                    for vals in cols.chunks_exact_mut(len).take(width) {
-                        centre.push(centre_1d(vals, p));
+                    for vals in cols.chunks_exact(len).take(width) {
+                        centre.push(centre_1d(vals, p, &mut keys));
                     }
                 }
                 Some(centre)
@@ -197,9 +200,11 @@ fn widen(bounds: &mut [Bounds], labels: &[u32], moved: &[f64]) {
 /// bound and half the distance from its centre to the next (then every
 /// other centre is farther by the triangle inequality), first as carried,
 /// then with the distance to its centre computed. Otherwise it is searched
-/// as by [`assign`] (the same sums, so the same label), and its bounds are
-/// the distance found and the least of the other centres' distances or
-/// partial sums that passed the best.
+/// as by [`assign`] (the same sums, so the same label), passing over the
+/// centres at more than twice its distance from its own centre (Elkan's
+/// test: they are farther than its own), and its bounds are the distance
+/// found and the least of the other centres' distances, partial sums that
+/// passed the best, or triangle-inequality bounds of those passed over.
 fn assign_pruned(
     pts: &Points,
     centres: &[f64],
@@ -210,12 +215,23 @@ fn assign_pruned(
 ) -> usize {
     let dim = pts.dim;
     let centre = |c: usize| &centres[c * dim..(c + 1) * dim];
-    let half: Vec<f64> = (0..k)
+    // The distances between the centres, and half of each centre's to its nearest other.
+    let between: Vec<f64> = (0..k * k)
         .into_par_iter()
+        .map(|i| {
+            let (a, c) = (i / k, i % k);
+            if a == c {
+                0.0
+            } else {
+                root(lp_pow(centre(a), centre(c), p), p)
+            }
+        })
+        .collect();
+    let half: Vec<f64> = (0..k)
         .map(|a| {
             let nearest = (0..k)
                 .filter(|&c| c != a)
-                .map(|c| root(lp_pow(centre(a), centre(c), p), p))
+                .map(|c| between[a * k + c])
                 .fold(f64::INFINITY, f64::min);
             0.5 * nearest
         })
@@ -242,9 +258,22 @@ fn assign_pruned(
             }
             // Lower bound of every other centre's sum.
             let mut second = f64::INFINITY;
+            // A centre at least twice the distance to the vertex's own from
+            // it is farther than the own (the triangle inequality), so it is
+            // not searched and its bound is that difference; the margin
+            // keeps that true of the sums as rounded, ties included.
+            let own = (a < k).then(|| (&between[a * k..(a + 1) * k], root(best.0, p)));
             for c in 0..k {
                 if c as u32 == best.1 && best.0.is_finite() {
                     continue;
+                }
+                if let Some((from_own, upper)) = own {
+                    let gap = from_own[c] - upper;
+                    if gap > upper + SLACK * (from_own[c] + upper) {
+                        let lower = gap - SLACK * (from_own[c] + upper);
+                        second = second.min(if p == 2.0 { lower * lower } else { lower });
+                        continue;
+                    }
                 }
                 match lp_pow_or_over(x, centre(c), p, best.0) {
                     Ok(d) if d < best.0 || (d == best.0 && (c as u32) < best.1) => {
@@ -366,10 +395,11 @@ pub(crate) fn members_of(labels: &[u32], k: usize) -> Vec<Vec<u32>> {
     m
 }
 
-/// The 1-D minimiser of `sum |x - c|^p` over `vals` (non-empty; reordered).
-fn centre_1d(vals: &mut [f64], p: f64) -> f64 {
+/// The 1-D minimiser of `sum |x - c|^p` over `vals` (non-empty; `keys`
+/// is the median's scratch).
+fn centre_1d(vals: &[f64], p: f64, keys: &mut Vec<i64>) -> f64 {
     if p <= 1.0 {
-        return median(vals);
+        return median(vals, keys);
     }
     let n = vals.len() as f64;
     if p == 2.0 {
@@ -407,14 +437,56 @@ fn centre_1d(vals: &mut [f64], p: f64) -> f64 {
 }
 
 /// The median (mean of the two middle values for an even count).
-fn median(vals: &mut [f64]) -> f64 {
-    let n = vals.len();
+///
+/// Selected on integer keys in `f64::total_cmp`'s order (`keys` is
+/// scratch): the same values as selecting the floats with that comparison,
+/// which took a third of k-means' time at 40 to 60 clusters.
+fn median(vals: &[f64], keys: &mut Vec<i64>) -> f64 {
+    // Flips the magnitude bits of negative values: an involution.
+    let key = |b: i64| b ^ (((b >> 63) as u64) >> 1) as i64;
+    let value = |k: i64| f64::from_bits(key(k) as u64);
+    keys.clear();
+    keys.extend(vals.iter().map(|x| key(x.to_bits() as i64)));
+    let n = keys.len();
     let mid = n / 2;
-    let (lower, m, _) = vals.select_nth_unstable_by(mid, f64::total_cmp);
-    let m = *m;
+    let (lower, m, _) = keys.select_nth_unstable(mid);
+    let m = value(*m);
     if n % 2 == 1 {
         return m;
     }
-    let below = lower.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let below = lower.iter().copied().max().map_or(f64::NEG_INFINITY, value);
     0.5 * (below + m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    #[test]
+    fn the_median_of_keys_is_that_of_sorted_floats() {
+        let mut x = 12345u64;
+        let mut keys = Vec::new();
+        for n in [1usize, 2, 3, 10, 11, 200, 201] {
+            let vals: Vec<f64> = (0..n)
+                .map(|i| {
+                    x = x
+                        .wrapping_mul(6_364_136_223_846_793_005)
+                        .wrapping_add(1_442_695_040_888_963_407);
+                    match i % 7 {
+                        0 => 0.0,
+                        1 => -0.0,
+                        _ => ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e3,
+                    }
+                })
+                .collect();
+            let mut sorted = vals.clone();
+            sorted.sort_by(f64::total_cmp);
+            let want = if n % 2 == 1 {
+                sorted[n / 2]
+            } else {
+                0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+            };
+            assert_eq!(median(&vals, &mut keys), want, "{n} values");
+        }
+    }
 }

@@ -687,7 +687,7 @@ fn pruned_kmeans_gives_the_labels_of_searching_every_vertex() {
             .collect();
         let points = input::Points::new(&data, n, dim);
         for p in [1.0, 2.0, 1.5] {
-            for k in [1, 2, 5, 12] {
+            for k in [1, 2, 5, 12, 40] {
                 let pruned = kmeans::kmeans_with(&points, k, p, true);
                 let searched = kmeans::kmeans_with(&points, k, p, false);
                 assert_eq!(pruned, searched, "n {n}, dim {dim}, p {p}, k {k}");
