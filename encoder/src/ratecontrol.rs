@@ -695,7 +695,8 @@ fn search_levels<M: RateModel>(
 /// in the direction that improved while it improves.
 ///
 /// The counts are judged in batches: the growth two counts at a time
-/// ([`COUNTS_JUDGED_TOGETHER`]), then the best's two neighbours together,
+/// ([`COUNTS_JUDGED_TOGETHER`]), one when one more could end it (after a
+/// count larger than the best), then the best's two neighbours together,
 /// then one count at a time. `at(ks)` encodes with each count of `ks`
 /// (`Ok(None)` for a count with which no setting meets the target: that
 /// count is skipped, it is no answer and no reason to stop) and returns
@@ -704,11 +705,11 @@ fn search_levels<M: RateModel>(
 /// it may carry state from one batch to the next. The results are taken in
 /// the order of the counts, so the counts tried and the result are those of
 /// the batches, whatever `at` runs at the same time. A batch may judge one
-/// count more than one at a time would have (the second of a pair whose
-/// first ends the growth, the second neighbour of a best whose first one
-/// improves). `size` is what is minimised. Only the best result is kept
-/// (the smaller count on a tie); `None` if no count tried meets the target
-/// (the growth then goes on for [`MISSES_BEFORE_GIVING_UP`] counts).
+/// count more than one at a time would have (the second neighbour of a
+/// best whose first one improves). `size` is what is minimised. Only the
+/// best result is kept (the smaller count on a tie); `None` if no count
+/// tried meets the target (the growth then goes on for
+/// [`MISSES_BEFORE_GIVING_UP`] counts).
 pub fn descend_cluster_count<T, E>(
     vertex_count: usize,
     mut at: impl FnMut(&[usize]) -> Result<Vec<Option<T>>, E>,
@@ -761,8 +762,15 @@ pub fn descend_cluster_count<T, E>(
         if done {
             break;
         }
+        // No more counts than could end the growth: after one larger than
+        // the best, the next alone (horse-gallop: 41 without 57, judged for
+        // nothing, the costliest count of the descent).
+        let ending = match best_n {
+            Some(_) => 2 - worse,
+            None => MISSES_BEFORE_GIVING_UP - misses,
+        };
         let mut batch = Vec::with_capacity(COUNTS_JUDGED_TOGETHER);
-        while batch.len() < COUNTS_JUDGED_TOGETHER && k < max_k {
+        while batch.len() < COUNTS_JUDGED_TOGETHER.min(ending) && k < max_k {
             k = if k == 0 { 1 } else { grow(k) };
             batch.push(k);
         }
@@ -1366,9 +1374,8 @@ mod tests {
         for best in [1usize, 2, 7, 9, 23, 60] {
             let (k, calls) = descend(10_000, |k| Some(1000 + 10 * k.abs_diff(best).pow(2)));
             assert_eq!(k, Some(best), "calls {calls:?}");
-            // Geometric growth: two worse counts past the minimum (three
-            // when the pair that ends it starts with the second), then unit
-            // steps around it; never the whole range.
+            // Geometric growth: two worse counts past the minimum, then
+            // unit steps around it; never the whole range.
             assert!(
                 calls.len() <= 2 * best.ilog2() as usize + 12,
                 "{best}: {calls:?}"
@@ -1407,6 +1414,25 @@ mod tests {
                 vec![7, 9],
                 vec![10]
             ]
+        );
+        // A pair whose second is larger than the best: the next count
+        // alone, which ends the growth (6 best, 8 then 11 larger).
+        let mut batches: Vec<Vec<usize>> = vec![];
+        let bowl = |k: usize| 1000 + 10 * k.abs_diff(6).pow(2);
+        let (_, k) = descend_cluster_count(
+            1000,
+            |ks: &[usize]| {
+                batches.push(ks.to_vec());
+                Ok::<_, ()>(ks.iter().map(|&k| Some(bowl(k))).collect())
+            },
+            |&n: &usize| n,
+        )
+        .unwrap()
+        .unwrap();
+        assert_eq!(k, 6);
+        assert_eq!(
+            batches,
+            vec![vec![1, 2], vec![3, 4], vec![6, 8], vec![11], vec![5, 7]]
         );
         // Equal sizes: the smaller count is kept.
         let (_, k) = descend_cluster_count(
