@@ -92,22 +92,21 @@ pub(super) fn kmeans_with(points: &Points, k: usize, p: f64, prune: bool) -> Vec
                 }
                 // The members' values column by column, each column's in
                 // vertex order, `STRIP` columns at a time (a member's row
-                // read once a strip).
+                // read once a strip), as keys in `f64::total_cmp`'s order.
                 const STRIP: usize = 8;
                 let len = m.len();
-                let mut cols = vec![0.0; len * STRIP.min(dim)];
+                let mut cols = vec![0i64; len * STRIP.min(dim)];
                 let mut centre = Vec::with_capacity(dim);
-                let mut keys = Vec::new();
                 for j0 in (0..dim).step_by(STRIP) {
                     let width = STRIP.min(dim - j0);
                     for (i, &v) in m.iter().enumerate() {
                         let row = &pts.row(v as usize)[j0..j0 + width];
                         for (j, &x) in row.iter().enumerate() {
-                            cols[j * len + i] = x;
+                            cols[j * len + i] = key(x);
                         }
                     }
-                    for vals in cols.chunks_exact(len).take(width) {
-                        centre.push(centre_1d(vals, p, &mut keys));
+                    for column in cols.chunks_exact_mut(len).take(width) {
+                        centre.push(centre_1d(column, p));
                     }
                 }
                 Some(centre)
@@ -395,12 +394,13 @@ pub(crate) fn members_of(labels: &[u32], k: usize) -> Vec<Vec<u32>> {
     m
 }
 
-/// The 1-D minimiser of `sum |x - c|^p` over `vals` (non-empty; `keys`
-/// is the median's scratch).
-fn centre_1d(vals: &[f64], p: f64, keys: &mut Vec<i64>) -> f64 {
+/// The 1-D minimiser of `sum |x - c|^p` over the values of `keys`
+/// (non-empty; reordered).
+fn centre_1d(keys: &mut [i64], p: f64) -> f64 {
     if p <= 1.0 {
-        return median(vals, keys);
+        return median(keys);
     }
+    let vals: Vec<f64> = keys.iter().map(|&k| value(k)).collect();
     let n = vals.len() as f64;
     if p == 2.0 {
         return vals.iter().sum::<f64>() / n;
@@ -436,17 +436,26 @@ fn centre_1d(vals: &[f64], p: f64, keys: &mut Vec<i64>) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// The median (mean of the two middle values for an even count).
-///
-/// Selected on integer keys in `f64::total_cmp`'s order (`keys` is
-/// scratch): the same values as selecting the floats with that comparison,
-/// which took a third of k-means' time at 40 to 60 clusters.
-fn median(vals: &[f64], keys: &mut Vec<i64>) -> f64 {
-    // Flips the magnitude bits of negative values: an involution.
-    let key = |b: i64| b ^ (((b >> 63) as u64) >> 1) as i64;
-    let value = |k: i64| f64::from_bits(key(k) as u64);
-    keys.clear();
-    keys.extend(vals.iter().map(|x| key(x.to_bits() as i64)));
+/// `x` as a key whose integer order is `f64::total_cmp`'s: the magnitude
+/// bits of a negative value flipped (an involution). The columns are
+/// gathered as keys and the medians selected on them: integer comparisons
+/// (horse-gallop's encode, one thread: 31.13 G instructions with the
+/// floats selected by `total_cmp`, 30.79 G with keys).
+#[inline]
+fn key(x: f64) -> i64 {
+    let b = x.to_bits() as i64;
+    b ^ (((b >> 63) as u64) >> 1) as i64
+}
+
+/// The value of a [`key`].
+#[inline]
+fn value(k: i64) -> f64 {
+    f64::from_bits((k ^ (((k >> 63) as u64) >> 1) as i64) as u64)
+}
+
+/// The median of the values of `keys` (the mean of the two middle values
+/// for an even count; non-empty, reordered).
+fn median(keys: &mut [i64]) -> f64 {
     let n = keys.len();
     let mid = n / 2;
     let (lower, m, _) = keys.select_nth_unstable(mid);
@@ -460,7 +469,7 @@ fn median(vals: &[f64], keys: &mut Vec<i64>) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::median;
+    use super::{key, median, value};
 
     #[test]
     fn the_median_of_keys_is_that_of_sorted_floats() {
@@ -486,7 +495,10 @@ mod tests {
             } else {
                 0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
             };
-            assert_eq!(median(&vals, &mut keys), want, "{n} values");
+            assert!(vals.iter().all(|&x| value(key(x)).to_bits() == x.to_bits()));
+            keys.clear();
+            keys.extend(vals.iter().map(|&x| key(x)));
+            assert_eq!(median(&mut keys), want, "{n} values");
         }
     }
 }
