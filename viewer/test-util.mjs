@@ -29,27 +29,16 @@ export function serve({ base, allow = [base], models = {} }) {
   return new Promise((r) => server.listen(0, '127.0.0.1', () => r(server)));
 }
 
-/** Decodes a PNG screenshot's RGBA pixels in the page itself (no PNG library here). */
-export async function pixels(page, png) {
-  return page.evaluate(async (b64) => {
-    const img = new Image();
-    img.src = 'data:image/png;base64,' + b64;
-    await img.decode();
-    const c = new OffscreenCanvas(img.width, img.height);
-    const g = c.getContext('2d');
-    g.drawImage(img, 0, 0);
-    return Array.from(g.getImageData(0, 0, img.width, img.height).data);
-  }, png.toString('base64'));
-}
-
 /**
- * The fraction of the pixels of two PNG screenshots of one size whose R+G+B
- * differ by more than `threshold`, counted in the page itself: handing the
- * pixels to Node as arrays took 1.7 s a screenshot, most of the Chromium
- * test's time.
+ * The fraction of the pixels of the PNG screenshot `a` whose R+G+B differ
+ * by more than `threshold` from `b`'s: another screenshot of the same size,
+ * or one colour (`[r, g, b]`, e.g. the background). Counted in the page
+ * itself: handing the pixels to Node as arrays took 1.7 s a screenshot,
+ * most of the Chromium tests' time.
  */
 export async function pixelDiff(page, a, b, threshold = 30) {
-  return page.evaluate(async ([a64, b64, threshold]) => {
+  const other = Buffer.isBuffer(b) ? { png: b.toString('base64') } : { colour: b };
+  return page.evaluate(async ([a64, other, threshold]) => {
     const rgba = async (b64) => {
       const img = new Image();
       img.src = 'data:image/png;base64,' + b64;
@@ -59,14 +48,17 @@ export async function pixelDiff(page, a, b, threshold = 30) {
       g.drawImage(img, 0, 0);
       return g.getImageData(0, 0, img.width, img.height).data;
     };
-    const [p, q] = [await rgba(a64), await rgba(b64)];
-    if (p.length !== q.length) throw new Error(`screenshots of different sizes (${p.length / 4} and ${q.length / 4} pixels)`);
+    const p = await rgba(a64);
+    const q = other.png ? await rgba(other.png) : null;
+    if (q && p.length !== q.length) throw new Error(`screenshots of different sizes (${p.length / 4} and ${q.length / 4} pixels)`);
+    const at = (i) => (q ? q.subarray(i, i + 3) : other.colour);
     let n = 0;
     for (let i = 0; i < p.length; i += 4) {
-      if (Math.abs(p[i] - q[i]) + Math.abs(p[i + 1] - q[i + 1]) + Math.abs(p[i + 2] - q[i + 2]) > threshold) n++;
+      const r = at(i);
+      if (Math.abs(p[i] - r[0]) + Math.abs(p[i + 1] - r[1]) + Math.abs(p[i + 2] - r[2]) > threshold) n++;
     }
     return n / (p.length / 4);
-  }, [a.toString('base64'), b.toString('base64'), threshold]);
+  }, [a.toString('base64'), other, threshold]);
 }
 
 /**

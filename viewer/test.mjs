@@ -8,7 +8,7 @@ import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import test from 'node:test';
 import assert from 'node:assert/strict';
-import { launch, pixels, serve } from './test-util.mjs';
+import { launch, pixelDiff, serve } from './test-util.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const model = path.resolve(process.argv[2] || process.env.DYMESH_VIEWER_MODEL || '');
@@ -47,31 +47,15 @@ test('viewer plays an exported glb and the mesh moves', { timeout: 600000 }, asy
     await mkdir(shots, { recursive: true });
     await writeFile(path.join(shots, `frame-${a}.png`), sa);
     await writeFile(path.join(shots, `frame-${b}.png`), sb);
-    const [p0, pa, pb] = [await pixels(page, s0), await pixels(page, sa), await pixels(page, sb)];
     const background = [0x20, 0x24, 0x2b];
-    const covered = (p) => {
-      let n = 0;
-      for (let i = 0; i < p.length; i += 4) {
-        if (Math.abs(p[i] - background[0]) + Math.abs(p[i + 1] - background[1]) + Math.abs(p[i + 2] - background[2]) > 30) n++;
-      }
-      return n / (p.length / 4);
-    };
-    const diff = (p, q) => {
-      let n = 0;
-      for (let i = 0; i < p.length; i += 4) {
-        if (Math.abs(p[i] - q[i]) + Math.abs(p[i + 1] - q[i + 1]) + Math.abs(p[i + 2] - q[i + 2]) > 30) n++;
-      }
-      return n / (p.length / 4);
-    };
-    const cov = covered(pa);
-    const dab = diff(pa, pb);
-    const d0a = diff(p0, pa);
+    const cov = await pixelDiff(page, sa, background);
+    const dab = await pixelDiff(page, sa, sb);
+    const d0a = await pixelDiff(page, s0, sa);
     console.log(`# mesh covers ${(100 * cov).toFixed(1)} % of frame ${a}; frames ${a} and ${b} differ in ${(100 * dab).toFixed(1)} % of the pixels, 0 and ${a} in ${(100 * d0a).toFixed(1)} %`);
     assert.ok(cov > 0.01, 'the mesh is drawn');
     assert.ok(dab > 0.005, 'the mesh moves between the two frames');
     // Stepping back to a frame draws the same picture again.
-    const again = await pixels(page, await shot(a));
-    assert.ok(diff(pa, again) < 0.001, 'frames are reproducible');
+    assert.ok(await pixelDiff(page, sa, await shot(a)) < 0.001, 'frames are reproducible');
     assert.deepEqual(errors, []);
   } finally {
     if (browser) await browser.close();

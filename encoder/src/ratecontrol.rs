@@ -1387,10 +1387,11 @@ mod tests {
         }
     }
 
-    #[test]
-    fn cluster_count_descent_judges_the_growth_in_pairs_then_both_neighbours() {
+    /// The batches the descent judges over a bowl whose minimum is at
+    /// `best` (size 1000 there), and the count it chose.
+    fn batches_over_a_bowl(best: usize) -> (Vec<Vec<usize>>, usize) {
         let mut batches: Vec<Vec<usize>> = vec![];
-        let bowl = |k: usize| 1000 + 10 * k.abs_diff(9).pow(2);
+        let bowl = |k: usize| 1000 + 10 * k.abs_diff(best).pow(2);
         let (t, k) = descend_cluster_count(
             1000,
             |ks: &[usize]| {
@@ -1401,9 +1402,16 @@ mod tests {
         )
         .unwrap()
         .unwrap();
-        assert_eq!((t, k), (1000, 9));
+        assert_eq!(t, 1000);
+        (batches, k)
+    }
+
+    #[test]
+    fn cluster_count_descent_judges_the_growth_in_pairs_then_both_neighbours() {
         // 8 is the best of the growth (11 and 15 larger); then 7 and 9
         // together, 9 improves: on to 10, larger.
+        let (batches, k) = batches_over_a_bowl(9);
+        assert_eq!(k, 9);
         assert_eq!(
             batches,
             vec![
@@ -1417,18 +1425,7 @@ mod tests {
         );
         // A pair whose second is larger than the best: the next count
         // alone, which ends the growth (6 best, 8 then 11 larger).
-        let mut batches: Vec<Vec<usize>> = vec![];
-        let bowl = |k: usize| 1000 + 10 * k.abs_diff(6).pow(2);
-        let (_, k) = descend_cluster_count(
-            1000,
-            |ks: &[usize]| {
-                batches.push(ks.to_vec());
-                Ok::<_, ()>(ks.iter().map(|&k| Some(bowl(k))).collect())
-            },
-            |&n: &usize| n,
-        )
-        .unwrap()
-        .unwrap();
+        let (batches, k) = batches_over_a_bowl(6);
         assert_eq!(k, 6);
         assert_eq!(
             batches,
