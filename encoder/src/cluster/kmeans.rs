@@ -243,6 +243,8 @@ fn assign_pruned(
             let x = pts.row(v);
             let a = *l as usize;
             let mut best = (f64::INFINITY, 0u32);
+            // Its centre's distances to the others, and its own to it.
+            let mut own = None;
             if a < k {
                 let far = b.lower.max(half[a]);
                 if b.upper + SLACK * (b.scale + half[a]) < far {
@@ -254,6 +256,7 @@ fn assign_pruned(
                     b.upper = upper;
                     return 0;
                 }
+                own = Some((&between[a * k..(a + 1) * k], upper));
             }
             // Lower bound of every other centre's sum.
             let mut second = f64::INFINITY;
@@ -261,15 +264,13 @@ fn assign_pruned(
             // it is farther than the own (the triangle inequality), so it is
             // not searched and its bound is that difference; the margin
             // keeps that true of the sums as rounded, ties included.
-            let own = (a < k).then(|| (&between[a * k..(a + 1) * k], root(best.0, p)));
             for c in 0..k {
                 if c as u32 == best.1 && best.0.is_finite() {
                     continue;
                 }
                 if let Some((from_own, upper)) = own {
-                    let gap = from_own[c] - upper;
-                    if gap > upper + SLACK * (from_own[c] + upper) {
-                        let lower = gap - SLACK * (from_own[c] + upper);
+                    let lower = from_own[c] - upper - SLACK * (from_own[c] + upper);
+                    if lower > upper {
                         second = second.min(if p == 2.0 { lower * lower } else { lower });
                         continue;
                     }
@@ -400,17 +401,15 @@ fn centre_1d(keys: &mut [i64], p: f64) -> f64 {
     if p <= 1.0 {
         return median(keys);
     }
-    let vals: Vec<f64> = keys.iter().map(|&k| value(k)).collect();
-    let n = vals.len() as f64;
+    let vals = || keys.iter().map(|&k| value(k));
+    let n = keys.len() as f64;
     if p == 2.0 {
-        return vals.iter().sum::<f64>() / n;
+        return vals().sum::<f64>() / n;
     }
-    let (mut lo, mut hi) = vals
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
-    let f = |c: f64| vals.iter().map(|x| (x - c).abs().powf(p)).sum::<f64>();
+    let (mut lo, mut hi) = vals().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    let f = |c: f64| vals().map(|x| (x - c).abs().powf(p)).sum::<f64>();
     let g = 0.618_033_988_749_894_9;
     let mut a = hi - g * (hi - lo);
     let mut b = lo + g * (hi - lo);
@@ -443,14 +442,19 @@ fn centre_1d(keys: &mut [i64], p: f64) -> f64 {
 /// floats selected by `total_cmp`, 30.79 G with keys).
 #[inline]
 fn key(x: f64) -> i64 {
-    let b = x.to_bits() as i64;
-    b ^ (((b >> 63) as u64) >> 1) as i64
+    flip_negative(x.to_bits() as i64)
 }
 
 /// The value of a [`key`].
 #[inline]
 fn value(k: i64) -> f64 {
-    f64::from_bits((k ^ (((k >> 63) as u64) >> 1) as i64) as u64)
+    f64::from_bits(flip_negative(k) as u64)
+}
+
+/// The bits below the sign flipped if the sign is set.
+#[inline]
+fn flip_negative(b: i64) -> i64 {
+    b ^ (((b >> 63) as u64) >> 1) as i64
 }
 
 /// The median of the values of `keys` (the mean of the two middle values
